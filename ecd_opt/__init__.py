@@ -1,0 +1,32 @@
+"""ecd_opt: energy cyclo-directionality analysis and efficiency optimisation
+of cyclic two-link arm motions (Fathizadeh & Richter, arXiv 2410.21185).
+
+Notation
+--------
+``q = (q1, q2)`` joint angles [rad]; ``T`` period [s]; ``w = 2 pi / T``;
+``c`` full Fourier coefficients, ``z`` the free ones after eliminating the
+8 boundary constraints, ``X = (z, T)`` the paper's features; ``E1, E2`` link
+energies [J]; ``phi12`` power from link 2 into link 1 [W]; ``avg`` the cycle
+average; ``eta = W_out / E_in`` the efficiency.
+"""
+
+from .averages import AVERAGE_NAMES, CycleAverages, build_cycle_averages
+from .config import Config, load_config
+from .drive import DriveParams
+from .errors import ConvergenceWarning, EcdOptError, InputError, SolverError
+from .evaluate import CycleEvaluation, Evaluator
+from .fourier import BoundaryMap, FourierBasis, FourierTrajectory
+from .model import ArmModel, build_arm_model
+from .params import PARAM_NAMES, ArmParams
+from .status import SolveStatus
+from .task import Task, forward_kinematics, inverse_kinematics
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AVERAGE_NAMES", "ArmModel", "ArmParams", "BoundaryMap", "Config", "ConvergenceWarning",
+    "CycleAverages", "CycleEvaluation", "DriveParams", "EcdOptError", "Evaluator",
+    "FourierBasis", "FourierTrajectory", "InputError", "PARAM_NAMES", "SolveStatus",
+    "SolverError", "Task", "build_arm_model", "build_cycle_averages", "forward_kinematics",
+    "inverse_kinematics", "load_config", "__version__",
+]

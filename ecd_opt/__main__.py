@@ -1,0 +1,7 @@
+"""``python -m ecd_opt``."""
+
+import sys
+
+from .cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,131 @@
+"""The single wrapper around ``casadi.nlpsol`` (private).
+
+Every NLP of the package (the gamma sup-ratio, the efficiency optimum) is
+built and solved through :class:`NlpSolver`: built once from symbolic
+``x``, ``p``, ``f``, ``g``; solved many times with new ``x0``, ``p`` and
+bounds; the outcome is an :class:`NlpOutcome` with Ipopt's own status.
+
+Ipopt is silent by default; extra Ipopt options pass through as
+``ipopt_options`` (keys without the ``ipopt.`` prefix). Unknown options
+raise :class:`~ecd_opt.errors.InputError` at construction.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import InputError
+from .status import SolveStatus, status_from_ipopt
+
+_SILENT: dict[str, Any] = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
+
+
+@dataclass(frozen=True)
+class NlpOutcome:
+    """Result of one Ipopt solve.
+
+    ``success`` is Ipopt's own verdict (True also for the acceptable level,
+    see ``status``); ``message`` is Ipopt's ``return_status``.
+    """
+
+    success: bool
+    status: SolveStatus
+    message: str
+    x: NDArray[np.float64]
+    f: float
+    g: NDArray[np.float64]
+    lam_x: NDArray[np.float64]
+    lam_g: NDArray[np.float64]
+    iterations: int
+    seconds: float
+    stats: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class NlpSolver:
+    """An Ipopt solver built once.
+
+    Parameters
+    ----------
+    x, p : casadi.SX
+        Decision variables and parameters (``p`` may be empty).
+    f : casadi.SX
+        Objective to minimise.
+    g : casadi.SX
+        Constraint expressions (may be empty).
+    ipopt_options : mapping, optional
+        Ipopt options without the ``ipopt.`` prefix (``max_iter``, ``tol``...).
+    name : str
+        Solver name.
+    """
+
+    solver: ca.Function
+    nx: int
+    np_: int
+    ng: int
+
+    @classmethod
+    def build(
+        cls,
+        x: ca.SX,
+        p: ca.SX,
+        f: ca.SX,
+        g: ca.SX,
+        *,
+        ipopt_options: Mapping[str, Any] | None = None,
+        name: str = "nlp",
+    ) -> NlpSolver:
+        """Build the solver (exact Hessian, MUMPS, silent)."""
+        opts: dict[str, Any] = dict(_SILENT)
+        for k, val in (ipopt_options or {}).items():
+            opts[k if k.startswith("ipopt.") else f"ipopt.{k}"] = val
+        try:
+            solver = ca.nlpsol(name, "ipopt", {"x": x, "p": p, "f": f, "g": g}, opts)
+        except RuntimeError as exc:
+            raise InputError(f"invalid Ipopt option in {sorted(ipopt_options or {})}: {exc}") from None
+        return cls(solver=solver, nx=int(x.numel()), np_=int(p.numel()), ng=int(g.numel()))
+
+    def solve(
+        self,
+        x0: ArrayLike,
+        *,
+        p: ArrayLike | None = None,
+        lbx: ArrayLike | float = -np.inf,
+        ubx: ArrayLike | float = np.inf,
+        lbg: ArrayLike | float = -np.inf,
+        ubg: ArrayLike | float = np.inf,
+        lam_x0: ArrayLike | None = None,
+        lam_g0: ArrayLike | None = None,
+    ) -> NlpOutcome:
+        """Solve from ``x0``; warm-start multipliers are optional."""
+        args: dict[str, Any] = {"x0": np.asarray(x0, float), "lbx": lbx, "ubx": ubx,
+                                "lbg": lbg, "ubg": ubg}
+        if self.np_:
+            args["p"] = np.zeros(0) if p is None else np.asarray(p, float)
+        if lam_x0 is not None:
+            args["lam_x0"] = np.asarray(lam_x0, float)
+        if lam_g0 is not None:
+            args["lam_g0"] = np.asarray(lam_g0, float)
+        t0 = time.perf_counter()
+        sol = self.solver(**args)
+        seconds = time.perf_counter() - t0
+        st = self.solver.stats()
+        message = str(st.get("return_status", "unknown"))
+        status = status_from_ipopt(message)
+        f = float(sol["f"])
+        success = bool(st.get("success", False)) and np.isfinite(f)
+        keep: dict[str, Any] = {k: st[k] for k in ("iter_count", "return_status", "unified_return_status",
+                                   "t_wall_total", "n_call_nlp_f") if k in st}
+        return NlpOutcome(
+            success=success, status=status, message=message,
+            x=np.asarray(sol["x"]).ravel(), f=f, g=np.asarray(sol["g"]).ravel(),
+            lam_x=np.asarray(sol["lam_x"]).ravel(), lam_g=np.asarray(sol["lam_g"]).ravel(),
+            iterations=int(st.get("iter_count", -1)), seconds=seconds, stats=keep,
+        )

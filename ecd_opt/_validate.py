@@ -1,0 +1,94 @@
+"""Small validation helpers shared by the parameter dataclasses (private)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+
+def finite(name: str, value: Any) -> float:
+    """Return ``value`` as a float, raising :class:`InputError` unless finite."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a finite number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise InputError(f"{name} must be a finite number, got {value!r}")
+    return x
+
+
+def positive(name: str, value: Any) -> float:
+    """Return ``value`` as a float, requiring ``0 < value < inf``."""
+    x = finite(name, value)
+    if x <= 0.0:
+        raise InputError(f"{name} must be > 0 (allowed range (0, inf)), got {x!r}")
+    return x
+
+
+def nonnegative(name: str, value: Any) -> float:
+    """Return ``value`` as a float, requiring ``0 <= value < inf``."""
+    x = finite(name, value)
+    if x < 0.0:
+        raise InputError(f"{name} must be >= 0 (allowed range [0, inf)), got {x!r}")
+    return x
+
+
+def in_closed(name: str, value: Any, lo: float, hi: float) -> float:
+    """Return ``value`` as a float in the closed interval ``[lo, hi]``."""
+    x = finite(name, value)
+    if not lo <= x <= hi:
+        raise InputError(f"{name} must be in [{lo}, {hi}], got {x!r}")
+    return x
+
+
+def in_open(name: str, value: Any, lo: float, hi: float) -> float:
+    """Return ``value`` as a float in the open interval ``(lo, hi)``."""
+    x = finite(name, value)
+    if not lo < x < hi:
+        raise InputError(f"{name} must be in ({lo}, {hi}), got {x!r}")
+    return x
+
+
+def integer(name: str, value: Any, lo: int, hi: int | None = None) -> int:
+    """Return ``value`` as an int with ``lo <= value (<= hi)``; bools are rejected."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise InputError(f"{name} must be an integer, got {value!r}")
+    v = int(value)
+    if v < lo or (hi is not None and v > hi):
+        rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
+        raise InputError(f"{name} must be an integer in {rng}, got {v}")
+    return v
+
+
+def vector(name: str, value: Any, size: int) -> tuple[float, ...]:
+    """Return ``value`` as a tuple of ``size`` finite floats."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise InputError(f"{name} must be a list of {size} finite numbers, got {value!r}")
+    if isinstance(value, np.ndarray):
+        arr = list(value.ravel())
+    else:
+        arr = list(value)
+    if len(arr) != size:
+        raise InputError(f"{name} must have {size} entries, got {len(arr)}")
+    return tuple(finite(f"{name}[{i}]", v) for i, v in enumerate(arr))
+
+
+def array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """Return ``value`` as a float array of exactly ``shape`` with finite entries."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a numeric array of shape {shape}") from None
+    if arr.shape != shape:
+        raise InputError(f"{name} must have shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must contain only finite numbers")
+    return arr

@@ -1,0 +1,210 @@
+"""Cycle averages of a Fourier trajectory, as one CasADi Function.
+
+Notation
+--------
+``avg(V) = (1/T) oint V dt`` over one period ``T`` [s]; ``oint V dt`` the
+integral over the cycle. Both use the periodic trapezoid rule on ``N``
+equally spaced nodes ``t_k = k T / N`` (spectrally accurate for smooth
+periodic integrands): ``avg(V) ~ (1/N) sum_k V(t_k)``.
+
+Outputs of :attr:`CycleAverages.of_coefficients` and ``of_free``
+(:data:`AVERAGE_NAMES`, units in brackets):
+
+``E1_avg``, ``E2_avg`` [J] link energies; ``phi12_avg`` [W] inter-link power
+(equal to ``-avg(tau1 dq1)``); ``work_net`` [J] (2) net work of each joint motor
+per cycle (zero for a periodic motion against a constant force, summed with
+the force's work); ``work_pos`` [J] (2) positive work of each motor;
+``E_in_mechanical``, ``E_in_electrical`` [J] input energy per cycle under the
+two drive models of :mod:`ecd_opt.drive`; ``W_out`` [J] useful work
+``-F . (p_ee(t_b) - p_ee(0))``; ``eta_mechanical``, ``eta_electrical`` [-]
+``W_out / E_in``; ``W_ext`` [J] ``oint F . v_ee dt`` (zero for a periodic
+motion).
+
+The Fourier basis at the nodes depends only on ``N``; it is precomputed as
+constants and the time derivatives are scaled by ``w = 2 pi / T``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+
+from . import _validate as v
+from .errors import InputError
+from .fourier import BoundaryMap, FourierBasis
+from .model import ArmModel
+
+__all__ = ["CycleAverages", "build_cycle_averages", "AVERAGE_NAMES", "NODE_NAMES",
+           "DEFAULT_POINTS"]
+
+#: default quadrature nodes: N vs 2N agree to ~1e-12 relative on the default task
+DEFAULT_POINTS = 64
+
+AVERAGE_NAMES: tuple[str, ...] = (
+    "E1_avg", "E2_avg", "phi12_avg", "work_net", "work_pos", "E_in_mechanical",
+    "E_in_electrical", "W_out", "eta_mechanical", "eta_electrical", "W_ext",
+)
+NODE_NAMES: tuple[str, ...] = (
+    "t", "q", "dq", "ddq", "tau", "joint_power", "electrical_power", "phi12", "E1", "E2",
+    "ee", "P_ext",
+)
+INPUT_NAMES_C: tuple[str, ...] = ("c", "T", "F", "p", "drive")
+INPUT_NAMES_Z: tuple[str, ...] = ("z", "T", "qAB", "F", "p", "drive")
+
+
+def positive_part_exact(x: ca.SX) -> ca.SX:
+    """``[x]^+ = max(x, 0)``, exact (for numeric evaluation)."""
+    return ca.fmax(x, 0)
+
+
+def positive_part_smooth(x: ca.SX, delta: float) -> ca.SX:
+    """Smooth ``[x]^+ ~ (x + sqrt(x^2 + delta^2)) / 2``; error at most ``delta / 2``."""
+    return 0.5 * (x + ca.sqrt(x**2 + delta**2))
+
+
+@dataclass(frozen=True)
+class CycleAverages:
+    """CasADi Functions of the cycle averages, built once.
+
+    Attributes
+    ----------
+    basis, bmap : FourierBasis, BoundaryMap
+        The trajectory parameterisation.
+    points : int
+        Quadrature nodes ``N``.
+    positive_part : {"exact", "smooth"}
+        How ``[x]^+`` is computed; ``smoothing`` [W] is the smoothing width.
+    of_coefficients : casadi.Function
+        ``(c, T, F, p, drive) ->`` :data:`AVERAGE_NAMES`.
+    of_free : casadi.Function
+        ``(z, T, qAB, F, p, drive) ->`` :data:`AVERAGE_NAMES`, with
+        ``qAB = (qA1, qA2, qB1, qB2)`` and ``c = S qAB + N_s z``.
+    nodes : casadi.Function
+        ``(c, T, F, p, drive) ->`` :data:`NODE_NAMES`: time series at the
+        nodes, one column per node (``q`` is ``2 x N``...).
+    """
+
+    basis: FourierBasis
+    bmap: BoundaryMap
+    points: int
+    positive_part: str
+    smoothing: float
+    of_coefficients: ca.Function
+    of_free: ca.Function
+    nodes: ca.Function
+
+    def coefficients_expr(self, z: ca.SX, qAB: ca.SX) -> ca.SX:
+        """Symbolic ``c = S qAB + N_s z`` for NLPs (SX; MX works the same)."""
+        return ca.mtimes(ca.DM(self.bmap.S), qAB) + ca.mtimes(ca.DM(self.bmap.Ns), z)
+
+
+def _node_expressions(
+    model: ArmModel, basis: FourierBasis, points: int, tb_fraction: float,
+    c: ca.SX, T: ca.SX, F: ca.SX, p: ca.SX, drive: ca.SX,
+) -> dict[str, ca.SX]:
+    nj = basis.n_joint
+    _, B0, B1, B2 = basis.nodes(points)
+    C = ca.reshape(c, nj, 2)  # column i: coefficients of joint i
+    w = 2 * np.pi / T
+    q = ca.mtimes(ca.DM(B0), C).T
+    dq = w * ca.mtimes(ca.DM(B1), C).T
+    ddq = w**2 * ca.mtimes(ca.DM(B2), C).T
+    pf = model.power_flow.map(points)
+    tau, jp, phi12, _phi21, _dE1, _dE2, P_ext, E1, E2 = pf(q, dq, ddq, F, p)
+    R, k, n = drive[0:2], drive[2:4], drive[4:6]
+    current = tau / ca.repmat(n * k, 1, points)
+    P_el = jp + ca.repmat(R, 1, points) * current**2
+    ee = model.kinematics.map(points)(q, p)[1]
+    t = T * ca.DM(np.arange(points) / points).T
+    return {"t": t, "q": q, "dq": dq, "ddq": ddq, "tau": tau, "joint_power": jp,
+            "electrical_power": P_el, "phi12": phi12, "E1": E1, "E2": E2, "ee": ee,
+            "P_ext": P_ext}
+
+
+def build_cycle_averages(
+    model: ArmModel,
+    *,
+    harmonics: int = 4,
+    points: int = DEFAULT_POINTS,
+    tb_fraction: float = 0.5,
+    positive_part: Literal["exact", "smooth"] = "exact",
+    smoothing: float = 1e-3,
+) -> CycleAverages:
+    """Build the cycle-average Functions.
+
+    Parameters
+    ----------
+    model : ArmModel
+        From :func:`ecd_opt.model.build_arm_model`.
+    harmonics : int
+        Fourier harmonics ``m`` (>= 2).
+    points : int
+        Quadrature nodes ``N`` (>= 8). Must exceed ``4 m`` so the energy
+        averages of a trajectory are resolved.
+    tb_fraction : float
+        ``t_b / T`` in ``(0, 1)``.
+    positive_part : {"exact", "smooth"}
+        ``exact`` uses ``max(x, 0)`` (numeric evaluation); ``smooth`` a
+        differentiable approximation of width ``smoothing`` [W] for NLPs.
+    smoothing : float
+        Width ``delta`` [W] of the smooth positive part, > 0.
+
+    Returns
+    -------
+    CycleAverages
+    """
+    basis = FourierBasis(harmonics)
+    bmap = BoundaryMap(basis, tb_fraction)
+    points = v.integer("quadrature.points", points, max(8, 4 * basis.harmonics + 1), 1 << 16)
+    if positive_part not in ("exact", "smooth"):
+        raise InputError(f"positive_part must be 'exact' or 'smooth', got {positive_part!r}")
+    delta = v.positive("smoothing", smoothing)
+
+    def pos(x: ca.SX) -> ca.SX:
+        if positive_part == "exact":
+            return positive_part_exact(x)
+        return positive_part_smooth(x, delta)
+
+    c = ca.SX.sym("c", basis.n_coeffs)
+    T = ca.SX.sym("T")
+    F = ca.SX.sym("F", 2)
+    p = ca.SX.sym("p", 10)
+    drive = ca.SX.sym("drive", 7)
+    nd = _node_expressions(model, basis, points, bmap.tb_fraction, c, T, F, p, drive)
+
+    def avg(row: ca.SX) -> ca.SX:
+        return ca.sum2(row) / points
+
+    def cyc(row: ca.SX) -> ca.SX:  # oint row dt
+        return T * ca.sum2(row) / points
+
+    jp, Pel = nd["joint_power"], nd["electrical_power"]
+    rho = drive[6]
+    E_in_mech = ca.sum1(cyc(pos(jp)))
+    E_in_el = ca.sum1(cyc(pos(Pel) - rho * pos(-Pel)))
+    C = ca.reshape(c, basis.n_joint, 2)
+    B0a, _, _ = basis.rows([0.0])
+    B0b, _, _ = basis.rows([2 * np.pi * bmap.tb_fraction])
+    qa = ca.mtimes(ca.DM(B0a), C).T
+    qb = ca.mtimes(ca.DM(B0b), C).T
+    ee_a = model.kinematics(qa, p)[1]
+    ee_b = model.kinematics(qb, p)[1]
+    W_out = -ca.dot(F, ee_b - ee_a)
+    outs = [
+        avg(nd["E1"]), avg(nd["E2"]), avg(nd["phi12"]), cyc(jp), cyc(pos(jp)),
+        E_in_mech, E_in_el, W_out, W_out / E_in_mech, W_out / E_in_el, cyc(nd["P_ext"]),
+    ]
+    of_c = ca.Function("cycle_averages", [c, T, F, p, drive], outs,
+                       list(INPUT_NAMES_C), list(AVERAGE_NAMES))
+    nodes = ca.Function("cycle_nodes", [c, T, F, p, drive], [nd[k] for k in NODE_NAMES],
+                        list(INPUT_NAMES_C), list(NODE_NAMES))
+    z = ca.SX.sym("z", bmap.n_free)
+    qAB = ca.SX.sym("qAB", 4)
+    cz = ca.mtimes(ca.DM(bmap.S), qAB) + ca.mtimes(ca.DM(bmap.Ns), z)
+    of_z = ca.Function("cycle_averages_free", [z, T, qAB, F, p, drive],
+                       list(of_c(cz, T, F, p, drive)), list(INPUT_NAMES_Z), list(AVERAGE_NAMES))
+    return CycleAverages(basis=basis, bmap=bmap, points=points, positive_part=positive_part,
+                         smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes)

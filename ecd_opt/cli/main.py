@@ -1,0 +1,71 @@
+"""Entry point of ``ecd-opt``: sub-commands, error handling, exit codes.
+
+Exit codes: 0 success; 1 a solver failure or failed verification (the
+result still says what happened); 2 bad input (one line on stderr, no
+traceback).
+
+Each sub-command lives in its own module of this package, exposing ``NAME``,
+``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from types import ModuleType
+from typing import NoReturn
+
+from ..errors import EcdOptError, InputError
+from . import _evaluate, _solve
+
+COMMANDS: tuple[ModuleType, ...] = (_solve, _evaluate)
+
+EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error in one line and exits 2."""
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(EXIT_INPUT)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every sub-command."""
+    parser = _Parser(prog="ecd-opt", description=(
+        "Energy cyclo-directionality analysis and efficiency optimisation of cyclic "
+        "two-link arm motions."))
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for mod in COMMANDS:
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``ecd-opt`` with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:
+        return int(exc.code) if isinstance(exc.code, int) else EXIT_INPUT
+    logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args._run(args))
+    except InputError as exc:
+        sys.stderr.write(f"ecd-opt {args.command}: error: {exc}\n")
+        return EXIT_INPUT
+    except EcdOptError as exc:
+        sys.stderr.write(f"ecd-opt {args.command}: failed: {exc}\n")
+        return EXIT_FAILED
+
+
+def console_main() -> NoReturn:  # pragma: no cover - thin wrapper
+    """``sys.exit(main())``."""
+    sys.exit(main())

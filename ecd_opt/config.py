@@ -1,0 +1,145 @@
+"""TOML configuration of a run.
+
+Tables (every key optional; defaults of ``SPEC.md``):
+
+- ``[arm]``: ``m1 m2 I1 I2 l1 l2 lc1 lc2 H g`` (:class:`~ecd_opt.params.ArmParams`)
+- ``[task]``: ``A = [x, y]``, ``B = [x, y]``, ``force = [fx, fy]``, ``elbow``,
+  ``tb_fraction`` (:class:`~ecd_opt.task.Task`)
+- ``[fourier]``: ``harmonics`` (:class:`FourierSettings`)
+- ``[quadrature]``: ``points`` (:class:`QuadratureSettings`)
+- ``[efficiency]``: ``model``, ``R``, ``k``, ``gear``, ``regen``
+  (:class:`~ecd_opt.drive.DriveParams`)
+
+Unknown tables and keys are errors naming them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from . import _validate as v
+from .averages import DEFAULT_POINTS
+from .drive import DriveParams
+from .errors import InputError
+from .params import ArmParams
+from .task import Task
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["Config", "FourierSettings", "QuadratureSettings", "load_config"]
+
+
+@dataclass(frozen=True)
+class FourierSettings:
+    """``[fourier]``: ``harmonics`` m of the joint Fourier series (2 to 64)."""
+
+    harmonics: int = 4
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "harmonics", v.integer("fourier.harmonics", self.harmonics, 2, 64))
+
+
+@dataclass(frozen=True)
+class QuadratureSettings:
+    """``[quadrature]``: ``points`` N of the periodic trapezoid rule (>= 4 m + 1)."""
+
+    points: int = DEFAULT_POINTS
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", v.integer("quadrature.points", self.points, 8, 1 << 16))
+
+
+@dataclass(frozen=True)
+class Config:
+    """A whole run configuration; every table has the defaults of ``SPEC.md``."""
+
+    arm: ArmParams = field(default_factory=ArmParams)
+    task: Task = field(default_factory=Task)
+    fourier: FourierSettings = field(default_factory=FourierSettings)
+    quadrature: QuadratureSettings = field(default_factory=QuadratureSettings)
+    efficiency: DriveParams = field(default_factory=DriveParams)
+
+    def __post_init__(self) -> None:
+        lo = 4 * self.fourier.harmonics + 1
+        if self.quadrature.points < lo:
+            raise InputError(
+                f"quadrature.points must be >= 4 * fourier.harmonics + 1 = {lo}, "
+                f"got {self.quadrature.points}"
+            )
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Config:
+        """Build from a parsed TOML mapping; unknown tables or keys are errors."""
+        kinds = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - set(kinds))
+        if unknown:
+            raise InputError(
+                f"unknown config table(s): {', '.join(unknown)}; allowed: {', '.join(kinds)}"
+            )
+        kwargs: dict[str, Any] = {}
+        for name, table in data.items():
+            if not isinstance(table, Mapping):
+                raise InputError(f"config entry {name!r} must be a table [{name}]")
+            kind = _table_type(cls, name)
+            allowed = [f.name for f in dataclasses.fields(kind) if f.init]
+            bad = sorted(set(table) - set(allowed))
+            if bad:
+                raise InputError(
+                    f"unknown key(s) in [{name}]: {', '.join(bad)}; allowed: {', '.join(allowed)}"
+                )
+            try:
+                kwargs[name] = kind(**dict(table))
+            except InputError:
+                raise
+            except (TypeError, ValueError) as exc:
+                raise InputError(f"[{name}]: {exc}") from None
+        return cls(**kwargs)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain mapping of all tables (round-trips through :meth:`from_dict`)."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            obj = getattr(self, f.name)
+            d = obj.to_dict() if hasattr(obj, "to_dict") else dataclasses.asdict(obj)
+            out[f.name] = {k: (list(x) if isinstance(x, tuple) else x) for k, x in d.items()}
+        return out
+
+
+def _table_type(cls: type, name: str) -> type:
+    f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    factory = f.default_factory
+    if factory is dataclasses.MISSING:  # pragma: no cover - every table has a factory
+        raise InputError(f"config table {name!r} has no default")
+    return type(factory())
+
+
+def load_config(path: str | os.PathLike[str] | None = None) -> Config:
+    """Read a TOML config file; ``None`` gives the embedded default.
+
+    Raises
+    ------
+    InputError
+        For a missing or unreadable file, malformed TOML, unknown tables or
+        keys, or any value out of range.
+    """
+    if path is None:
+        return Config()
+    p = Path(path)
+    try:
+        text = p.read_bytes()
+    except OSError as exc:
+        raise InputError(f"config file {str(p)!r} cannot be read: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(text.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
+    return Config.from_dict(data)

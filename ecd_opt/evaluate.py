@@ -1,0 +1,228 @@
+"""Evaluate one periodic trajectory: cycle averages, efficiency, checks.
+
+Notation
+--------
+As in :mod:`ecd_opt.averages`: ``avg(V) = (1/T) oint V dt``; ``N`` the
+quadrature nodes; ``E_in`` the input energy per cycle [J] under the
+configured drive model; ``eta = W_out / E_in``.
+
+The smooth averages (``E1_avg``, ``E2_avg``, ``phi12_avg``, ``work_net``)
+come from the CasADi Function at ``N`` nodes, and their change from ``N`` to
+``2N`` is reported. ``[x]^+`` makes ``E_in`` non-smooth, so ``E_in``,
+``work_pos`` and ``eta`` are computed on a fine grid (``fine_factor * N``
+nodes) with exact zero-crossing splitting (:mod:`ecd_opt.quadrature`); the
+difference to the plain ``N``-node value is reported too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _validate as v
+from .averages import CycleAverages, build_cycle_averages
+from .config import Config
+from .errors import InputError
+from .fourier import FourierTrajectory
+from .model import ArmModel, build_arm_model
+from .quadrature import cycle_integral, cycle_positive_integral
+
+__all__ = ["Evaluator", "CycleEvaluation", "DEFAULT_TRAJECTORY_T"]
+
+#: period [s] of the built-in default trajectory (``z = 0``)
+DEFAULT_TRAJECTORY_T = 2.0
+_SMOOTH = ("E1_avg", "E2_avg", "phi12_avg", "work_net", "W_ext")
+
+
+@dataclass(frozen=True)
+class CycleEvaluation:
+    """Cycle averages and efficiency of one trajectory (units in brackets).
+
+    Attributes
+    ----------
+    T : float
+        Period [s].
+    E1_avg, E2_avg : float
+        Average link energies [J].
+    phi12_avg : float
+        Average power from link 2 into link 1 [W] (``= -avg(tau1 dq1)``).
+    work_net : ndarray (2,)
+        Net work of each joint motor per cycle [J].
+    work_pos : ndarray (2,)
+        Positive work of each joint motor per cycle [J] (fine grid).
+    W_ext : float
+        ``oint F . v_ee dt`` [J], zero for any periodic motion.
+    W_out : float
+        Useful work per cycle ``-F . (p_ee(t_b) - p_ee(0))`` [J].
+    E_in, eta : float
+        Input energy per cycle [J] and efficiency ``W_out / E_in`` [-] of
+        ``model``; ``E_in_mechanical``, ``E_in_electrical`` and the matching
+        ``eta_*`` give both models.
+    boundary_residual : float
+        Max abs residual of ``q(0) = qA``, ``dq(0) = 0``, ``q(t_b) = qB``,
+        ``dq(t_b) = 0`` for the configured task [rad, rad/s].
+    quadrature : dict
+        ``points`` N, ``fine_points``, ``N_vs_2N`` (max relative change of
+        the smooth averages from N to 2N, relative to the energy scale),
+        ``E_in_nodes`` (the plain N-node value [J]) and
+        ``E_in_nodes_vs_fine`` (its relative difference to ``E_in``).
+    """
+
+    T: float
+    model: str
+    E1_avg: float
+    E2_avg: float
+    phi12_avg: float
+    work_net: NDArray[np.float64]
+    work_pos: NDArray[np.float64]
+    W_ext: float
+    W_out: float
+    E_in: float
+    eta: float
+    E_in_mechanical: float
+    E_in_electrical: float
+    eta_mechanical: float
+    eta_electrical: float
+    boundary_residual: float
+    quadrature: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict with the SPEC names."""
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        d["work_net"] = self.work_net.tolist()
+        d["work_pos"] = self.work_pos.tolist()
+        return d
+
+    def summary(self) -> str:
+        """A short human-readable table."""
+        q = self.quadrature
+        lines = [
+            f"T                 {self.T:.6g} s",
+            f"E1_avg            {self.E1_avg:.9g} J",
+            f"E2_avg            {self.E2_avg:.9g} J",
+            f"phi12_avg         {self.phi12_avg:.9g} W",
+            f"work_net          {self.work_net[0]:.6g}, {self.work_net[1]:.6g} J",
+            f"work_pos          {self.work_pos[0]:.6g}, {self.work_pos[1]:.6g} J",
+            f"W_out             {self.W_out:.6g} J",
+            f"E_in ({self.model:10s}) {self.E_in:.6g} J",
+            f"eta               {self.eta:.6g}",
+            f"boundary residual {self.boundary_residual:.3g}",
+            f"N = {q['points']}: N vs 2N {q['N_vs_2N']:.2e}; "
+            f"E_in at N nodes vs fine grid {q['E_in_nodes_vs_fine']:.2e}",
+        ]
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class Evaluator:
+    """Everything needed to evaluate trajectories for one config, built once.
+
+    Use :meth:`from_config`; then :meth:`evaluate` or :meth:`evaluate_free`
+    as often as needed.
+    """
+
+    config: Config
+    model: ArmModel
+    averages: CycleAverages
+    averages_2n: CycleAverages
+    fine: CycleAverages
+    qA: NDArray[np.float64]
+    qB: NDArray[np.float64]
+    fine_factor: int = 16
+
+    @classmethod
+    def from_config(
+        cls, config: Config | None = None, *, model: ArmModel | None = None, fine_factor: int = 16
+    ) -> Evaluator:
+        """Build the model (unless given), the averages at N and 2N, and the fine grid."""
+        config = Config() if config is None else config
+        model = build_arm_model() if model is None else model
+        fine_factor = v.integer("fine_factor", fine_factor, 1, 256)
+        m, N, f = config.fourier.harmonics, config.quadrature.points, config.task.tb_fraction
+
+        def build(n: int) -> CycleAverages:
+            return build_cycle_averages(model, harmonics=m, points=n, tb_fraction=f)
+
+        qA, qB = config.task.joint_endpoints(config.arm)
+        return cls(config=config, model=model, averages=build(N), averages_2n=build(2 * N),
+                   fine=build(fine_factor * N), qA=qA, qB=qB, fine_factor=fine_factor)
+
+    @property
+    def qAB(self) -> NDArray[np.float64]:
+        """``(qA1, qA2, qB1, qB2)`` [rad]."""
+        return np.concatenate([self.qA, self.qB])
+
+    def _args(self, c: NDArray[np.float64], T: float) -> list[Any]:
+        cfg = self.config
+        return [c, T, np.asarray(cfg.task.force), cfg.arm.to_vector(), cfg.efficiency.to_vector()]
+
+    def trajectory(self, z: ArrayLike, T: float) -> FourierTrajectory:
+        """The trajectory of free coefficients ``z`` for the configured task."""
+        bmap = self.averages.bmap
+        z = v.array("z", z, (bmap.n_free,))
+        return FourierTrajectory.from_free(bmap, z, v.positive("T", T), self.qA, self.qB)
+
+    def default_trajectory(self) -> FourierTrajectory:
+        """The built-in trajectory ``z = 0``, ``T = 2 s``: a cosine A -> B -> A."""
+        return self.trajectory(np.zeros(self.averages.bmap.n_free), DEFAULT_TRAJECTORY_T)
+
+    def evaluate_free(self, z: ArrayLike, T: float) -> CycleEvaluation:
+        """Evaluate the trajectory of free coefficients ``z`` and period ``T`` [s]."""
+        return self.evaluate(self.trajectory(z, T))
+
+    def evaluate(self, traj: FourierTrajectory) -> CycleEvaluation:
+        """Evaluate a trajectory (its harmonics must match the config)."""
+        m = self.averages.basis.harmonics
+        if traj.harmonics != m:
+            raise InputError(
+                f"trajectory has {traj.harmonics} harmonics but fourier.harmonics = {m}"
+            )
+        c, T = traj.c, traj.T
+        args = self._args(c, T)
+        out = {k: np.asarray(x).ravel() for k, x in self.averages.of_coefficients.call(
+            dict(zip(("c", "T", "F", "p", "drive"), args))).items()}
+        out2 = {k: np.asarray(x).ravel() for k, x in self.averages_2n.of_coefficients.call(
+            dict(zip(("c", "T", "F", "p", "drive"), args))).items()}
+        e_scale = abs(out["E1_avg"][0]) + abs(out["E2_avg"][0])
+        scale = {"E1_avg": e_scale, "E2_avg": e_scale, "phi12_avg": e_scale / T,
+                 "work_net": e_scale, "W_ext": e_scale}
+        n_vs_2n = max(float(np.max(np.abs(out[k] - out2[k]))) / scale[k] for k in _SMOOTH)
+
+        nodes = self.fine.nodes(*args)
+        names = self.fine.nodes.name_out()
+        nd = {k: np.asarray(x) for k, x in zip(names, nodes)}
+        rho = self.config.efficiency.regen
+        work_pos = cycle_positive_integral(nd["joint_power"], T)
+        Pel = nd["electrical_power"]
+        E_mech = float(work_pos.sum())
+        E_el = float((cycle_positive_integral(Pel, T)
+                      - rho * cycle_positive_integral(-Pel, T)).sum())
+        W_out = float(out["W_out"][0])
+        model = self.config.efficiency.model
+        E_in = E_mech if model == "mechanical" else E_el
+        E_nodes = float(out[f"E_in_{model}"][0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            eta_m, eta_e = W_out / E_mech if E_mech else np.inf, W_out / E_el if E_el else np.inf
+        return CycleEvaluation(
+            T=T, model=model,
+            E1_avg=float(out["E1_avg"][0]), E2_avg=float(out["E2_avg"][0]),
+            phi12_avg=float(out["phi12_avg"][0]), work_net=out["work_net"],
+            work_pos=work_pos, W_ext=float(cycle_integral(nd["P_ext"], T)[0]), W_out=W_out,
+            E_in=E_in, eta=eta_m if model == "mechanical" else eta_e,
+            E_in_mechanical=E_mech, E_in_electrical=E_el,
+            eta_mechanical=float(eta_m), eta_electrical=float(eta_e),
+            boundary_residual=self.boundary_residual(traj),
+            quadrature={"points": self.averages.points, "fine_points": self.fine.points,
+                        "N_vs_2N": n_vs_2n, "E_in_nodes": E_nodes,
+                        "E_in_nodes_vs_fine": abs(E_nodes - E_in) / max(abs(E_in), 1e-300)},
+        )
+
+    def boundary_residual(self, traj: FourierTrajectory) -> float:
+        """Max abs residual of the 8 boundary conditions in time units."""
+        tb = self.config.task.tb_fraction * traj.T
+        q, dq, _ = traj.evaluate([0.0, tb])
+        res = np.concatenate([q[:, 0] - self.qA, q[:, 1] - self.qB, dq[:, 0], dq[:, 1]])
+        return float(np.max(np.abs(res)))

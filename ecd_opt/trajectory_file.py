@@ -1,0 +1,71 @@
+"""Read and write trajectory JSON files.
+
+A trajectory file is one JSON object with ``T`` [s] and either ``z`` (the
+free coefficients, ``2 (2m + 1) - 8`` numbers, for the configured task) or
+full coefficients ``a`` (2 rows of ``m + 1``, ``a_i0`` first) and ``b``
+(2 rows of ``m``), which need no task.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _validate as v
+from ._io import write_json
+from .errors import InputError
+from .fourier import BoundaryMap, FourierTrajectory
+
+__all__ = ["read_trajectory", "parse_trajectory", "write_trajectory"]
+
+
+def parse_trajectory(
+    data: Any, bmap: BoundaryMap, qA: np.ndarray, qB: np.ndarray
+) -> FourierTrajectory:
+    """Build a trajectory from a parsed JSON object (see the module docstring)."""
+    if not isinstance(data, dict):
+        raise InputError("trajectory must be a JSON object with T and z, or T, a and b")
+    allowed = {"T", "z", "a", "b"}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise InputError(f"unknown trajectory key(s): {', '.join(unknown)}; allowed: T, z, a, b")
+    if "T" not in data:
+        raise InputError("trajectory.T (period, s, > 0) is missing")
+    T = v.positive("trajectory.T", data["T"])
+    has_z, has_ab = "z" in data, ("a" in data or "b" in data)
+    if has_z == has_ab:
+        raise InputError("trajectory must give either z or both a and b")
+    m = bmap.basis.harmonics
+    if has_z:
+        z = v.array("trajectory.z", data["z"], (bmap.n_free,))
+        return FourierTrajectory.from_free(bmap, z, T, qA, qB)
+    if "a" not in data or "b" not in data:
+        raise InputError("trajectory must give both a and b (or z)")
+    a = v.array("trajectory.a", data["a"], (2, m + 1))
+    b = v.array("trajectory.b", data["b"], (2, m))
+    return FourierTrajectory(a=a, b=b, T=T)
+
+
+def read_trajectory(
+    path: str | os.PathLike[str], bmap: BoundaryMap, qA: np.ndarray, qB: np.ndarray
+) -> FourierTrajectory:
+    """Read a trajectory JSON file; missing, unreadable or malformed files raise."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"trajectory file {str(p)!r} cannot be read: {exc}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"trajectory file {str(p)!r} is not valid JSON: {exc}") from None
+    return parse_trajectory(data, bmap, qA, qB)
+
+
+def write_trajectory(path: str | os.PathLike[str], traj: FourierTrajectory) -> Path:
+    """Write ``{"T", "a", "b"}`` atomically."""
+    return write_json(path, traj.to_dict())
