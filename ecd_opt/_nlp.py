@@ -89,7 +89,8 @@ class NlpSolver:
         try:
             solver = ca.nlpsol(name, "ipopt", {"x": x, "p": p, "f": f, "g": g}, opts)
         except RuntimeError as exc:
-            raise InputError(f"invalid Ipopt option in {sorted(ipopt_options or {})}: {exc}") from None
+            names = sorted(ipopt_options or {})
+            raise InputError(f"invalid Ipopt option in {names}: {exc}") from None
         return cls(solver=solver, nx=int(x.numel()), np_=int(p.numel()), ng=int(g.numel()))
 
     def solve(
@@ -121,8 +122,8 @@ class NlpSolver:
         status = status_from_ipopt(message)
         f = float(sol["f"])
         success = bool(st.get("success", False)) and np.isfinite(f)
-        keep: dict[str, Any] = {k: st[k] for k in ("iter_count", "return_status", "unified_return_status",
-                                   "t_wall_total", "n_call_nlp_f") if k in st}
+        wanted = ("iter_count", "return_status", "unified_return_status", "n_call_nlp_f")
+        keep: dict[str, Any] = {k: st[k] for k in wanted if k in st}
         return NlpOutcome(
             success=success, status=status, message=message,
             x=np.asarray(sol["x"]).ravel(), f=f, g=np.asarray(sol["g"]).ravel(),
