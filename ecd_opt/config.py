@@ -9,6 +9,8 @@ Tables (every key optional; defaults of ``SPEC.md``):
 - ``[quadrature]``: ``points`` (:class:`QuadratureSettings`)
 - ``[efficiency]``: ``model``, ``R``, ``k``, ``gear``, ``regen``
   (:class:`~ecd_opt.drive.DriveParams`)
+- ``[solve]``: bounds, constraints, multi-start and verification of the
+  efficiency NLP (:class:`~ecd_opt.solve_settings.SolveSettings`)
 
 Unknown tables and keys are errors naming them.
 """
@@ -28,6 +30,7 @@ from .averages import DEFAULT_POINTS
 from .drive import DriveParams
 from .errors import InputError
 from .params import ArmParams
+from .solve_settings import SolveSettings
 from .task import Task
 
 if sys.version_info >= (3, 11):
@@ -67,6 +70,7 @@ class Config:
     fourier: FourierSettings = field(default_factory=FourierSettings)
     quadrature: QuadratureSettings = field(default_factory=QuadratureSettings)
     efficiency: DriveParams = field(default_factory=DriveParams)
+    solve: SolveSettings = field(default_factory=SolveSettings)
 
     def __post_init__(self) -> None:
         lo = 4 * self.fourier.harmonics + 1
