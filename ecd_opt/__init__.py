@@ -16,6 +16,7 @@ from .drive import DriveParams
 from .errors import ConvergenceWarning, EcdOptError, InputError, SolverError
 from .evaluate import CycleEvaluation, Evaluator
 from .fourier import BoundaryMap, FourierBasis, FourierTrajectory
+from .gamma import GammaProblem, GammaResult, GammaSettings, solve_gamma
 from .model import ArmModel, build_arm_model
 from .params import PARAM_NAMES, ArmParams
 from .status import SolveStatus
@@ -29,4 +30,5 @@ __all__ = [
     "FourierBasis", "FourierTrajectory", "InputError", "PARAM_NAMES", "SolveStatus",
     "SolverError", "Task", "build_arm_model", "build_cycle_averages", "forward_kinematics",
     "inverse_kinematics", "load_config", "__version__",
+    "GammaProblem", "GammaResult", "GammaSettings", "solve_gamma",
 ]

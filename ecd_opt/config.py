@@ -11,6 +11,8 @@ Tables (every key optional; defaults of ``SPEC.md``):
   (:class:`~ecd_opt.drive.DriveParams`)
 - ``[solve]``: bounds, constraints, multi-start and verification of the
   efficiency NLP (:class:`~ecd_opt.solve_settings.SolveSettings`)
+- ``[gamma]``: ``starts``, ``seed``, ``T_min``, ``T_max``, ``amplitude``,
+  ``coefficient_bound`` of the gamma NLP (:class:`~ecd_opt.gamma.GammaSettings`)
 
 Unknown tables and keys are errors naming them.
 """
@@ -29,6 +31,7 @@ from . import _validate as v
 from .averages import DEFAULT_POINTS
 from .drive import DriveParams
 from .errors import InputError
+from .gamma import GammaSettings
 from .params import ArmParams
 from .solve_settings import SolveSettings
 from .task import Task
@@ -71,6 +74,7 @@ class Config:
     quadrature: QuadratureSettings = field(default_factory=QuadratureSettings)
     efficiency: DriveParams = field(default_factory=DriveParams)
     solve: SolveSettings = field(default_factory=SolveSettings)
+    gamma: GammaSettings = field(default_factory=GammaSettings)
 
     def __post_init__(self) -> None:
         lo = 4 * self.fourier.harmonics + 1

@@ -1,0 +1,484 @@
+"""The sup-ratio ``gamma_21 = sup avg(E1) / avg(E2)`` as a multi-start NLP.
+
+Notation
+--------
+``q_i(t) = a_i0 + sum_j a_ij cos(j w t) + b_ij sin(j w t)``, ``w = 2 pi / T``
+[rad/s]; ``c`` the full coefficients (layout of :mod:`ecd_opt.fourier`),
+``z`` the free ones of a task (``c = S qAB + N_s z``); ``avg(V) = (1/T) oint
+V dt`` by the periodic trapezoid rule on ``N`` nodes; ``E1, E2`` the link
+energies [J] of :attr:`ecd_opt.model.ArmModel.energies`;
+``gamma_21 = sup_{T, q} avg(E1) / avg(E2)`` [-] (``SPEC.md`` section 4).
+
+Two problems, built once each by :class:`GammaProblem`:
+
+- ``free``: decision ``x = (c, T)``, all coefficients free (box
+  ``|c_k| <= coefficient_bound``), ``T`` in ``[T_min, T_max]`` [s];
+- ``task``: decision ``x = (z, T)``, the trajectory passes through ``A`` and
+  ``B`` of the configured task with zero velocity there.
+
+Ipopt maximises the ratio (minimises ``-avg(E1)/avg(E2)``) with exact
+Hessians from the energy graph; the arm vector (and ``qAB``) enter as NLP
+parameters. Starts are drawn from a seeded :class:`numpy.random.Generator`;
+every start's outcome is kept. The optimum is *static* when every harmonic
+amplitude ``|a_ij|, |b_ij|`` (``j >= 1``) is below ``static_tol`` [rad]: the
+arm then rests at ``q = (a_10, a_20)`` and ``T`` is immaterial.
+"""
+
+from __future__ import annotations
+
+import logging
+import warnings
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _validate as v
+from ._nlp import NlpSolver
+from .errors import ConvergenceWarning, InputError, SolverError
+from .fourier import BoundaryMap, FourierBasis
+from .model import ArmModel, build_arm_model
+from .params import ArmParams
+from .status import SolveStatus
+
+if TYPE_CHECKING:  # config imports this module (GammaSettings); no runtime import back
+    from .config import Config
+
+__all__ = ["GammaSettings", "GammaStart", "GammaResult", "GammaProblem", "solve_gamma",
+           "energy_average_function"]
+
+_LOG = logging.getLogger(__name__)
+
+#: harmonic amplitude [rad] below which an optimum counts as static
+STATIC_TOL = 1e-4
+
+
+@dataclass(frozen=True)
+class GammaSettings:
+    """``[gamma]``: multi-start settings of the gamma NLP.
+
+    Parameters
+    ----------
+    starts : int
+        Number of Ipopt starts, >= 1.
+    seed : int
+        Seed of the start generator, >= 0.
+    T_min, T_max : float
+        Period bounds [s], ``0 < T_min < T_max`` (``SPEC.md``: 0.5 and 10).
+    amplitude : float
+        Starting harmonic coefficients (and task ``z``) are uniform in
+        ``[-amplitude, amplitude]`` [rad], > 0.
+    coefficient_bound : float
+        Box bound ``|c_k| <= coefficient_bound`` [rad] on every coefficient
+        (``|z_k|`` in the task case), > 0.
+    """
+
+    starts: int = 8
+    seed: int = 0
+    T_min: float = 0.5
+    T_max: float = 10.0
+    amplitude: float = 0.5
+    coefficient_bound: float = 2 * np.pi
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "starts", v.integer("gamma.starts", self.starts, 1, 10_000))
+        object.__setattr__(self, "seed", v.integer("gamma.seed", self.seed, 0))
+        lo, hi = _t_bounds("gamma", (self.T_min, self.T_max))
+        object.__setattr__(self, "T_min", lo)
+        object.__setattr__(self, "T_max", hi)
+        object.__setattr__(self, "amplitude", v.positive("gamma.amplitude", self.amplitude))
+        object.__setattr__(self, "coefficient_bound",
+                           v.positive("gamma.coefficient_bound", self.coefficient_bound))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict of the fields."""
+        return {"starts": self.starts, "seed": self.seed, "T_min": self.T_min,
+                "T_max": self.T_max, "amplitude": self.amplitude,
+                "coefficient_bound": self.coefficient_bound}
+
+
+def _t_bounds(prefix: str, bounds: Any) -> tuple[float, float]:
+    try:
+        lo_raw, hi_raw = bounds
+    except (TypeError, ValueError):
+        raise InputError(
+            f"{prefix} T bounds must be a pair (T_min, T_max), got {bounds!r}") from None
+    lo = v.positive(f"{prefix}.T_min", lo_raw)
+    hi = v.positive(f"{prefix}.T_max", hi_raw)
+    if not lo < hi:
+        raise InputError(f"{prefix}.T_min must be < {prefix}.T_max, got T_min = {lo}, "
+                         f"T_max = {hi} (inverted or empty T bounds)")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class GammaStart:
+    """Outcome of one start (``ratio`` is ``avg(E1)/avg(E2)`` at Ipopt's answer).
+
+    Attributes
+    ----------
+    index : int
+        Start number (0-based).
+    success, status, message
+        Ipopt's verdict, its :class:`SolveStatus` and ``return_status``.
+    ratio : float
+        ``avg(E1) / avg(E2)`` [-] at the returned point (NaN if not finite).
+    T : float
+        Period [s] at the returned point.
+    iterations : int
+        Ipopt iterations.
+    seconds : float
+        Wall time of the solve [s].
+    x : ndarray
+        The returned decision vector ``(c, T)`` or ``(z, T)``.
+    """
+
+    index: int
+    success: bool
+    status: SolveStatus
+    message: str
+    ratio: float
+    T: float
+    iterations: int
+    seconds: float
+    x: NDArray[np.float64] = field(repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (without ``x``)."""
+        return {"index": self.index, "success": self.success, "status": self.status.value,
+                "message": self.message, "ratio": self.ratio, "T": self.T,
+                "iterations": self.iterations, "seconds": self.seconds}
+
+
+@dataclass(frozen=True)
+class GammaResult:
+    """Best of a multi-start gamma solve.
+
+    Attributes
+    ----------
+    success : bool
+        True when the best start converged (Ipopt success).
+    status : SolveStatus
+        Status of the best start.
+    message : str
+        Ipopt's ``return_status`` of the best start.
+    iterations : int
+        Ipopt iterations summed over all starts.
+    seconds : float
+        Wall time of all solves [s].
+    gamma_21 : float
+        ``sup avg(E1) / avg(E2)`` found [-].
+    E1_avg, E2_avg : float
+        The averages at the optimiser [J].
+    T : float
+        Period at the optimiser [s]; immaterial when ``static``.
+    static : bool
+        All harmonic amplitudes below ``STATIC_TOL`` [rad].
+    harmonic_amplitude : float
+        ``max_{i, j >= 1} (|a_ij|, |b_ij|)`` at the optimiser [rad].
+    q_static : ndarray (2,)
+        Mean angles ``(a_10, a_20)`` wrapped into ``[-pi, pi)`` [rad] (the
+        rest configuration when ``static``).
+    coefficients : ndarray
+        Full Fourier coefficients ``c`` of the optimiser [rad].
+    task_constrained : bool
+        Whether the trajectory was forced through the task's A and B.
+    best_index : int
+        Index of the best start in ``starts``.
+    starts : tuple of GammaStart
+        Every start's outcome, failures included.
+    seed : int
+        Seed of the start generator.
+    """
+
+    success: bool
+    status: SolveStatus
+    message: str
+    iterations: int
+    seconds: float
+    gamma_21: float
+    E1_avg: float
+    E2_avg: float
+    T: float
+    static: bool
+    harmonic_amplitude: float
+    q_static: NDArray[np.float64]
+    coefficients: NDArray[np.float64] = field(repr=False)
+    task_constrained: bool = False
+    best_index: int = 0
+    starts: tuple[GammaStart, ...] = ()
+    seed: int = 0
+
+    @property
+    def n_failed(self) -> int:
+        """Number of starts Ipopt did not solve."""
+        return sum(not s.success for s in self.starts)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict with the ``SPEC.md`` names."""
+        return {
+            "success": self.success, "status": self.status.value, "message": self.message,
+            "iterations": self.iterations, "seconds": self.seconds,
+            "gamma_21": self.gamma_21, "E1_avg": self.E1_avg, "E2_avg": self.E2_avg,
+            "T": self.T, "T_immaterial": self.static, "static": self.static,
+            "harmonic_amplitude": self.harmonic_amplitude, "q_static": self.q_static.tolist(),
+            "coefficients": self.coefficients.tolist(),
+            "task_constrained": self.task_constrained, "best_index": self.best_index,
+            "seed": self.seed, "n_failed": self.n_failed,
+            "starts": [s.to_dict() for s in self.starts],
+        }
+
+    def summary(self) -> str:
+        """A short human-readable report."""
+        kind = "task-constrained" if self.task_constrained else "free"
+        lines = [
+            f"gamma_21 ({kind})  {self.gamma_21:.9g}   [{self.status.value}: {self.message}]",
+            f"E1_avg / E2_avg     {self.E1_avg:.9g} J / {self.E2_avg:.9g} J",
+        ]
+        if self.static:
+            lines.append(
+                f"optimiser           static at q = ({self.q_static[0]:.6f}, "
+                f"{self.q_static[1]:.6f}) rad (harmonics {self.harmonic_amplitude:.1e} rad); "
+                f"T = {self.T:.4g} s is immaterial")
+        else:
+            lines.append(f"optimiser           moving, T = {self.T:.6g} s, max harmonic "
+                         f"amplitude {self.harmonic_amplitude:.4g} rad")
+        lines.append(f"starts              {len(self.starts)} (seed {self.seed}), "
+                     f"{self.n_failed} failed, best #{self.best_index}")
+        for s in self.starts:
+            lines.append(f"  #{s.index:<3d} {s.status.value:14s} ratio {s.ratio:.9g}  "
+                         f"T {s.T:.4g} s  {s.iterations} it  {s.message}")
+        return "\n".join(lines)
+
+
+def energy_average_function(model: ArmModel, basis: FourierBasis, points: int) -> ca.Function:
+    """``(c, T, p) -> (E1_avg, E2_avg)`` [J] on ``points`` trapezoid nodes.
+
+    A slim Function built from ``model.energies`` and the Fourier basis at
+    the nodes (precomputed constants, derivatives scaled by ``w = 2 pi / T``).
+    """
+    _, B0, B1, _ = basis.nodes(points)
+    c = ca.SX.sym("c", basis.n_coeffs)
+    T = ca.SX.sym("T")
+    p = ca.SX.sym("p", 10)
+    C = ca.reshape(c, basis.n_joint, 2)
+    q = ca.mtimes(ca.DM(B0), C).T
+    dq = (2 * np.pi / T) * ca.mtimes(ca.DM(B1), C).T
+    out = model.energies.map(points)(q, dq, p)
+    E1, E2 = out[4], out[5]
+    return ca.Function("energy_averages", [c, T, p],
+                       [ca.sum2(E1) / points, ca.sum2(E2) / points],
+                       ["c", "T", "p"], ["E1_avg", "E2_avg"])
+
+
+@dataclass(frozen=True)
+class GammaProblem:
+    """The gamma NLP, built once; :meth:`solve` runs a seeded multi-start.
+
+    Use :meth:`build`. ``p`` of the NLP is the arm vector (free case) or the
+    arm vector followed by ``qAB`` (task case).
+    """
+
+    solver: NlpSolver
+    averages: ca.Function
+    basis: FourierBasis
+    bmap: BoundaryMap
+    task_constrained: bool
+    points: int
+
+    @classmethod
+    def build(
+        cls,
+        *,
+        harmonics: int = 4,
+        points: int = 64,
+        task_constrained: bool = False,
+        tb_fraction: float = 0.5,
+        model: ArmModel | None = None,
+        ipopt_options: dict[str, Any] | None = None,
+    ) -> GammaProblem:
+        """Build the NLP.
+
+        Parameters
+        ----------
+        harmonics : int
+            Fourier harmonics ``m`` (>= 2).
+        points : int
+            Quadrature nodes ``N`` (>= 4 m + 1).
+        task_constrained : bool
+            Decision ``(z, T)`` through the task's end points instead of ``(c, T)``.
+        tb_fraction : float
+            ``t_b / T`` of the task in ``(0, 1)``.
+        model : ArmModel, optional
+            Reuse a built model.
+        ipopt_options : dict, optional
+            Extra Ipopt options (keys without the ``ipopt.`` prefix).
+        """
+        basis = FourierBasis(harmonics)
+        points = v.integer("quadrature.points", points, 4 * basis.harmonics + 1, 1 << 16)
+        bmap = BoundaryMap(basis, tb_fraction)
+        model = build_arm_model() if model is None else model
+        avg = energy_average_function(model, basis, points)
+        T = ca.SX.sym("T")
+        p_arm = ca.SX.sym("p", 10)
+        if task_constrained:
+            z = ca.SX.sym("z", bmap.n_free)
+            qAB = ca.SX.sym("qAB", 4)
+            c = ca.mtimes(ca.DM(bmap.S), qAB) + ca.mtimes(ca.DM(bmap.Ns), z)
+            x, p = ca.vertcat(z, T), ca.vertcat(p_arm, qAB)
+        else:
+            c = ca.SX.sym("c", basis.n_coeffs)
+            x, p = ca.vertcat(c, T), p_arm
+        E1, E2 = avg(c, T, p_arm)
+        opts = {"max_iter": 300, "tol": 1e-10}
+        opts.update(ipopt_options or {})
+        solver = NlpSolver.build(x, p, -E1 / E2, ca.SX(0, 1), ipopt_options=opts, name="gamma")
+        return cls(solver=solver, averages=avg, basis=basis, bmap=bmap,
+                   task_constrained=bool(task_constrained), points=points)
+
+    def _coefficients(self, x: NDArray[np.float64],
+                      qAB: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        if self.task_constrained:
+            qab = np.zeros(4) if qAB is None else qAB
+            return self.bmap.coefficients(x[:-1], qab[:2], qab[2:])
+        return np.asarray(x[:-1], dtype=float)
+
+    def start_points(self, settings: GammaSettings) -> NDArray[np.float64]:
+        """The ``starts x nx`` starting points drawn from ``default_rng(seed)``."""
+        rng = np.random.default_rng(settings.seed)
+        n = self.solver.nx - 1
+        X = rng.uniform(-settings.amplitude, settings.amplitude, (settings.starts, n))
+        if not self.task_constrained:
+            nj = self.basis.n_joint
+            X[:, [0, nj]] = rng.uniform(-np.pi, np.pi, (settings.starts, 2))
+        T0 = rng.uniform(settings.T_min, settings.T_max, (settings.starts, 1))
+        return np.hstack([X, T0])
+
+    def solve(
+        self,
+        arm: ArmParams | None = None,
+        *,
+        settings: GammaSettings | None = None,
+        qAB: NDArray[np.float64] | None = None,
+        strict: bool = False,
+    ) -> GammaResult:
+        """Run the multi-start and return the best start with all outcomes.
+
+        Parameters
+        ----------
+        arm : ArmParams, optional
+            Arm parameters (default: the paper's).
+        settings : GammaSettings, optional
+            Starts, seed, ``T`` bounds, start amplitude and coefficient box.
+        qAB : ndarray (4,), optional
+            ``(qA1, qA2, qB1, qB2)`` [rad]; required in the task case.
+        strict : bool
+            Raise :class:`SolverError` instead of warning when no start converges.
+        """
+        arm = ArmParams() if arm is None else arm
+        settings = GammaSettings() if settings is None else settings
+        p = arm.to_vector()
+        if self.task_constrained:
+            if qAB is None:
+                raise InputError("qAB = (qA1, qA2, qB1, qB2) is required for the "
+                                 "task-constrained gamma problem")
+            qAB = np.asarray(v.vector("qAB", qAB, 4), dtype=float)
+            p = np.concatenate([p, qAB])
+        nx = self.solver.nx
+        lbx = np.full(nx, -settings.coefficient_bound)
+        ubx = np.full(nx, settings.coefficient_bound)
+        lbx[-1], ubx[-1] = settings.T_min, settings.T_max
+        starts: list[GammaStart] = []
+        for k, x0 in enumerate(self.start_points(settings)):
+            out = self.solver.solve(x0, p=p, lbx=lbx, ubx=ubx)
+            ratio = -out.f if np.isfinite(out.f) else float("nan")
+            starts.append(GammaStart(index=k, success=out.success, status=out.status,
+                                     message=out.message, ratio=float(ratio), T=float(out.x[-1]),
+                                     iterations=out.iterations, seconds=out.seconds, x=out.x))
+            _LOG.debug("gamma start %d: %s ratio %.9g", k, out.message, ratio)
+        return self._best(starts, qAB, p[:10], settings.seed, strict)
+
+    def _best(self, starts: list[GammaStart], qAB: NDArray[np.float64] | None,
+              p_arm: NDArray[np.float64], seed: int, strict: bool) -> GammaResult:
+        ok = [s for s in starts if s.success and np.isfinite(s.ratio)]
+        pool = ok or [s for s in starts if np.isfinite(s.ratio)] or starts
+        best = max(pool, key=lambda s: s.ratio if np.isfinite(s.ratio) else -np.inf)
+        c = self._coefficients(best.x, qAB)
+        E1, E2 = (float(e) for e in self.averages(c, best.T, p_arm))
+        nj = self.basis.n_joint
+        harm = np.concatenate([c[1:nj], c[nj + 1:]])
+        amp = float(np.max(np.abs(harm)))
+        q0 = (np.array([c[0], c[nj]]) + np.pi) % (2 * np.pi) - np.pi
+        static = amp < STATIC_TOL and not self.task_constrained
+        success = bool(ok)
+        if not success:
+            msg = (f"gamma NLP: none of {len(starts)} starts converged "
+                   f"(best: {best.message})")
+            if strict:
+                raise SolverError(msg)
+            warnings.warn(msg, ConvergenceWarning, stacklevel=3)
+        return GammaResult(
+            success=success, status=best.status, message=best.message,
+            iterations=sum(s.iterations for s in starts),
+            seconds=sum(s.seconds for s in starts),
+            gamma_21=E1 / E2, E1_avg=E1, E2_avg=E2, T=best.T, static=static,
+            harmonic_amplitude=amp, q_static=q0, coefficients=c,
+            task_constrained=self.task_constrained, best_index=best.index,
+            starts=tuple(starts), seed=seed,
+        )
+
+
+def solve_gamma(
+    config: Config | None = None,
+    *,
+    task_constrained: bool = False,
+    starts: int | None = None,
+    seed: int | None = None,
+    model: ArmModel | None = None,
+    T_bounds: tuple[float, float] | None = None,
+    strict: bool = False,
+) -> GammaResult:
+    """``gamma_21`` for a config: build the NLP and run a seeded multi-start.
+
+    Parameters
+    ----------
+    config : Config, optional
+        Arm, Fourier, quadrature and task settings (default: embedded). Its
+        ``[gamma]`` table supplies the defaults of ``starts``, ``seed`` and
+        ``T_bounds``, and ``amplitude`` and ``coefficient_bound``.
+    task_constrained : bool
+        Force the trajectories through the task's A and B.
+    starts : int, optional
+        Number of starts (>= 1); default ``config.gamma.starts`` (8).
+    seed : int, optional
+        Seed of the start generator (>= 0); default ``config.gamma.seed`` (0).
+    model : ArmModel, optional
+        Reuse a built model.
+    T_bounds : (float, float), optional
+        ``(T_min, T_max)`` [s], ``0 < T_min < T_max``.
+    strict : bool
+        Raise :class:`SolverError` when no start converges.
+
+    Returns
+    -------
+    GammaResult
+    """
+    from .config import Config as _Config
+
+    config = _Config() if config is None else config
+    base = config.gamma
+    lo, hi = (base.T_min, base.T_max) if T_bounds is None else _t_bounds("T_bounds", T_bounds)
+    settings = GammaSettings(starts=base.starts if starts is None else starts,
+                             seed=base.seed if seed is None else seed, T_min=lo, T_max=hi,
+                             amplitude=base.amplitude, coefficient_bound=base.coefficient_bound)
+    problem = GammaProblem.build(harmonics=config.fourier.harmonics,
+                                 points=config.quadrature.points,
+                                 task_constrained=task_constrained,
+                                 tb_fraction=config.task.tb_fraction, model=model)
+    qAB = None
+    if task_constrained:
+        qA, qB = config.task.joint_endpoints(config.arm)
+        qAB = np.concatenate([qA, qB])
+    return problem.solve(config.arm, settings=settings, qAB=qAB, strict=strict)
