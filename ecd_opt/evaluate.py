@@ -8,10 +8,13 @@ configured drive model; ``eta = W_out / E_in``.
 
 The smooth averages (``E1_avg``, ``E2_avg``, ``phi12_avg``, ``work_net``)
 come from the CasADi Function at ``N`` nodes, and their change from ``N`` to
-``2N`` is reported. ``[x]^+`` makes ``E_in`` non-smooth, so ``E_in``,
-``work_pos`` and ``eta`` are computed on a fine grid (``fine_factor * N``
-nodes) with exact zero-crossing splitting (:mod:`ecd_opt.quadrature`); the
-difference to the plain ``N``-node value is reported too.
+``2N`` is reported. ``[x]^+`` makes ``E_in`` non-smooth (the trapezoid rule then converges only
+like ``N^-2``), so ``E_in``, ``work_pos`` and ``eta`` are computed from the
+trajectory itself: every zero of each joint power is located on a grid of
+``fine_factor * N`` intervals and each signed piece is integrated by
+Gauss-Legendre quadrature (:func:`ecd_opt.quadrature.cycle_positive_integral_exact`),
+accurate to near machine precision. The difference to the plain ``N``-node
+value is reported too.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from .config import Config
 from .errors import InputError
 from .fourier import FourierTrajectory
 from .model import ArmModel, build_arm_model
-from .quadrature import cycle_integral, cycle_positive_integral
+from .quadrature import cycle_integral, cycle_positive_integral_exact
 
 __all__ = ["Evaluator", "CycleEvaluation", "DEFAULT_TRAJECTORY_T"]
 
@@ -192,14 +195,20 @@ class Evaluator:
         n_vs_2n = max(float(np.max(np.abs(out[k] - out2[k]))) / scale[k] for k in _SMOOTH)
 
         nodes = self.fine.nodes(*args)
-        names = self.fine.nodes.name_out()
-        nd = {k: np.asarray(x) for k, x in zip(names, nodes)}
+        nd = dict(zip(self.fine.nodes.name_out(), (np.asarray(x) for x in nodes)))
         rho = self.config.efficiency.regen
-        work_pos = cycle_positive_integral(nd["joint_power"], T)
-        Pel = nd["electrical_power"]
+        samples = self.fine.points
+
+        def joint_power(t: NDArray[np.float64]) -> NDArray[np.float64]:
+            return self.powers(traj, t)[0]
+
+        def electrical_power(t: NDArray[np.float64]) -> NDArray[np.float64]:
+            return self.powers(traj, t)[1]
+
+        work_pos = cycle_positive_integral_exact(joint_power, T, samples)
         E_mech = float(work_pos.sum())
-        E_el = float((cycle_positive_integral(Pel, T)
-                      - rho * cycle_positive_integral(-Pel, T)).sum())
+        E_el = float(((1 - rho) * cycle_positive_integral_exact(electrical_power, T, samples)
+                      + rho * cycle_integral(nd["electrical_power"], T)).sum())
         W_out = float(out["W_out"][0])
         model = self.config.efficiency.model
         E_in = E_mech if model == "mechanical" else E_el
@@ -219,6 +228,22 @@ class Evaluator:
                         "N_vs_2N": n_vs_2n, "E_in_nodes": E_nodes,
                         "E_in_nodes_vs_fine": abs(E_nodes - E_in) / max(abs(E_in), 1e-300)},
         )
+
+    def powers(
+        self, traj: FourierTrajectory, t: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Joint powers ``tau_i dq_i`` and electrical powers ``P_i`` [W] at times ``t``.
+
+        Each is ``(2, len(t))``; evaluated from the trajectory directly (no nodes).
+        """
+        cfg = self.config
+        q, dq, ddq = traj.evaluate(t)
+        tau = np.asarray(self.model.inverse_dynamics(q, dq, ddq, np.asarray(cfg.task.force),
+                                                     cfg.arm.to_vector()))
+        jp = tau * dq
+        R, k, n = (np.asarray(x)[:, None] for x in (cfg.efficiency.R, cfg.efficiency.k,
+                                                     cfg.efficiency.gear))
+        return jp, jp + R * (tau / (n * k)) ** 2
 
     def boundary_residual(self, traj: FourierTrajectory) -> float:
         """Max abs residual of the 8 boundary conditions in time units."""

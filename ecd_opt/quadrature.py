@@ -9,27 +9,33 @@ Samples ``y[..., k] = y(t_k)`` at ``t_k = k T / M``, ``k = 0..M-1`` of a
 integrands). :func:`cycle_positive_integral` integrates ``[y]^+`` exactly
 for the piecewise-linear interpolant of the samples, splitting each
 interval at its zero crossing, which removes the ``O(h)`` kink error of
-``max(y, 0)`` sampled at the nodes and leaves ``O(h^2)``. These are the
-fine-grid references the NLP answers are verified against.
+``max(y, 0)`` sampled at the nodes and leaves ``O(h^2)``.
+:func:`cycle_positive_integral_exact` needs the function itself, not samples:
+it locates every zero crossing by bisection and integrates each signed piece
+by Gauss-Legendre quadrature, which is accurate to near machine precision for
+smooth integrands. It is the reference the reported ``E_in`` comes from.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["cycle_integral", "cycle_positive_integral"]
+__all__ = ["cycle_integral", "cycle_positive_integral", "cycle_positive_integral_exact"]
 
 
 def cycle_integral(y: ArrayLike, T: float) -> NDArray[np.float64]:
     """Periodic trapezoid rule ``oint y dt`` over the last axis."""
-    y = np.asarray(y, dtype=float)
+    y = np.asarray(y, dtype=np.float64)
     return T * y.mean(axis=-1)
 
 
 def cycle_positive_integral(y: ArrayLike, T: float) -> NDArray[np.float64]:
     """``oint [y]^+ dt`` of the periodic piecewise-linear interpolant (last axis)."""
-    y = np.asarray(y, dtype=float)
+    y = np.asarray(y, dtype=np.float64)
     h = T / y.shape[-1]
     y0, y1 = y, np.roll(y, -1, axis=-1)
     both = np.where((y0 >= 0) & (y1 >= 0), 0.5 * (y0 + y1), 0.0)
@@ -38,3 +44,67 @@ def cycle_positive_integral(y: ArrayLike, T: float) -> NDArray[np.float64]:
         ypos = np.maximum(y0, y1)
         part = np.where(mixed, 0.5 * ypos**2 / (np.abs(y0) + np.abs(y1)), 0.0)
     return h * (both + part).sum(axis=-1)
+
+
+def _bisect_roots(
+    f: Callable[[NDArray[Any]], ArrayLike],
+    rows: NDArray[np.intp], lo: NDArray[Any], hi: NDArray[Any], iterations: int,
+) -> NDArray[np.float64]:
+    """Vectorised bisection of row ``rows[k]`` of ``f`` on ``[lo[k], hi[k]]``."""
+    k = np.arange(rows.size)
+    flo = np.asarray(f(lo), dtype=np.float64)[rows, k]
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        fm = np.asarray(f(mid), dtype=np.float64)[rows, k]
+        left = np.sign(fm) == np.sign(flo)
+        lo = np.where(left, mid, lo)
+        flo = np.where(left, fm, flo)
+        hi = np.where(left, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def cycle_positive_integral_exact(
+    f: Callable[[NDArray[Any]], ArrayLike],
+    T: float,
+    samples: int,
+    *,
+    gauss: int = 8,
+    bisections: int = 60,
+) -> NDArray[np.float64]:
+    """``oint [f_r(t)]^+ dt`` of each row ``r`` of smooth periodic ``f``, near machine precision.
+
+    The period is cut into ``samples`` intervals; each sign change of a row is
+    located by bisection, and ``f`` is integrated on both sides of it with
+    ``gauss``-point Gauss-Legendre quadrature, keeping the positive side. This
+    assumes at most one zero of each row per interval (choose ``samples``
+    well above the number of zeros).
+
+    Parameters
+    ----------
+    f : callable
+        ``f(t)`` for a 1-D array ``t`` [s] returns an array ``(rows, len(t))``.
+    T : float
+        Period [s].
+    samples : int
+        Number of intervals.
+    """
+    t = np.arange(samples + 1) * (T / samples)
+    y = np.asarray(f(t), dtype=np.float64)
+    n_rows = y.shape[0]
+    y0, y1 = y[:, :-1], y[:, 1:]
+    split = np.broadcast_to(t[1:], y0.shape).copy()
+    r_idx, i_idx = np.nonzero(y0 * y1 < 0)
+    if r_idx.size:
+        split[r_idx, i_idx] = _bisect_roots(f, r_idx, t[i_idx], t[i_idx + 1], bisections)
+    xg, wg = np.polynomial.legendre.leggauss(gauss)
+    total = np.zeros(n_rows)
+    for a, b in ((np.broadcast_to(t[:-1], y0.shape), split),
+                 (split, np.broadcast_to(t[1:], y0.shape))):
+        half = 0.5 * (b - a)  # (rows, intervals); zero-width pieces contribute nothing
+        for r in range(n_rows):
+            nodes = (0.5 * (a[r] + b[r]))[:, None] + half[r][:, None] * xg[None, :]
+            vals = np.asarray(f(nodes.ravel()), dtype=np.float64)[r].reshape(nodes.shape)
+            piece = half[r] * (vals @ wg)
+            mid = np.asarray(f(0.5 * (a[r] + b[r])), dtype=np.float64)[r]
+            total[r] += piece[mid > 0].sum()
+    return total

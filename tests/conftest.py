@@ -1,0 +1,27 @@
+"""Shared fixtures: the symbolic model and the default evaluator are built once."""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+matplotlib.use("Agg")
+
+
+@pytest.fixture(scope="session")
+def model():
+    """The arm's CasADi Functions (built once per test session)."""
+    from ecd_opt.model import build_arm_model
+
+    return build_arm_model()
+
+
+@pytest.fixture(scope="session")
+def evaluator(model):
+    """Evaluator of the default config."""
+    from ecd_opt.evaluate import Evaluator
+
+    return Evaluator.from_config(model=model)

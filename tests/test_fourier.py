@@ -1,0 +1,107 @@
+"""Fourier trajectories and the exact elimination of the boundary constraints."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ecd_opt import BoundaryMap, FourierBasis, FourierTrajectory, InputError
+
+BC_TOL = 1e-12
+
+
+def check_bcs(bmap: BoundaryMap, z, T, qA, qB):
+    traj = FourierTrajectory.from_free(bmap, z, T, qA, qB)
+    q, dq, _ = traj.evaluate([0.0, bmap.tb_fraction * T, T])
+    scale = 1 + np.abs(z).max()
+    assert np.max(np.abs(q[:, 0] - qA)) < BC_TOL * scale
+    assert np.max(np.abs(q[:, 1] - qB)) < BC_TOL * scale
+    assert np.max(np.abs(q[:, 2] - qA)) < BC_TOL * scale
+    assert np.max(np.abs(dq)) < BC_TOL * scale * (2 * np.pi / T) * bmap.basis.harmonics**2
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 6])
+@pytest.mark.parametrize("frac", [0.5, 0.3, 0.25, 0.75, 0.9])
+def test_boundary_conditions_hold_for_random_z(m, frac):
+    bmap = BoundaryMap(FourierBasis(m), frac)
+    assert bmap.n_free == 2 * (2 * m + 1) - 8
+    rng = np.random.default_rng(m * 100 + int(frac * 100))
+    for _ in range(20):
+        z = rng.uniform(-1, 1, bmap.n_free)
+        qA, qB = rng.uniform(-3, 3, 2), rng.uniform(-3, 3, 2)
+        check_bcs(bmap, z, rng.uniform(0.3, 8), qA, qB)
+        np.testing.assert_allclose(bmap.residual(bmap.coefficients(z, qA, qB), qA, qB), 0,
+                                   atol=BC_TOL * 10)
+
+
+@settings(max_examples=50, deadline=None)
+@given(z=st.lists(st.floats(-2, 2), min_size=10, max_size=10),
+       T=st.floats(0.1, 20), qa=st.floats(-3, 3), qb=st.floats(-3, 3))
+def test_boundary_conditions_property(z, T, qa, qb):
+    check_bcs(BoundaryMap(), np.array(z), T, np.array([qa, -qb]), np.array([qb, qa]))
+
+
+def test_closed_form_at_half_period():
+    """SPEC 2: with t_b = T/2 the map is the closed form, independent of T."""
+    bmap = BoundaryMap()
+    assert bmap.n_features == 11
+    assert bmap.free_names() == ["a12", "a13", "a14", "b13", "b14",
+                                 "a22", "a23", "a24", "b23", "b24"]
+    rng = np.random.default_rng(1)
+    z = rng.normal(size=10)
+    qA, qB = rng.normal(size=2), rng.normal(size=2)
+    c = bmap.coefficients(z, qA, qB).reshape(2, 9)
+    for i in range(2):
+        a2, a3, a4, b3, b4 = z[5 * i: 5 * i + 5]
+        a = c[i, :5]
+        b = c[i, 5:]
+        assert a[0] == pytest.approx((qA[i] + qB[i]) / 2 - a2 - a4, abs=1e-14)
+        assert a[1] == pytest.approx((qA[i] - qB[i]) / 2 - a3, abs=1e-14)
+        assert b[0] == pytest.approx(-3 * b3, abs=1e-14)
+        assert b[1] == pytest.approx(-2 * b4, abs=1e-14)
+        np.testing.assert_array_equal([a[2], a[3], a[4], b[2], b[3]], [a2, a3, a4, b3, b4])
+
+
+def test_conversions_round_trip():
+    bmap = BoundaryMap(FourierBasis(4), 0.4)
+    rng = np.random.default_rng(2)
+    z, T = rng.normal(size=bmap.n_free), 1.7
+    qA, qB = np.array([0.1, 0.2]), np.array([-0.3, 0.9])
+    X = bmap.features(z, T)
+    z2, T2 = bmap.split_features(X)
+    np.testing.assert_array_equal(z2, z)
+    assert T2 == T
+    traj = FourierTrajectory.from_free(bmap, z, T, qA, qB)
+    np.testing.assert_allclose(bmap.free(traj.c), z, atol=0)
+    again = FourierTrajectory.from_coefficients(traj.c, T)
+    np.testing.assert_array_equal(again.a, traj.a)
+    d = traj.to_dict()
+    assert np.asarray(d["a"]).shape == (2, 5) and np.asarray(d["b"]).shape == (2, 4)
+
+
+def test_derivatives_match_finite_differences():
+    rng = np.random.default_rng(5)
+    traj = FourierTrajectory(a=rng.normal(size=(2, 4)), b=rng.normal(size=(2, 3)), T=1.3)
+    t, h = np.array([0.1, 0.77]), 1e-5
+    q, dq, ddq = traj.evaluate(t)
+    qp, dqp, _ = traj.evaluate(t + h)
+    qm, dqm, _ = traj.evaluate(t - h)
+    np.testing.assert_allclose(dq, (qp - qm) / (2 * h), rtol=1e-7, atol=1e-7)
+    np.testing.assert_allclose(ddq, (dqp - dqm) / (2 * h), rtol=1e-6, atol=1e-6)
+
+
+def test_bad_trajectories():
+    with pytest.raises(InputError, match="T must be > 0"):
+        FourierTrajectory(a=np.zeros((2, 5)), b=np.zeros((2, 4)), T=0.0)
+    with pytest.raises(InputError, match="b must have shape"):
+        FourierTrajectory(a=np.zeros((2, 5)), b=np.zeros((2, 3)), T=1.0)
+    with pytest.raises(InputError, match="finite"):
+        FourierTrajectory(a=np.full((2, 5), np.nan), b=np.zeros((2, 4)), T=1.0)
+    with pytest.raises(InputError, match="harmonics"):
+        FourierBasis(1)
+    with pytest.raises(InputError, match="z must have 10"):
+        BoundaryMap().coefficients(np.zeros(9), [0, 0], [1, 1])
+    with pytest.raises(InputError, match="tb_fraction"):
+        BoundaryMap(tb_fraction=0.0)
