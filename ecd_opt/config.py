@@ -13,6 +13,9 @@ Tables (every key optional; defaults of ``SPEC.md``):
   efficiency NLP (:class:`~ecd_opt.solve_settings.SolveSettings`)
 - ``[gamma]``: ``starts``, ``seed``, ``T_min``, ``T_max``, ``amplitude``,
   ``coefficient_bound`` of the gamma NLP (:class:`~ecd_opt.gamma.GammaSettings`)
+- ``[classify]``: ``samples``, ``seed``, ``z_range``, ``T_range``, ``test_fraction``,
+  ``eps``, ``model``, ``logistic_samples``, ``chunk``, ``compile`` of the sign
+  classification (:class:`~ecd_opt.classify_settings.ClassifySettings`)
 
 Unknown tables and keys are errors naming them.
 """
@@ -29,6 +32,7 @@ from typing import Any
 
 from . import _validate as v
 from .averages import DEFAULT_POINTS
+from .classify_settings import ClassifySettings
 from .drive import DriveParams
 from .errors import InputError
 from .gamma import GammaSettings
@@ -75,6 +79,7 @@ class Config:
     efficiency: DriveParams = field(default_factory=DriveParams)
     solve: SolveSettings = field(default_factory=SolveSettings)
     gamma: GammaSettings = field(default_factory=GammaSettings)
+    classify: ClassifySettings = field(default_factory=ClassifySettings)
 
     def __post_init__(self) -> None:
         lo = 4 * self.fourier.harmonics + 1
