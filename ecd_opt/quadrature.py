@@ -11,7 +11,7 @@ for the piecewise-linear interpolant of the samples, splitting each
 interval at its zero crossing, which removes the ``O(h)`` kink error of
 ``max(y, 0)`` sampled at the nodes and leaves ``O(h^2)``.
 :func:`cycle_positive_integral_exact` needs the function itself, not samples:
-it locates every zero crossing by bisection and integrates each signed piece
+it locates every zero crossing within its bracket and integrates each signed piece
 by Gauss-Legendre quadrature, which is accurate to near machine precision for
 smooth integrands. It is the reference the reported ``E_in`` comes from.
 """
@@ -46,21 +46,31 @@ def cycle_positive_integral(y: ArrayLike, T: float) -> NDArray[np.float64]:
     return h * (both + part).sum(axis=-1)
 
 
-def _bisect_roots(
+def _bracketed_roots(
     f: Callable[[NDArray[Any]], ArrayLike],
     rows: NDArray[np.intp], lo: NDArray[Any], hi: NDArray[Any], iterations: int,
 ) -> NDArray[np.float64]:
-    """Vectorised bisection of row ``rows[k]`` of ``f`` on ``[lo[k], hi[k]]``."""
+    """Vectorised Illinois (safeguarded regula falsi) root of row ``rows[k]`` on ``[lo, hi]``.
+
+    The bracket always contains the root; convergence is superlinear, so a
+    few tens of iterations reach machine precision from any grid interval.
+    """
     k = np.arange(rows.size)
-    flo = np.asarray(f(lo), dtype=np.float64)[rows, k]
+    a, b = lo.astype(np.float64), hi.astype(np.float64)
+    fa = np.asarray(f(a), dtype=np.float64)[rows, k]
+    fb = np.asarray(f(b), dtype=np.float64)[rows, k]
     for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        fm = np.asarray(f(mid), dtype=np.float64)[rows, k]
-        left = np.sign(fm) == np.sign(flo)
-        lo = np.where(left, mid, lo)
-        flo = np.where(left, fm, flo)
-        hi = np.where(left, hi, mid)
-    return 0.5 * (lo + hi)
+        denom = fb - fa
+        c = np.where(denom != 0, (a * fb - b * fa) / np.where(denom != 0, denom, 1.0), b)
+        c = np.clip(c, np.minimum(a, b), np.maximum(a, b))
+        fc = np.asarray(f(c), dtype=np.float64)[rows, k]
+        flip = fc * fb < 0
+        a = np.where(flip, b, a)
+        fa = np.where(flip, fb, 0.5 * fa)
+        b, fb = c, fc
+        if np.all((fb == 0) | (np.abs(b - a) <= 4e-16 * np.maximum(np.abs(b), 1.0))):
+            break
+    return b
 
 
 def cycle_positive_integral_exact(
@@ -69,12 +79,12 @@ def cycle_positive_integral_exact(
     samples: int,
     *,
     gauss: int = 8,
-    bisections: int = 60,
+    iterations: int = 50,
 ) -> NDArray[np.float64]:
     """``oint [f_r(t)]^+ dt`` of each row ``r`` of smooth periodic ``f``, near machine precision.
 
     The period is cut into ``samples`` intervals; each sign change of a row is
-    located by bisection, and ``f`` is integrated on both sides of it with
+    located by safeguarded regula falsi (Illinois), and ``f`` is integrated on both sides of it with
     ``gauss``-point Gauss-Legendre quadrature, keeping the positive side. This
     assumes at most one zero of each row per interval (choose ``samples``
     well above the number of zeros).
@@ -95,7 +105,7 @@ def cycle_positive_integral_exact(
     split = np.broadcast_to(t[1:], y0.shape).copy()
     r_idx, i_idx = np.nonzero(y0 * y1 < 0)
     if r_idx.size:
-        split[r_idx, i_idx] = _bisect_roots(f, r_idx, t[i_idx], t[i_idx + 1], bisections)
+        split[r_idx, i_idx] = _bracketed_roots(f, r_idx, t[i_idx], t[i_idx + 1], iterations)
     xg, wg = np.polynomial.legendre.leggauss(gauss)
     total = np.zeros(n_rows)
     for a, b in ((np.broadcast_to(t[:-1], y0.shape), split),
