@@ -17,10 +17,14 @@ from .errors import ConvergenceWarning, EcdOptError, InputError, SolverError
 from .evaluate import CycleEvaluation, Evaluator
 from .fourier import BoundaryMap, FourierBasis, FourierTrajectory
 from .gamma import GammaProblem, GammaResult, GammaSettings, solve_gamma
+from .jacobi import JacobiResult, closed_form_jacobi, jacobi_test
 from .model import ArmModel, build_arm_model
 from .params import PARAM_NAMES, ArmParams
+from .static_point import StaticPointAnalysis, analyse_static_point
 from .status import SolveStatus
 from .task import Task, forward_kinematics, inverse_kinematics
+from .variation import SecondVariation, build_second_variation, static_extremals
+from .witness import Gamma12Witness, gamma12_witness
 
 __version__ = "0.1.0"
 
@@ -31,4 +35,7 @@ __all__ = [
     "SolverError", "Task", "build_arm_model", "build_cycle_averages", "forward_kinematics",
     "inverse_kinematics", "load_config", "__version__",
     "GammaProblem", "GammaResult", "GammaSettings", "solve_gamma",
+    "JacobiResult", "closed_form_jacobi", "jacobi_test", "StaticPointAnalysis",
+    "analyse_static_point", "SecondVariation", "build_second_variation", "static_extremals",
+    "Gamma12Witness", "gamma12_witness",
 ]

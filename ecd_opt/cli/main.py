@@ -18,9 +18,9 @@ from types import ModuleType
 from typing import NoReturn
 
 from ..errors import EcdOptError, InputError
-from . import _evaluate, _solve
+from . import _evaluate, _gamma, _solve, _variation
 
-COMMANDS: tuple[ModuleType, ...] = (_solve, _evaluate)
+COMMANDS: tuple[ModuleType, ...] = (_solve, _evaluate, _gamma, _variation)
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
 

@@ -6,4 +6,7 @@ the axes (or figure); none calls ``plt.show()``. One sub-module per topic.
 
 from __future__ import annotations
 
+from ._variation import plot_det_h, plot_witness
+
 __all__: list[str] = []
+__all__ += ["plot_det_h", "plot_witness"]

@@ -1,0 +1,364 @@
+"""Jacobi's sufficient condition: conjugate points of ``-(P h')' + Q h = 0``.
+
+Notation
+--------
+``t`` time [s] on ``[a, b]``; ``P(t), Q(t)`` the ``n x n`` coefficients of the
+second variation (:mod:`ecd_opt.variation`), optionally with the cross term
+``R(t)``: the Jacobi system is then ``(P h' + R^T h)' = R h' + Q h`` (with
+``R = 0`` it is ``-(P h')' + Q h = 0``). ``h(t)`` is the ``n x n`` matrix
+solution with ``h(a) = 0``, ``h'(a) = I``; a *conjugate point* is a
+``t > a`` with ``det h(t) = 0``.
+
+The system is integrated in canonical first-order form ``h' = P^-1 (y -
+R^T h)``, ``y' = R h' + Q h`` (``y = P h' + R^T h``, no derivative of ``P``
+needed) with :func:`scipy.integrate.solve_ivp` and an event on
+``det h / (t - a)^n``, which is ``det h'(a) = 1`` at ``a`` and changes sign
+exactly at conjugate points. Every ``segment`` [s] the pair ``(h, y)`` is
+right-multiplied by ``R_qr^-1`` from a QR factorisation of ``[h; y]`` with
+positive diagonal: zeros and the sign of ``det h`` are kept, overflow of the
+sinh-like solutions is not; ``log|det h|`` is accumulated.
+
+Closed form for constant ``P``, ``Q`` (``R = 0``): with ``P^-1 Q = V diag(l)
+V^-1``, ``h(t) = V diag(s_k(t - a)) V^-1`` where ``s_k(t) = sinh(sqrt(l_k)
+t) / sqrt(l_k)``, so ``det h = prod_k s_k``, and the first conjugate point
+is ``a + pi / sqrt(-l)`` for the most negative real eigenvalue ``l < 0``
+(none if there is none).
+
+Verdict (Jacobi's sufficient condition): ``weak minimum`` if ``P`` is
+positive definite along the extremal and ``(a, b]`` holds no conjugate point;
+``weak maximum`` likewise with ``P`` negative definite; ``not a minimum`` /
+``not a maximum`` when a conjugate point lies in ``(a, b)`` (Jacobi's
+necessary condition fails); ``neither`` when ``P`` is indefinite (Legendre's
+condition fails); ``inconclusive`` when ``P`` is singular somewhere.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.integrate
+from numpy.typing import ArrayLike, NDArray
+
+from . import _validate as v
+from .errors import InputError
+
+__all__ = ["JacobiResult", "ClosedFormJacobi", "jacobi_test", "closed_form_jacobi"]
+
+Coefficient = ArrayLike | Callable[[float], ArrayLike]
+
+#: relative eigenvalue size treated as zero (definiteness of P)
+_SINGULAR = 1e-10
+
+
+@dataclass(frozen=True)
+class ClosedFormJacobi:
+    """Closed-form answer for constant ``P``, ``Q``.
+
+    Attributes
+    ----------
+    eigenvalues : ndarray
+        Eigenvalues ``l_k`` of ``P^-1 Q`` [1/s^2] (complex when ``P`` is
+        indefinite).
+    conjugate_point : float or None
+        First ``t > a`` with ``det h = 0`` [s], ``a + pi / sqrt(-l_min)``, or
+        ``None`` when ``P^-1 Q`` has no negative real eigenvalue.
+    a : float
+        Start of the interval [s].
+    """
+
+    eigenvalues: NDArray[Any]
+    conjugate_point: float | None
+    a: float
+
+    def det_h(self, t: ArrayLike) -> NDArray[np.float64]:
+        """``det h(t) = prod_k s_k(t - a)`` (real part)."""
+        tau = np.asarray(t, dtype=float) - self.a
+        out = np.ones_like(tau, dtype=complex)
+        for lam in self.eigenvalues:
+            mu = np.sqrt(complex(lam))
+            out = out * (tau if abs(mu) < 1e-14 else np.sinh(mu * tau) / mu)
+        return np.real(out)
+
+
+@dataclass(frozen=True)
+class JacobiResult:
+    """Outcome of the Jacobi test on ``[a, b]``.
+
+    Attributes
+    ----------
+    success : bool
+        The integrator reached ``b`` or the conjugate point.
+    message : str
+        The integrator's own message.
+    a, b : float
+        The interval [s].
+    conjugate_point : float or None
+        First ``t`` in ``(a, b]`` with ``det h(t) = 0`` [s], or ``None``.
+    P_definiteness : {"positive definite", "negative definite", "indefinite", "singular"}
+        Of ``P`` along the extremal (at every sampled time).
+    P_min_eigenvalue, P_max_eigenvalue : float
+        Extreme eigenvalues of ``P`` over the samples.
+    verdict : str
+        See the module docstring.
+    t : ndarray
+        Sample times [s].
+    det_sign : ndarray
+        Sign of ``det h(t)``.
+    log_abs_det : ndarray
+        ``log |det h(t)|`` (``-inf`` at ``a``).
+    closed_form : ClosedFormJacobi or None
+        For constant coefficients without ``R``.
+    closed_form_agrees : bool or None
+        Integrated and closed-form conjugate points agree (both ``None`` or
+        within ``rtol``), when a closed form exists.
+    """
+
+    success: bool
+    message: str
+    a: float
+    b: float
+    conjugate_point: float | None
+    P_definiteness: str
+    P_min_eigenvalue: float
+    P_max_eigenvalue: float
+    verdict: str
+    t: NDArray[np.float64] = field(repr=False)
+    det_sign: NDArray[np.float64] = field(repr=False)
+    log_abs_det: NDArray[np.float64] = field(repr=False)
+    closed_form: ClosedFormJacobi | None = None
+    closed_form_agrees: bool | None = None
+
+    @property
+    def det_h(self) -> NDArray[np.float64]:
+        """``det h(t)`` (may overflow to ``inf`` for long intervals)."""
+        with np.errstate(over="ignore"):
+            return self.det_sign * np.exp(self.log_abs_det)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (samples omitted)."""
+        cf = self.closed_form
+        return {
+            "success": self.success, "message": self.message, "a": self.a, "b": self.b,
+            "conjugate_point": self.conjugate_point, "P_definiteness": self.P_definiteness,
+            "P_min_eigenvalue": self.P_min_eigenvalue, "P_max_eigenvalue": self.P_max_eigenvalue,
+            "verdict": self.verdict,
+            "closed_form_conjugate_point": None if cf is None else cf.conjugate_point,
+            "closed_form_eigenvalues": None if cf is None else _eig_json(cf.eigenvalues),
+            "closed_form_agrees": self.closed_form_agrees,
+        }
+
+    def summary(self) -> str:
+        """Readable report."""
+        cp = "none" if self.conjugate_point is None else f"{self.conjugate_point:.9g} s"
+        lines = [f"Jacobi test on [{self.a:.6g}, {self.b:.6g}] s: conjugate point {cp}",
+                 f"P {self.P_definiteness} (eigenvalues in [{self.P_min_eigenvalue:.6g}, "
+                 f"{self.P_max_eigenvalue:.6g}])", f"verdict: {self.verdict}"]
+        if self.closed_form is not None:
+            cf = self.closed_form.conjugate_point
+            lines.append("closed form: conjugate point "
+                         f"{'none' if cf is None else f'{cf:.9g} s'}; "
+                         f"eigenvalues of P^-1 Q {_eig_json(self.closed_form.eigenvalues)}; "
+                         f"agrees: {self.closed_form_agrees}")
+        return "\n".join(lines)
+
+
+def _eig_json(eig: NDArray[Any]) -> list[Any]:
+    if np.all(np.abs(np.imag(eig)) < 1e-12 * max(1.0, float(np.max(np.abs(eig))))):
+        return [float(x) for x in np.real(eig)]
+    return [[float(np.real(x)), float(np.imag(x))] for x in eig]
+
+
+def closed_form_jacobi(P: ArrayLike, Q: ArrayLike, a: float = 0.0) -> ClosedFormJacobi:
+    """Conjugate point of ``-P h'' + Q h = 0`` for constant ``P``, ``Q``."""
+    Pm, Qm = _square("P", P), _square("Q", Q)
+    if Pm.shape != Qm.shape:
+        raise InputError(f"P and Q must have the same shape, got {Pm.shape} and {Qm.shape}")
+    try:
+        A = np.linalg.solve(Pm, Qm)
+    except np.linalg.LinAlgError:
+        raise InputError("P must be invertible for the Jacobi system") from None
+    eig = np.linalg.eigvals(A)
+    scale = max(1.0, float(np.max(np.abs(eig))))
+    neg = [float(np.real(x)) for x in eig
+           if abs(np.imag(x)) <= 1e-12 * scale and np.real(x) < 0]
+    cp = None if not neg else float(a) + np.pi / np.sqrt(-min(neg))
+    return ClosedFormJacobi(eigenvalues=eig, conjugate_point=cp, a=float(a))
+
+
+def _square(name: str, M: ArrayLike) -> NDArray[np.float64]:
+    arr = np.atleast_2d(np.asarray(M, dtype=float))
+    if arr.ndim != 2 or arr.shape[0] != arr.shape[1]:
+        raise InputError(f"{name} must be a square matrix, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must contain only finite numbers")
+    return arr
+
+
+def _as_function(name: str, M: Coefficient | None, n: int | None) -> tuple[
+        Callable[[float], NDArray[np.float64]], bool]:
+    if callable(M):
+        f = M
+
+        def call(t: float) -> NDArray[np.float64]:
+            return _square(name, f(t))
+
+        return call, False
+    if M is None:
+        if n is None:  # pragma: no cover - P is never None
+            raise InputError(f"{name} is required")
+        const = np.zeros((n, n))
+    else:
+        const = _square(name, M)
+    return (lambda t: const), True
+
+
+def _definiteness(eigs: list[NDArray[np.float64]]) -> tuple[str, float, float]:
+    lo = float(min(np.min(e) for e in eigs))
+    hi = float(max(np.max(e) for e in eigs))
+    scale = max(abs(lo), abs(hi), 1e-300)
+    if any(np.min(np.abs(e)) <= _SINGULAR * scale for e in eigs):
+        return "singular", lo, hi
+    if lo > 0:
+        return "positive definite", lo, hi
+    if hi < 0:
+        return "negative definite", lo, hi
+    return "indefinite", lo, hi
+
+
+def _verdict(definiteness: str, cp: float | None, b: float) -> str:
+    if definiteness == "singular":
+        return "inconclusive"
+    if definiteness == "indefinite":
+        return "neither"
+    kind = "minimum" if definiteness == "positive definite" else "maximum"
+    if cp is None:
+        return f"weak {kind}"
+    return f"not a {kind}" if cp < b else "inconclusive"
+
+
+def jacobi_test(
+    P: Coefficient,
+    Q: Coefficient,
+    interval: tuple[float, float] | float,
+    *,
+    R: Coefficient | None = None,
+    segment: float = 1.0,
+    samples: int = 401,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> JacobiResult:
+    """Integrate the Jacobi system and apply Jacobi's sufficient condition.
+
+    Parameters
+    ----------
+    P, Q : array (n, n) or callable ``t -> array``
+        Coefficients of ``-(P h')' + Q h = 0`` (constant or time-varying).
+    interval : (a, b) or float
+        The interval [s]; a single number ``T`` means ``(0, T)``. ``b > a``.
+    R : array or callable, optional
+        Cross term of the canonical form ``(P h' + R^T h)' = R h' + Q h``;
+        with ``R`` given, ``Q`` must be ``Q0 = 1/2 F_qq`` (no ``d/dt`` term).
+    segment : float
+        Renormalisation interval [s], > 0.
+    samples : int
+        Output samples of ``det h`` on ``[a, b]`` (>= 2).
+    rtol, atol : float
+        Integrator tolerances.
+
+    Returns
+    -------
+    JacobiResult
+    """
+    if np.isscalar(interval):
+        a, b = 0.0, v.positive("horizon", interval)
+    else:
+        try:
+            a_raw, b_raw = interval  # type: ignore[misc]
+        except (TypeError, ValueError):
+            raise InputError(f"interval must be (a, b) or a horizon, got {interval!r}") from None
+        a, b = v.finite("interval.a", a_raw), v.finite("interval.b", b_raw)
+        if not b > a:
+            raise InputError(f"interval must have b > a (a positive horizon), got ({a}, {b})")
+    segment = v.positive("segment", segment)
+    samples = v.integer("samples", samples, 2, 1_000_000)
+    Pf, p_const = _as_function("P", P, None)
+    n = Pf(a).shape[0]
+    Qf, q_const = _as_function("Q", Q, n)
+    Rf, r_const = _as_function("R", R, n)
+    if Qf(a).shape != (n, n) or Rf(a).shape != (n, n):
+        raise InputError(f"P, Q and R must all be {n} x {n}")
+    P_eigs: list[NDArray[np.float64]] = []
+
+    def rhs(t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        H, Y = x[: n * n].reshape(n, n), x[n * n:].reshape(n, n)
+        Rt = Rf(t)
+        dH = np.linalg.solve(Pf(t), Y - Rt.T @ H)
+        dY = Rt @ dH + Qf(t) @ H
+        return np.concatenate([dH.ravel(), dY.ravel()])
+
+    t_out = np.linspace(a, b, samples)
+    sign = np.ones(samples)
+    logdet = np.full(samples, -np.inf)
+    H0, Y0 = np.zeros((n, n)), Pf(a) + Rf(a).T @ np.zeros((n, n))
+    x = np.concatenate([H0.ravel(), Y0.ravel()])
+    log_scale, t0 = 0.0, a
+    cp: float | None = None
+    success, message = True, "reached the end of the interval"
+    n_seg = int(np.ceil((b - a) / segment))
+    edges = np.linspace(a, b, n_seg + 1)
+    for k in range(n_seg):
+        t0, t1 = edges[k], edges[k + 1]
+        first = k == 0
+
+        def event(t: float, xx: NDArray[np.float64], first: bool = first) -> float:
+            d = float(np.linalg.det(xx[: n * n].reshape(n, n)))
+            return d / (t - a) ** n if first and t > a else (1.0 if first else d)
+
+        event.terminal = True  # type: ignore[attr-defined]
+        mask = (t_out >= t0) & (t_out <= t1) & (t_out > a)
+        sol = scipy.integrate.solve_ivp(rhs, (t0, t1), x, method="DOP853", rtol=rtol,
+                                        atol=atol, dense_output=True, events=event)
+        for t_s in np.linspace(t0, t1, 9):
+            P_eigs.append(np.asarray(np.linalg.eigvals(Pf(float(t_s))).real, dtype=float))
+        if sol.status == -1:
+            success, message = False, str(sol.message)
+            break
+        ts = t_out[mask]
+        if sol.t_events[0].size:
+            cp = float(sol.t_events[0][0])
+            ts = ts[ts <= cp]
+        if ts.size:
+            Hs = sol.sol(ts)[: n * n].T.reshape(-1, n, n)
+            s, ld = np.linalg.slogdet(Hs)
+            idx = np.nonzero(mask)[0][: ts.size]
+            sign[idx], logdet[idx] = s, ld + log_scale
+        if cp is not None:
+            message = f"conjugate point at t = {cp:.9g}"
+            sign, logdet = sign[t_out <= cp], logdet[t_out <= cp]
+            t_out = t_out[t_out <= cp]
+            break
+        xe = sol.y[:, -1]
+        Qr, Rr = np.linalg.qr(np.vstack([xe[: n * n].reshape(n, n), xe[n * n:].reshape(n, n)]))
+        d = np.sign(np.diag(Rr))
+        d[d == 0] = 1.0
+        Qr, Rr = Qr * d, d[:, None] * Rr
+        log_scale += float(np.sum(np.log(np.abs(np.diag(Rr)))))
+        x = np.concatenate([Qr[:n].ravel(), Qr[n:].ravel()])
+    definiteness, lo, hi = _definiteness(P_eigs)
+    closed = None
+    agrees = None
+    if p_const and q_const and r_const and R is None:
+        closed = closed_form_jacobi(Pf(a), Qf(a), a)
+        cf = closed.conjugate_point
+        cf_in = cf if cf is not None and cf <= b else None
+        agrees = (cf_in is None and cp is None) or (
+            cf_in is not None and cp is not None and abs(cf_in - cp) <= 1e-6 * max(1.0, cp))
+    return JacobiResult(
+        success=success, message=message, a=a, b=b, conjugate_point=cp,
+        P_definiteness=definiteness, P_min_eigenvalue=lo, P_max_eigenvalue=hi,
+        verdict=_verdict(definiteness, cp, b), t=t_out, det_sign=sign, log_abs_det=logdet,
+        closed_form=closed, closed_form_agrees=agrees,
+    )

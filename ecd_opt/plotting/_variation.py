@@ -1,0 +1,85 @@
+"""Figures of the gamma / second-variation analysis.
+
+Notation
+--------
+``det h(t)`` the determinant of the Jacobi matrix solution (zero at a
+conjugate point); ``omega`` the spin rate of link 2 [rad/s] of the
+``gamma_12`` witness and ``avg(E2)/avg(E1)`` its ratio.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+if TYPE_CHECKING:
+    from ..jacobi import JacobiResult
+    from ..witness import Gamma12Witness
+
+__all__ = ["plot_det_h", "plot_witness"]
+
+
+def _axes(ax: Any) -> Any:
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.0, 3.6))
+    return ax
+
+
+def plot_det_h(result: JacobiResult, ax: Any = None) -> Any:
+    """``det h(t)`` over the horizon (symmetric-log axis), conjugate point marked.
+
+    Parameters
+    ----------
+    result : JacobiResult
+        From :func:`ecd_opt.jacobi.jacobi_test`.
+    ax : matplotlib Axes, optional
+        Axes to draw into (a new figure otherwise).
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    ax = _axes(ax)
+    t = result.t
+    with np.errstate(over="ignore"):
+        d = np.where(np.isfinite(result.log_abs_det),
+                     result.det_sign * np.exp(np.minimum(result.log_abs_det, 700.0)), 0.0)
+    ax.plot(t, d, color="C0", label=r"$\det h(t)$")
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    finite = np.abs(d[d != 0])
+    if finite.size:
+        ax.set_yscale("symlog", linthresh=max(float(np.min(finite)), 1e-300))
+    if result.conjugate_point is not None:
+        ax.axvline(result.conjugate_point, color="C3", ls="--",
+                   label=f"conjugate point t = {result.conjugate_point:.4g} s")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$\det h$")
+    ax.set_title(f"Jacobi test: {result.verdict}")
+    ax.legend(loc="best")
+    return ax
+
+
+def plot_witness(witness: Gamma12Witness, ax: Any = None) -> Any:
+    """``avg(E2)/avg(E1)`` of the ``gamma_12`` witness against the spin rate (log-log).
+
+    Parameters
+    ----------
+    witness : Gamma12Witness
+        From :func:`ecd_opt.witness.gamma12_witness`.
+    ax : matplotlib Axes, optional
+        Axes to draw into (a new figure otherwise).
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    ax = _axes(ax)
+    order = np.argsort(witness.omega)
+    ax.loglog(witness.omega[order], witness.ratio[order], "o-", color="C1")
+    ax.set_xlabel(r"spin rate of link 2, $\omega$ [rad/s]")
+    ax.set_ylabel(r"$\overline{E}_2 / \overline{E}_1$")
+    ax.set_title(rf"$\gamma_{{12}}$ witness (link 1 held at $q_1$ = {witness.q1_hold:.3g} rad)")
+    ax.grid(True, which="both", alpha=0.3)
+    return ax

@@ -1,0 +1,187 @@
+"""Second-variation analysis of one static point: ``P``, ``Q``, Jacobi verdict.
+
+Notation
+--------
+A static state ``q`` [rad] with ``dq = ddq = 0``; ``F = E2 / E1`` the
+integrand of the ``1/J`` bound; ``P = 1/2 F_dqdq``, ``Q = 1/2 (F_qq - d/dt
+F_qdq)`` (:mod:`ecd_opt.variation`), constant along the static extremal;
+the Jacobi test on ``[0, horizon]`` [s] (:mod:`ecd_opt.jacobi`). The
+paper's printed values at ``q = (-pi/2, 0)`` are :data:`PAPER_P` and
+:data:`PAPER_Q` (``SPEC.md`` section 5; its ``P12 = 0.040`` is a rounding
+slip of the exact ``1.2625 / (2 * 16.0884) = 0.0392``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _validate as v
+from .errors import InputError
+from .jacobi import JacobiResult, jacobi_test
+from .model import ArmModel
+from .params import ArmParams
+from .variation import SecondVariation, StaticExtremal, build_second_variation, static_extremals
+
+__all__ = ["StaticPointAnalysis", "analyse_static_point", "PAPER_P", "PAPER_Q",
+           "DEFAULT_HORIZON"]
+
+#: the paper's printed P and Q at q = (-pi/2, 0) (three decimals)
+PAPER_P: tuple[tuple[float, float], ...] = ((0.051, 0.040), (0.040, 0.033))
+PAPER_Q: tuple[tuple[float, float], ...] = ((0.298, 0.076), (0.076, 0.076))
+#: default Jacobi horizon [s] (the upper period bound of SPEC.md section 2)
+DEFAULT_HORIZON = 10.0
+
+
+@dataclass(frozen=True)
+class StaticPointAnalysis:
+    """``P``, ``Q``, the Euler-Lagrange residual and the Jacobi test at one point.
+
+    Attributes
+    ----------
+    q : ndarray (2,)
+        The analysed static state [rad].
+    E1, E2 : float
+        Link energies there [J]; ``ratio = E1 / E2`` [-].
+    P, Q : ndarray (2, 2)
+        Second-variation coefficients.
+    P_eigenvalues, Q_eigenvalues : ndarray (2,)
+        Their eigenvalues.
+    PinvQ_eigenvalues : ndarray (2,)
+        Eigenvalues of ``P^-1 Q`` [1/s^2] (sinh-like solutions when positive).
+    el_residual : ndarray (2,)
+        ``d/dt F_dq - F_q`` at the point (zero iff it is a static extremal).
+    jacobi : JacobiResult
+        The integrated Jacobi test on ``[0, horizon]``.
+    extremals : tuple of StaticExtremal
+        All static extremals in one turn of both joints (may be empty when
+        not requested).
+    """
+
+    q: NDArray[np.float64]
+    E1: float
+    E2: float
+    ratio: float
+    P: NDArray[np.float64]
+    Q: NDArray[np.float64]
+    P_eigenvalues: NDArray[np.float64]
+    Q_eigenvalues: NDArray[np.float64]
+    PinvQ_eigenvalues: NDArray[Any]
+    el_residual: NDArray[np.float64]
+    jacobi: JacobiResult
+    extremals: tuple[StaticExtremal, ...] = field(default=())
+
+    @property
+    def conjugate_point(self) -> float | None:
+        """First conjugate point in ``(0, horizon]`` [s], or ``None``."""
+        return self.jacobi.conjugate_point
+
+    @property
+    def verdict(self) -> str:
+        """Jacobi's verdict (``weak minimum`` ...)."""
+        return self.jacobi.verdict
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict with the ``SPEC.md`` names."""
+        return {
+            "q": self.q.tolist(), "E1": self.E1, "E2": self.E2, "E1_over_E2": self.ratio,
+            "P": self.P.tolist(), "Q": self.Q.tolist(),
+            "P_eigenvalues": self.P_eigenvalues.tolist(),
+            "Q_eigenvalues": self.Q_eigenvalues.tolist(),
+            "PinvQ_eigenvalues": _real_or_pairs(self.PinvQ_eigenvalues),
+            "el_residual": self.el_residual.tolist(),
+            "conjugate_point": self.conjugate_point, "verdict": self.verdict,
+            "horizon": self.jacobi.b, "jacobi": self.jacobi.to_dict(),
+            "paper_P": [list(r) for r in PAPER_P], "paper_Q": [list(r) for r in PAPER_Q],
+            "extremals": [e.to_dict() for e in self.extremals],
+        }
+
+    def summary(self) -> str:
+        """Readable report."""
+        def mat(M: NDArray[np.float64]) -> str:
+            return f"[[{M[0, 0]:.6f}, {M[0, 1]:.6f}], [{M[1, 0]:.6f}, {M[1, 1]:.6f}]]"
+
+        lines = [
+            f"static point q = ({self.q[0]:.6f}, {self.q[1]:.6f}) rad: E1 = {self.E1:.6g} J, "
+            f"E2 = {self.E2:.6g} J, E1/E2 = {self.ratio:.9g}",
+            f"P = {mat(self.P)}   eigenvalues {np.array2string(self.P_eigenvalues, precision=6)}",
+            f"Q = {mat(self.Q)}   eigenvalues {np.array2string(self.Q_eigenvalues, precision=6)}",
+            f"eigenvalues of P^-1 Q: {_real_or_pairs(self.PinvQ_eigenvalues)}",
+            f"Euler-Lagrange residual {np.array2string(self.el_residual, precision=3)}",
+            self.jacobi.summary(),
+        ]
+        if self.extremals:
+            lines.append("static extremals (grad (V2/V1) = 0):")
+            for e in self.extremals:
+                lines.append(f"  q = ({e.q[0]: .6f}, {e.q[1]: .6f})  E1/E2 = {e.ratio:.9g}  "
+                             f"{e.kind} of V2/V1")
+        return "\n".join(lines)
+
+    def plot(self, ax: Any = None) -> Any:
+        """``det h(t)``; see :func:`ecd_opt.plotting.plot_det_h`."""
+        from .plotting import plot_det_h
+
+        return plot_det_h(self.jacobi, ax=ax)
+
+
+def _real_or_pairs(eig: NDArray[Any]) -> list[Any]:
+    if np.all(np.abs(np.imag(eig)) <= 1e-12 * max(1.0, float(np.max(np.abs(eig))))):
+        return [float(x) for x in np.real(eig)]
+    return [[float(np.real(x)), float(np.imag(x))] for x in eig]
+
+
+def analyse_static_point(
+    q: ArrayLike | None = None,
+    arm: ArmParams | None = None,
+    *,
+    horizon: float = DEFAULT_HORIZON,
+    with_extremals: bool = False,
+    variation: SecondVariation | None = None,
+    model: ArmModel | None = None,
+) -> StaticPointAnalysis:
+    """Second variation and Jacobi test at a static state.
+
+    Parameters
+    ----------
+    q : array_like (2,), optional
+        Joint angles [rad]; default the static extremal of largest ``E1/E2``
+        (the hanging point ``(-pi/2, 0)`` for the paper's arm).
+    arm : ArmParams, optional
+        Arm parameters (default: the paper's).
+    horizon : float
+        Jacobi interval ``[0, horizon]`` [s], > 0.
+    with_extremals : bool
+        Also list all static extremals (always done when ``q`` is ``None``).
+    variation : SecondVariation, optional
+        Reuse built Functions.
+    model : ArmModel, optional
+        Model to build them from (ignored when ``variation`` is given).
+    """
+    arm = ArmParams() if arm is None else arm
+    horizon = v.positive("horizon", horizon)
+    sv = build_second_variation(model) if variation is None else variation
+    extremals: tuple[StaticExtremal, ...] = ()
+    if q is None or with_extremals:
+        extremals = tuple(static_extremals(arm, variation=sv))
+    if q is None:
+        qv = extremals[0].q
+    else:
+        qv = np.asarray(v.vector("q", np.asarray(q, dtype=float), 2), dtype=float)
+    zero = np.zeros(2)
+    d = sv.at(qv, zero, zero, arm)
+    E = [float(e) for e in list(sv.energies(qv, zero, arm.to_vector()))]
+    P, Q = d["P"], d["Q"]
+    if np.linalg.cond(P) > 1e12:
+        raise InputError(f"P is singular at q = ({qv[0]}, {qv[1]}): the Jacobi system is "
+                         "not defined there (choose another --at point)")
+    jac = jacobi_test(P, Q, (0.0, horizon))
+    return StaticPointAnalysis(
+        q=qv, E1=E[4], E2=E[5], ratio=E[4] / E[5], P=P, Q=Q,
+        P_eigenvalues=np.asarray(np.linalg.eigvalsh(P), dtype=float),
+        Q_eigenvalues=np.asarray(np.linalg.eigvalsh(Q), dtype=float),
+        PinvQ_eigenvalues=np.linalg.eigvals(np.linalg.solve(P, Q)),
+        el_residual=d["el_residual"], jacobi=jac, extremals=extremals,
+    )
