@@ -156,3 +156,37 @@ def test_positive_integral_reference():
         y = np.sin(2 * np.pi * t / T + 0.3)
         err = abs(cycle_positive_integral(y, T) - T / np.pi)
         assert err < 2.0 * T * (2 * np.pi / M) ** 2
+
+
+def test_symbolic_gradient_and_numeric_batch(model):
+    """of_free is differentiable by AD (checked by central differences) and maps over batches."""
+    import casadi as ca
+
+    task, arm = Task(), ArmParams()
+    qA, qB = task.joint_endpoints(arm)
+    av = build_cycle_averages(model, positive_part="smooth", smoothing=1e-2)
+    fixed = (np.r_[qA, qB], np.asarray(task.force), arm.to_vector(), DriveParams().to_vector())
+    z, T = ca.SX.sym("z", 10), ca.SX.sym("T")
+    out = av.of_free(z, T, *fixed)
+    names = av.of_free.name_out()
+    phi, e_in = out[names.index("phi12_avg")], out[names.index("E_in_mechanical")]
+    grad = ca.Function("g", [z, T], [ca.jacobian(ca.vertcat(phi, e_in), ca.vertcat(z, T))])
+    val = ca.Function("v", [z, T], [ca.vertcat(phi, e_in)])
+    rng = np.random.default_rng(3)
+    x0 = np.r_[rng.uniform(-0.2, 0.2, 10), 1.7]
+    J = np.asarray(grad(x0[:10], x0[10]))
+    h = 1e-6
+    for k in range(11):
+        e = np.zeros(11)
+        e[k] = h
+        fd = (np.asarray(val((x0 + e)[:10], (x0 + e)[10]))
+              - np.asarray(val((x0 - e)[:10], (x0 - e)[10]))).ravel() / (2 * h)
+        np.testing.assert_allclose(J[:, k], fd, rtol=1e-5, atol=1e-5)
+    n = 50
+    Z, Ts = rng.uniform(-0.5, 0.5, (10, n)), rng.uniform(0.5, 5, (1, n))
+    batch = av.of_free.map(n, "thread", 2)(Z, Ts, *fixed)
+    for i in (0, 17, 49):
+        single = av.of_free(Z[:, i], Ts[0, i], *fixed)
+        for b, s in zip(batch, single):
+            np.testing.assert_allclose(np.asarray(b)[:, i], np.asarray(s).ravel(), rtol=1e-14,
+                                       atol=1e-14)
