@@ -191,6 +191,11 @@ class GammaResult:
         Every start's outcome, failures included.
     seed : int
         Seed of the start generator.
+    active_bounds : tuple of str
+        Variables of the optimiser at a bound (``"T_min"``, ``"T_max"``,
+        ``"c[k]"`` / ``"z[k]"`` on the coefficient box); empty when static.
+        A coefficient at the box means the sup over that box is not an
+        interior optimum: it grows with the box (fast motions).
     """
 
     success: bool
@@ -210,6 +215,7 @@ class GammaResult:
     best_index: int = 0
     starts: tuple[GammaStart, ...] = ()
     seed: int = 0
+    active_bounds: tuple[str, ...] = ()
 
     @property
     def n_failed(self) -> int:
@@ -227,6 +233,7 @@ class GammaResult:
             "coefficients": self.coefficients.tolist(),
             "task_constrained": self.task_constrained, "best_index": self.best_index,
             "seed": self.seed, "n_failed": self.n_failed,
+            "active_bounds": list(self.active_bounds),
             "starts": [s.to_dict() for s in self.starts],
         }
 
@@ -245,6 +252,8 @@ class GammaResult:
         else:
             lines.append(f"optimiser           moving, T = {self.T:.6g} s, max harmonic "
                          f"amplitude {self.harmonic_amplitude:.4g} rad")
+            if self.active_bounds:
+                lines.append(f"active bounds       {', '.join(self.active_bounds)}")
         lines.append(f"starts              {len(self.starts)} (seed {self.seed}), "
                      f"{self.n_failed} failed, best #{self.best_index}")
         for s in self.starts:
@@ -393,20 +402,34 @@ class GammaProblem:
         starts: list[GammaStart] = []
         for k, x0 in enumerate(self.start_points(settings)):
             out = self.solver.solve(x0, p=p, lbx=lbx, ubx=ubx)
-            ratio = -out.f if np.isfinite(out.f) else float("nan")
-            starts.append(GammaStart(index=k, success=out.success, status=out.status,
-                                     message=out.message, ratio=float(ratio), T=float(out.x[-1]),
-                                     iterations=out.iterations, seconds=out.seconds, x=out.x))
+            x = np.clip(out.x, lbx, ubx)  # Ipopt may sit a relaxed 1e-8 outside a bound
+            E1, E2 = (float(e) for e in self.averages(self._coefficients(x, qAB), x[-1], p[:10]))
+            ratio = E1 / E2 if np.isfinite(E1 / E2) else float("nan")
+            starts.append(GammaStart(index=k, success=bool(out.success), status=out.status,
+                                     message=out.message, ratio=float(ratio), T=float(x[-1]),
+                                     iterations=out.iterations, seconds=out.seconds, x=x))
             _LOG.debug("gamma start %d: %s ratio %.9g", k, out.message, ratio)
-        return self._best(starts, qAB, p[:10], settings.seed, strict)
+        return self._best(starts, qAB, p[:10], settings, strict)
+
+    def _active_bounds(self, x: NDArray[np.float64], settings: GammaSettings) -> tuple[str, ...]:
+        name = "z" if self.task_constrained else "c"
+        tol = 1e-6
+        out = [f"{name}[{k}]" for k, xk in enumerate(x[:-1])
+               if abs(abs(xk) - settings.coefficient_bound) <= tol * settings.coefficient_bound]
+        if x[-1] <= settings.T_min * (1 + tol):
+            out.append("T_min")
+        if x[-1] >= settings.T_max * (1 - tol):
+            out.append("T_max")
+        return tuple(out)
 
     def _best(self, starts: list[GammaStart], qAB: NDArray[np.float64] | None,
-              p_arm: NDArray[np.float64], seed: int, strict: bool) -> GammaResult:
+              p_arm: NDArray[np.float64], settings: GammaSettings,
+              strict: bool) -> GammaResult:
         ok = [s for s in starts if s.success and np.isfinite(s.ratio)]
         pool = ok or [s for s in starts if np.isfinite(s.ratio)] or starts
         best = max(pool, key=lambda s: s.ratio if np.isfinite(s.ratio) else -np.inf)
         c = self._coefficients(best.x, qAB)
-        E1, E2 = (float(e) for e in self.averages(c, best.T, p_arm))
+        E1, E2 = (float(e) for e in self.averages(c, best.x[-1], p_arm))
         nj = self.basis.n_joint
         harm = np.concatenate([c[1:nj], c[nj + 1:]])
         amp = float(np.max(np.abs(harm)))
@@ -426,7 +449,8 @@ class GammaProblem:
             gamma_21=E1 / E2, E1_avg=E1, E2_avg=E2, T=best.T, static=static,
             harmonic_amplitude=amp, q_static=q0, coefficients=c,
             task_constrained=self.task_constrained, best_index=best.index,
-            starts=tuple(starts), seed=seed,
+            starts=tuple(starts), seed=settings.seed,
+            active_bounds=() if static else self._active_bounds(best.x, settings),
         )
 
 
