@@ -26,6 +26,7 @@ Subscripts are partial derivatives, ``(F_q dq)_ik = d^2 F / dq_i d dq_k``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,6 +36,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
+from .fourier import FourierTrajectory
 from .model import ArmModel, build_arm_model
 from .params import ArmParams
 
@@ -99,6 +101,23 @@ class SecondVariation:
         out = dict(zip(names, mats))
         out["el_residual"] = np.asarray(self.euler_lagrange.map(n)(Qs, dQs, ddQs, p)).T
         return out
+
+    def jacobi_coefficients(
+        self, trajectory: FourierTrajectory, arm: ArmParams | None = None
+    ) -> tuple[Callable[[float], NDArray[np.float64]], ...]:
+        """Callables ``t -> P(t), Q0(t), R(t)`` along a periodic trajectory.
+
+        Feed them to :func:`ecd_opt.jacobi.jacobi_test` as ``P``, ``Q`` and
+        ``R`` (the canonical form needs ``Q0 = 1/2 F_qq``, not ``Q``).
+        """
+        def coef(name: str) -> Callable[[float], NDArray[np.float64]]:
+            def f(t: float) -> NDArray[np.float64]:
+                q, dq, ddq = (x[:, 0] for x in trajectory.evaluate([t]))
+                return self.at(q, dq, ddq, arm)[name]
+
+            return f
+
+        return coef("P"), coef("Q0"), coef("R")
 
 
 def _vec(name: str, x: ArrayLike) -> NDArray[np.float64]:
