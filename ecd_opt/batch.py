@@ -1,0 +1,323 @@
+"""Batch evaluation of the cycle averages of millions of feature vectors.
+
+Notation
+--------
+``X = (z, T)``: one sample of the paper's features, ``z`` the free Fourier
+coefficients [rad] and ``T`` the period [s]; a batch is a C-ordered array of
+shape ``(n, n_features)``, which CasADi sees (zero-copy) as an
+``n_features x n`` matrix, one column per sample. Per sample the evaluator
+returns ``phi12_avg`` [W], ``E1_avg`` and ``E2_avg`` [J] (``SPEC.md``
+section 1), computed by the periodic trapezoid rule on ``N`` nodes.
+
+The per-sample CasADi Function is built from the foundation's graph with
+the task end points ``qAB``, the force ``F`` and the arm ``p`` fixed as
+constants and only the three outputs kept: the joint states at the nodes
+``t_k = k T / N`` come from ``z`` through the boundary map ``c = S qAB + N_s
+z`` and the Fourier basis at the nodes, which depends only on ``N`` and is
+a constant; the pairs of nodes ``k`` and ``N - k`` share the even and odd
+parts of the basis (``cos(j theta_{N-k}) = cos(j theta_k)``,
+``sin(j theta_{N-k}) = -sin(j theta_k)``), which halves the products;
+phase derivatives are scaled by ``w = 2 pi / T``. Then
+:attr:`ecd_opt.model.ArmModel.power_flow` is mapped over the nodes and
+averaged exactly as :mod:`ecd_opt.averages` does, followed by
+common-subexpression elimination. The Function is
+compiled to C (CasADi's JIT through the system compiler) when a compiler is
+found, else it runs on CasADi's virtual machine (a warning is logged), and
+is mapped over ``chunk`` columns with ``threads`` worker threads. Inputs and
+outputs are handed over as memoryviews (``Function.buffer``), so no copy is
+made except for the last, partial chunk.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _validate as v
+from .averages import CycleAverages, build_cycle_averages
+from .config import Config
+from .errors import InputError
+from .model import ArmModel, build_arm_model
+
+__all__ = ["BatchEvaluator", "BatchAverages", "BATCH_OUTPUTS", "find_compiler"]
+
+_log = logging.getLogger(__name__)
+
+#: outputs per sample, in column order of :attr:`BatchEvaluator.evaluate_array`
+BATCH_OUTPUTS: tuple[str, ...] = ("phi12_avg", "E1_avg", "E2_avg")
+#: flags of the JIT compiler
+DEFAULT_FLAGS: tuple[str, ...] = ("-O3", "-march=native")
+#: relative size below which a basis product is a round-off of an exact zero
+_CHOP = 1e-13
+
+
+@dataclass(frozen=True)
+class BatchAverages:
+    """Cycle averages of a batch of samples (one entry per sample).
+
+    Attributes
+    ----------
+    phi12_avg : ndarray (n,)
+        Average power from link 2 into link 1 [W].
+    E1_avg, E2_avg : ndarray (n,)
+        Average link energies [J].
+    """
+
+    phi12_avg: NDArray[np.float64]
+    E1_avg: NDArray[np.float64]
+    E2_avg: NDArray[np.float64]
+
+    @property
+    def labels(self) -> NDArray[np.int8]:
+        """Class labels ``sign(phi12_avg)``: ``+1`` where ``phi12_avg > 0``, else ``-1``."""
+        return np.where(self.phi12_avg > 0.0, 1, -1).astype(np.int8)
+
+
+def find_compiler() -> str | None:
+    """Path of a C compiler (``$CC``, ``gcc``, ``cc`` or ``clang``), or ``None``."""
+    candidates = [os.environ.get("CC", ""), "gcc", "cc", "clang"]
+    for name in candidates:
+        path = shutil.which(name) if name else None
+        if path:
+            return path
+    return None
+
+
+@dataclass(frozen=True)
+class BatchEvaluator:
+    """Evaluates ``phi12_avg, E1_avg, E2_avg`` of many samples ``X = (z, T)``.
+
+    Build it once with :meth:`from_config` and reuse it.
+
+    Attributes
+    ----------
+    function : casadi.Function
+        ``X (n_features) -> (phi12_avg, E1_avg, E2_avg)`` for one sample.
+    mapped : casadi.Function
+        ``function`` mapped over ``chunk`` columns on ``threads`` threads.
+    chunk, threads : int
+        Columns per call and worker threads.
+    compiled : bool
+        Whether ``function`` runs as compiled C (else on the SX virtual machine).
+    feature_names : tuple of str
+        Names of the features (the free coefficients, then ``T``).
+    points : int
+        Quadrature nodes ``N``.
+    """
+
+    function: ca.Function
+    mapped: ca.Function
+    chunk: int
+    threads: int
+    compiled: bool
+    feature_names: tuple[str, ...]
+    points: int
+
+    @property
+    def n_features(self) -> int:
+        """Features per sample, ``n_free + 1``."""
+        return len(self.feature_names)
+
+    @classmethod
+    def from_config(
+        cls,
+        config: Config | None = None,
+        *,
+        model: ArmModel | None = None,
+        chunk: int = 16384,
+        threads: int | None = None,
+        compile: bool = True,
+        flags: Sequence[str] = DEFAULT_FLAGS,
+    ) -> BatchEvaluator:
+        """Build the evaluator for the arm, task and quadrature of ``config``.
+
+        Parameters
+        ----------
+        config : Config, optional
+            Run configuration (default: the embedded default).
+        model : ArmModel, optional
+            A prebuilt symbolic model (built here when absent).
+        chunk : int
+            Samples per mapped call (256 to 1,048,576); memory of the call
+            is ``O(chunk)``.
+        threads : int, optional
+            Worker threads of the map (default: the number of CPUs, at most 64).
+        compile : bool
+            Compile to C when a compiler is found; ``False`` forces the
+            virtual machine.
+        flags : sequence of str
+            Compiler flags of the JIT.
+        """
+        cfg = Config() if config is None else config
+        chunk = v.integer("classify.chunk", chunk, 256, 1 << 20)
+        n_thr = min(os.cpu_count() or 1, 64) if threads is None else threads
+        n_thr = v.integer("threads", n_thr, 1, 1024)
+        mdl = build_arm_model() if model is None else model
+        av = build_cycle_averages(
+            mdl, harmonics=cfg.fourier.harmonics, points=cfg.quadrature.points,
+            tb_fraction=cfg.task.tb_fraction,
+        )
+        qA, qB = cfg.task.joint_endpoints(cfg.arm)
+        nf = av.bmap.n_free
+        X = ca.SX.sym("X", nf + 1)
+        expr = _averages_expr(mdl, av, X, np.concatenate([qA, qB]), cfg)
+        plain = ca.Function("phi12_batch", [X], [expr], ["X"], ["averages"])
+        function, compiled = plain, False
+        if compile:
+            cc = find_compiler()
+            if cc is None:
+                _log.warning("no C compiler found: the batch evaluator runs on CasADi's "
+                             "virtual machine (several times slower)")
+            else:
+                jitted = _jit(X, expr, cc, flags)
+                if jitted is not None:
+                    function, compiled = jitted, True
+        mapped = function.map(chunk, "thread", n_thr)
+        names = (*av.bmap.free_names(), "T")
+        return cls(function=function, mapped=mapped, chunk=chunk, threads=n_thr,
+                   compiled=compiled, feature_names=names, points=av.points)
+
+    def evaluate(self, X: ArrayLike, *, progress: bool = False) -> BatchAverages:
+        """Cycle averages of the rows of ``X`` (shape ``(n, n_features)``).
+
+        Parameters
+        ----------
+        X : array_like, shape (n, n_features)
+            Samples ``(z, T)``; finite, ``T > 0``.
+        progress : bool
+            Show a progress bar on a terminal (silent when stderr is not one).
+
+        Raises
+        ------
+        InputError
+            For a wrong shape, non-finite values or ``T <= 0``.
+        """
+        out = self.evaluate_array(X, progress=progress)
+        return BatchAverages(phi12_avg=np.ascontiguousarray(out[:, 0]),
+                             E1_avg=np.ascontiguousarray(out[:, 1]),
+                             E2_avg=np.ascontiguousarray(out[:, 2]))
+
+    def evaluate_array(self, X: ArrayLike, *, progress: bool = False) -> NDArray[np.float64]:
+        """Like :meth:`evaluate`, as one ``(n, 3)`` array in the order of :data:`BATCH_OUTPUTS`."""
+        Xa = self._check(X)
+        n = Xa.shape[0]
+        out = np.empty((n, len(BATCH_OUTPUTS)))
+        buf, run = self.mapped.buffer()
+        k = self.chunk
+        for start in _progress(range(0, n, k), n, k, progress):
+            stop = min(start + k, n)
+            if stop - start == k:
+                _bind(buf, Xa[start:stop], out[start:stop])
+                run()
+            else:  # last, partial chunk: pad with copies of its first row
+                xin = np.empty((k, Xa.shape[1]))
+                xin[:] = Xa[start]
+                xin[: stop - start] = Xa[start:stop]
+                res = np.empty((k, len(BATCH_OUTPUTS)))
+                _bind(buf, xin, res)
+                run()
+                out[start:stop] = res[: stop - start]
+        return out
+
+    def _check(self, X: ArrayLike) -> NDArray[np.float64]:
+        Xa = np.ascontiguousarray(X, dtype=np.float64)
+        if Xa.ndim != 2 or Xa.shape[1] != self.n_features:
+            raise InputError(f"X must have shape (n, {self.n_features}), got {Xa.shape}")
+        if not np.all(np.isfinite(Xa)):
+            raise InputError("X must contain only finite numbers")
+        if Xa.shape[0] and not np.all(Xa[:, -1] > 0.0):
+            raise InputError("X[:, -1] (the period T) must be > 0 [s]")
+        return Xa
+
+
+def _bind(buf: Any, x: NDArray[np.float64], res: NDArray[np.float64]) -> None:
+    """Point the Function buffer at ``x`` and ``res`` (C-contiguous, no copy)."""
+    buf.set_arg(0, x.data)  # the size comes from the memoryview
+    buf.set_res(0, res.data)
+
+
+def _averages_expr(
+    model: ArmModel, av: CycleAverages, X: ca.SX, qAB: NDArray[np.float64], cfg: Config
+) -> ca.SX:
+    """``(phi12_avg, E1_avg, E2_avg)`` of one sample ``X = (z, T)`` as SX."""
+    nf, N = av.bmap.n_free, av.points
+    z, T = X[:nf], X[nf]
+    _, B0, B1, B2 = av.basis.nodes(N)
+    states = [_node_rows(B, av.bmap.Ns, av.bmap.S @ qAB, av.basis.n_joint, z) for B in (B0, B1, B2)]
+    w = 2 * np.pi / T
+    pf = model.power_flow.map(N)(
+        states[0], w * states[1], w**2 * states[2], np.asarray(cfg.task.force),
+        cfg.arm.to_vector(),
+    )
+    phi12, E1, E2 = pf[2], pf[7], pf[8]
+    return ca.cse(ca.vertcat(ca.sum2(phi12) / N, ca.sum2(E1) / N, ca.sum2(E2) / N))
+
+
+def _node_rows(
+    B: NDArray[np.float64], Ns: NDArray[np.float64], c0: NDArray[np.float64], nj: int, z: ca.SX
+) -> ca.SX:
+    """``B c`` per joint (a ``2 x N`` SX) with ``c = c0 + Ns z``, nodes paired ``k, N - k``."""
+    N = B.shape[0]
+    rows = []
+    for i in range(2):
+        sl = slice(i * nj, (i + 1) * nj)
+        G, g = B @ Ns[sl], B @ c0[sl]
+        tiny = _CHOP * max(1.0, float(np.abs(G).max()), float(np.abs(g).max()))
+        vals: list[ca.SX] = [ca.SX(0)] * N
+        vals[0] = _affine(G[0], g[0], z, tiny)
+        if N % 2 == 0:
+            vals[N // 2] = _affine(G[N // 2], g[N // 2], z, tiny)
+        for k in range(1, (N + 1) // 2):
+            even = _affine(0.5 * (G[k] + G[N - k]), 0.5 * (g[k] + g[N - k]), z, tiny)
+            odd = _affine(0.5 * (G[k] - G[N - k]), 0.5 * (g[k] - g[N - k]), z, tiny)
+            vals[k], vals[N - k] = even + odd, even - odd
+        rows.append(ca.horzcat(*vals))
+    return ca.vertcat(*rows)
+
+
+def _affine(coef: NDArray[np.float64], const: float, z: ca.SX, tiny: float) -> ca.SX:
+    """``const + coef . z`` as SX, dropping entries below ``tiny`` (round-off of exact zeros)."""
+    acc = ca.SX(const) if abs(const) > tiny else ca.SX(0)
+    for j in np.flatnonzero(np.abs(coef) > tiny):
+        acc = acc + float(coef[j]) * z[int(j)]
+    return acc
+
+
+def _jit(X: ca.SX, expr: ca.SX, compiler: str, flags: Sequence[str]) -> ca.Function | None:
+    """Compile ``X -> expr`` to C in a private temporary folder (removed afterwards)."""
+    tmp = tempfile.mkdtemp(prefix="ecd_opt_jit_")
+    opts: dict[str, Any] = {
+        "jit": True, "compiler": "shell", "jit_name": "phi12_batch", "jit_temp_suffix": True,
+        "jit_cleanup": False,
+        "jit_options": {"compiler": compiler, "flags": list(flags), "directory": tmp + "/",
+                        "cleanup": False, "verbose": False},
+    }
+    try:
+        return ca.Function("phi12_batch", [X], [expr], ["X"], ["averages"], opts)
+    except RuntimeError as exc:
+        _log.warning("JIT compilation failed (%s): the batch evaluator runs on CasADi's "
+                     "virtual machine", str(exc).splitlines()[0] if str(exc) else exc)
+        return None
+    finally:  # the loaded library stays mapped after its file is removed
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _progress(it: range, n: int, chunk: int, show: bool) -> Iterator[int]:
+    if not show:
+        yield from it
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=n, unit="samples", unit_scale=True, disable=None, leave=False) as bar:
+        for start in it:
+            yield start
+            bar.update(min(chunk, n - start))

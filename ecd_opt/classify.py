@@ -1,0 +1,209 @@
+"""Sign classification of ``avg(phi12)``: dataset, quadratic fit, banded metrics.
+
+Notation
+--------
+``X = (z, T)`` the paper's features, ``y = sign(phi12_avg)`` the label
+(``+1``: ``phi12_avg > 0`` [W]), ``f(X)`` the fitted quadratic decision
+polynomial (a log-odds: QDA's log-posterior ratio or the logistic score),
+``eps`` the tolerance band half width (``SPEC.md`` section 3). The first
+``n_train`` samples fit the model; the held-out ``n_test`` give the metrics.
+
+:func:`classify_phi12` runs the whole pipeline; ``seconds`` in its result is
+the wall time of building the evaluator, making the dataset and fitting.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .band import BandMetrics, band_metrics
+from .batch import BatchEvaluator
+from .classify_settings import CLASSIFIER_MODELS
+from .config import Config
+from .dataset import PhiDataset, make_dataset
+from .errors import InputError
+from .logistic import LogisticModel, fit_logistic
+from .polynomial import QuadraticPolynomial
+from .qda import QDAModel, fit_qda
+from .status import SolveStatus
+
+__all__ = ["ClassificationResult", "classify_phi12", "fit_classifier"]
+
+#: test points shown in the paper-like figure of ``f(X)``
+FIGURE_POINTS = 100
+
+
+@dataclass(frozen=True)
+class ClassificationResult:
+    """Outcome of :func:`classify_phi12`.
+
+    Attributes
+    ----------
+    success, status, message
+        The fit's outcome (QDA is closed form; the logistic fit reports
+        L-BFGS-B's message).
+    stats : dict
+        Timings [s] (``build_seconds``, ``sample_seconds``,
+        ``evaluate_seconds``, ``fit_seconds``, ``metrics_seconds``),
+        ``compiled``, ``threads``, ``points``, ``positive_share`` (share of
+        samples with ``phi12_avg > 0``) and the fit's own stats.
+    model : {"qda", "logistic"}
+        Which quadratic was fitted.
+    polynomial : QuadraticPolynomial
+        ``f(X)`` in the units of ``X``.
+    per_eps : tuple of BandMetrics
+        Held-out metrics per ``eps``.
+    samples, n_train, n_test : int
+        Sample counts.
+    seconds : float
+        Wall time of evaluator, dataset and fit [s].
+    test_f, test_y : ndarray
+        ``f`` and the true label of the held-out samples.
+    fitted : QDAModel or LogisticModel
+        The fitted model.
+    dataset : PhiDataset
+        The samples (omitted from :meth:`to_dict`).
+    """
+
+    success: bool
+    status: SolveStatus
+    message: str
+    stats: dict[str, Any]
+    model: str
+    polynomial: QuadraticPolynomial
+    per_eps: tuple[BandMetrics, ...]
+    samples: int
+    n_train: int
+    n_test: int
+    seconds: float
+    test_f: NDArray[np.float64]
+    test_y: NDArray[np.int8]
+    fitted: QDAModel | LogisticModel
+    dataset: PhiDataset
+
+    def summary(self) -> str:
+        """A short readable report."""
+        lines = [
+            f"{self.model} on {self.n_train} samples, {self.n_test} held out "
+            f"({self.stats['positive_share']:.4f} with phi12_avg > 0): {self.status.value} "
+            f"({self.message}); {self.seconds:.2f} s "
+            f"({'compiled' if self.stats['compiled'] else 'virtual machine'})",
+            "    eps  coverage  accuracy   tp      fp      tn      fn      abstained",
+        ]
+        for m in self.per_eps:
+            acc = f"{m.accuracy:.5f}" if m.accuracy is not None else "   -   "
+            lines.append(f"  {m.eps:5.2f}  {m.coverage:.5f}   {acc}  {m.true_pos:<7d} "
+                         f"{m.false_pos:<7d} {m.true_neg:<7d} {m.false_neg:<7d} {m.abstained}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The metrics as a JSON-ready dict (``samples``, ``seconds``, ``per_eps``...)."""
+        return {
+            "success": self.success, "status": self.status.value, "message": self.message,
+            "model": self.model, "samples": self.samples, "n_train": self.n_train,
+            "n_test": self.n_test, "seconds": self.seconds, "stats": dict(self.stats),
+            "per_eps": [m.to_dict() for m in self.per_eps],
+        }
+
+    def plot_band(self, eps: float | None = None, ax: Any = None, points: int = FIGURE_POINTS
+                  ) -> Any:
+        """Paper-like figure of ``f(X)`` of the first ``points`` test samples (see plotting)."""
+        from .plotting import plot_decision_band
+
+        e = max(m.eps for m in self.per_eps) if eps is None else eps
+        return plot_decision_band(self.test_f[:points], self.test_y[:points], e, ax=ax)
+
+    def plot_metrics(self, ax: Any = None) -> Any:
+        """Coverage and accuracy against ``eps`` (see plotting)."""
+        from .plotting import plot_band_metrics
+
+        return plot_band_metrics(self.per_eps, ax=ax)
+
+
+def fit_classifier(
+    X: NDArray[np.float64], y: NDArray[np.int8], *, model: str = "qda",
+    feature_names: tuple[str, ...] | None = None, max_samples: int | None = None,
+    strict: bool = False,
+) -> QDAModel | LogisticModel:
+    """Fit the quadratic ``model`` (``"qda"`` or ``"logistic"``) to ``X``, ``y``.
+
+    ``max_samples`` caps the rows the logistic fit uses (the first ones).
+    """
+    if model not in CLASSIFIER_MODELS:
+        raise InputError(f"classify.model must be one of {', '.join(CLASSIFIER_MODELS)}, "
+                         f"got {model!r}")
+    if model == "qda":
+        return fit_qda(X, y, feature_names=feature_names)
+    k = X.shape[0] if max_samples is None else min(max_samples, X.shape[0])
+    return fit_logistic(X[:k], y[:k], feature_names=feature_names, strict=strict)
+
+
+def classify_phi12(
+    config: Config | None = None,
+    *,
+    samples: int | None = None,
+    seed: int | None = None,
+    eps: Sequence[float] | None = None,
+    model: Literal["qda", "logistic"] | None = None,
+    evaluator: BatchEvaluator | None = None,
+    progress: bool = False,
+    strict: bool = False,
+) -> ClassificationResult:
+    """Make the dataset, fit the quadratic and measure it on held-out samples.
+
+    Parameters
+    ----------
+    config : Config, optional
+        Run configuration; ``[classify]`` gives the defaults of the
+        keywords below.
+    samples, seed, eps, model
+        Override ``config.classify``.
+    evaluator : BatchEvaluator, optional
+        A prebuilt evaluator of the same config.
+    progress : bool
+        Progress bar on a terminal while evaluating.
+    strict : bool
+        Raise :class:`~ecd_opt.errors.SolverError` if the logistic fit does
+        not converge.
+    """
+    t0 = time.perf_counter()
+    cfg = Config() if config is None else config
+    changes: dict[str, Any] = {}
+    for key, val in (("samples", samples), ("seed", seed), ("eps", eps), ("model", model)):
+        if val is not None:
+            changes[key] = val
+    settings = dataclasses.replace(cfg.classify, **changes) if changes else cfg.classify
+    cfg = dataclasses.replace(cfg, classify=settings)
+    ev = evaluator if evaluator is not None else BatchEvaluator.from_config(
+        cfg, chunk=settings.chunk, compile=settings.compile)
+    t1 = time.perf_counter()
+    data = make_dataset(cfg, evaluator=ev, progress=progress)
+    t2 = time.perf_counter()
+    y = data.labels
+    n_train = data.n_train
+    fitted = fit_classifier(data.X[:n_train], y[:n_train], model=settings.model,
+                            feature_names=data.feature_names,
+                            max_samples=settings.logistic_samples, strict=strict)
+    t3 = time.perf_counter()
+    test_f = fitted.polynomial(data.X[n_train:])
+    test_y = y[n_train:]
+    per_eps = band_metrics(test_f, test_y, settings.eps)
+    t4 = time.perf_counter()
+    stats = {
+        "build_seconds": t1 - t0, **data.stats, "fit_seconds": t3 - t2,
+        "metrics_seconds": t4 - t3, "positive_share": float(np.mean(y > 0)),
+        "fit": dict(fitted.stats),
+    }
+    return ClassificationResult(
+        success=fitted.success, status=fitted.status, message=fitted.message, stats=stats,
+        model=settings.model, polynomial=fitted.polynomial, per_eps=per_eps,
+        samples=data.samples, n_train=n_train, n_test=data.n_test, seconds=t3 - t0,
+        test_f=test_f, test_y=test_y, fitted=fitted, dataset=data,
+    )

@@ -1,0 +1,73 @@
+"""``ecd-opt classify``: sign classification of avg(phi12) (dataset, fit, metrics, figures).
+
+Writes into ``--out DIR``: ``dataset.npz`` (arrays ``X``, ``phi12_avg``,
+``E1_avg``, ``E2_avg`` and the config), ``model.json`` (the polynomial
+``L0, L1, L2, L3`` in the paper's order plus the fit), ``metrics.json``
+(``samples``, ``seconds``, ``per_eps``...), ``band.png`` (``f(X)`` of 100
+test samples with the band of the largest ``eps``, like the paper's Fig. 2)
+and ``coverage.png`` (coverage and accuracy against ``eps``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .._io import save_figure, write_json
+from ..classify import classify_phi12
+from ..classify_settings import CLASSIFIER_MODELS, eps_list
+from ..errors import InputError
+from ._common import add_config_argument, add_json_argument, config_from, emit, emit_json
+
+NAME = "classify"
+HELP = "sign classification of avg(phi12): dataset, quadratic fit, banded metrics"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``classify``."""
+    add_config_argument(parser)
+    parser.add_argument("--samples", type=int, metavar="N",
+                        help="number of samples (default: [classify] samples, 2,000,000)")
+    parser.add_argument("--seed", type=int, metavar="S", help="sampling seed")
+    parser.add_argument("--eps", metavar="LIST",
+                        help="comma-separated band half widths, e.g. 0,0.5,1,2,4")
+    parser.add_argument("--model", choices=CLASSIFIER_MODELS, help="quadratic to fit")
+    parser.add_argument("--out", metavar="DIR", default="classify-out",
+                        help="output folder (default: classify-out)")
+    add_json_argument(parser)
+
+
+def parse_eps(text: str) -> tuple[float, ...]:
+    """``"0,0.5,1"`` -> ``(0.0, 0.5, 1.0)``; raises InputError naming ``--eps``."""
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise InputError(f"--eps must be a comma-separated list of numbers >= 0, got {text!r}"
+                         ) from None
+    return eps_list("--eps", values)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the pipeline, write the files and print the metrics."""
+    cfg = config_from(args)
+    eps = parse_eps(args.eps) if args.eps is not None else None
+    res = classify_phi12(cfg, samples=args.samples, seed=args.seed, eps=eps, model=args.model,
+                         progress=sys.stderr.isatty())
+    out = Path(args.out)
+    res.dataset.save(out / "dataset.npz")
+    res.fitted.polynomial.save(out / "model.json", **{
+        k: val for k, val in res.fitted.to_dict().items()
+        if k not in res.fitted.polynomial.to_dict()})
+    write_json(out / "metrics.json", res.to_dict())
+    for name, ax in (("band.png", res.plot_band()), ("coverage.png", res.plot_metrics())):
+        fig = ax.figure
+        fig.tight_layout()
+        save_figure(fig, out / name, dpi=120)
+    if args.json:
+        emit_json(res.to_dict())
+    else:
+        emit(res.summary())
+        emit(f"wrote dataset.npz, model.json, metrics.json, band.png, coverage.png in {out}")
+    return 0 if res.success else 1

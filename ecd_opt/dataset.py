@@ -1,0 +1,166 @@
+"""Seeded random samples of the features and their cycle averages.
+
+Notation
+--------
+``X = (z, T)`` the paper's features (``n_free`` free Fourier coefficients
+[rad], then the period ``T`` [s]), sampled uniformly: every ``z_j`` in
+``classify.z_range``, ``T`` in ``classify.T_range`` (``SPEC.md`` section 3).
+Each sample carries ``phi12_avg`` [W], ``E1_avg`` and ``E2_avg`` [J] from
+the batch evaluator (:mod:`ecd_opt.batch`) and the label ``y =
+sign(phi12_avg)`` (``+1`` where ``phi12_avg > 0``, else ``-1``). The last
+``n_test`` rows are the held-out test samples (the rows are i.i.d., so this
+split is random).
+
+The samples come from ``numpy.random.default_rng(seed)`` in one call, so the
+same seed gives the same bytes whatever the chunk size of the evaluator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _validate as v
+from ._io import atomic_write, dumps
+from .batch import BatchEvaluator
+from .classify_settings import ClassifySettings
+from .config import Config
+from .errors import InputError
+
+__all__ = ["PhiDataset", "sample_features", "make_dataset", "load_dataset"]
+
+_ARRAYS = ("X", "phi12_avg", "E1_avg", "E2_avg")
+
+
+def sample_features(settings: ClassifySettings, n_free: int) -> NDArray[np.float64]:
+    """``settings.samples`` uniform samples ``X = (z, T)``, shape ``(samples, n_free + 1)``."""
+    n_free = v.integer("n_free", n_free, 1)
+    rng = np.random.default_rng(settings.seed)
+    X = rng.random((settings.samples, n_free + 1))
+    (zlo, zhi), (tlo, thi) = settings.z_range, settings.T_range
+    X[:, :n_free] *= zhi - zlo
+    X[:, :n_free] += zlo
+    X[:, n_free] *= thi - tlo
+    X[:, n_free] += tlo
+    return X
+
+
+@dataclass(frozen=True)
+class PhiDataset:
+    """Samples and their cycle averages.
+
+    Attributes
+    ----------
+    X : ndarray (samples, n_features)
+        Features ``(z, T)`` [rad, s].
+    phi12_avg : ndarray (samples,)
+        Average inter-link power [W].
+    E1_avg, E2_avg : ndarray (samples,)
+        Average link energies [J].
+    feature_names : tuple of str
+        Names of the columns of ``X``.
+    n_test : int
+        The last ``n_test`` rows are held out.
+    config : dict
+        The full configuration that made the data (:meth:`Config.to_dict`).
+    stats : dict
+        ``sample_seconds``, ``evaluate_seconds``, ``compiled`` (whether the
+        evaluator ran compiled C), ``threads``, ``points``.
+    """
+
+    X: NDArray[np.float64]
+    phi12_avg: NDArray[np.float64]
+    E1_avg: NDArray[np.float64]
+    E2_avg: NDArray[np.float64]
+    feature_names: tuple[str, ...]
+    n_test: int
+    config: dict[str, Any]
+    stats: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    @property
+    def samples(self) -> int:
+        """Number of samples."""
+        return int(self.X.shape[0])
+
+    @property
+    def labels(self) -> NDArray[np.int8]:
+        """``+1`` where ``phi12_avg > 0``, else ``-1``."""
+        return np.where(self.phi12_avg > 0.0, 1, -1).astype(np.int8)
+
+    @property
+    def n_train(self) -> int:
+        """Training rows (the first ones)."""
+        return self.samples - self.n_test
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write an uncompressed ``.npz`` atomically (arrays, feature names, config JSON)."""
+        meta = {"feature_names": list(self.feature_names), "n_test": self.n_test,
+                "config": self.config, "stats": self.stats}
+        arrays = {k: getattr(self, k) for k in _ARRAYS}
+        return atomic_write(path, lambda fh: np.savez(
+            fh, **arrays, feature_names=np.array(self.feature_names),
+            config=np.array(dumps(meta))))
+
+
+def load_dataset(path: str | os.PathLike[str]) -> PhiDataset:
+    """Read a file written by :meth:`PhiDataset.save`."""
+    p = Path(path)
+    try:
+        with np.load(p, allow_pickle=False) as data:
+            arrays = {k: np.array(data[k]) for k in _ARRAYS}
+            meta = json.loads(str(data["config"]))
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(f"dataset file {str(p)!r} cannot be read: {exc}") from None
+    return PhiDataset(**arrays, feature_names=tuple(meta["feature_names"]),
+                      n_test=int(meta["n_test"]), config=meta["config"], stats=meta["stats"])
+
+
+def make_dataset(
+    config: Config | None = None,
+    *,
+    samples: int | None = None,
+    seed: int | None = None,
+    evaluator: BatchEvaluator | None = None,
+    progress: bool = False,
+) -> PhiDataset:
+    """Sample ``X`` per ``config.classify`` and evaluate the averages.
+
+    Parameters
+    ----------
+    config : Config, optional
+        Run configuration (arm, task, quadrature, ``[classify]``).
+    samples, seed : int, optional
+        Override ``config.classify.samples`` / ``seed``.
+    evaluator : BatchEvaluator, optional
+        A prebuilt evaluator of the same config (built here when absent).
+    progress : bool
+        Progress bar on a terminal while evaluating.
+    """
+    cfg = Config() if config is None else config
+    changes: dict[str, Any] = {}
+    if samples is not None:
+        changes["samples"] = samples
+    if seed is not None:
+        changes["seed"] = seed
+    settings = dataclasses.replace(cfg.classify, **changes) if changes else cfg.classify
+    cfg = dataclasses.replace(cfg, classify=settings)
+    ev = evaluator if evaluator is not None else BatchEvaluator.from_config(
+        cfg, chunk=settings.chunk, compile=settings.compile)
+    t0 = time.perf_counter()
+    X = sample_features(settings, ev.n_features - 1)
+    t1 = time.perf_counter()
+    avg = ev.evaluate(X, progress=progress)
+    t2 = time.perf_counter()
+    stats = {"sample_seconds": t1 - t0, "evaluate_seconds": t2 - t1, "compiled": ev.compiled,
+             "threads": ev.threads, "points": ev.points}
+    return PhiDataset(X=X, phi12_avg=avg.phi12_avg, E1_avg=avg.E1_avg, E2_avg=avg.E2_avg,
+                      feature_names=ev.feature_names, n_test=settings.n_test,
+                      config=cfg.to_dict(), stats=stats)
