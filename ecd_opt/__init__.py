@@ -11,15 +11,23 @@ average; ``eta = W_out / E_in`` the efficiency.
 """
 
 from .averages import AVERAGE_NAMES, CycleAverages, build_cycle_averages
+from .band import BandMetrics, band_metrics, predict_band
+from .batch import BatchAverages, BatchEvaluator
+from .classify import ClassificationResult, classify_phi12, fit_classifier
+from .classify_settings import ClassifySettings
 from .config import Config, load_config
+from .dataset import PhiDataset, load_dataset, make_dataset, sample_features
 from .drive import DriveParams
 from .errors import ConvergenceWarning, EcdOptError, InputError, SolverError
 from .evaluate import CycleEvaluation, Evaluator
 from .fourier import BoundaryMap, FourierBasis, FourierTrajectory
 from .gamma import GammaProblem, GammaResult, GammaSettings, solve_gamma
 from .jacobi import JacobiResult, closed_form_jacobi, jacobi_test
+from .logistic import LogisticModel, fit_logistic
 from .model import ArmModel, build_arm_model
 from .params import PARAM_NAMES, ArmParams
+from .polynomial import QuadraticPolynomial
+from .qda import QDAModel, fit_qda
 from .static_point import StaticPointAnalysis, analyse_static_point
 from .status import SolveStatus
 from .task import Task, forward_kinematics, inverse_kinematics
@@ -38,4 +46,8 @@ __all__ = [
     "JacobiResult", "closed_form_jacobi", "jacobi_test", "StaticPointAnalysis",
     "analyse_static_point", "SecondVariation", "build_second_variation", "static_extremals",
     "Gamma12Witness", "gamma12_witness",
+    "BandMetrics", "band_metrics", "predict_band", "BatchAverages", "BatchEvaluator",
+    "ClassificationResult", "classify_phi12", "fit_classifier", "ClassifySettings",
+    "PhiDataset", "load_dataset", "make_dataset", "sample_features", "LogisticModel",
+    "fit_logistic", "QuadraticPolynomial", "QDAModel", "fit_qda",
 ]
