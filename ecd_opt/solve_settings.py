@@ -86,7 +86,7 @@ class SolveSettings:
     fine_factor: int = 16
     eta_rtol: float = 1e-3
     max_refinements: int = 2
-    max_iter: int = 1000
+    max_iter: int = 500
     tol: float = 1e-8
 
     def __post_init__(self) -> None:

@@ -1,0 +1,204 @@
+"""Fine-grid verification of an efficiency optimum.
+
+Notation
+--------
+``N`` the NLP's quadrature nodes; the fine grid has ``M = fine_factor *
+N_config`` nodes. ``eta_nodes`` is the efficiency the NLP saw at its nodes,
+``eta_fine`` the one recomputed on the fine grid with the exact positive
+part of the piecewise-linear power (:mod:`ecd_opt.quadrature`). ``phi12_avg``
+[W], ``E1_avg``, ``E2_avg`` [J] cycle averages; ``gamma`` [-] the weight of
+the second-law inequality ``phi12_avg (E1_avg - gamma E2_avg) <= 0``.
+
+An optimiser on ``N`` nodes can exploit the gaps between nodes (power
+positive between nodes, not at them). The check therefore recomputes every
+reported figure and constraint on the fine grid and passes only if
+
+- the 8 boundary conditions hold to ``boundary_tol`` (1e-10),
+- ``|eta_nodes - eta_fine| <= eta_rtol * eta_fine``,
+- the ECD class and second-law inequality hold to ``avg_atol`` (if imposed),
+- torque and speed limits hold on the fine grid up to a relative
+  ``eta_rtol`` overshoot (they are imposed at the nodes only).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .evaluate import CycleEvaluation, Evaluator
+from .fourier import FourierTrajectory
+
+__all__ = ["Check", "VerificationReport", "verify_solution", "BOUNDARY_TOL", "AVG_ATOL"]
+
+#: largest accepted residual of the boundary conditions [rad, rad/s]
+BOUNDARY_TOL = 1e-10
+#: absolute tolerance of the averaged constraints [W] and [W J]
+AVG_ATOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Check:
+    """One verified condition: ``value`` against ``bound`` (``kind`` is ``<=`` or ``>=``).
+
+    ``slack`` is ``bound - value`` for ``<=`` and ``value - bound`` for ``>=``
+    (non-negative when satisfied, before tolerance).
+    """
+
+    name: str
+    value: float
+    bound: float
+    kind: str
+    tolerance: float
+    ok: bool
+
+    @property
+    def slack(self) -> float:
+        """Distance to the bound, positive inside."""
+        return self.bound - self.value if self.kind == "<=" else self.value - self.bound
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return {"name": self.name, "value": self.value, "bound": self.bound, "kind": self.kind,
+                "tolerance": self.tolerance, "slack": self.slack, "ok": self.ok}
+
+
+def _check(name: str, value: float, kind: str, bound: float, tol: float) -> Check:
+    ok = value <= bound + tol if kind == "<=" else value >= bound - tol
+    return Check(name=name, value=float(value), bound=float(bound), kind=kind,
+                 tolerance=float(tol), ok=bool(ok))
+
+
+@dataclass(frozen=True)
+class VerificationReport:
+    """Outcome of :func:`verify_solution`.
+
+    Attributes
+    ----------
+    passed : bool
+        Every check holds.
+    eta_nodes, eta_fine : float
+        Efficiency at the NLP nodes and on the fine grid [-].
+    eta_rel_diff : float
+        ``|eta_nodes - eta_fine| / eta_fine``.
+    evaluation : CycleEvaluation
+        The fine-grid figures (``E_in``, ``eta``, averages, net works).
+    second_law : float
+        ``phi12_avg (E1_avg - gamma E2_avg)`` [W J] on the fine grid.
+    max_abs_tau, max_abs_speed : tuple of float
+        Fine-grid peaks of ``|tau_i|`` [N m] and ``|dq_i|`` [rad/s].
+    checks : tuple of Check
+        All checks in order.
+    fine_points : int
+        Nodes of the fine grid.
+    """
+
+    passed: bool
+    eta_nodes: float
+    eta_fine: float
+    eta_rel_diff: float
+    evaluation: CycleEvaluation
+    second_law: float
+    max_abs_tau: tuple[float, float]
+    max_abs_speed: tuple[float, float]
+    checks: tuple[Check, ...]
+    fine_points: int
+
+    @property
+    def failures(self) -> tuple[str, ...]:
+        """Names of the failed checks."""
+        return tuple(c.name for c in self.checks if not c.ok)
+
+    @property
+    def needs_refinement(self) -> bool:
+        """True when only node-resolution checks failed (eta or limits between nodes)."""
+        refinable = {"eta_nodes_vs_fine", "torque_1", "torque_2", "speed_1", "speed_2"}
+        return bool(self.failures) and set(self.failures) <= refinable
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return {"passed": self.passed, "eta_nodes": self.eta_nodes, "eta_fine": self.eta_fine,
+                "eta_rel_diff": self.eta_rel_diff, "second_law": self.second_law,
+                "max_abs_tau": list(self.max_abs_tau),
+                "max_abs_speed": list(self.max_abs_speed),
+                "fine_points": self.fine_points, "failures": list(self.failures),
+                "checks": [c.to_dict() for c in self.checks],
+                "evaluation": self.evaluation.to_dict()}
+
+
+def verify_solution(
+    evaluator: Evaluator,
+    traj: FourierTrajectory,
+    *,
+    eta_nodes: float,
+    ecd: bool,
+    phi_min: float,
+    gamma: float,
+    tau_max: tuple[float, float] | None = None,
+    speed_max: tuple[float, float] | None = None,
+    eta_rtol: float = 1e-3,
+    boundary_tol: float = BOUNDARY_TOL,
+    avg_atol: float = AVG_ATOL,
+) -> VerificationReport:
+    """Recompute an optimum on the evaluator's fine grid and check it.
+
+    Parameters
+    ----------
+    evaluator : Evaluator
+        Its config gives the task, force, arm and drive; its ``fine``
+        averages give the grid.
+    traj : FourierTrajectory
+        The optimum.
+    eta_nodes : float
+        The NLP's own efficiency at its nodes [-].
+    ecd : bool
+        Whether the ECD class and second-law constraints were imposed.
+    phi_min, gamma : float
+        Their bounds [W] and weight [-].
+    tau_max, speed_max : pair of float, optional
+        Node limits [N m], [rad/s] that were imposed.
+    eta_rtol : float
+        Accepted relative node-vs-fine difference of ``eta`` and relative
+        overshoot of the limits between nodes.
+    boundary_tol, avg_atol : float
+        Tolerances of the boundary conditions and the averaged constraints.
+
+    Returns
+    -------
+    VerificationReport
+    """
+    ev = evaluator.evaluate(traj)
+    cfg = evaluator.config
+    nd = dict(zip(evaluator.fine.nodes.name_out(), evaluator.fine.nodes(
+        traj.c, traj.T, np.asarray(cfg.task.force), cfg.arm.to_vector(),
+        cfg.efficiency.to_vector())))
+    tau, dq = np.asarray(nd["tau"]), np.asarray(nd["dq"])
+    max_tau = np.max(np.abs(tau), axis=1)
+    max_dq = np.max(np.abs(dq), axis=1)
+    eta_fine = float(ev.eta)
+    rel = abs(eta_nodes - eta_fine) / max(abs(eta_fine), 1e-300)
+    second = ev.phi12_avg * (ev.E1_avg - gamma * ev.E2_avg)
+    checks = [
+        _check("boundary_conditions", ev.boundary_residual, "<=", 0.0, boundary_tol),
+        _check("eta_nodes_vs_fine", rel, "<=", 0.0, eta_rtol),
+    ]
+    if ecd:
+        e_scale = abs(ev.E1_avg) + abs(ev.E2_avg)
+        checks.append(_check("ecd_class", ev.phi12_avg, ">=", phi_min, avg_atol))
+        checks.append(_check("second_law", second, "<=", 0.0, avg_atol * max(1.0, e_scale)))
+    if tau_max is not None:
+        for i in range(2):
+            checks.append(_check(f"torque_{i + 1}", float(max_tau[i]), "<=", tau_max[i],
+                                 eta_rtol * tau_max[i]))
+    if speed_max is not None:
+        for i in range(2):
+            checks.append(_check(f"speed_{i + 1}", float(max_dq[i]), "<=", speed_max[i],
+                                 eta_rtol * speed_max[i]))
+    return VerificationReport(
+        passed=all(c.ok for c in checks), eta_nodes=float(eta_nodes), eta_fine=eta_fine,
+        eta_rel_diff=float(rel), evaluation=ev, second_law=float(second),
+        max_abs_tau=(float(max_tau[0]), float(max_tau[1])),
+        max_abs_speed=(float(max_dq[0]), float(max_dq[1])),
+        checks=tuple(checks), fine_points=int(evaluator.fine.points),
+    )
