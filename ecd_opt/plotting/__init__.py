@@ -6,7 +6,23 @@ the axes (or figure); none calls ``plt.show()``. One sub-module per topic.
 
 from __future__ import annotations
 
+from ._animation import animate_cycle, save_gif, write_cycle_gif
+from ._classify import plot_band_metrics, plot_decision_band
+from ._cycle import (
+    cycle_figures,
+    plot_ee_path,
+    plot_energies,
+    plot_joint_angles,
+    plot_joint_powers,
+    plot_joint_speeds,
+    plot_torques,
+    write_cycle_figures,
+)
 from ._variation import plot_det_h, plot_witness
 
 __all__: list[str] = []
 __all__ += ["plot_det_h", "plot_witness"]
+__all__ += ["animate_cycle", "cycle_figures", "plot_ee_path", "plot_energies",
+            "plot_joint_angles", "plot_joint_powers", "plot_joint_speeds", "plot_torques",
+            "save_gif", "write_cycle_figures", "write_cycle_gif"]
+__all__ += ["plot_band_metrics", "plot_decision_band"]
