@@ -18,20 +18,24 @@ from .classify_settings import ClassifySettings
 from .config import Config, load_config
 from .dataset import PhiDataset, load_dataset, make_dataset, sample_features
 from .drive import DriveParams
+from .efficiency import EfficiencyProblem, EfficiencyResult, StartOutcome, solve_efficiency
 from .errors import ConvergenceWarning, EcdOptError, InputError, SolverError
 from .evaluate import CycleEvaluation, Evaluator
 from .fourier import BoundaryMap, FourierBasis, FourierTrajectory
 from .gamma import GammaProblem, GammaResult, GammaSettings, solve_gamma
 from .jacobi import JacobiResult, closed_form_jacobi, jacobi_test
+from .job import JobResult, run_job, write_job_outputs
 from .logistic import LogisticModel, fit_logistic
 from .model import ArmModel, build_arm_model
 from .params import PARAM_NAMES, ArmParams
 from .polynomial import QuadraticPolynomial
 from .qda import QDAModel, fit_qda
+from .solve_settings import SolveSettings
 from .static_point import StaticPointAnalysis, analyse_static_point
 from .status import SolveStatus
 from .task import Task, forward_kinematics, inverse_kinematics
 from .variation import SecondVariation, build_second_variation, static_extremals
+from .verification import VerificationReport, verify_solution
 from .witness import Gamma12Witness, gamma12_witness
 
 __version__ = "0.1.0"
@@ -50,4 +54,7 @@ __all__ = [
     "ClassificationResult", "classify_phi12", "fit_classifier", "ClassifySettings",
     "PhiDataset", "load_dataset", "make_dataset", "sample_features", "LogisticModel",
     "fit_logistic", "QuadraticPolynomial", "QDAModel", "fit_qda",
+    "EfficiencyProblem", "EfficiencyResult", "StartOutcome", "solve_efficiency",
+    "SolveSettings", "VerificationReport", "verify_solution", "JobResult", "run_job",
+    "write_job_outputs",
 ]
