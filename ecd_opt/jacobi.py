@@ -106,9 +106,10 @@ class JacobiResult:
     t : ndarray
         Sample times [s].
     det_sign : ndarray
-        Sign of ``det h(t)``.
+        Sign of ``det h(t)`` (0 at ``a`` and at a conjugate point, which is
+        the last sample when found).
     log_abs_det : ndarray
-        ``log |det h(t)|`` (``-inf`` at ``a``).
+        ``log |det h(t)|`` (``-inf`` where ``det h = 0``).
     closed_form : ClosedFormJacobi or None
         For constant coefficients without ``R``.
     closed_form_agrees : bool or None
@@ -301,6 +302,7 @@ def jacobi_test(
 
     t_out = np.linspace(a, b, samples)
     sign = np.ones(samples)
+    sign[0] = 0.0
     logdet = np.full(samples, -np.inf)
     H0, Y0 = np.zeros((n, n)), Pf(a) + Rf(a).T @ np.zeros((n, n))
     x = np.concatenate([H0.ravel(), Y0.ravel()])
@@ -337,8 +339,10 @@ def jacobi_test(
             sign[idx], logdet[idx] = s, ld + log_scale
         if cp is not None:
             message = f"conjugate point at t = {cp:.9g}"
-            sign, logdet = sign[t_out <= cp], logdet[t_out <= cp]
-            t_out = t_out[t_out <= cp]
+            keep = t_out < cp
+            sign = np.append(sign[keep], 0.0)  # the zero itself closes the samples
+            logdet = np.append(logdet[keep], -np.inf)
+            t_out = np.append(t_out[keep], cp)
             break
         xe = sol.y[:, -1]
         Qr, Rr = np.linalg.qr(np.vstack([xe[: n * n].reshape(n, n), xe[n * n:].reshape(n, n)]))

@@ -23,12 +23,15 @@ __all__ = ["plot_det_h", "plot_witness"]
 
 def _axes(ax: Any) -> Any:
     if ax is None:
-        _, ax = plt.subplots(figsize=(6.0, 3.6))
+        _, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
     return ax
 
 
 def plot_det_h(result: JacobiResult, ax: Any = None) -> Any:
-    """``det h(t)`` over the horizon (symmetric-log axis), conjugate point marked.
+    """``det h(t)`` over the horizon, conjugate point marked.
+
+    The curve is ``sign(det h) log10(1 + |det h|)``: zero exactly where
+    ``det h`` is, readable over the exponential growth of the sinh-like case.
 
     Parameters
     ----------
@@ -43,19 +46,16 @@ def plot_det_h(result: JacobiResult, ax: Any = None) -> Any:
     """
     ax = _axes(ax)
     t = result.t
-    with np.errstate(over="ignore"):
-        d = np.where(np.isfinite(result.log_abs_det),
-                     result.det_sign * np.exp(np.minimum(result.log_abs_det, 700.0)), 0.0)
-    ax.plot(t, d, color="C0", label=r"$\det h(t)$")
+    # sign(det h) log10(1 + |det h|): monotone in det h, zero exactly at its zeros, and
+    # finite even when det h itself overflows (sinh-like growth)
+    y = result.det_sign * np.logaddexp(0.0, result.log_abs_det) / np.log(10.0)
+    ax.plot(t, y, color="C0", label=r"$\mathrm{sign}(\det h)\,\log_{10}(1 + |\det h|)$")
     ax.axhline(0.0, color="0.5", lw=0.8)
-    finite = np.abs(d[d != 0])
-    if finite.size:
-        ax.set_yscale("symlog", linthresh=max(float(np.min(finite)), 1e-300))
     if result.conjugate_point is not None:
         ax.axvline(result.conjugate_point, color="C3", ls="--",
                    label=f"conjugate point t = {result.conjugate_point:.4g} s")
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(r"$\det h$")
+    ax.set_ylabel(r"$\det h$ (signed $\log_{10}(1 + |\cdot|)$)")
     ax.set_title(f"Jacobi test: {result.verdict}")
     ax.legend(loc="best")
     return ax
