@@ -8,10 +8,15 @@ written next to this file's working directory as PNG).
 import numpy as np
 
 from ecd_opt import (
-    ArmParams, analyse_static_point, build_arm_model, build_second_variation, gamma12_witness,
-    jacobi_test, solve_gamma, static_extremals,
+    ArmParams,
+    analyse_static_point,
+    build_arm_model,
+    build_second_variation,
+    gamma12_witness,
+    jacobi_test,
+    solve_gamma,
+    static_extremals,
 )
-from ecd_opt._io import save_figure
 
 model = build_arm_model()
 
@@ -27,7 +32,7 @@ print(task.summary())
 # %% gamma_12 is unbounded: hold link 1, spin link 2 faster
 wit = gamma12_witness(model=model, omegas=[1, 2, 5, 10, 20, 50, 100, 200])
 print(wit.summary())
-save_figure(wit.plot().figure, "gamma12_witness.png")
+wit.plot().figure.savefig("gamma12_witness.png")
 
 # %% Static extremals grad(V2/V1) = 0 and their kind
 sv = build_second_variation(model)
@@ -37,7 +42,7 @@ for e in static_extremals(variation=sv):
 # %% P, Q and the Jacobi test at the hanging point (paper: no conjugate point)
 hang = analyse_static_point([-np.pi / 2, 0.0], horizon=10.0, variation=sv)
 print(hang.summary())
-save_figure(hang.plot().figure, "det_h_hanging.png")
+hang.plot().figure.savefig("det_h_hanging.png")
 
 # %% At the upright point P is indefinite and a conjugate point appears
 top = analyse_static_point([np.pi / 2, 0.0], horizon=5.0, variation=sv)
