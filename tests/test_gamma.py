@@ -16,7 +16,7 @@ import warnings
 import numpy as np
 import pytest
 
-from ecd_opt import ArmParams, Config, Evaluator, build_arm_model
+from ecd_opt import ArmParams, Config, Evaluator
 from ecd_opt._io import dumps
 from ecd_opt.cli.main import main
 from ecd_opt.errors import ConvergenceWarning, InputError, SolverError
@@ -29,11 +29,6 @@ Q_TOL = 1e-5              # optimiser location [rad]
 CROSS_TOL = 1e-9          # NLP ratio vs the independent Evaluator averages (same N)
 BRUTE_SLACK = 1e-9        # sampled ratios may not exceed the sup
 PAPER_GAMMA = 1.64 / 0.75
-
-
-@pytest.fixture(scope="module")
-def model():
-    return build_arm_model()
 
 
 @pytest.fixture(scope="module")

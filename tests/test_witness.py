@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecd_opt import ArmParams, build_arm_model
+from ecd_opt import ArmParams
 from ecd_opt.errors import InputError
 from ecd_opt.witness import gamma12_witness
 
@@ -22,11 +22,6 @@ def closed_form(arm, omega, q1):
     num = 0.5 * (arm.m2 * arm.lc2**2 + arm.I2) * omega**2 + arm.m2 * arm.g * (
         arm.H + arm.l1 * np.sin(q1))
     return num / (arm.m1 * arm.g * (arm.H + arm.lc1 * np.sin(q1)))
-
-
-@pytest.fixture(scope="module")
-def model():
-    return build_arm_model()
 
 
 def test_ratio_grows_without_bound_and_matches_closed_form(model):
