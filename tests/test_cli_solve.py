@@ -1,0 +1,85 @@
+"""``ecd-opt solve`` in-process: exit codes, output files, the error contract.
+
+References: exit 0 on verified success, 1 on solver failure (a torque limit
+below the static holding torque ``G(qA) - J(qA)^T F = (7.45, 7.45) N m`` of
+the default task), 2 on bad input with one line on stderr and nothing
+written.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from ecd_opt.cli.main import main
+
+GAMMA_21 = 1.64 / 0.75
+
+
+def write(tmp_path, text: str) -> str:
+    p = tmp_path / "c.toml"
+    p.write_text(text)
+    return str(p)
+
+
+def test_solve_default_json(tmp_path, capsys):
+    out = tmp_path / "res"
+    assert main(["solve", "--out", str(out), "--starts", "2", "--json", "--no-plots"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["success"] is True
+    assert d["gamma_21"] == pytest.approx(GAMMA_21, rel=1e-6)
+    assert json.loads((out / "result.json").read_text()) == d
+    assert (out / "trajectory.npz").is_file()
+    assert not (out / "cycle.gif").exists()
+
+
+def test_solve_table_and_figures(tmp_path, capsys):
+    out = tmp_path / "res"
+    cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\n")
+    assert main(["solve", "--config", cfg, "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "with ECD" in text and "eta" in text and "wrote 8 files" in text
+    for name in ("joints.png", "torques.png", "powers.png", "energies.png", "path.png",
+                 "cycle.gif"):
+        assert (out / name).is_file()
+
+
+def test_infeasible_torque_limit_exits_1_and_says_so(tmp_path, capsys):
+    out = tmp_path / "res"
+    cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\ntau_max = [3.0, 3.0]\n")
+    assert main(["solve", "--config", cfg, "--out", str(out), "--no-plots"]) == 1
+    d = json.loads((out / "result.json").read_text())
+    assert d["success"] is False
+    assert d["with_ecd"]["status"] == "infeasible"
+    assert d["with_ecd"]["message"] == "Infeasible_Problem_Detected"
+    assert "infeasible" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("toml, args, needle", [
+    ("[task]\nforce = [0.0, 5.0]\n", [], "W_out"),
+    ("[efficiency]\nmodel = \"electrical\"\nR = 0.0\nregen = 1.0\n", [], "degenerate"),
+    ("[efficiency]\nR = -1.0\n", [], "efficiency.R"),
+    ("[efficiency]\nk = 0.0\n", [], "efficiency.k"),
+    ("[efficiency]\ngear = -3.0\n", [], "efficiency.gear"),
+    ("[efficiency]\nregen = 2.0\n", [], "efficiency.regen"),
+    ("[solve]\nT_min = 5.0\nT_max = 1.0\n", [], "solve.T_max"),
+    ("[solve]\nphi_min = -0.5\n", [], "solve.phi_min"),
+    ("[solve]\nbogus = 1\n", [], "bogus"),
+    ("", ["--starts", "0"], "--starts"),
+    ("", ["--starts", "many"], "--starts"),
+])
+def test_bad_input_exits_2_one_line_nothing_written(tmp_path, capsys, toml, args, needle):
+    out = tmp_path / "res"
+    cfg = write(tmp_path, toml)
+    assert main(["solve", "--config", cfg, "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and needle in err
+    assert not out.exists()
+
+
+def test_out_is_a_file_exits_2(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["solve", "--out", str(f)]) == 2
+    assert "--out" in capsys.readouterr().err

@@ -1,0 +1,108 @@
+"""The main job: gamma, both optima, the price of the second law, the files.
+
+References: ``gamma_21 = 1.64 / 0.75`` (``SPEC.md`` section 4); the
+relaxation order ``eta_without >= eta_with``; ``trajectory.npz`` against an
+independent re-evaluation of the returned coefficients; the GIF's frame
+count read back with Pillow.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from ecd_opt.config import Config
+from ecd_opt.job import FIGURE_NAMES, price_of_second_law, run_job, write_job_outputs
+
+GAMMA_21 = 1.64 / 0.75
+GAMMA_RTOL = 1e-6
+ETA_RTOL = 1e-3
+SERIES_RTOL = 1e-10
+STARTS = 2
+
+
+@pytest.fixture(scope="module")
+def job(model):
+    return run_job(Config(), starts=STARTS, model=model)
+
+
+@pytest.fixture(scope="module")
+def outdir(job, tmp_path_factory):
+    out = tmp_path_factory.mktemp("job") / "results"
+    write_job_outputs(job, out)
+    return out
+
+
+def test_job_succeeds_with_computed_gamma(job):
+    assert job.success, job.summary()
+    assert job.gamma_source == "computed"
+    assert job.gamma == pytest.approx(GAMMA_21, rel=GAMMA_RTOL)
+    assert job.with_ecd.success and job.without_ecd.success
+    assert job.without_ecd.eta >= job.with_ecd.eta * (1 - ETA_RTOL)
+    assert any("cannot bind" in n or "can never bind" in n for n in job.notes)
+
+
+def test_price_of_second_law(job):
+    p = job.price
+    assert p == price_of_second_law(job.with_ecd, job.without_ecd)
+    assert p["delta_eta"] == pytest.approx(job.without_ecd.eta - job.with_ecd.eta, abs=0)
+    for side, res in (("with_ecd", job.with_ecd), ("without_ecd", job.without_ecd)):
+        assert p[side]["eta"] == res.eta and p[side]["T"] == res.T
+        assert p[side]["energy_ratio"] == pytest.approx(res.E1_avg / res.E2_avg, rel=1e-12)
+    text = job.summary()
+    assert "with ECD" in text and "without ECD" in text and "price" in text
+
+
+def test_result_json_has_every_field(outdir, job):
+    d = json.loads((outdir / "result.json").read_text())
+    assert d["success"] is True and d["gamma_21"] == pytest.approx(GAMMA_21, rel=GAMMA_RTOL)
+    for side in ("with_ecd", "without_ecd"):
+        r = d[side]
+        for key in ("success", "status", "message", "stats", "E1_avg", "E2_avg", "phi12_avg",
+                    "E_in", "W_out", "eta", "T", "z", "c", "starts", "constraint_slacks",
+                    "verification", "energy_ratio", "gamma"):
+            assert key in r, key
+        assert len(r["starts"]) >= STARTS
+        assert all("status" in s for s in r["starts"])
+        assert "iterations" in r["stats"]
+    assert d["with_ecd"]["eta"] == pytest.approx(job.with_ecd.eta, rel=1e-15)
+    assert d["config"]["solve"]["T_max"] == 10.0
+
+
+def test_trajectory_npz_matches_an_independent_evaluation(outdir, job, model):
+    data = np.load(outdir / "trajectory.npz")
+    for key in ("t", "q", "dq", "ddq", "tau", "joint_power", "phi12", "E1", "E2", "ee",
+                "free_q", "free_tau"):
+        assert key in data.files, key
+    traj = job.with_ecd.trajectory
+    t = data["t"]
+    assert t.size == 16 * 64 and t[-1] < traj.T
+    q, dq, ddq = traj.evaluate(t)
+    np.testing.assert_allclose(data["q"], q, rtol=SERIES_RTOL, atol=1e-12)
+    np.testing.assert_allclose(data["dq"], dq, rtol=SERIES_RTOL, atol=1e-12)
+    cfg = Config()
+    tau = np.asarray(model.inverse_dynamics.map(t.size)(q, dq, ddq, np.asarray(cfg.task.force),
+                                                         cfg.arm.to_vector()))
+    np.testing.assert_allclose(data["tau"], tau, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(data["joint_power"], tau * dq, rtol=1e-9, atol=1e-9)
+    E1 = np.asarray(model.energies.map(t.size)(q, dq, cfg.arm.to_vector())[4]).ravel()
+    np.testing.assert_allclose(data["E1"], E1, rtol=1e-12)
+    assert float(np.mean(data["phi12"])) == pytest.approx(job.with_ecd.phi12_avg, abs=1e-9)
+
+
+def test_figures_and_gif(outdir):
+    for name in FIGURE_NAMES:
+        p = outdir / name
+        assert p.is_file() and p.stat().st_size > 1000, name
+    with Image.open(outdir / "cycle.gif") as im:
+        assert im.n_frames == 40
+
+
+def test_given_gamma_skips_gamma_solve(model):
+    cfg = Config.from_dict({"solve": {"gamma": 3.0, "starts": 1}})
+    res = run_job(cfg, model=model)
+    assert res.gamma_source == "config" and res.gamma == 3.0 and res.gamma_result is None
+    assert res.to_dict()["gamma_21"] is None
