@@ -23,6 +23,8 @@ TOL_FOUNDATION = 1e-12
 TOL_CLOSED_FORM = 1e-10
 #: relative agreement with the single-sample Evaluator
 TOL_SINGLE = 1e-10
+#: N = 64 vs N = 128, relative to the largest |phi12_avg| (measured 6e-12 on 200k samples)
+TOL_CONVERGED = 1e-10
 
 
 def _samples(n: int, seed: int = 0) -> np.ndarray:
@@ -170,3 +172,19 @@ def test_falls_back_to_vm_when_compilation_fails(model, monkeypatch, caplog):
     assert any("JIT compilation failed" in r.getMessage() for r in caplog.records)
     X = _samples(10, seed=8)
     assert np.all(np.isfinite(ev.evaluate_array(X)))
+
+
+def test_labels_are_converged_in_N(vm, model):
+    """N = 64 vs 2N: the averages agree far below the smallest |phi12_avg| (no sign flips)."""
+    import dataclasses
+
+    from ecd_opt.config import QuadratureSettings
+
+    cfg = dataclasses.replace(Config(), quadrature=QuadratureSettings(128))
+    fine = BatchEvaluator.from_config(cfg, model=model, chunk=1024, compile=False)
+    X = _samples(3000, seed=9)
+    a, b = vm.evaluate(X), fine.evaluate(X)
+    gap = np.abs(a.phi12_avg - b.phi12_avg)
+    assert gap.max() < TOL_CONVERGED * np.abs(b.phi12_avg).max()
+    assert np.all(gap < np.abs(b.phi12_avg))
+    assert np.array_equal(a.labels, b.labels)
