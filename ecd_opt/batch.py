@@ -18,9 +18,13 @@ a constant; the pairs of nodes ``k`` and ``N - k`` share the even and odd
 parts of the basis (``cos(j theta_{N-k}) = cos(j theta_k)``,
 ``sin(j theta_{N-k}) = -sin(j theta_k)``), which halves the products;
 phase derivatives are scaled by ``w = 2 pi / T``. Then
-:attr:`ecd_opt.model.ArmModel.power_flow` is mapped over the nodes and
-averaged exactly as :mod:`ecd_opt.averages` does, followed by
-common-subexpression elimination. The Function is
+:attr:`ecd_opt.model.ArmModel.power_flow` (its ``phi12``, ``E1``, ``E2``)
+is mapped over the nodes and averaged exactly as :mod:`ecd_opt.averages`
+does, followed by common-subexpression elimination. The trigonometric calls
+dominate the cost; ``sin(q1 + q2)`` and ``cos(q1 + q2)`` are rebuilt from
+those of ``q1`` and ``q2`` by the addition formulas (a replay of the node
+Function's instructions), which leaves two ``sincos`` per node instead of
+three. The Function is
 compiled to C (CasADi's JIT through the system compiler) when a compiler is
 found, else it runs on CasADi's virtual machine (a warning is logged), and
 is mapped over ``chunk`` columns with ``threads`` worker threads. Inputs and
@@ -254,12 +258,71 @@ def _averages_expr(
     _, B0, B1, B2 = av.basis.nodes(N)
     states = [_node_rows(B, av.bmap.Ns, av.bmap.S @ qAB, av.basis.n_joint, z) for B in (B0, B1, B2)]
     w = 2 * np.pi / T
-    pf = model.power_flow.map(N)(
-        states[0], w * states[1], w**2 * states[2], np.asarray(cfg.task.force),
-        cfg.arm.to_vector(),
-    )
-    phi12, E1, E2 = pf[2], pf[7], pf[8]
+    q, dq, ddq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2), ca.SX.sym("ddq", 2)
+    pf = model.power_flow(q, dq, ddq, np.asarray(cfg.task.force), cfg.arm.to_vector())
+    node = _angle_sum_trig(ca.Function("node", [q, dq, ddq], [pf[2], pf[7], pf[8]]))
+    phi12, E1, E2 = node.map(N)(states[0], w * states[1], w**2 * states[2])
     return ca.cse(ca.vertcat(ca.sum2(phi12) / N, ca.sum2(E1) / N, ca.sum2(E2) / N))
+
+
+def _angle_sum_trig(f: ca.Function) -> ca.Function:
+    """Rebuild the SX Function ``f`` with ``sin(a + b)``, ``cos(a + b)`` by the addition formulas.
+
+    Applied where ``sin`` or ``cos`` of both ``a`` and ``b`` are computed in
+    ``f`` anyway (as for ``q1``, ``q2`` and ``q1 + q2`` in the arm), so each
+    argument needs one ``sin`` and one ``cos`` (which a compiler merges into
+    one ``sincos``) and the sum needs none. Every other instruction is
+    replayed unchanged.
+    """
+    trig = (ca.OP_SIN, ca.OP_COS)
+    ins = [ca.SX.sym(f.name_in(i), f.sparsity_in(i)) for i in range(f.n_in())]
+    outs = [ca.SX(f.sparsity_out(i)) for i in range(f.n_out())]
+    # pass 1: give every computed value an id (work slots are reused), note sums and trig args
+    slot: dict[int, int] = {}
+    program: list[tuple[int, list[int], int]] = []
+    sums: dict[int, tuple[int, int]] = {}
+    trig_args: set[int] = set()
+    for k in range(f.n_instructions()):
+        op, i_in, i_out = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+        args = [] if op in (ca.OP_INPUT, ca.OP_CONST) else [slot[j] for j in i_in]
+        if op == ca.OP_OUTPUT:
+            program.append((op, args, -1))
+            continue
+        if op in trig:
+            trig_args.add(args[0])
+        if op == ca.OP_ADD:
+            sums[k] = (args[0], args[1])
+        program.append((op, args, k))
+        slot[i_out[0]] = k
+    # pass 2: replay
+    val: dict[int, ca.SX] = {}
+    sincos: dict[int, tuple[ca.SX, ca.SX]] = {}
+
+    def sc(a: int) -> tuple[ca.SX, ca.SX]:
+        if a not in sincos:
+            sincos[a] = (ca.sin(val[a]), ca.cos(val[a]))
+        return sincos[a]
+
+    for k, (op, args, me) in enumerate(program):
+        i_in, i_out = f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_INPUT:
+            val[me] = ins[i_in[0]][i_in[1]]
+        elif op == ca.OP_CONST:
+            val[me] = ca.SX(f.instruction_constant(k))
+        elif op == ca.OP_OUTPUT:
+            outs[i_out[0]][i_out[1]] = val[args[0]]
+        elif op in trig:
+            pair = sums.get(args[0])
+            if pair is not None and pair[0] in trig_args and pair[1] in trig_args:
+                (sa, ca_), (sb, cb) = sc(pair[0]), sc(pair[1])
+                val[me] = sa * cb + ca_ * sb if op == ca.OP_SIN else ca_ * cb - sa * sb
+            else:
+                val[me] = sc(args[0])[0 if op == ca.OP_SIN else 1]
+        elif len(args) == 1:
+            val[me] = ca.SX.unary(op, val[args[0]])
+        else:
+            val[me] = ca.SX.binary(op, val[args[0]], val[args[1]])
+    return ca.Function(f.name(), ins, outs, f.name_in(), f.name_out())
 
 
 def _node_rows(
