@@ -1,0 +1,42 @@
+"""One efficiency solve on the default task, with its figures.
+
+Computes gamma_21, the most efficient A -> B -> A cycle with the ECD
+constraints, verifies it on the fine grid and draws the cycle. Figures go to
+``./ecd-examples/efficiency_solve/``. Runs in about 10 s.
+"""
+
+# %% Set-up: the embedded default config (the paper's arm, SPEC's task)
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+from ecd_opt import Config, EfficiencyProblem, solve_gamma  # noqa: E402
+from ecd_opt.job import trajectory_series  # noqa: E402
+from ecd_opt.plotting import write_cycle_figures, write_cycle_gif  # noqa: E402
+
+out = Path("ecd-examples") / "efficiency_solve"
+config = Config()
+
+# %% gamma_21 = sup E1_avg / E2_avg (static hanging arm: 1.64 / 0.75)
+gamma = solve_gamma(config)
+print(gamma.summary().splitlines()[0])
+
+# %% The efficiency NLP, built once, solved with the ECD constraints
+problem = EfficiencyProblem.build(config)
+result = problem.solve(gamma.gamma_21, starts=4)
+print(result.summary())
+
+# %% What the fine-grid verification checked
+for check in result.verification.checks:
+    print(f"  {check.name:22s} {check.value:12.4g} {check.kind} {check.bound:<8.4g} "
+          f"(tol {check.tolerance:.1e}) "
+          f"{'ok' if check.ok else 'FAILED'}")
+
+# %% Figures of the optimal cycle
+series = trajectory_series(problem, result, config)
+paths = write_cycle_figures(out, series, config.task.A, config.task.B)
+paths.append(write_cycle_gif(out / "cycle.gif", series["t"], series["q"], config.arm.l1,
+                             config.arm.l2, config.task.A, config.task.B))
+print("wrote", ", ".join(p.name for p in paths), "to", out)
