@@ -102,7 +102,8 @@ class EfficiencyResult:
         Ipopt's ``return_status`` of the reported solve.
     stats : dict
         ``iterations``, ``seconds`` (all starts), ``median_start_seconds``,
-        ``starts``, ``converged``, ``points`` (final ``N``), ``refinements``.
+        ``starts``, ``converged``, ``points`` (final ``N``), ``refinements``,
+        ``refinement_seconds`` (the re-solves), ``ipopt`` (Ipopt's statistics).
     ecd : bool
         Whether the ECD class and second-law constraints were imposed.
     gamma, phi_min : float
@@ -371,6 +372,7 @@ class EfficiencyProblem:
             common = counts.most_common(1)[0][0]
             best_k = next(k for k, o in enumerate(outcomes) if o.status == common)
         best, nlp, level = outcomes[best_k], nlp0, 0
+        refine_seconds = 0.0
         report = self._verify(ev, nlp, best, cfg, gamma, ecd)
         while (best.success and not report.passed and report.needs_refinement
                and level < st.max_refinements):
@@ -380,6 +382,7 @@ class EfficiencyProblem:
             nlp_r = self._level(level)
             z_b, T_b, _ = nlp.split(best.x)
             o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b)
+            refine_seconds += o.seconds
             if not o.success:
                 best, nlp = o, nlp_r
                 report = self._verify(ev, nlp, best, cfg, gamma, ecd)
@@ -390,6 +393,7 @@ class EfficiencyProblem:
         stats = {"iterations": best.iterations, "seconds": float(sum(seconds)),
                  "median_start_seconds": float(np.median(seconds)), "starts": len(records),
                  "converged": len(good), "points": nlp.points, "refinements": level,
+                 "refinement_seconds": refine_seconds,
                  "ipopt": dict(best.stats)}
         result = self._result(best, nlp, report, ev, gamma, ecd, stats, tuple(records), lo, hi)
         if not result.success:
