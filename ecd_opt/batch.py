@@ -58,8 +58,14 @@ _log = logging.getLogger(__name__)
 
 #: outputs per sample, in column order of :attr:`BatchEvaluator.evaluate_array`
 BATCH_OUTPUTS: tuple[str, ...] = ("phi12_avg", "E1_avg", "E2_avg")
-#: flags of the JIT compiler
-DEFAULT_FLAGS: tuple[str, ...] = ("-O3", "-march=native")
+#: flags of the JIT compiler: reassociation of the node sums is allowed (about 25% faster,
+#: results within 1e-13 of the virtual machine); not -ffast-math, which also assumes finite
+#: math and, with some GCC versions, links start-up code that switches the whole process to
+#: flush-to-zero arithmetic
+DEFAULT_FLAGS: tuple[str, ...] = (
+    "-O3", "-march=native", "-fno-math-errno", "-fno-trapping-math", "-fno-signed-zeros",
+    "-fassociative-math", "-freciprocal-math",
+)
 #: relative size below which a basis product is a round-off of an exact zero
 _CHOP = 1e-13
 

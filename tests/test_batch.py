@@ -188,3 +188,10 @@ def test_labels_are_converged_in_N(vm, model):
     assert gap.max() < TOL_CONVERGED * np.abs(b.phi12_avg).max()
     assert np.all(gap < np.abs(b.phi12_avg))
     assert np.array_equal(a.labels, b.labels)
+
+
+def test_compiled_library_keeps_subnormal_arithmetic(compiled):
+    """The JIT flags must not switch the process to flush-to-zero (as -ffast-math would)."""
+    assert compiled is not None
+    tiny = np.array([1e-310]) * np.array([1.0])
+    assert tiny[0] != 0.0
