@@ -195,3 +195,8 @@ def test_compiled_library_keeps_subnormal_arithmetic(compiled):
     assert compiled is not None
     tiny = np.array([1e-310]) * np.array([1.0])
     assert tiny[0] != 0.0
+
+
+def test_progress_bar_is_silent_off_terminal(vm, capsys):
+    vm.evaluate(_samples(300, seed=10), progress=True)
+    assert capsys.readouterr().err == ""
