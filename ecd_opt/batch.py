@@ -66,6 +66,8 @@ DEFAULT_FLAGS: tuple[str, ...] = (
     "-O3", "-march=native", "-fno-math-errno", "-fno-trapping-math", "-fno-signed-zeros",
     "-fassociative-math", "-freciprocal-math",
 )
+#: columns of the mapped Function that finishes a batch smaller than a chunk
+TAIL = 256
 #: relative size below which a basis product is a round-off of an exact zero
 _CHOP = 1e-13
 
@@ -114,6 +116,9 @@ class BatchEvaluator:
         ``X (n_features) -> (phi12_avg, E1_avg, E2_avg)`` for one sample.
     mapped : casadi.Function
         ``function`` mapped over ``chunk`` columns on ``threads`` threads.
+    mapped_tail : casadi.Function
+        The same over :data:`TAIL` columns, for the rest of a batch that
+        does not fill a chunk (only its last call is padded).
     chunk, threads : int
         Columns per call and worker threads.
     compiled : bool
@@ -126,6 +131,7 @@ class BatchEvaluator:
 
     function: ca.Function
     mapped: ca.Function
+    mapped_tail: ca.Function
     chunk: int
     threads: int
     compiled: bool
@@ -192,8 +198,9 @@ class BatchEvaluator:
                 if jitted is not None:
                     function, compiled = jitted, True
         mapped = function.map(chunk, "thread", n_thr)
+        tail = function.map(TAIL, "thread", n_thr)
         names = (*av.bmap.free_names(), "T")
-        return cls(function=function, mapped=mapped, chunk=chunk, threads=n_thr,
+        return cls(function=function, mapped=mapped, mapped_tail=tail, chunk=chunk, threads=n_thr,
                    compiled=compiled, feature_names=names, points=av.points)
 
     def evaluate(self, X: ArrayLike, *, progress: bool = False) -> BatchAverages:
@@ -221,18 +228,23 @@ class BatchEvaluator:
         Xa = self._check(X)
         n = Xa.shape[0]
         out = np.empty((n, len(BATCH_OUTPUTS)))
-        buf, run = self.mapped.buffer()
         k = self.chunk
-        for start in _progress(range(0, n, k), n, k, progress):
-            stop = min(start + k, n)
-            if stop - start == k:
+        full = n - n % k
+        buf, run = self.mapped.buffer()
+        for start in _progress(range(0, full, k), full, k, progress):
+            _bind(buf, Xa[start : start + k], out[start : start + k])
+            run()
+        buf, run = self.mapped_tail.buffer()
+        for start in range(full, n, TAIL):
+            stop = min(start + TAIL, n)
+            if stop - start == TAIL:
                 _bind(buf, Xa[start:stop], out[start:stop])
                 run()
-            else:  # last, partial chunk: pad with copies of its first row
-                xin = np.empty((k, Xa.shape[1]))
+            else:  # the last call: pad with copies of its first row
+                xin = np.empty((TAIL, Xa.shape[1]))
                 xin[:] = Xa[start]
                 xin[: stop - start] = Xa[start:stop]
-                res = np.empty((k, len(BATCH_OUTPUTS)))
+                res = np.empty((TAIL, len(BATCH_OUTPUTS)))
                 _bind(buf, xin, res)
                 run()
                 out[start:stop] = res[: stop - start]
