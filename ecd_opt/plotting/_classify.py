@@ -49,16 +49,22 @@ def plot_decision_band(f: ArrayLike, y: ArrayLike, eps: float, ax: Any = None) -
 
 
 def plot_band_metrics(metrics: Sequence[BandMetrics], ax: Any = None) -> Any:
-    """Coverage and accuracy on the covered share against ``eps``."""
+    """Coverage and accuracy on the covered share against ``eps``, values printed."""
     if ax is None:
         ax = Figure(figsize=(5.0, 3.6)).subplots()
     eps = [m.eps for m in metrics]
     ax.plot(eps, [m.coverage for m in metrics], "o-", label="coverage")
-    ax.plot(eps, [np.nan if m.accuracy is None else m.accuracy for m in metrics], "s-",
-            label="accuracy (covered)")
+    acc = [np.nan if m.accuracy is None else m.accuracy for m in metrics]
+    ax.plot(eps, acc, "s-", label="accuracy (covered)")
+    for e, a, m in zip(eps, acc, metrics):  # accuracies crowd near 1: print them
+        if np.isfinite(a):
+            ax.annotate(f"{a:.4f}", (e, a), textcoords="offset points", xytext=(0, -14),
+                        ha="center", fontsize="x-small")
+        ax.annotate(f"{m.coverage:.3f}", (e, m.coverage), textcoords="offset points",
+                    xytext=(6, 4), fontsize="x-small")
     ax.set_xlabel(r"$\epsilon$")
     ax.set_ylabel("share of test samples")
-    ax.set_ylim(0.0, 1.02)
+    ax.set_ylim(0.0, 1.05)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
     return ax
