@@ -9,7 +9,6 @@ cell. The default of 50,000 samples takes a few seconds; the paper's
 from __future__ import annotations
 
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +21,8 @@ from ecd_opt import (
 )
 
 SAMPLES = int(sys.argv[1]) if len(sys.argv) > 1 else 50_000
-OUT = Path(tempfile.mkdtemp(prefix="classify_phi12_"))
+OUT = Path("classify_phi12_out")  # relative to the working directory
+OUT.mkdir(exist_ok=True)
 config = Config()
 
 # %% Build the batch evaluator once (compiled to C when a compiler is present)
