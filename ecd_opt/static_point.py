@@ -109,6 +109,9 @@ class StaticPointAnalysis:
             f"E2 = {self.E2:.6g} J, E1/E2 = {self.ratio:.9g}",
             f"P = {mat(self.P)}   eigenvalues {np.array2string(self.P_eigenvalues, precision=6)}",
             f"Q = {mat(self.Q)}   eigenvalues {np.array2string(self.Q_eigenvalues, precision=6)}",
+            f"paper's table (its arm at (-pi/2, 0)): P = {[list(r) for r in PAPER_P]}, "
+            f"Q = {[list(r) for r in PAPER_Q]}; its P12 = 0.040 is a rounding slip of "
+            f"1.2625 / (2 * 16.0884) = 0.0392",
             f"eigenvalues of P^-1 Q: {_real_or_pairs(self.PinvQ_eigenvalues)}",
             f"Euler-Lagrange residual {np.array2string(self.el_residual, precision=3)}",
             self.jacobi.summary(),
