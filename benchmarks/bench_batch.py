@@ -90,12 +90,16 @@ def main(argv: list[str] | None = None) -> int:
     be = BatchEvaluator.from_config(cfg)
     t_build = time.perf_counter() - t0
     vm = BatchEvaluator.from_config(cfg, compile=False)
+    jit = BatchEvaluator.from_config(cfg, backend="jit")
     X = _samples(args.samples)
     Xn = X[: args.numpy_samples]
+    # compiled code first: OpenBLAS worker threads spin for a while after each numpy
+    # matrix product and would take the second core from the evaluator's threads
+    r_batch = _rate(be.evaluate_array, X, args.repeats)
+    r_jit = _rate(jit.evaluate_array, X, args.repeats)
+    r_vm = _rate(vm.evaluate_array, Xn, 1)
     check = np.max(np.abs(be.evaluate_array(Xn[:2000]) - numpy_averages(Xn[:2000], cfg, ev))
                    / np.maximum(1.0, np.abs(numpy_averages(Xn[:2000], cfg, ev))))
-    r_batch = _rate(be.evaluate_array, X, args.repeats)
-    r_vm = _rate(vm.evaluate_array, Xn, 1)
     r_np = 0.0
     for chunk in (1024, 4096, 16384):
         def blocks(A: np.ndarray, k: int = chunk) -> None:
@@ -104,9 +108,10 @@ def main(argv: list[str] | None = None) -> int:
         r = _rate(blocks, Xn, args.repeats)
         print(f"numpy chunk {chunk:6d}: {r:12,.0f} samples/s")
         r_np = max(r_np, r)
-    print(f"N = {be.points}, m = 4, threads = {be.threads}, compiled = {be.compiled}")
+    print(f"N = {be.points}, m = 4, threads = {be.threads}, backend = {be.backend}")
     print(f"build + compile          : {t_build:8.2f} s")
     print(f"batch evaluator          : {r_batch:12,.0f} samples/s")
+    print(f"batch, CasADi JIT ({jit.backend:4s}) : {r_jit:12,.0f} samples/s")
     print(f"batch, virtual machine   : {r_vm:12,.0f} samples/s")
     print(f"numpy vectorised (best)  : {r_np:12,.0f} samples/s")
     print(f"ratio batch / numpy      : {r_batch / r_np:8.1f}x")

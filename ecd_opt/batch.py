@@ -24,10 +24,15 @@ does, followed by common-subexpression elimination. The trigonometric calls
 dominate the cost; ``sin(q1 + q2)`` and ``cos(q1 + q2)`` are rebuilt from
 those of ``q1`` and ``q2`` by the addition formulas (a replay of the node
 Function's instructions), which leaves two ``sincos`` per node instead of
-three. The Function is
-compiled to C (CasADi's JIT through the system compiler) when a compiler is
-found, else it runs on CasADi's virtual machine (a warning is logged), and
-is mapped over ``chunk`` columns with ``threads`` worker threads. Inputs and
+three. When a C compiler is found, the Function (with ``sin``/``cos`` as
+the branch-free polynomial of :func:`ecd_opt._simd.poly_sincos`) is turned
+into a SIMD kernel that evaluates one sample per vector lane
+(:mod:`ecd_opt._simd`; about 3x CasADi's own JIT here, which evaluates one
+sample per call with scalar arithmetic); failing that it is compiled by
+CasADi's JIT, and failing that it runs on CasADi's virtual machine (a
+warning is logged at each fall-back). The CasADi paths are mapped over
+``chunk`` columns with ``threads`` worker threads; the kernel is called on
+``chunk`` rows at a time, split between ``threads`` threads. Inputs and
 outputs are handed over as memoryviews (``Function.buffer``), so no copy is
 made except for the last, partial chunk.
 """
@@ -38,15 +43,16 @@ import logging
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
+from ._simd import SimdKernel, poly_sincos
 from .averages import CycleAverages, build_cycle_averages
 from .config import Config
 from .errors import InputError
@@ -55,6 +61,9 @@ from .model import ArmModel, build_arm_model
 __all__ = ["BatchEvaluator", "BatchAverages", "BATCH_OUTPUTS", "find_compiler"]
 
 _log = logging.getLogger(__name__)
+
+SinCos = Callable[[ca.SX], tuple[ca.SX, ca.SX]]
+Backend = Literal["auto", "simd", "jit", "vm"]
 
 #: outputs per sample, in column order of :attr:`BatchEvaluator.evaluate_array`
 BATCH_OUTPUTS: tuple[str, ...] = ("phi12_avg", "E1_avg", "E2_avg")
@@ -122,7 +131,13 @@ class BatchEvaluator:
     chunk, threads : int
         Columns per call and worker threads.
     compiled : bool
-        Whether ``function`` runs as compiled C (else on the SX virtual machine).
+        Whether the batch runs as compiled C (else on the SX virtual machine).
+    backend : {"simd", "jit", "vm"}
+        ``simd``: a kernel generated from ``function`` with one sample per
+        vector lane (:mod:`ecd_opt._simd`); ``jit``: CasADi's JIT of
+        ``function``, mapped; ``vm``: CasADi's virtual machine, mapped.
+    kernel : SimdKernel or None
+        The SIMD kernel (``backend == "simd"``).
     feature_names : tuple of str
         Names of the features (the free coefficients, then ``T``).
     points : int
@@ -137,6 +152,8 @@ class BatchEvaluator:
     compiled: bool
     feature_names: tuple[str, ...]
     points: int
+    backend: str = "vm"
+    kernel: SimdKernel | None = None
 
     @property
     def n_features(self) -> int:
@@ -153,6 +170,7 @@ class BatchEvaluator:
         threads: int | None = None,
         compile: bool = True,
         flags: Sequence[str] = DEFAULT_FLAGS,
+        backend: Backend = "auto",
     ) -> BatchEvaluator:
         """Build the evaluator for the arm, task and quadrature of ``config``.
 
@@ -172,6 +190,13 @@ class BatchEvaluator:
             virtual machine.
         flags : sequence of str
             Compiler flags of the JIT.
+        backend : {"auto", "simd", "jit", "vm"}
+            ``auto`` (default) tries the SIMD kernel, then CasADi's JIT, then
+            the virtual machine, logging a warning at each fall-back;
+            ``simd`` and ``jit`` start the chain there; ``vm`` (or
+            ``compile=False``) never compiles. With ``simd`` the Function's
+            ``sin``/``cos`` are the polynomial of :func:`ecd_opt._simd.poly_sincos`
+            (max abs error 2.3e-16).
         """
         cfg = Config() if config is None else config
         chunk = v.integer("classify.chunk", chunk, 256, 1 << 20)
@@ -185,23 +210,36 @@ class BatchEvaluator:
         qA, qB = cfg.task.joint_endpoints(cfg.arm)
         nf = av.bmap.n_free
         X = ca.SX.sym("X", nf + 1)
-        expr = _averages_expr(mdl, av, X, np.concatenate([qA, qB]), cfg)
-        plain = ca.Function("phi12_batch", [X], [expr], ["X"], ["averages"])
-        function, compiled = plain, False
-        if compile:
-            cc = find_compiler()
-            if cc is None:
-                _log.warning("no C compiler found: the batch evaluator runs on CasADi's "
-                             "virtual machine (several times slower)")
+        if backend not in ("auto", "simd", "jit", "vm"):
+            raise InputError(f"backend must be auto, simd, jit or vm, got {backend!r}")
+        qAB = np.concatenate([qA, qB])
+        cc = find_compiler() if compile and backend != "vm" else None
+        if compile and backend != "vm" and cc is None:
+            _log.warning("no C compiler found: the batch evaluator runs on CasADi's "
+                         "virtual machine (several times slower)")
+        kernel: SimdKernel | None = None
+        if cc is not None and backend in ("auto", "simd"):
+            poly = ca.Function("phi12_batch", [X],
+                               [_averages_expr(mdl, av, X, qAB, cfg, poly_sincos)],
+                               ["X"], ["averages"])
+            kernel = SimdKernel.compile(poly, cc)
+            if kernel is not None:
+                function, used = poly, "simd"
             else:
+                _log.warning("falling back to CasADi's JIT for the batch evaluator")
+        if kernel is None:
+            expr = _averages_expr(mdl, av, X, qAB, cfg)
+            function, used = ca.Function("phi12_batch", [X], [expr], ["X"], ["averages"]), "vm"
+            if cc is not None:
                 jitted = _jit(X, expr, cc, flags)
                 if jitted is not None:
-                    function, compiled = jitted, True
+                    function, used = jitted, "jit"
         mapped = function.map(chunk, "thread", n_thr)
         tail = function.map(TAIL, "thread", n_thr)
         names = (*av.bmap.free_names(), "T")
         return cls(function=function, mapped=mapped, mapped_tail=tail, chunk=chunk, threads=n_thr,
-                   compiled=compiled, feature_names=names, points=av.points)
+                   compiled=used != "vm", feature_names=names, points=av.points, backend=used,
+                   kernel=kernel)
 
     def evaluate(self, X: ArrayLike, *, progress: bool = False) -> BatchAverages:
         """Cycle averages of the rows of ``X`` (shape ``(n, n_features)``).
@@ -229,6 +267,11 @@ class BatchEvaluator:
         n = Xa.shape[0]
         out = np.empty((n, len(BATCH_OUTPUTS)))
         k = self.chunk
+        if self.kernel is not None:
+            for start in _progress(range(0, n, k), n, k, progress):
+                stop = min(start + k, n)
+                self.kernel.run(Xa[start:stop], out[start:stop], self.threads)
+            return out
         full = n - n % k
         buf, run = self.mapped.buffer()
         for start in _progress(range(0, full, k), full, k, progress):
@@ -268,7 +311,8 @@ def _bind(buf: Any, x: NDArray[np.float64], res: NDArray[np.float64]) -> None:
 
 
 def _averages_expr(
-    model: ArmModel, av: CycleAverages, X: ca.SX, qAB: NDArray[np.float64], cfg: Config
+    model: ArmModel, av: CycleAverages, X: ca.SX, qAB: NDArray[np.float64], cfg: Config,
+    sincos: SinCos | None = None,
 ) -> ca.SX:
     """``(phi12_avg, E1_avg, E2_avg)`` of one sample ``X = (z, T)`` as SX."""
     nf, N = av.bmap.n_free, av.points
@@ -278,19 +322,21 @@ def _averages_expr(
     w = 2 * np.pi / T
     q, dq, ddq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2), ca.SX.sym("ddq", 2)
     pf = model.power_flow(q, dq, ddq, np.asarray(cfg.task.force), cfg.arm.to_vector())
-    node = _angle_sum_trig(ca.Function("node", [q, dq, ddq], [pf[2], pf[7], pf[8]]))
+    node = _angle_sum_trig(ca.Function("node", [q, dq, ddq], [pf[2], pf[7], pf[8]]), sincos)
     phi12, E1, E2 = node.map(N)(states[0], w * states[1], w**2 * states[2])
     return ca.cse(ca.vertcat(ca.sum2(phi12) / N, ca.sum2(E1) / N, ca.sum2(E2) / N))
 
 
-def _angle_sum_trig(f: ca.Function) -> ca.Function:
+def _angle_sum_trig(f: ca.Function, sincos: SinCos | None = None) -> ca.Function:
     """Rebuild the SX Function ``f`` with ``sin(a + b)``, ``cos(a + b)`` by the addition formulas.
 
     Applied where ``sin`` or ``cos`` of both ``a`` and ``b`` are computed in
     ``f`` anyway (as for ``q1``, ``q2`` and ``q1 + q2`` in the arm), so each
     argument needs one ``sin`` and one ``cos`` (which a compiler merges into
     one ``sincos``) and the sum needs none. Every other instruction is
-    replayed unchanged.
+    replayed unchanged. ``sincos(x) -> (sin x, cos x)`` builds the trigonometric
+    pair (default CasADi's ``sin`` and ``cos``; :func:`ecd_opt._simd.poly_sincos`
+    for the SIMD kernel).
     """
     trig = (ca.OP_SIN, ca.OP_COS)
     ins = [ca.SX.sym(f.name_in(i), f.sparsity_in(i)) for i in range(f.n_in())]
@@ -314,12 +360,12 @@ def _angle_sum_trig(f: ca.Function) -> ca.Function:
         slot[i_out[0]] = k
     # pass 2: replay
     val: dict[int, ca.SX] = {}
-    sincos: dict[int, tuple[ca.SX, ca.SX]] = {}
+    pairs: dict[int, tuple[ca.SX, ca.SX]] = {}
 
     def sc(a: int) -> tuple[ca.SX, ca.SX]:
-        if a not in sincos:
-            sincos[a] = (ca.sin(val[a]), ca.cos(val[a]))
-        return sincos[a]
+        if a not in pairs:
+            pairs[a] = _exact_sincos(val[a]) if sincos is None else sincos(val[a])
+        return pairs[a]
 
     for k, (op, args, me) in enumerate(program):
         i_in, i_out = f.instruction_input(k), f.instruction_output(k)
@@ -341,6 +387,10 @@ def _angle_sum_trig(f: ca.Function) -> ca.Function:
         else:
             val[me] = ca.SX.binary(op, val[args[0]], val[args[1]])
     return ca.Function(f.name(), ins, outs, f.name_in(), f.name_out())
+
+
+def _exact_sincos(x: ca.SX) -> tuple[ca.SX, ca.SX]:
+    return ca.sin(x), ca.cos(x)
 
 
 def _node_rows(

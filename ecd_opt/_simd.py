@@ -1,0 +1,201 @@
+"""SIMD C kernels generated from an SX Function (private).
+
+Notation
+--------
+An SX Function ``f: x (n_in) -> y (n_out)`` of one sample is turned into a C
+routine ``block(X, Y, n)`` that evaluates ``n`` samples (``X`` C-ordered
+``(n, n_in)``, ``Y`` ``(n, n_out)``, ``n`` a multiple of ``lanes``): every
+instruction of ``f``'s SX algorithm becomes one operation on a GCC vector of
+``lanes`` doubles, one sample per lane, so the compiler emits SIMD arithmetic
+(AVX-512 or AVX2 where present) across samples. CasADi's own code
+generation evaluates one sample per call, with scalar arithmetic and scalar
+``sin``/``cos`` calls, which is what this removes.
+
+``sin`` and ``cos`` have no vector form in C, so the graph is first built with
+:func:`poly_sincos`: three-term Cody-Waite reduction by ``pi/2`` and Taylor polynomials
+of degree 15/16 on ``[-pi/4, pi/4]`` (max abs error 2.3e-16 for
+``|x| <= 1e4``), made of ``+ - *`` and ``floor`` only. The arithmetic is
+IEEE (no fast-math); only the fusing of multiply-adds may differ from
+CasADi's virtual machine, by rounding.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import math
+import platform
+import shutil
+import subprocess
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+_log = logging.getLogger(__name__)
+
+#: samples per SIMD vector (16 doubles: two AVX-512 registers; fastest measured here)
+LANES = 16
+# pi/2 = _PI2_HI + _PI2_MID + _PI2_LO (33 + 33 + 53 bits, from a 58-digit value): the first
+# two products with k are exact for |k| < 2^20, so the reduction error is ~ |k| 1e-37
+_PI2_HI = 1.5707963267341256
+_PI2_MID = 6.077100506303966e-11
+_PI2_LO = 2.0222662487959506e-21
+_SIN = tuple((-1) ** n / math.factorial(2 * n + 1) for n in range(8))
+_COS = tuple((-1) ** n / math.factorial(2 * n) for n in range(9))
+_BINARY = {ca.OP_ADD: "+", ca.OP_SUB: "-", ca.OP_MUL: "*", ca.OP_DIV: "/"}
+
+
+def _horner(coefs: tuple[float, ...], x: ca.SX) -> ca.SX:
+    acc = ca.SX(coefs[-1])
+    for c in reversed(coefs[:-1]):
+        acc = acc * x + c
+    return acc
+
+
+def poly_sincos(x: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """``(sin x, cos x)`` from ``+ - * floor`` only (vectorisable); see the module docstring."""
+    k = ca.floor(x * (2 / math.pi) + 0.5)
+    r = ((x - k * _PI2_HI) - k * _PI2_MID) - k * _PI2_LO
+    r2 = r * r
+    s = r * _horner(_SIN, r2)
+    c = _horner(_COS, r2)
+    quad = k - 4 * ca.floor(k * 0.25)  # k mod 4
+    half = ca.floor(quad * 0.5)  # 0 for quadrants 0, 1; 1 for 2, 3
+    odd = quad - 2 * half
+    sign = 1 - 2 * half
+    return sign * ((1 - odd) * s + odd * c), sign * ((1 - odd) * c - odd * s)
+
+
+def generate_c(f: ca.Function, lanes: int = LANES) -> str:
+    """C source of ``void block(const double *X, double *Y, long n)`` for the SX Function ``f``.
+
+    Raises
+    ------
+    ValueError
+        If ``f`` has an instruction with no vector form (the caller falls back).
+    """
+    if f.n_in() != 1 or f.n_out() != 1 or not f.is_a("SXFunction"):
+        raise ValueError("generate_c needs an SX Function with one input and one output")
+    n_in, n_out = f.nnz_in(0), f.nnz_out(0)
+    L = lanes
+    out = [
+        "#include <math.h>",
+        f"typedef double v __attribute__((vector_size({8 * L})));",
+        f"static inline v vfloor(v a) {{ v r; for (int l = 0; l < {L}; l++) r[l] = floor(a[l]);"
+        " return r; }",
+        "void block(const double *restrict X, double *restrict Y, long n) {",
+        f"  for (long b = 0; b < n; b += {L}) {{",
+        f"    const double *x = X + b * {n_in}; double *y = Y + b * {n_out};",
+        "    v " + ", ".join(f"w{i}" for i in range(f.sz_w())) + ";",
+    ]
+    for k in range(f.n_instructions()):
+        op, a, o = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_INPUT:
+            out.append(f"    w{o[0]} = (v){{" + ", ".join(f"x[{j * n_in + a[1]}]" for j in range(L))
+                       + "};")
+        elif op == ca.OP_OUTPUT:
+            out.extend(f"    y[{j * n_out + o[1]}] = w{a[0]}[{j}];" for j in range(L))
+        elif op == ca.OP_CONST:
+            out.append(f"    w{o[0]} = (v){{0}} + {float(f.instruction_constant(k))!r};")
+        elif op in _BINARY:
+            out.append(f"    w{o[0]} = w{a[0]} {_BINARY[op]} w{a[1]};")
+        elif op == ca.OP_NEG:
+            out.append(f"    w{o[0]} = -w{a[0]};")
+        elif op == ca.OP_SQ:
+            out.append(f"    w{o[0]} = w{a[0]} * w{a[0]};")
+        elif op == ca.OP_TWICE:
+            out.append(f"    w{o[0]} = w{a[0]} + w{a[0]};")
+        elif op == ca.OP_FLOOR:
+            out.append(f"    w{o[0]} = vfloor(w{a[0]});")
+        elif op == ca.OP_ASSIGN:
+            out.append(f"    w{o[0]} = w{a[0]};")
+        else:
+            raise ValueError(f"instruction {k} (CasADi op {op}) has no vector form")
+    out += ["  }", "}", ""]
+    return "\n".join(out)
+
+
+def compiler_flags() -> list[str]:
+    """Flags for the kernel: optimise for this CPU, prefer 512-bit vectors on x86-64.
+
+    ``-O1`` compiles the large straight-line body about 3x faster than ``-O2``
+    and ran as fast (the vector arithmetic is explicit).
+    """
+    flags = ["-O1", "-march=native", "-fPIC", "-shared"]
+    if platform.machine() in ("x86_64", "AMD64"):
+        flags.append("-mprefer-vector-width=512")
+    return flags
+
+
+@dataclass(frozen=True)
+class SimdKernel:
+    """A compiled ``block`` routine and what is needed to call it on numpy arrays."""
+
+    library: Any
+    n_in: int
+    n_out: int
+    lanes: int
+
+    @classmethod
+    def compile(cls, f: ca.Function, compiler: str, lanes: int = LANES) -> SimdKernel | None:
+        """Generate, compile and load the kernel of ``f``; ``None`` (with a warning) on failure."""
+        try:
+            source = generate_c(f, lanes)
+        except ValueError as exc:
+            _log.warning("no SIMD kernel: %s", exc)
+            return None
+        tmp = Path(tempfile.mkdtemp(prefix="ecd_opt_simd_"))
+        try:
+            (tmp / "kernel.c").write_text(source)
+            proc = subprocess.run([compiler, *compiler_flags(), "-o", str(tmp / "kernel.so"),
+                                   str(tmp / "kernel.c"), "-lm"],
+                                  capture_output=True, text=True, check=False)
+            if proc.returncode != 0:
+                _log.warning("SIMD kernel did not compile: %s",
+                             (proc.stderr.strip().splitlines() or ["(no message)"])[-1])
+                return None
+            lib = ctypes.CDLL(str(tmp / "kernel.so"))
+        except OSError as exc:
+            _log.warning("SIMD kernel could not be built or loaded: %s", exc)
+            return None
+        finally:  # the loaded library stays mapped after its file is removed
+            shutil.rmtree(tmp, ignore_errors=True)
+        lib.block.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long]
+        lib.block.restype = None
+        return cls(library=lib, n_in=f.nnz_in(0), n_out=f.nnz_out(0), lanes=lanes)
+
+    def run(self, X: NDArray[np.float64], Y: NDArray[np.float64], threads: int = 1) -> None:
+        """Evaluate the rows of ``X`` (C-ordered ``(n, n_in)``) into ``Y`` (``(n, n_out)``).
+
+        The rows are split between ``threads`` threads (the call releases
+        the GIL); a last partial vector is padded with copies of its first row.
+        """
+        n, L = X.shape[0], self.lanes
+        full = n - n % L
+        block = self.library.block
+        if full:
+            per = -(-full // max(threads, 1) // L) * L
+            parts = [(s, min(s + per, full)) for s in range(0, full, per)]
+
+            def call(part: tuple[int, int]) -> None:
+                s, e = part
+                block(X[s:].ctypes.data, Y[s:].ctypes.data, e - s)
+
+            if len(parts) == 1:
+                call(parts[0])
+            else:
+                with ThreadPoolExecutor(len(parts)) as pool:
+                    list(pool.map(call, parts))
+        if full < n:
+            xin = np.empty((L, X.shape[1]))
+            xin[:] = X[full]
+            xin[: n - full] = X[full:]
+            res = np.empty((L, Y.shape[1]))
+            block(xin.ctypes.data, res.ctypes.data, L)
+            Y[full:] = res[: n - full]
