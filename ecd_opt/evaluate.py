@@ -199,16 +199,13 @@ class Evaluator:
         rho = self.config.efficiency.regen
         samples = self.fine.points
 
-        def joint_power(t: NDArray[np.float64]) -> NDArray[np.float64]:
-            return self.powers(traj, t)[0]
+        def powers(t: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.vstack(self.powers(traj, t))  # rows: tau_i dq_i, then P_i
 
-        def electrical_power(t: NDArray[np.float64]) -> NDArray[np.float64]:
-            return self.powers(traj, t)[1]
-
-        work_pos = cycle_positive_integral_exact(joint_power, T, samples)
+        pos = cycle_positive_integral_exact(powers, T, samples)
+        work_pos = pos[:2]
         E_mech = float(work_pos.sum())
-        E_el = float(((1 - rho) * cycle_positive_integral_exact(electrical_power, T, samples)
-                      + rho * cycle_integral(nd["electrical_power"], T)).sum())
+        E_el = float(((1 - rho) * pos[2:] + rho * cycle_integral(nd["electrical_power"], T)).sum())
         W_out = float(out["W_out"][0])
         model = self.config.efficiency.model
         E_in = E_mech if model == "mechanical" else E_el

@@ -106,15 +106,16 @@ def cycle_positive_integral_exact(
     r_idx, i_idx = np.nonzero(y0 * y1 < 0)
     if r_idx.size:
         split[r_idx, i_idx] = _bracketed_roots(f, r_idx, t[i_idx], t[i_idx + 1], iterations)
+    # the positive pieces: whole intervals with both ends >= 0 (not both zero), and the
+    # positive side of each interval with a zero crossing
+    whole_r, whole_i = np.nonzero((y0 >= 0) & (y1 >= 0) & ((y0 > 0) | (y1 > 0)))
+    left = y0[r_idx, i_idx] > 0  # crossing from + to -: the positive side is on the left
+    rows = np.concatenate([whole_r, r_idx])
+    a = np.concatenate([t[whole_i], np.where(left, t[i_idx], split[r_idx, i_idx])])
+    b = np.concatenate([t[whole_i + 1], np.where(left, split[r_idx, i_idx], t[i_idx + 1])])
     xg, wg = np.polynomial.legendre.leggauss(gauss)
-    total = np.zeros(n_rows)
-    for a, b in ((np.broadcast_to(t[:-1], y0.shape), split),
-                 (split, np.broadcast_to(t[1:], y0.shape))):
-        half = 0.5 * (b - a)  # (rows, intervals); zero-width pieces contribute nothing
-        for r in range(n_rows):
-            nodes = (0.5 * (a[r] + b[r]))[:, None] + half[r][:, None] * xg[None, :]
-            vals = np.asarray(f(nodes.ravel()), dtype=np.float64)[r].reshape(nodes.shape)
-            piece = half[r] * (vals @ wg)
-            mid = np.asarray(f(0.5 * (a[r] + b[r])), dtype=np.float64)[r]
-            total[r] += piece[mid > 0].sum()
-    return total
+    half = 0.5 * (b - a)
+    nodes = (0.5 * (a + b))[:, None] + half[:, None] * xg[None, :]
+    vals = np.asarray(f(nodes.ravel()), dtype=np.float64)
+    vals = vals[np.repeat(rows, gauss), np.arange(nodes.size)].reshape(nodes.shape)
+    return np.bincount(rows, weights=half * (vals @ wg), minlength=n_rows)

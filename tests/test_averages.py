@@ -190,3 +190,21 @@ def test_symbolic_gradient_and_numeric_batch(model):
         for b, s in zip(batch, single):
             np.testing.assert_allclose(np.asarray(b)[:, i], np.asarray(s).ravel(), rtol=1e-14,
                                        atol=1e-14)
+
+
+def test_exact_positive_integral_closed_forms():
+    """oint [sin(w t + 0.3)]^+ = T/pi; oint [cos(2 w t) + 1/2]^+ = T/(2 pi) (sqrt 3 + 2 pi/3)."""
+    from ecd_opt.quadrature import cycle_positive_integral_exact
+
+    T = 3.0
+    w = 2 * np.pi / T
+
+    def f(t):
+        t = np.asarray(t)
+        return np.vstack([np.sin(w * t + 0.3), np.cos(2 * w * t) + 0.5, np.ones_like(t),
+                          -np.ones_like(t), np.sin(w * t)])
+
+    ref = [T / np.pi, T / (2 * np.pi) * (np.sqrt(3) + 2 * np.pi / 3), T, 0.0, T / np.pi]
+    for samples in (16, 64, 1000):
+        np.testing.assert_allclose(cycle_positive_integral_exact(f, T, samples), ref,
+                                   rtol=1e-14, atol=1e-14)
