@@ -118,4 +118,4 @@ def cycle_positive_integral_exact(
     nodes = (0.5 * (a + b))[:, None] + half[:, None] * xg[None, :]
     vals = np.asarray(f(nodes.ravel()), dtype=np.float64)
     vals = vals[np.repeat(rows, gauss), np.arange(nodes.size)].reshape(nodes.shape)
-    return np.bincount(rows, weights=half * (vals @ wg), minlength=n_rows)
+    return np.bincount(rows, weights=half * (vals @ wg), minlength=n_rows).astype(np.float64)
