@@ -46,14 +46,19 @@ FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "ene
 
 def price_of_second_law(with_ecd: EfficiencyResult,
                         without_ecd: EfficiencyResult) -> dict[str, Any]:
-    """Side-by-side figures of the two optima and ``eta_without - eta_with``."""
+    """Side-by-side figures of the two optima and ``eta_without - eta_with``.
+
+    ``delta_eta`` and ``relative`` are NaN (``null`` in JSON) unless both
+    optima are verified: a difference of unverified iterates means nothing.
+    """
     def row(r: EfficiencyResult) -> dict[str, Any]:
         return {"success": r.success, "eta": r.eta, "T": r.T, "phi12_avg": r.phi12_avg,
                 "energy_ratio": r.energy_ratio, "E_in": r.E_in}
 
-    d_eta = without_ecd.eta - with_ecd.eta
+    both = with_ecd.success and without_ecd.success
+    d_eta = without_ecd.eta - with_ecd.eta if both else float("nan")
     return {"with_ecd": row(with_ecd), "without_ecd": row(without_ecd), "delta_eta": d_eta,
-            "relative": d_eta / without_ecd.eta if without_ecd.eta else float("nan")}
+            "relative": d_eta / without_ecd.eta if both and without_ecd.eta else float("nan")}
 
 
 @dataclass(frozen=True)
@@ -105,19 +110,28 @@ class JobResult:
         """The short table printed by ``ecd-opt solve``."""
         a, b = self.with_ecd, self.without_ecd
         src = "gamma_21, computed" if self.gamma_source == "computed" else "from config"
+
+        def cells(fmt: str, get: Any) -> str:  # an unverified iterate is not a result
+            return "".join(f"{get(r):{fmt}}" if r.success else f"{'-':>14s}" for r in (a, b))
+
         lines = [
             f"ecd-opt solve: {self.status.value} ({self.message}); "
             f"{self.config.efficiency.model} drive, W_out = {a.W_out:.6g} J",
             f"gamma = {self.gamma:.6g} ({src})",
             f"{'':22s}{'with ECD':>14s}{'without ECD':>14s}",
-            f"{'eta':22s}{a.eta:14.6g}{b.eta:14.6g}",
-            f"{'E_in [J]':22s}{a.E_in:14.6g}{b.E_in:14.6g}",
-            f"{'T [s]':22s}{a.T:14.6g}{b.T:14.6g}",
-            f"{'phi12_avg [W]':22s}{a.phi12_avg:14.4g}{b.phi12_avg:14.4g}",
-            f"{'E1_avg / E2_avg':22s}{a.energy_ratio:14.6g}{b.energy_ratio:14.6g}",
-            f"{'verified':22s}{_yes(a.success):>14s}{_yes(b.success):>14s}",
-            f"price of the second law: delta eta = {self.price['delta_eta']:.3g}",
+            f"{'eta':22s}" + cells("14.6g", lambda r: r.eta),
+            f"{'E_in [J]':22s}" + cells("14.6g", lambda r: r.E_in),
+            f"{'T [s]':22s}" + cells("14.6g", lambda r: r.T),
+            f"{'phi12_avg [W]':22s}" + cells("14.4g", lambda r: r.phi12_avg),
+            f"{'E1_avg / E2_avg':22s}" + cells("14.6g", lambda r: r.energy_ratio),
+            f"{'verified':22s}" + "".join(
+                f"{'yes' if r.success else r.status.value:>14s}" for r in (a, b)),
         ]
+        if a.success and b.success:
+            lines.append(f"price of the second law: delta eta = {self.price['delta_eta']:.3g}")
+        else:
+            lines.append("price of the second law: not available (an optimum is not verified; "
+                         "result.json holds the solver's last iterates)")
         lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -134,10 +148,6 @@ class JobResult:
             "price_of_second_law": self.price, "notes": list(self.notes),
             "config": self.config.to_dict(),
         }
-
-
-def _yes(ok: bool) -> str:
-    return "yes" if ok else "NO"
 
 
 def run_job(
@@ -214,6 +224,8 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
     notes = []
     if gres is not None and not gres.success:
         notes.append(f"gamma_21 solve did not converge ({gres.message})")
+    if not a.success:  # what binds at an unverified iterate is no finding
+        return notes
     if not a.active.get("second_law", False):
         notes.append(
             f"the second-law row does not bind: E1_avg / E2_avg = {a.energy_ratio:.4g} < "

@@ -53,7 +53,14 @@ def test_infeasible_torque_limit_exits_1_and_says_so(tmp_path, capsys):
     assert d["success"] is False
     assert d["with_ecd"]["status"] == "infeasible"
     assert d["with_ecd"]["message"] == "Infeasible_Problem_Detected"
-    assert "infeasible" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "infeasible" in text
+    # no number of an unverified iterate is printed as a result, and no price
+    eta_row = next(line for line in text.splitlines() if line.startswith("eta "))
+    assert eta_row.split()[1:] == ["-", "-"]
+    assert "price of the second law: not available" in text
+    assert d["price_of_second_law"]["delta_eta"] is None
+    assert not any("binds" in n for n in d["notes"])
 
 
 @pytest.mark.parametrize("toml, args, needle", [
