@@ -63,8 +63,8 @@ def integer(name: str, value: Any, lo: int, hi: int | None = None) -> int:
             raise InputError(f"{name} must be an integer, got {value!r}")
     v = int(value)
     if v < lo or (hi is not None and v > hi):
-        rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
-        raise InputError(f"{name} must be an integer in {rng}, got {v}")
+        rng = f"in [{lo}, {hi}]" if hi is not None else f">= {lo}"
+        raise InputError(f"{name} must be an integer {rng}, got {v}")
     return v
 
 
