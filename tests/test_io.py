@@ -45,3 +45,21 @@ def test_failed_write_leaves_nothing(tmp_path):
 
 def test_dumps_rejects_nothing_json_cannot_hold():
     assert json.loads(dumps({"v": float("inf"), "t": (1, 2)})) == {"v": None, "t": [1, 2]}
+
+
+def test_atomic_path_for_name_based_writers(tmp_path):
+    from ecd_opt._io import atomic_path
+
+    target = tmp_path / "anim.gif"
+    with atomic_path(target, suffix=".gif") as tmp:
+        assert tmp.parent == tmp_path and tmp != target
+        tmp.write_bytes(b"GIF89a")
+    assert target.read_bytes() == b"GIF89a"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(os.stat(target).st_mode) == 0o666 & ~umask
+    with pytest.raises(ValueError), atomic_path(target) as tmp:
+        tmp.write_bytes(b"half")
+        raise ValueError("writer failed")
+    assert target.read_bytes() == b"GIF89a"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["anim.gif"]

@@ -10,7 +10,6 @@ Notation
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -21,6 +20,8 @@ from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
+
+from .._io import atomic_path
 
 __all__ = ["animate_cycle", "save_gif", "write_cycle_gif"]
 
@@ -91,18 +92,9 @@ def animate_cycle(
 def save_gif(anim: FuncAnimation, path: str | os.PathLike[str], *, fps: int = 10,
              dpi: int = 60) -> Path:
     """Write the animation as a GIF atomically (temp file renamed into place)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".gif", dir=path.parent)
-    os.close(fd)
-    try:
-        anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    with atomic_path(path, suffix=".gif") as tmp:
+        anim.save(str(tmp), writer=PillowWriter(fps=fps), dpi=dpi)
+    return Path(path)
 
 
 def write_cycle_gif(
