@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 from ecd_opt.batch import BatchEvaluator
-from ecd_opt.config import Config
+from ecd_opt.config.core import Config
 from ecd_opt.evaluate import Evaluator
 
 
@@ -117,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"ratio batch / numpy      : {r_batch / r_np:8.1f}x")
     print(f"max rel. difference      : {check:.2e}")
     if args.pipeline:
-        from ecd_opt.classify import classify_phi12
+        from ecd_opt.classify.pipeline import classify_phi12
 
         t0 = time.perf_counter()
         res = classify_phi12(cfg)

@@ -1,7 +1,7 @@
 """Ipopt (exact Hessian) against scipy's SLSQP (exact CasADi gradients).
 
 Same NLP, same starts: the epigraph efficiency problem of
-:mod:`ecd_opt._epigraph` on the default config (N = 64 nodes, ECD class and
+:mod:`ecd_opt.efficiency._epigraph` on the default config (N = 64 nodes, ECD class and
 second-law constraints with gamma = gamma_21). SLSQP gets the objective,
 constraints and their exact Jacobians from the same CasADi expressions.
 Reports the median seconds per start and the best node ``eta`` of each.
@@ -19,8 +19,8 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import minimize
 
-from ecd_opt.config import Config
-from ecd_opt.efficiency import EfficiencyProblem
+from ecd_opt.config.core import Config
+from ecd_opt.efficiency.problem import EfficiencyProblem
 
 GAMMA_21 = 1.64 / 0.75
 

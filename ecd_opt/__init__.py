@@ -11,31 +11,31 @@ average; ``eta = W_out / E_in`` the efficiency.
 """
 
 from .averages import AVERAGE_NAMES, CycleAverages, build_cycle_averages
-from .band import BandMetrics, band_metrics, predict_band
 from .batch import BatchAverages, BatchEvaluator
-from .classify import ClassificationResult, classify_phi12, fit_classifier
-from .classify_settings import ClassifySettings
-from .config import Config, load_config
-from .dataset import PhiDataset, load_dataset, make_dataset, sample_features
-from .drive import DriveParams
-from .efficiency import EfficiencyProblem, EfficiencyResult, StartOutcome, solve_efficiency
+from .classify.band import BandMetrics, band_metrics, predict_band
+from .classify.dataset import PhiDataset, load_dataset, make_dataset, sample_features
+from .classify.logistic import LogisticModel, fit_logistic
+from .classify.pipeline import ClassificationResult, classify_phi12, fit_classifier
+from .classify.polynomial import QuadraticPolynomial
+from .classify.qda import QDAModel, fit_qda
+from .config.classify import ClassifySettings
+from .config.core import Config, load_config
+from .config.drive import DriveParams
+from .config.solve import SolveSettings
+from .efficiency.problem import EfficiencyProblem, EfficiencyResult, StartOutcome, solve_efficiency
+from .efficiency.verification import VerificationReport, verify_solution
 from .errors import ConvergenceWarning, EcdOptError, InputError, SolverError
 from .evaluate import CycleEvaluation, Evaluator
 from .fourier import BoundaryMap, FourierBasis, FourierTrajectory
 from .gamma import GammaProblem, GammaResult, GammaSettings, solve_gamma
-from .jacobi import JacobiResult, closed_form_jacobi, jacobi_test
 from .job import JobResult, run_job, write_job_outputs
-from .logistic import LogisticModel, fit_logistic
 from .model import ArmModel, build_arm_model
 from .params import PARAM_NAMES, ArmParams
-from .polynomial import QuadraticPolynomial
-from .qda import QDAModel, fit_qda
-from .solve_settings import SolveSettings
-from .static_point import StaticPointAnalysis, analyse_static_point
 from .status import SolveStatus
 from .task import Task, forward_kinematics, inverse_kinematics
-from .variation import SecondVariation, build_second_variation, static_extremals
-from .verification import VerificationReport, verify_solution
+from .variation.jacobi import JacobiResult, closed_form_jacobi, jacobi_test
+from .variation.second_variation import SecondVariation, build_second_variation, static_extremals
+from .variation.static_point import StaticPointAnalysis, analyse_static_point
 from .witness import Gamma12Witness, gamma12_witness
 
 __version__ = "0.1.0"

@@ -15,7 +15,7 @@ Outputs of :attr:`CycleAverages.of_coefficients` and ``of_free``
 per cycle (zero for a periodic motion against a constant force, summed with
 the force's work); ``work_pos`` [J] (2) positive work of each motor;
 ``E_in_mechanical``, ``E_in_electrical`` [J] input energy per cycle under the
-two drive models of :mod:`ecd_opt.drive`; ``W_out`` [J] useful work
+two drive models of :mod:`ecd_opt.config.drive`; ``W_out`` [J] useful work
 ``-F . (p_ee(t_b) - p_ee(0))``; ``eta_mechanical``, ``eta_electrical`` [-]
 ``W_out / E_in``; ``W_ext`` [J] ``oint F . v_ee dt`` (zero for a periodic
 motion).
@@ -33,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from . import _validate as v
+from .config.core import DEFAULT_POINTS
 from .errors import InputError
 from .fourier import BoundaryMap, FourierBasis
 from .model import ArmModel
@@ -40,8 +41,6 @@ from .model import ArmModel
 __all__ = ["CycleAverages", "build_cycle_averages", "AVERAGE_NAMES", "NODE_NAMES",
            "DEFAULT_POINTS"]
 
-#: default quadrature nodes: N vs 2N agree to ~1e-12 relative on the default task
-DEFAULT_POINTS = 64
 
 AVERAGE_NAMES: tuple[str, ...] = (
     "E1_avg", "E2_avg", "phi12_avg", "work_net", "work_pos", "E_in_mechanical",

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
 from .averages import CycleAverages, build_cycle_averages
-from .config import Config
+from .config.core import Config
 from .errors import InputError
 from .fourier import FourierTrajectory
 from .model import ArmModel, build_arm_model

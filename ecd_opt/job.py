@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from ._io import write_json, write_npz
-from .config import Config
-from .efficiency import EfficiencyProblem, EfficiencyResult, check_efficiency_task
+from .config.core import Config
+from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .errors import ConvergenceWarning
 from .gamma import GammaResult, solve_gamma
 from .model import ArmModel, build_arm_model

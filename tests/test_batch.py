@@ -11,7 +11,7 @@ import pytest
 from ecd_opt import batch as batch_mod
 from ecd_opt.averages import AVERAGE_NAMES
 from ecd_opt.batch import BATCH_OUTPUTS, BatchEvaluator, find_compiler
-from ecd_opt.config import Config
+from ecd_opt.config.core import Config
 from ecd_opt.errors import InputError
 from ecd_opt.fourier import FourierTrajectory
 
@@ -178,7 +178,7 @@ def test_labels_are_converged_in_N(vm, model):
     """N = 64 vs 2N: the averages agree far below the smallest |phi12_avg| (no sign flips)."""
     import dataclasses
 
-    from ecd_opt.config import QuadratureSettings
+    from ecd_opt.config.core import QuadratureSettings
 
     cfg = dataclasses.replace(Config(), quadrature=QuadratureSettings(128))
     fine = BatchEvaluator.from_config(cfg, model=model, chunk=1024, compile=False)

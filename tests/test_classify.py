@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
 
-from ecd_opt.band import band_metrics, predict_band
 from ecd_opt.batch import BatchEvaluator
-from ecd_opt.classify import classify_phi12, fit_classifier
-from ecd_opt.dataset import make_dataset
+from ecd_opt.classify.band import band_metrics, predict_band
+from ecd_opt.classify.dataset import make_dataset
+from ecd_opt.classify.logistic import fit_logistic
+from ecd_opt.classify.pipeline import classify_phi12, fit_classifier
+from ecd_opt.classify.polynomial import QuadraticPolynomial, quadratic_features
+from ecd_opt.classify.qda import fit_qda
 from ecd_opt.errors import ConvergenceWarning, InputError, SolverError
-from ecd_opt.logistic import fit_logistic
-from ecd_opt.polynomial import QuadraticPolynomial, quadratic_features
-from ecd_opt.qda import fit_qda
 from ecd_opt.status import SolveStatus
 
 #: polynomial vs log-posterior ratio (issue: 1e-10)

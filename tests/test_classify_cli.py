@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
+from ecd_opt.classify.dataset import load_dataset
+from ecd_opt.classify.polynomial import QuadraticPolynomial
 from ecd_opt.cli.main import main
-from ecd_opt.dataset import load_dataset
-from ecd_opt.polynomial import QuadraticPolynomial
 
 #: polynomial reloaded from model.json vs the metrics it produced
 TOL_RELOAD = 0.0

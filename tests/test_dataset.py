@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from ecd_opt.batch import BatchEvaluator
-from ecd_opt.classify_settings import ClassifySettings
-from ecd_opt.config import Config, load_config
-from ecd_opt.dataset import load_dataset, make_dataset, sample_features
+from ecd_opt.classify.dataset import load_dataset, make_dataset, sample_features
+from ecd_opt.config.classify import ClassifySettings
+from ecd_opt.config.core import Config, load_config
 from ecd_opt.errors import InputError
 
 #: samples of the small datasets of this module

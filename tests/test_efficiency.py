@@ -17,12 +17,12 @@ import warnings
 import numpy as np
 import pytest
 
-from ecd_opt._epigraph import build_epigraph_nlp
-from ecd_opt.config import Config
-from ecd_opt.drive import DriveParams
-from ecd_opt.efficiency import EfficiencyProblem, solve_efficiency
+from ecd_opt.config.core import Config
+from ecd_opt.config.drive import DriveParams
+from ecd_opt.config.solve import SolveSettings
+from ecd_opt.efficiency._epigraph import build_epigraph_nlp
+from ecd_opt.efficiency.problem import EfficiencyProblem, solve_efficiency
 from ecd_opt.errors import ConvergenceWarning, InputError, SolverError
-from ecd_opt.solve_settings import SolveSettings
 from ecd_opt.status import SolveStatus
 from ecd_opt.task import Task
 

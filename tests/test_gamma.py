@@ -3,7 +3,7 @@
 References: the paper's ``gamma_21 = E1/E2 = 1.64 / 0.75`` at the hanging
 point (``SPEC.md`` 4); brute-force random sampling through the foundation's
 independent :class:`~ecd_opt.evaluate.Evaluator` (never above the NLP's sup);
-the static extremals of :mod:`ecd_opt.variation` (a second route to the
+the static extremals of :mod:`ecd_opt.variation.second_variation` (a second route to the
 free sup).
 """
 
@@ -22,7 +22,7 @@ from ecd_opt.cli.main import main
 from ecd_opt.errors import ConvergenceWarning, InputError, SolverError
 from ecd_opt.gamma import GammaProblem, GammaSettings, solve_gamma
 from ecd_opt.status import SolveStatus
-from ecd_opt.variation import static_extremals
+from ecd_opt.variation.second_variation import static_extremals
 
 GAMMA_TOL = 1e-6          # paper's gamma_21 (SPEC.md 4 asks for 1e-6)
 Q_TOL = 1e-5              # optimiser location [rad]

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ecd_opt.errors import InputError
-from ecd_opt.jacobi import closed_form_jacobi, jacobi_test
+from ecd_opt.variation.jacobi import closed_form_jacobi, jacobi_test
 
 CP_TOL = 1e-8      # conjugate point [s], integrator (rtol 1e-10) vs closed form
 DET_TOL = 1e-7     # relative det h, integrated vs closed form

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from ecd_opt.config import Config
+from ecd_opt.config.core import Config
 from ecd_opt.job import FIGURE_NAMES, price_of_second_law, run_job, write_job_outputs
 
 GAMMA_21 = 1.64 / 0.75

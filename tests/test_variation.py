@@ -17,8 +17,8 @@ import pytest
 from ecd_opt import ArmParams, build_arm_model
 from ecd_opt.cli.main import main
 from ecd_opt.errors import InputError
-from ecd_opt.static_point import PAPER_P, PAPER_Q, analyse_static_point
-from ecd_opt.variation import build_second_variation, static_extremals
+from ecd_opt.variation.second_variation import build_second_variation, static_extremals
+from ecd_opt.variation.static_point import PAPER_P, PAPER_Q, analyse_static_point
 
 PRINTED = 5e-4 + 1e-12    # half a unit of the paper's third decimal
 EXACT_TOL = 1e-12         # CasADi vs hand-typed closed forms
@@ -249,7 +249,7 @@ def test_jacobi_along_a_constant_trajectory_equals_the_static_test(sv):
     """The time-varying route (P, Q0, R sampled along a trajectory) on a trajectory
     resting at a static point reproduces the constant-coefficient answer."""
     from ecd_opt.fourier import FourierTrajectory
-    from ecd_opt.jacobi import jacobi_test
+    from ecd_opt.variation.jacobi import jacobi_test
 
     top = np.array([np.pi / 2, 0.0])
     traj = FourierTrajectory(a=np.array([[top[0], 0, 0], [top[1], 0, 0]]),

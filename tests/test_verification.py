@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecd_opt.verification import verify_solution
+from ecd_opt.efficiency.verification import verify_solution
 
 GAMMA = 2.1866666666666666
 DENSE = 4096

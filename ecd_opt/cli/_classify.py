@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 
 from .._io import save_figure, write_json
-from ..classify import classify_phi12
-from ..classify_settings import CLASSIFIER_MODELS, eps_list
+from ..classify.pipeline import classify_phi12
+from ..config.classify import CLASSIFIER_MODELS, eps_list
 from ..errors import InputError
 from ._common import add_config_argument, add_json_argument, config_from, emit, emit_json
 

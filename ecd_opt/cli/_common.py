@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from .._io import dumps
-from ..config import Config, load_config
+from ..config.core import Config, load_config
 
 
 def add_config_argument(parser: argparse.ArgumentParser) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 
 from .._io import save_figure
 from ..errors import InputError
-from ..static_point import DEFAULT_HORIZON, analyse_static_point
+from ..variation.static_point import DEFAULT_HORIZON, analyse_static_point
 from ._common import add_config_argument, add_json_argument, config_from, emit, emit_json
 
 NAME = "variation"

@@ -4,7 +4,7 @@ Notation
 --------
 ``f(X)`` the decision polynomial of a test sample, ``y`` its true label
 (``+1``: ``phi12_avg > 0``), ``eps`` the tolerance band half width;
-coverage and accuracy as in :mod:`ecd_opt.band`. Without ``ax`` a new
+coverage and accuracy as in :mod:`ecd_opt.classify.band`. Without ``ax`` a new
 :class:`matplotlib.figure.Figure` is made (not registered with pyplot, so
 nothing needs closing); save it with ``ax.figure.savefig``.
 """
@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
-from ..band import BandMetrics
+from ..classify.band import BandMetrics
 
 __all__ = ["plot_decision_band", "plot_band_metrics"]
 

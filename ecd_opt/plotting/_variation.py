@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 if TYPE_CHECKING:
-    from ..jacobi import JacobiResult
+    from ..variation.jacobi import JacobiResult
     from ..witness import Gamma12Witness
 
 __all__ = ["plot_det_h", "plot_witness"]
@@ -36,7 +36,7 @@ def plot_det_h(result: JacobiResult, ax: Any = None) -> Any:
     Parameters
     ----------
     result : JacobiResult
-        From :func:`ecd_opt.jacobi.jacobi_test`.
+        From :func:`ecd_opt.variation.jacobi.jacobi_test`.
     ax : matplotlib Axes, optional
         Axes to draw into (a new figure otherwise).
 

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from .evaluate import CycleEvaluation, Evaluator
-from .fourier import FourierTrajectory
+from ..evaluate import CycleEvaluation, Evaluator
+from ..fourier import FourierTrajectory
 
 __all__ = ["Check", "VerificationReport", "verify_solution", "BOUNDARY_TOL", "AVG_ATOL"]
 

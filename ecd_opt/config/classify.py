@@ -9,7 +9,7 @@ power [W], whose sign is the class label ``y = +1`` (``phi12_avg > 0``) or
 width of the tolerance band ``|f| <= eps`` in which the classifier
 abstains (``SPEC.md`` section 3).
 
-This module imports nothing from :mod:`ecd_opt.config` so that the config
+This module imports nothing from :mod:`ecd_opt.config.core` so that the config
 can hold a :class:`ClassifySettings` table.
 """
 
@@ -18,8 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from . import _validate as v
-from .errors import InputError
+from .. import _validate as v
+from ..errors import InputError
 
 __all__ = ["ClassifySettings", "CLASSIFIER_MODELS", "DEFAULT_EPS"]
 

@@ -3,7 +3,8 @@
 Notation
 --------
 ``u = (X - mean) / scale`` the standardised features, ``phi(u) = [1, u,
-u^2, u_i u_j (i < j)]`` the quadratic features (:func:`~ecd_opt.polynomial.quadratic_features`),
+u^2, u_i u_j (i < j)]`` the quadratic features
+(:func:`~ecd_opt.classify.polynomial.quadratic_features`),
 ``w`` the weights, ``s = w . phi(u)`` the score (a log-odds) and ``y`` in
 ``{+1, -1}`` the labels. The fit minimises the mean logistic loss
 
@@ -26,11 +27,11 @@ import scipy.optimize
 import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
-from . import _validate as v
-from .errors import ConvergenceWarning, InputError, SolverError
+from .. import _validate as v
+from ..errors import ConvergenceWarning, InputError, SolverError
+from ..status import SolveStatus
 from .polynomial import QuadraticPolynomial, pair_indices, quadratic_features
 from .qda import check_labels
-from .status import SolveStatus
 
 __all__ = ["LogisticModel", "fit_logistic"]
 

@@ -4,8 +4,8 @@ Notation
 --------
 A static state ``q`` [rad] with ``dq = ddq = 0``; ``F = E2 / E1`` the
 integrand of the ``1/J`` bound; ``P = 1/2 F_dqdq``, ``Q = 1/2 (F_qq - d/dt
-F_qdq)`` (:mod:`ecd_opt.variation`), constant along the static extremal;
-the Jacobi test on ``[0, horizon]`` [s] (:mod:`ecd_opt.jacobi`). The
+F_qdq)`` (:mod:`ecd_opt.variation.second_variation`), constant along the static extremal;
+the Jacobi test on ``[0, horizon]`` [s] (:mod:`ecd_opt.variation.jacobi`). The
 paper's printed values at ``q = (-pi/2, 0)`` are :data:`PAPER_P` and
 :data:`PAPER_Q` (``SPEC.md`` section 5; its ``P12 = 0.040`` is a rounding
 slip of the exact ``1.2625 / (2 * 16.0884) = 0.0392``).
@@ -19,12 +19,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _validate as v
-from .errors import InputError
+from .. import _validate as v
+from ..errors import InputError
+from ..model import ArmModel
+from ..params import ArmParams
 from .jacobi import JacobiResult, jacobi_test
-from .model import ArmModel
-from .params import ArmParams
-from .variation import SecondVariation, StaticExtremal, build_second_variation, static_extremals
+from .second_variation import (
+    SecondVariation,
+    StaticExtremal,
+    build_second_variation,
+    static_extremals,
+)
 
 __all__ = ["StaticPointAnalysis", "analyse_static_point", "PAPER_P", "PAPER_Q",
            "DEFAULT_HORIZON"]
@@ -125,7 +130,7 @@ class StaticPointAnalysis:
 
     def plot(self, ax: Any = None) -> Any:
         """``det h(t)``; see :func:`ecd_opt.plotting.plot_det_h`."""
-        from .plotting import plot_det_h
+        from ..plotting import plot_det_h
 
         return plot_det_h(self.jacobi, ax=ax)
 

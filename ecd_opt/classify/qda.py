@@ -10,7 +10,7 @@ features ``X``. The decision function is the log-posterior ratio
 - 1/2 log det S_+ + 1/2 log det S_- - 1/2 (X - mu_+)^T S_+^{-1} (X - mu_+)
 + 1/2 (X - mu_-)^T S_-^{-1} (X - mu_-)``,
 
-a quadratic polynomial in ``X`` (:class:`~ecd_opt.polynomial.QuadraticPolynomial`),
+a quadratic polynomial in ``X`` (:class:`~ecd_opt.classify.polynomial.QuadraticPolynomial`),
 positive where ``+1`` is the more probable class. The statistics are
 standardised (``u = (X - mean) / scale`` per feature) before the linear
 algebra, and the polynomial is converted back to the units of ``X``.
@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputError
+from ..errors import InputError
+from ..status import SolveStatus
 from .polynomial import QuadraticPolynomial
-from .status import SolveStatus
 
 __all__ = ["QDAModel", "fit_qda", "check_labels"]
 

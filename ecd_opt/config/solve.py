@@ -8,7 +8,7 @@ second-law inequality ``phi12_avg (E1_avg - gamma E2_avg) <= 0`` [-];
 ``tau_max_i`` torque limits [N m] and ``speed_max_i`` joint-speed limits
 [rad/s], enforced at the quadrature nodes; ``eta = W_out / E_in`` [-].
 
-This module imports nothing from :mod:`ecd_opt.config` so that the config
+This module imports nothing from :mod:`ecd_opt.config.core` so that the config
 can hold a :class:`SolveSettings` table.
 """
 
@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from . import _validate as v
-from .errors import InputError
+from .. import _validate as v
+from ..errors import InputError
 
 __all__ = ["SolveSettings"]
 

@@ -8,14 +8,14 @@ Tables (every key optional; defaults of ``SPEC.md``):
 - ``[fourier]``: ``harmonics`` (:class:`FourierSettings`)
 - ``[quadrature]``: ``points`` (:class:`QuadratureSettings`)
 - ``[efficiency]``: ``model``, ``R``, ``k``, ``gear``, ``regen``
-  (:class:`~ecd_opt.drive.DriveParams`)
+  (:class:`~ecd_opt.config.drive.DriveParams`)
 - ``[solve]``: bounds, constraints, multi-start and verification of the
-  efficiency NLP (:class:`~ecd_opt.solve_settings.SolveSettings`)
+  efficiency NLP (:class:`~ecd_opt.config.solve.SolveSettings`)
 - ``[gamma]``: ``starts``, ``seed``, ``T_min``, ``T_max``, ``amplitude``,
   ``coefficient_bound`` of the gamma NLP (:class:`~ecd_opt.gamma.GammaSettings`)
 - ``[classify]``: ``samples``, ``seed``, ``z_range``, ``T_range``, ``test_fraction``,
   ``eps``, ``model``, ``logistic_samples``, ``chunk``, ``compile`` of the sign
-  classification (:class:`~ecd_opt.classify_settings.ClassifySettings`)
+  classification (:class:`~ecd_opt.config.classify.ClassifySettings`)
 
 Unknown tables and keys are errors naming them.
 """
@@ -30,22 +30,24 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import _validate as v
-from .averages import DEFAULT_POINTS
-from .classify_settings import ClassifySettings
+from .. import _validate as v
+from ..errors import InputError
+from ..params import ArmParams
+from ..task import Task
+from .classify import ClassifySettings
 from .drive import DriveParams
-from .errors import InputError
 from .gamma import GammaSettings
-from .params import ArmParams
-from .solve_settings import SolveSettings
-from .task import Task
+from .solve import SolveSettings
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Config", "FourierSettings", "QuadratureSettings", "load_config"]
+#: default quadrature nodes: N vs 2N agree to ~1e-12 relative on the default task
+DEFAULT_POINTS = 64
+
+__all__ = ["DEFAULT_POINTS", "Config", "FourierSettings", "QuadratureSettings", "load_config"]
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ Subscripts are partial derivatives, ``(F_q dq)_ik = d^2 F / dq_i d dq_k``.
   ``F_qdq`` symmetrised; ``S = R - R^T`` is the gyroscopic part left over
   when ``F_qdq`` is not symmetric (zero at every static point). The Jacobi
   equation is ``-(P h')' + S h' + (Q + 1/2 dS/dt) h = 0``, equivalently the
-  canonical form ``(P h' + R^T h)' = R h' + Q0 h`` that :mod:`ecd_opt.jacobi`
+  canonical form ``(P h' + R^T h)' = R h' + Q0 h`` that :mod:`ecd_opt.variation.jacobi`
   integrates.
 - Euler-Lagrange residual ``d/dt F_dq - F_q`` (2,): zero along an extremal.
 - Static extremals: ``dq = 0`` and ``grad_q (V2 / V1) = 0``; their kind
@@ -35,10 +35,10 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
-from . import _validate as v
-from .fourier import FourierTrajectory
-from .model import ArmModel, build_arm_model
-from .params import ArmParams
+from .. import _validate as v
+from ..fourier import FourierTrajectory
+from ..model import ArmModel, build_arm_model
+from ..params import ArmParams
 
 __all__ = ["SecondVariation", "StaticExtremal", "build_second_variation", "static_extremals"]
 
@@ -107,7 +107,7 @@ class SecondVariation:
     ) -> tuple[Callable[[float], NDArray[np.float64]], ...]:
         """Callables ``t -> P(t), Q0(t), R(t)`` along a periodic trajectory.
 
-        Feed them to :func:`ecd_opt.jacobi.jacobi_test` as ``P``, ``Q`` and
+        Feed them to :func:`ecd_opt.variation.jacobi.jacobi_test` as ``P``, ``Q`` and
         ``R`` (the canonical form needs ``Q0 = 1/2 F_qq``, not ``Q``).
         """
         def coef(name: str) -> Callable[[float], NDArray[np.float64]]:

@@ -23,16 +23,16 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from ..batch import BatchEvaluator
+from ..config.classify import CLASSIFIER_MODELS
+from ..config.core import Config
+from ..errors import InputError
+from ..status import SolveStatus
 from .band import BandMetrics, band_metrics
-from .batch import BatchEvaluator
-from .classify_settings import CLASSIFIER_MODELS
-from .config import Config
 from .dataset import PhiDataset, make_dataset
-from .errors import InputError
 from .logistic import LogisticModel, fit_logistic
 from .polynomial import QuadraticPolynomial
 from .qda import QDAModel, fit_qda
-from .status import SolveStatus
 
 __all__ = ["ClassificationResult", "classify_phi12", "fit_classifier"]
 
@@ -115,14 +115,14 @@ class ClassificationResult:
     def plot_band(self, eps: float | None = None, ax: Any = None, points: int = FIGURE_POINTS
                   ) -> Any:
         """Paper-like figure of ``f(X)`` of the first ``points`` test samples (see plotting)."""
-        from .plotting import plot_decision_band
+        from ..plotting import plot_decision_band
 
         e = max(m.eps for m in self.per_eps) if eps is None else eps
         return plot_decision_band(self.test_f[:points], self.test_y[:points], e, ax=ax)
 
     def plot_metrics(self, ax: Any = None) -> Any:
         """Coverage and accuracy against ``eps`` (see plotting)."""
-        from .plotting import plot_band_metrics
+        from ..plotting import plot_band_metrics
 
         return plot_band_metrics(self.per_eps, ax=ax)
 

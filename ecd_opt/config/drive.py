@@ -25,8 +25,8 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _validate as v
-from .errors import InputError
+from .. import _validate as v
+from ..errors import InputError
 
 __all__ = ["DriveParams", "DRIVE_MODELS"]
 

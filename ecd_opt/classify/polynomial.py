@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._io import write_json
-from .errors import InputError
+from .._io import write_json
+from ..errors import InputError
 
 __all__ = ["QuadraticPolynomial", "quadratic_features", "pair_indices"]
 

@@ -39,8 +39,8 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from ._nlp import NlpSolver
-from .averages import CycleAverages
+from .._nlp import NlpSolver
+from ..averages import CycleAverages
 
 __all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES"]
 

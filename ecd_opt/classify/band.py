@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .classify_settings import DEFAULT_EPS, eps_list
-from .errors import InputError
+from ..config.classify import DEFAULT_EPS, eps_list
+from ..errors import InputError
 
 __all__ = ["BandMetrics", "band_metrics", "predict_band"]
 

@@ -6,7 +6,7 @@ Notation
 z`` the full coefficients (:mod:`ecd_opt.fourier`); ``N`` quadrature nodes.
 ``W_out = -F . (B - A)`` [J] useful work per cycle, fixed by the task;
 ``E_in`` [J] input energy per cycle (mechanical or electrical drive,
-:mod:`ecd_opt.drive`); ``eta = W_out / E_in`` [-]. ``phi12_avg`` [W]
+:mod:`ecd_opt.config.drive`); ``eta = W_out / E_in`` [-]. ``phi12_avg`` [W]
 average inter-link power; ``E1_avg``, ``E2_avg`` [J] average link energies;
 ``gamma`` [-] the second-law weight (default ``gamma_21``).
 
@@ -19,11 +19,11 @@ Problem (``SPEC.md`` section 6)::
 
 Because ``W_out`` is fixed, maximising ``eta`` is minimising ``E_in /
 W_out``, which Ipopt sees in the exact epigraph form of
-:mod:`ecd_opt._epigraph` (slacks bound each joint's power from above at the
+:mod:`ecd_opt.efficiency._epigraph` (slacks bound each joint's power from above at the
 nodes). The solver is built once per node count; the force, arm, drive,
 ``gamma``, ``phi_min``, limits and ``T`` bounds are NLP parameters or
 bounds, so sweeps re-solve without rebuilding. Every answer is re-checked on
-a fine grid (:mod:`ecd_opt.verification`); when the node and fine-grid
+a fine grid (:mod:`ecd_opt.efficiency.verification`); when the node and fine-grid
 ``eta`` disagree the nodes are doubled and the NLP re-solved from the
 previous optimum, at most ``max_refinements`` times.
 
@@ -46,15 +46,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _validate as v
+from .. import _validate as v
+from ..averages import build_cycle_averages
+from ..config.core import Config
+from ..errors import ConvergenceWarning, InputError, SolverError
+from ..evaluate import Evaluator
+from ..fourier import FourierTrajectory
+from ..model import ArmModel, build_arm_model
+from ..status import SolveStatus
 from ._epigraph import EpigraphNlp, build_epigraph_nlp
-from .averages import build_cycle_averages
-from .config import Config
-from .errors import ConvergenceWarning, InputError, SolverError
-from .evaluate import Evaluator
-from .fourier import FourierTrajectory
-from .model import ArmModel, build_arm_model
-from .status import SolveStatus
 from .verification import VerificationReport, verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "solve_efficiency",

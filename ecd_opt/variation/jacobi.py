@@ -3,7 +3,7 @@
 Notation
 --------
 ``t`` time [s] on ``[a, b]``; ``P(t), Q(t)`` the ``n x n`` coefficients of the
-second variation (:mod:`ecd_opt.variation`), optionally with the cross term
+second variation (:mod:`ecd_opt.variation.second_variation`), optionally with the cross term
 ``R(t)``: the Jacobi system is then ``(P h' + R^T h)' = R h' + Q h`` (with
 ``R = 0`` it is ``-(P h')' + Q h = 0``). ``h(t)`` is the ``n x n`` matrix
 solution with ``h(a) = 0``, ``h'(a) = I``; a *conjugate point* is a
@@ -42,8 +42,8 @@ import numpy as np
 import scipy.integrate
 from numpy.typing import ArrayLike, NDArray
 
-from . import _validate as v
-from .errors import InputError
+from .. import _validate as v
+from ..errors import InputError
 
 __all__ = ["JacobiResult", "ClosedFormJacobi", "jacobi_test", "closed_form_jacobi"]
 

@@ -28,12 +28,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _validate as v
-from ._io import atomic_write, dumps
-from .batch import BatchEvaluator
-from .classify_settings import ClassifySettings
-from .config import Config
-from .errors import InputError
+from .. import _validate as v
+from .._io import atomic_write, dumps
+from ..batch import BatchEvaluator
+from ..config.classify import ClassifySettings
+from ..config.core import Config
+from ..errors import InputError
 
 __all__ = ["PhiDataset", "sample_features", "make_dataset", "load_dataset"]
 

@@ -1,0 +1,25 @@
+"""Sign classification of ``avg(phi12)`` with a quadratic model and a tolerance band.
+
+Notation
+--------
+``X = (z, T)`` the paper's features (free Fourier coefficients [rad], period
+[s]); ``y = sign(avg(phi12))``; ``f(X)`` the exported quadratic polynomial;
+``eps`` the half width of the tolerance band.
+
+Modules: :mod:`.dataset` (seeded samples labelled exactly), :mod:`.qda` and
+:mod:`.logistic` (the two quadratic models), :mod:`.polynomial` (the paper's
+explicit ``f(X)``), :mod:`.band` (coverage and accuracy per ``eps``),
+:mod:`.pipeline` (the whole classification).
+"""
+
+from .band import BandMetrics, band_metrics, predict_band
+from .dataset import PhiDataset, load_dataset, make_dataset, sample_features
+from .logistic import LogisticModel, fit_logistic
+from .pipeline import ClassificationResult, classify_phi12, fit_classifier
+from .polynomial import QuadraticPolynomial
+from .qda import QDAModel, fit_qda
+
+__all__ = ["BandMetrics", "ClassificationResult", "LogisticModel", "PhiDataset", "QDAModel",
+           "QuadraticPolynomial", "band_metrics", "classify_phi12", "fit_classifier",
+           "fit_logistic", "fit_qda", "load_dataset", "make_dataset", "predict_band",
+           "sample_features"]

@@ -1,0 +1,76 @@
+"""``[gamma]``: settings of the gamma NLP (:mod:`ecd_opt.gamma`).
+
+Notation
+--------
+``T`` period [s]; ``c`` Fourier coefficients [rad]; ``z`` the free ones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import _validate as v
+from ..errors import InputError
+
+__all__ = ["GammaSettings", "t_bounds"]
+
+
+@dataclass(frozen=True)
+class GammaSettings:
+    """``[gamma]``: multi-start settings of the gamma NLP.
+
+    Parameters
+    ----------
+    starts : int
+        Number of Ipopt starts, >= 1.
+    seed : int
+        Seed of the start generator, >= 0.
+    T_min, T_max : float
+        Period bounds [s], ``0 < T_min < T_max`` (``SPEC.md``: 0.5 and 10).
+    amplitude : float
+        Starting harmonic coefficients (and task ``z``) are uniform in
+        ``[-amplitude, amplitude]`` [rad], > 0.
+    coefficient_bound : float
+        Box bound ``|c_k| <= coefficient_bound`` [rad] on every coefficient
+        (``|z_k|`` in the task case), > 0.
+    """
+
+    starts: int = 8
+    seed: int = 0
+    T_min: float = 0.5
+    T_max: float = 10.0
+    amplitude: float = 0.5
+    coefficient_bound: float = 2 * np.pi
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "starts", v.integer("gamma.starts", self.starts, 1, 10_000))
+        object.__setattr__(self, "seed", v.integer("gamma.seed", self.seed, 0))
+        lo, hi = t_bounds("gamma", (self.T_min, self.T_max))
+        object.__setattr__(self, "T_min", lo)
+        object.__setattr__(self, "T_max", hi)
+        object.__setattr__(self, "amplitude", v.positive("gamma.amplitude", self.amplitude))
+        object.__setattr__(self, "coefficient_bound",
+                           v.positive("gamma.coefficient_bound", self.coefficient_bound))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict of the fields."""
+        return {"starts": self.starts, "seed": self.seed, "T_min": self.T_min,
+                "T_max": self.T_max, "amplitude": self.amplitude,
+                "coefficient_bound": self.coefficient_bound}
+
+
+def t_bounds(prefix: str, bounds: Any) -> tuple[float, float]:
+    try:
+        lo_raw, hi_raw = bounds
+    except (TypeError, ValueError):
+        raise InputError(
+            f"{prefix} T bounds must be a pair (T_min, T_max), got {bounds!r}") from None
+    lo = v.positive(f"{prefix}.T_min", lo_raw)
+    hi = v.positive(f"{prefix}.T_max", hi_raw)
+    if not lo < hi:
+        raise InputError(f"{prefix}.T_min must be < {prefix}.T_max, got T_min = {lo}, "
+                         f"T_max = {hi} (inverted or empty T bounds)")
+    return lo, hi
