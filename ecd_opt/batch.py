@@ -58,7 +58,8 @@ from .config.core import Config
 from .errors import InputError
 from .model import ArmModel, build_arm_model
 
-__all__ = ["BatchEvaluator", "BatchAverages", "BATCH_OUTPUTS", "find_compiler"]
+__all__ = ["BatchEvaluator", "BatchAverages", "BATCH_OUTPUTS", "ScreenEvaluator",
+           "SCREEN_OUTPUTS", "find_compiler"]
 
 _log = logging.getLogger(__name__)
 
@@ -67,6 +68,15 @@ Backend = Literal["auto", "simd", "jit", "vm"]
 
 #: outputs per sample, in column order of :attr:`BatchEvaluator.evaluate_array`
 BATCH_OUTPUTS: tuple[str, ...] = ("phi12_avg", "E1_avg", "E2_avg")
+#: outputs per sample of :class:`ScreenEvaluator`, in column order: node-level input energy
+#: of the drive model [J], the averages [W], [J], peaks of ``|tau_i|`` [N m] and ``|dq_i|``
+#: [rad/s] and the range of each joint [rad], all at the ``N`` nodes
+SCREEN_OUTPUTS: tuple[str, ...] = (
+    "E_in", "phi12_avg", "E1_avg", "E2_avg", "tau1_peak", "tau2_peak", "dq1_peak", "dq2_peak",
+    "q1_min", "q1_max", "q2_min", "q2_max",
+)
+#: length of the parameter vector of :class:`ScreenEvaluator`: ``(qAB, F, p, drive)``
+SCREEN_PARAMS = 4 + 2 + 10 + 7
 #: flags of the JIT compiler: reassociation of the node sums is allowed (about 25% faster,
 #: results within 1e-13 of the virtual machine); not -ffast-math, which also assumes finite
 #: math and, with some GCC versions, links start-up code that switches the whole process to
@@ -302,6 +312,81 @@ class BatchEvaluator:
         if Xa.shape[0] and not np.all(Xa[:, -1] > 0.0):
             raise InputError("X[:, -1] (the period T) must be > 0 [s]")
         return Xa
+
+
+@dataclass(frozen=True)
+class ScreenEvaluator:
+    """Node-level figures of many candidate motions ``X = (z, T)`` for the global screen.
+
+    Unlike :class:`BatchEvaluator` (three averages, task and arm folded in as
+    constants, compiled for millions of samples), the task, force, arm and
+    drive are an input ``par = (qAB, F, p, drive)`` (the first
+    :data:`SCREEN_PARAMS` entries of the efficiency NLP's parameter vector),
+    so one evaluator serves every solve of an
+    :class:`~ecd_opt.efficiency.problem.EfficiencyProblem`. The screen needs
+    thousands of evaluations, not millions: the Function runs on CasADi's
+    virtual machine (compiling its ``fmax`` peaks took longer than the
+    whole screen), mapped over ``chunk`` columns on ``threads`` threads.
+
+    ``E_in = (T / N) sum_ik ((1 - rho) [P_ik]^+ + rho P_ik)`` with ``P`` the
+    electrical power (the mechanical power for ``R = 0``), exactly the
+    efficiency NLP's node value at its optimal slacks.
+
+    Attributes
+    ----------
+    function : casadi.Function
+        ``(X, par) ->`` the :data:`SCREEN_OUTPUTS` column of one sample.
+    mapped : casadi.Function
+        ``function`` over ``chunk`` columns.
+    chunk, points, n_features : int
+        Columns per call, nodes ``N``, ``n_free + 1``.
+    """
+
+    function: ca.Function
+    mapped: ca.Function
+    chunk: int
+    points: int
+    n_features: int
+
+    @classmethod
+    def from_averages(cls, av: CycleAverages, *, chunk: int = 256,
+                      threads: int | None = None) -> ScreenEvaluator:
+        """Build from the cycle averages at the NLP's nodes."""
+        n_thr = min(os.cpu_count() or 1, 64) if threads is None else threads
+        nf, N = av.bmap.n_free, av.points
+        X = ca.SX.sym("X", nf + 1)
+        par = ca.SX.sym("par", SCREEN_PARAMS)
+        z, T = X[:nf], X[nf]
+        c = av.coefficients_expr(z, par[0:4])
+        nd = dict(zip(av.nodes.name_out(), av.nodes(c, T, par[4:6], par[6:16], par[16:23])))
+        P, rho = nd["electrical_power"], par[22]
+        E_in = T / N * ca.sum2(ca.sum1((1 - rho) * ca.fmax(P, 0) + rho * P))
+        outs = [E_in, ca.sum2(nd["phi12"]) / N, ca.sum2(nd["E1"]) / N, ca.sum2(nd["E2"]) / N]
+        outs += [ca.mmax(ca.fabs(nd[k][i, :])) for k in ("tau", "dq") for i in range(2)]
+        for i in range(2):
+            outs += [ca.mmin(nd["q"][i, :]), ca.mmax(nd["q"][i, :])]
+        f = ca.Function("screen", [X, par], [ca.cse(ca.vertcat(*outs))], ["X", "par"],
+                        ["figures"])
+        return cls(function=f, mapped=f.map(chunk, "thread", n_thr), chunk=chunk, points=N,
+                   n_features=nf + 1)
+
+    def evaluate(self, X: ArrayLike, par: ArrayLike) -> NDArray[np.float64]:
+        """The :data:`SCREEN_OUTPUTS` of the rows of ``X`` (``(n, n_features)``), ``(n, 12)``."""
+        Xa = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        if Xa.shape[1] != self.n_features:
+            raise InputError(f"X must have shape (n, {self.n_features}), got {Xa.shape}")
+        pv = np.asarray(par, dtype=np.float64)[:SCREEN_PARAMS]
+        n = Xa.shape[0]
+        out = np.empty((n, len(SCREEN_OUTPUTS)))
+        k = self.chunk
+        for start in range(0, n, k):
+            stop = min(start + k, n)
+            xin = np.empty((k, Xa.shape[1]))
+            xin[:] = Xa[start]
+            xin[: stop - start] = Xa[start:stop]
+            res = np.asarray(self.mapped(xin.T, pv))
+            out[start:stop] = res[:, : stop - start].T
+        return out
 
 
 def _bind(buf: Any, x: NDArray[np.float64], res: NDArray[np.float64]) -> None:

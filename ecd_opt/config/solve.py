@@ -6,7 +6,12 @@ Notation
 cycle-averaged inter-link power [W]; ``gamma`` the weight of the averaged
 second-law inequality ``phi12_avg (E1_avg - gamma E2_avg) <= 0`` [-];
 ``tau_max_i`` torque limits [N m] and ``speed_max_i`` joint-speed limits
-[rad/s], enforced at the quadrature nodes; ``eta = W_out / E_in`` [-].
+[rad/s], enforced at the quadrature nodes; ``q_min_i``, ``q_max_i`` joint
+position limits [rad], enforced at the nodes; ``eta = W_out / E_in`` [-].
+
+The global phase (``screen``) searches the box ``|z_j| <= screen_z``,
+``T_min <= T <= T_max`` with the cheap node-level ``eta`` before any Ipopt
+start (:mod:`ecd_opt.efficiency.screen`).
 
 This module imports nothing from :mod:`ecd_opt.config.core` so that the config
 can hold a :class:`SolveSettings` table.
@@ -14,6 +19,7 @@ can hold a :class:`SolveSettings` table.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,7 +28,17 @@ import numpy as np
 from .. import _validate as v
 from ..errors import InputError
 
-__all__ = ["SolveSettings"]
+__all__ = ["SolveSettings", "SCREENS"]
+
+#: global phases before Ipopt: differential evolution, random screening, none
+SCREENS: tuple[str, ...] = ("de", "random", "none")
+
+
+def _positions(name: str, value: Any) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    a, b = v.vector(name, value, 2)
+    return a, b
 
 
 def _limits(name: str, value: Any) -> tuple[float, float] | None:
@@ -72,6 +88,30 @@ class SolveSettings:
         Ipopt iteration limit per start (1 to 100000).
     tol : float
         Ipopt convergence tolerance, in ``(0, 1e-2]``.
+    screen : {"de", "random", "none"}
+        Global phase before Ipopt: ``de`` differential evolution on the
+        node-level ``eta`` (default), ``random`` uniform random candidates
+        ranked by it, ``none`` only the local starts.
+    screen_budget : int
+        Evaluations of the node-level ``eta`` the screen may spend (100 to
+        10,000,000).
+    screen_z : float
+        Half width of the screened box of every free coefficient [rad],
+        ``0 < screen_z <= z_max``.
+    polish : int
+        Best screened candidates that are far apart, sent to Ipopt next to
+        the local starts (0 to 100).
+    workers : int or None
+        Worker processes of the Ipopt starts (1 to 256; 1 = serial in this
+        process; ``None`` = the number of CPUs).
+    q_min, q_max : pair of float or None
+        Joint-position limits [rad] per joint (``None``: none), enforced at
+        the nodes and verified on the fine grid; ``q_min < q_max``.
+    keep_elbow : bool
+        Keep ``q2`` on the task's elbow branch over the whole cycle
+        (``elbow * q2 >= elbow_margin``).
+    elbow_margin : float
+        Margin of ``keep_elbow`` [rad], in ``[0, 1]``.
     """
 
     T_min: float = 0.5
@@ -88,6 +128,15 @@ class SolveSettings:
     max_refinements: int = 2
     max_iter: int = 500
     tol: float = 1e-8
+    screen: str = "de"
+    screen_budget: int = 6000
+    screen_z: float = 0.5
+    polish: int = 4
+    workers: int | None = 1
+    q_min: tuple[float, float] | None = None
+    q_max: tuple[float, float] | None = None
+    keep_elbow: bool = False
+    elbow_margin: float = 0.05
 
     def __post_init__(self) -> None:
         t_min = v.positive("solve.T_min", self.T_min)
@@ -114,6 +163,37 @@ class SolveSettings:
         if tol > 1e-2:
             raise InputError(f"solve.tol must be in (0, 0.01], got {tol!r}")
         object.__setattr__(self, "tol", tol)
+        if self.screen not in SCREENS:
+            raise InputError(f"solve.screen must be one of {', '.join(SCREENS)}, "
+                             f"got {self.screen!r}")
+        object.__setattr__(self, "screen_budget",
+                           v.integer("solve.screen_budget", self.screen_budget, 100, 10**7))
+        sz = v.positive("solve.screen_z", self.screen_z)
+        if sz > self.z_max:
+            raise InputError(f"solve.screen_z must be in (0, z_max = {self.z_max}], got {sz}")
+        object.__setattr__(self, "screen_z", sz)
+        object.__setattr__(self, "polish", v.integer("solve.polish", self.polish, 0, 100))
+        if self.workers is not None:
+            object.__setattr__(self, "workers",
+                               v.integer("solve.workers", self.workers, 1, 256))
+        q_lo = _positions("solve.q_min", self.q_min)
+        q_hi = _positions("solve.q_max", self.q_max)
+        if q_lo is not None and q_hi is not None:
+            for i in range(2):
+                if not q_hi[i] > q_lo[i]:
+                    raise InputError(f"solve.q_max[{i}] must be > solve.q_min[{i}] = "
+                                     f"{q_lo[i]}, got {q_hi[i]}")
+        object.__setattr__(self, "q_min", q_lo)
+        object.__setattr__(self, "q_max", q_hi)
+        if not isinstance(self.keep_elbow, bool):
+            raise InputError(f"solve.keep_elbow must be true or false, got {self.keep_elbow!r}")
+        object.__setattr__(self, "elbow_margin",
+                           v.in_closed("solve.elbow_margin", self.elbow_margin, 0.0, 1.0))
+
+    @property
+    def n_workers(self) -> int:
+        """Worker processes actually used (``workers``, or the CPU count when ``None``)."""
+        return self.workers if self.workers is not None else max(os.cpu_count() or 1, 1)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict; unset optional keys (``gamma``, limits) are left out."""

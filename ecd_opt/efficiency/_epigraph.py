@@ -24,7 +24,8 @@ was found to stall Ipopt (``FIELD-NOTES.md``).
 Constraint rows (:data:`ROW_NAMES`, in this order): ``epigraph`` (``2N``
 rows ``s - P >= 0``), ``ecd_class`` (``phi12_avg``, bounded below by
 ``phi_min``), ``second_law`` (``phi12_avg (E1_avg - gamma E2_avg) <= 0``),
-``torque`` (``2N`` rows ``tau``), ``speed`` (``2N`` rows ``dq``). Switching
+``torque`` (``2N`` rows ``tau``), ``speed`` (``2N`` rows ``dq``), ``position``
+(``2N`` rows ``q``, for joint-position limits and the elbow branch). Switching
 a row family off is a matter of infinite bounds, so one solver covers the
 problem with and without ECD, with and without limits.
 """
@@ -47,7 +48,8 @@ __all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES"]
 PARAM_LAYOUT: tuple[tuple[str, int], ...] = (
     ("qAB", 4), ("F", 2), ("p", 10), ("drive", 7), ("gamma", 1), ("W_scale", 1),
 )
-ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "torque", "speed")
+ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "torque", "speed",
+                              "position")
 
 
 @dataclass(frozen=True)
@@ -131,6 +133,7 @@ def build_epigraph_nlp(
         "second_law": second,
         "torque": ca.reshape(nd["tau"], 2 * N, 1),
         "speed": ca.reshape(nd["dq"], 2 * N, 1),
+        "position": ca.reshape(nd["q"], 2 * N, 1),
     }
     rows: dict[str, slice] = {}
     j0 = 0

@@ -48,22 +48,31 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
 from ..averages import build_cycle_averages
-from ..config.core import Config
+from ..batch import ScreenEvaluator
+from ..config.core import Config, FourierSettings
+from ..config.solve import SCREENS
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
-from ..fourier import FourierTrajectory
+from ..fourier import BoundaryMap, FourierTrajectory
 from ..model import ArmModel, build_arm_model
 from ..status import SolveStatus
 from ._epigraph import EpigraphNlp, build_epigraph_nlp
+from ._workers import Task, solve_starts
+from .landscape import LocalOptimum, cluster, sort_key
+from .screen import ScreenBounds, ScreenReport, screen
 from .verification import VerificationReport, verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "solve_efficiency",
-           "check_efficiency_task"]
+           "check_efficiency_task", "position_bounds", "pad_harmonics", "BASE_HARMONICS"]
 
 logger = logging.getLogger(__name__)
 
 _Z_START_SCALE = 0.1  # rad, spread of the random z starts
 _ACTIVE_TOL = 1e-5  # distance [W, -, s] within which a constraint counts as binding
+#: harmonics of the lower problem whose optimum, padded, seeds a problem with more harmonics
+BASE_HARMONICS = 4
+#: distinct unverified optima (best node eta first) re-solved on refined nodes
+_REFINE_CANDIDATES = 2
 
 
 @dataclass(frozen=True)
@@ -71,6 +80,10 @@ class StartOutcome:
     """One start of the multi-start: where it began and how Ipopt ended.
 
     ``eta_nodes`` [-] and ``T`` [s] are those of Ipopt's final iterate.
+    ``origin`` says where the start came from: ``initial`` (given by the
+    caller), ``lower_harmonics`` (the lower-harmonic optimum, padded with
+    zeros), ``screen`` (the global phase) or ``local`` (near the straight
+    line between ``A`` and ``B``).
     """
 
     index: int
@@ -82,6 +95,7 @@ class StartOutcome:
     T: float
     iterations: int
     seconds: float
+    origin: str = "local"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -137,6 +151,11 @@ class EfficiencyResult:
         Every start's outcome (at the base node count).
     verification : VerificationReport or None
         The fine-grid check (``None`` only if no iterate exists).
+    local_optima : tuple of LocalOptimum
+        The distinct local optima the starts reached, verified ones first,
+        best first (:mod:`ecd_opt.efficiency.landscape`).
+    screen : ScreenReport or None
+        What the global phase did.
     """
 
     success: bool
@@ -165,6 +184,8 @@ class EfficiencyResult:
     active: dict[str, bool] = field(default_factory=dict)
     starts: tuple[StartOutcome, ...] = ()
     verification: VerificationReport | None = None
+    local_optima: tuple[LocalOptimum, ...] = ()
+    screen: ScreenReport | None = None
 
     @property
     def trajectory(self) -> FourierTrajectory:
@@ -186,19 +207,32 @@ class EfficiencyResult:
             f"starts            {self.stats.get('converged', 0)}/{len(self.starts)} converged, "
             f"N = {self.stats.get('points')}",
         ]
+        lines.append(f"local optima      {self.landscape_line()}")
         if ver is not None:
             fails = ", ".join(ver.failures) or "none"
             lines.append(f"fine grid ({ver.fine_points} nodes): failed checks {fails}")
         return "\n".join(lines)
+
+    def landscape_line(self) -> str:
+        """How many distinct optima the starts reached and how far the second best is."""
+        opts = [o for o in self.local_optima if o.verified]
+        n = len(self.local_optima)
+        if not opts:
+            return f"{n} distinct, none verified at the base nodes"
+        if len(opts) == 1:
+            return f"{n} distinct ({len(opts)} verified)"
+        gap = (opts[0].eta - opts[1].eta) / opts[0].eta
+        return (f"{n} distinct ({len(opts)} verified); second best eta {opts[1].eta:.6g} "
+                f"({gap:.2%} below the best)")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict with the SPEC names."""
         out: dict[str, Any] = {}
         for f in dataclasses.fields(self):
             x = getattr(self, f.name)
-            if f.name == "starts":
+            if f.name in ("starts", "local_optima"):
                 x = [s.to_dict() for s in x]
-            elif f.name == "verification":
+            elif f.name in ("verification", "screen"):
                 x = None if x is None else x.to_dict()
             elif isinstance(x, np.ndarray):
                 x = x.tolist()
@@ -208,14 +242,45 @@ class EfficiencyResult:
 
 
 def check_efficiency_task(config: Config) -> float:
-    """Return ``W_out`` [J] of the config's task, raising unless it is > 0."""
+    """Return ``W_out`` [J] of the config's task, raising unless it is > 0.
+
+    Also raises when the joint-position limits (``solve.q_min``,
+    ``solve.q_max``, ``solve.keep_elbow``) exclude ``A`` or ``B``: then no
+    motion is feasible.
+    """
     w = config.task.W_out
     if not w > 0.0:
         raise InputError(
             f"task: W_out = -F.(B-A) = {w:.6g} J must be > 0 for an efficiency problem "
             "(the force must oppose the motion from A to B)"
         )
+    lo, hi = position_bounds(config)
+    qA, qB = config.task.joint_endpoints(config.arm)
+    for name, q in (("A", qA), ("B", qB)):
+        for i in range(2):
+            if not lo[i] <= q[i] <= hi[i]:
+                raise InputError(
+                    f"solve.q_min / solve.q_max / solve.keep_elbow: task.{name} needs "
+                    f"q{i + 1} = {q[i]:.6g} rad, outside the allowed range "
+                    f"[{lo[i]:.6g}, {hi[i]:.6g}] rad; no motion can satisfy the limits")
     return w
+
+
+def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Lower and upper bounds [rad] of ``q1``, ``q2`` at every node (``-inf``/``inf``: none).
+
+    ``solve.q_min``/``q_max`` intersected with the elbow branch of
+    ``solve.keep_elbow`` (``elbow * q2 >= solve.elbow_margin``).
+    """
+    st = config.solve
+    lo = np.full(2, -np.inf) if st.q_min is None else np.array(st.q_min, float)
+    hi = np.full(2, np.inf) if st.q_max is None else np.array(st.q_max, float)
+    if st.keep_elbow:
+        if config.task.elbow > 0:
+            lo[1] = max(lo[1], st.elbow_margin)
+        else:
+            hi[1] = min(hi[1], -st.elbow_margin)
+    return lo, hi
 
 
 @dataclass(frozen=True)
@@ -225,13 +290,27 @@ class EfficiencyProblem:
     Use :meth:`build`, then :meth:`solve` as often as needed (with another
     ``config`` for a sweep over the force, arm, drive or ``[solve]`` bounds;
     its harmonics, nodes and ``tb_fraction`` must match).
+
+    Attributes
+    ----------
+    levels : tuple of EpigraphNlp
+        The NLP at ``N``, ``2 N``, ... ``2^max_refinements N`` nodes, all
+        built by :meth:`build`.
+    screener : ScreenEvaluator
+        Node-level figures of many candidates, for the global phase.
+    lower : EfficiencyProblem or None
+        The same problem with :data:`BASE_HARMONICS` harmonics (when the
+        config has more): its optimum, padded with zeros, is one of the
+        starts, so more harmonics never give a worse answer.
     """
 
     config: Config
     model: ArmModel
     evaluator: Evaluator
     ipopt_options: dict[str, Any]
-    _levels: dict[int, EpigraphNlp] = field(default_factory=dict, repr=False)
+    levels: tuple[EpigraphNlp, ...] = field(repr=False)
+    screener: ScreenEvaluator = field(repr=False)
+    lower: EfficiencyProblem | None = field(default=None, repr=False)
 
     @classmethod
     def build(
@@ -241,13 +320,14 @@ class EfficiencyProblem:
         model: ArmModel | None = None,
         ipopt_options: Mapping[str, Any] | None = None,
     ) -> EfficiencyProblem:
-        """Build the arm model (unless given), the fine-grid evaluator and the NLP.
+        """Build the arm model (unless given), the evaluators and the NLP at every level.
 
         Raises
         ------
         InputError
-            For ``W_out <= 0``, a fine grid not finer than the most refined
-            nodes, or an unknown Ipopt option.
+            For ``W_out <= 0``, limits that exclude ``A`` or ``B``, a fine
+            grid not finer than the most refined nodes, or an unknown Ipopt
+            option.
         """
         config = Config() if config is None else config
         check_efficiency_task(config)
@@ -263,26 +343,27 @@ class EfficiencyProblem:
         opts: dict[str, Any] = {"tol": st.tol, "max_iter": st.max_iter,
                                 "mu_strategy": "adaptive"}
         opts.update(dict(ipopt_options or {}))
-        prob = cls(config=config, model=model, evaluator=ev, ipopt_options=opts)
-        prob._levels[0] = build_epigraph_nlp(ev.averages, ipopt_options=opts)
-        return prob
+        levels = [build_epigraph_nlp(ev.averages, ipopt_options=opts)]
+        refine_opts = dict(opts)
+        refine_opts.setdefault("mu_init", 1e-5)
+        refine_opts.setdefault("warm_start_init_point", "yes")
+        for level in range(1, st.max_refinements + 1):
+            points = ev.averages.points * 2**level
+            logger.info("building the efficiency NLP at N = %d nodes", points)
+            avg = build_cycle_averages(model, harmonics=config.fourier.harmonics,
+                                       points=points, tb_fraction=config.task.tb_fraction)
+            levels.append(build_epigraph_nlp(avg, ipopt_options=refine_opts))
+        lower = None
+        if config.fourier.harmonics > BASE_HARMONICS:
+            lower = cls.build(_lower_config(config), model=model, ipopt_options=ipopt_options)
+        return cls(config=config, model=model, evaluator=ev, ipopt_options=opts,
+                   levels=tuple(levels), screener=ScreenEvaluator.from_averages(ev.averages),
+                   lower=lower)
 
     @property
     def nlp(self) -> EpigraphNlp:
         """The NLP at the configured node count."""
-        return self._levels[0]
-
-    def _level(self, level: int) -> EpigraphNlp:
-        if level not in self._levels:
-            points = self.evaluator.averages.points * 2**level
-            avg = build_cycle_averages(self.model, harmonics=self.config.fourier.harmonics,
-                                       points=points, tb_fraction=self.config.task.tb_fraction)
-            opts = dict(self.ipopt_options)
-            opts.setdefault("mu_init", 1e-5)
-            opts.setdefault("warm_start_init_point", "yes")
-            logger.info("building the efficiency NLP at N = %d nodes", points)
-            self._levels[level] = build_epigraph_nlp(avg, ipopt_options=opts)
-        return self._levels[level]
+        return self.levels[0]
 
     def _config_for(self, config: Config | None) -> Config:
         if config is None:
@@ -294,6 +375,11 @@ class EfficiencyProblem:
                 "config: fourier.harmonics, quadrature.points and task.tb_fraction must match "
                 "the ones the EfficiencyProblem was built with"
             )
+        if config.solve.max_refinements > len(self.levels) - 1:
+            raise InputError(
+                f"config: solve.max_refinements must be <= {len(self.levels) - 1}, the levels "
+                f"the EfficiencyProblem was built with, got {config.solve.max_refinements}")
+        check_efficiency_task(config)
         return config
 
     def parameters(self, config: Config, gamma: float) -> NDArray[np.float64]:
@@ -318,8 +404,18 @@ class EfficiencyProblem:
         initial: Sequence[tuple[ArrayLike, float]] = (),
         fixed: Mapping[str, float] | None = None,
         strict: bool = False,
+        screen: str | None = None,
+        workers: int | None = None,
     ) -> EfficiencyResult:
-        """Multi-start, pick the best converged start, verify, refine if needed.
+        """Screen, multi-start, cluster the optima, verify the best, refine if needed.
+
+        The steps: :meth:`_gather_starts` (given starts, the padded
+        lower-harmonic optimum, the screen's candidates, local starts);
+        :meth:`_solve_many` (Ipopt from each, in ``workers`` processes);
+        :meth:`_landscape` (distinct optima, each checked on the fine grid);
+        :meth:`_select` (the best verified optimum; the best unverified ones
+        are re-solved on refined nodes and win only if they then verify
+        better).
 
         Parameters
         ----------
@@ -331,7 +427,7 @@ class EfficiencyProblem:
         ecd : bool
             Impose the ECD class and second-law constraints.
         starts, seed : int, optional
-            Override ``solve.starts`` and ``solve.seed``.
+            Override ``solve.starts`` (0 allowed with ``initial``) and ``solve.seed``.
         initial : sequence of (z, T)
             Extra starts tried first (e.g. another optimum).
         fixed : mapping, optional
@@ -339,6 +435,10 @@ class EfficiencyProblem:
             or ``"T"`` at given values: a reduced problem.
         strict : bool
             Raise :class:`SolverError` instead of warning on failure.
+        screen : {"de", "random", "none"}, optional
+            Override ``solve.screen``.
+        workers : int, optional
+            Override ``solve.workers``.
 
         Returns
         -------
@@ -347,55 +447,38 @@ class EfficiencyProblem:
         cfg = self._config_for(config)
         st = cfg.solve
         gamma = v.positive("gamma", gamma)
-        n_starts = st.starts if starts is None else v.integer("starts", starts, 1, 1000)
+        n_starts = st.starts if starts is None else v.integer("starts", starts, 0, 1000)
         seed = st.seed if seed is None else v.integer("seed", seed, 0)
+        method = st.screen if screen is None else screen
+        if method not in SCREENS:
+            raise InputError(f"screen must be one of {', '.join(SCREENS)}, got {method!r}")
+        n_workers = st.n_workers if workers is None else v.integer("workers", workers, 1, 256)
         par = self.parameters(cfg, gamma)
         ev = dataclasses.replace(self.evaluator, config=cfg, qA=par[0:2], qB=par[2:4])
         lo, hi = self._box(cfg, fixed)
-        x_starts = self._starts(lo, hi, n_starts, seed, initial)
-
+        x_starts, origins, scr = self._gather_starts(
+            cfg, gamma, ecd, par, lo, hi, n_starts, seed, initial, fixed, method, n_workers)
+        if not x_starts:
+            raise InputError("starts: 0 starts and no initial point: nothing to solve from")
         nlp0 = self.nlp
-        outcomes = []
-        records = []
-        for k, (z0, T0) in enumerate(x_starts):
-            o = self._solve_at(nlp0, cfg, par, lo, hi, ecd, z0, T0)
-            outcomes.append(o)
-            records.append(StartOutcome(
-                index=k, T0=float(T0), success=bool(o.success), status=o.status, message=o.message,
-                eta_nodes=float(1.0 / o.f) if o.f > 0 else float("nan"),
-                T=float(o.x[nlp0.n_free]), iterations=o.iterations, seconds=o.seconds))
-        good = [k for k, o in enumerate(outcomes) if o.success]
-        if good:
-            best_k = min(good, key=lambda k: outcomes[k].f)
-        else:
-            counts = Counter(o.status for o in outcomes)
-            common = counts.most_common(1)[0][0]
-            best_k = next(k for k, o in enumerate(outcomes) if o.status == common)
-        best, nlp, level = outcomes[best_k], nlp0, 0
-        refine_seconds = 0.0
-        report = self._verify(ev, nlp, best, cfg, gamma, ecd)
-        while (best.success and not report.passed and report.needs_refinement
-               and level < st.max_refinements):
-            level += 1
-            logger.info("fine-grid check failed (%s): refining to level %d",
-                        ", ".join(report.failures), level)
-            nlp_r = self._level(level)
-            z_b, T_b, _ = nlp.split(best.x)
-            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b)
-            refine_seconds += o.seconds
-            if not o.success:
-                best, nlp = o, nlp_r
-                report = self._verify(ev, nlp, best, cfg, gamma, ecd)
-                break
-            best, nlp = o, nlp_r
-            report = self._verify(ev, nlp, best, cfg, gamma, ecd)
+        outcomes = self._solve_many(nlp0, cfg, par, lo, hi, ecd, x_starts, n_workers)
+        records = tuple(StartOutcome(
+            index=k, T0=float(T0), success=bool(o.success), status=o.status, message=o.message,
+            eta_nodes=float(1.0 / o.f) if o.f > 0 else float("nan"),
+            T=float(o.x[nlp0.n_free]), iterations=o.iterations, seconds=o.seconds,
+            origin=origins[k]) for k, (o, (_, T0)) in enumerate(zip(outcomes, x_starts)))
+        entries = self._landscape(ev, outcomes, cfg, gamma, ecd)
+        best, nlp, report, level, refine_seconds = self._select(
+            ev, outcomes, entries, cfg, par, lo, hi, gamma, ecd)
         seconds = [r.seconds for r in records]
         stats = {"iterations": best.iterations, "seconds": float(sum(seconds)),
                  "median_start_seconds": float(np.median(seconds)), "starts": len(records),
-                 "converged": len(good), "points": nlp.points, "refinements": level,
-                 "refinement_seconds": refine_seconds,
-                 "ipopt": dict(best.stats)}
-        result = self._result(best, nlp, report, ev, gamma, ecd, stats, tuple(records), lo, hi)
+                 "converged": sum(o.success for o in outcomes), "points": nlp.points,
+                 "refinements": level, "refinement_seconds": refine_seconds,
+                 "workers": n_workers, "ipopt": dict(best.stats)}
+        optima = tuple(sorted((opt for _, _, opt in entries), key=sort_key))
+        result = self._result(best, nlp, report, ev, gamma, ecd, stats, records, lo, hi,
+                              optima, scr)
         if not result.success:
             msg = (f"efficiency NLP ({'with' if ecd else 'without'} ECD) not verified: "
                    f"{result.status.value} ({result.message}); failed checks: "
@@ -404,6 +487,155 @@ class EfficiencyProblem:
                 raise SolverError(msg)
             warnings.warn(msg, ConvergenceWarning, stacklevel=2)
         return result
+
+    # -- the steps of solve ----------------------------------------------------------------
+
+    def _gather_starts(
+        self, cfg: Config, gamma: float, ecd: bool, par: NDArray[np.float64],
+        lo: NDArray[np.float64], hi: NDArray[np.float64], n_starts: int, seed: int,
+        initial: Sequence[tuple[ArrayLike, float]], fixed: Mapping[str, float] | None,
+        method: str, n_workers: int,
+    ) -> tuple[list[tuple[NDArray[np.float64], float]], list[str], ScreenReport | None]:
+        """Starts in order: given, padded lower-harmonic optimum, screened, local."""
+        nf = lo.size - 1
+        out: list[tuple[NDArray[np.float64], float]] = []
+        origins: list[str] = []
+
+        def add(z: ArrayLike, T: float, origin: str) -> None:
+            out.append((np.clip(np.asarray(z, float), lo[:nf], hi[:nf]),
+                        float(np.clip(T, lo[nf], hi[nf]))))
+            origins.append(origin)
+
+        for i, (z, T) in enumerate(initial):
+            add(v.array(f"initial[{i}].z", z, (nf,)), T, "initial")
+        if self.lower is not None and not fixed:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                low = self.lower.solve(gamma, config=_lower_config(cfg), ecd=ecd,
+                                       starts=n_starts, seed=seed, screen=method,
+                                       workers=n_workers)
+            if low.stats.get("converged", 0):
+                add(pad_harmonics(low.c, self.evaluator.averages.bmap, par[0:2], par[2:4]),
+                    low.T, "lower_harmonics")
+        scr = None
+        if method != "none" and cfg.solve.polish > 0:
+            st = cfg.solve
+            q_lo, q_hi = position_bounds(cfg)
+            inf2 = np.full(2, np.inf)
+            bounds = ScreenBounds(
+                W_out=float(par[-1]), ecd=ecd, phi_min=st.phi_min, gamma=gamma,
+                tau_max=inf2 if st.tau_max is None else np.array(st.tau_max),
+                speed_max=inf2 if st.speed_max is None else np.array(st.speed_max),
+                q_lo=q_lo, q_hi=q_hi)
+            s_lo = lo.copy()
+            s_hi = hi.copy()
+            s_lo[:nf] = np.where(lo[:nf] < hi[:nf], np.maximum(lo[:nf], -st.screen_z), lo[:nf])
+            s_hi[:nf] = np.where(lo[:nf] < hi[:nf], np.minimum(hi[:nf], st.screen_z), hi[:nf])
+            cands, scr = screen(self.screener, par, s_lo, s_hi, bounds, method=method,
+                                budget=st.screen_budget, count=st.polish, seed=seed)
+            for z, T in cands:
+                add(z, T, "screen")
+        rng = np.random.default_rng(seed)
+        u = (np.arange(n_starts) + 0.5) / max(n_starts, 1)
+        T0s = lo[nf] * (hi[nf] / lo[nf]) ** u  # geometric spread over [T_min, T_max]
+        for k in range(n_starts):
+            z0 = np.zeros(nf) if k == 0 else rng.uniform(-_Z_START_SCALE, _Z_START_SCALE, nf)
+            add(z0, T0s[k], "local")
+        return out, origins, scr
+
+    def _solve_many(self, nlp: EpigraphNlp, cfg: Config, par: NDArray[np.float64],
+                    lo: NDArray[np.float64], hi: NDArray[np.float64], ecd: bool,
+                    x_starts: Sequence[tuple[NDArray[np.float64], float]],
+                    workers: int) -> list[Any]:
+        """Ipopt from every start (in order), serially or in worker processes."""
+        lbx, ubx, lbg, ubg = self._bounds(nlp, cfg, lo, hi, ecd)
+        tasks: list[Task] = [
+            (np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)]), lbx, ubx, lbg, ubg)
+            for z0, T0 in x_starts]
+        return solve_starts(nlp.solver, par, tasks, workers)
+
+    def _landscape(self, ev: Evaluator, outcomes: Sequence[Any], cfg: Config, gamma: float,
+                   ecd: bool) -> list[tuple[int, VerificationReport, LocalOptimum]]:
+        """Distinct optima of the converged starts (best node ``eta`` first), each verified."""
+        nlp = self.nlp
+        good = [k for k, o in enumerate(outcomes) if o.success]
+        zs = [nlp.split(outcomes[k].x)[0] for k in good]
+        cs = [ev.averages.bmap.coefficients(z, ev.qA, ev.qB) for z in zs]
+        Ts = [nlp.split(outcomes[k].x)[1] for k in good]
+        groups = cluster(cs, Ts, [-outcomes[k].f for k in good])
+        entries = []
+        for g in groups:
+            k = good[g[0]]
+            rep = self._verify(ev, nlp, outcomes[k], cfg, gamma, ecd)
+            e = rep.evaluation
+            opt = LocalOptimum(
+                eta=e.eta, eta_nodes=rep.eta_nodes, T=Ts[g[0]], phi12_avg=e.phi12_avg,
+                E1_avg=e.E1_avg, E2_avg=e.E2_avg, energy_ratio=e.E1_avg / e.E2_avg,
+                count=len(g), elbow_flip=bool(rep.q_range[1][0] < 0.0 < rep.q_range[1][1]),
+                tau_peak=rep.max_abs_tau, verified=rep.passed,
+                starts=tuple(good[i] for i in g), z=zs[g[0]])
+            entries.append((k, rep, opt))
+        return entries
+
+    def _select(self, ev: Evaluator, outcomes: Sequence[Any],
+                entries: Sequence[tuple[int, VerificationReport, LocalOptimum]], cfg: Config,
+                par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
+                gamma: float, ecd: bool) -> tuple[Any, EpigraphNlp, VerificationReport, int,
+                                                  float]:
+        """The best verified optimum, after refining the promising unverified ones."""
+        nlp0 = self.nlp
+        chosen: tuple[Any, EpigraphNlp, VerificationReport, int] | None = None
+        best_eta = -np.inf
+        for k, rep, _ in entries:
+            if rep.passed and rep.eta_fine > best_eta:
+                chosen, best_eta = (outcomes[k], nlp0, rep, 0), rep.eta_fine
+        fallback: tuple[Any, EpigraphNlp, VerificationReport, int] | None = None
+        seconds, tried = 0.0, 0
+        for k, rep, _ in entries:  # best node eta first
+            if tried >= _REFINE_CANDIDATES:
+                break
+            if rep.passed or not rep.needs_refinement or not rep.eta_nodes > best_eta:
+                continue
+            tried += 1
+            o, nlp, rep_r, level, secs = self._refine(ev, outcomes[k], rep, cfg, par, lo, hi,
+                                                     gamma, ecd)
+            seconds += secs
+            if o.success and rep_r.passed and rep_r.eta_fine > best_eta:
+                chosen, best_eta = (o, nlp, rep_r, level), rep_r.eta_fine
+            elif fallback is None:
+                fallback = (o, nlp, rep_r, level)
+        if chosen is None:
+            chosen = fallback
+        if chosen is None:  # nothing converged, or nothing refinable: the best iterate
+            good = [k for k, o in enumerate(outcomes) if o.success]
+            if good:
+                best_k = min(good, key=lambda k: outcomes[k].f)
+            else:
+                counts = Counter(o.status for o in outcomes)
+                common = counts.most_common(1)[0][0]
+                best_k = next(k for k, o in enumerate(outcomes) if o.status == common)
+            o = outcomes[best_k]
+            chosen = (o, nlp0, self._verify(ev, nlp0, o, cfg, gamma, ecd), 0)
+        return (*chosen, seconds)
+
+    def _refine(self, ev: Evaluator, o: Any, rep: VerificationReport, cfg: Config,
+                par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
+                gamma: float, ecd: bool
+                ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
+        """Re-solve on doubled nodes from ``o`` until the fine-grid check passes."""
+        nlp, level, seconds = self.nlp, 0, 0.0
+        while (o.success and not rep.passed and rep.needs_refinement
+               and level < cfg.solve.max_refinements):
+            level += 1
+            logger.info("fine-grid check failed (%s): refining to level %d",
+                        ", ".join(rep.failures), level)
+            nlp_r = self.levels[level]
+            z_b, T_b, _ = nlp.split(o.x)
+            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b)
+            seconds += o.seconds
+            nlp = nlp_r
+            rep = self._verify(ev, nlp, o, cfg, gamma, ecd)
+        return o, nlp, rep, level, seconds
 
     # -- internals -------------------------------------------------------------------------
 
@@ -426,28 +658,11 @@ class EfficiencyProblem:
                                  f"{', '.join(names)}")
         return lo, hi
 
-    def _starts(self, lo: NDArray[np.float64], hi: NDArray[np.float64], n: int, seed: int,
-                initial: Sequence[tuple[ArrayLike, float]]
-                ) -> list[tuple[NDArray[np.float64], float]]:
-        nf = lo.size - 1
-        out: list[tuple[NDArray[np.float64], float]] = []
-        for i, (z, T) in enumerate(initial):
-            zz = v.array(f"initial[{i}].z", z, (nf,))
-            out.append((np.clip(zz, lo[:nf], hi[:nf]), float(np.clip(T, lo[nf], hi[nf]))))
-        rng = np.random.default_rng(seed)
-        u = (np.arange(n) + 0.5) / n
-        T0s = lo[nf] * (hi[nf] / lo[nf]) ** u  # geometric spread over [T_min, T_max]
-        for k in range(n):
-            z0 = np.zeros(nf) if k == 0 else rng.uniform(-_Z_START_SCALE, _Z_START_SCALE, nf)
-            out.append((np.clip(z0, lo[:nf], hi[:nf]), float(T0s[k])))
-        return out
-
-    def _solve_at(self, nlp: EpigraphNlp, cfg: Config, par: NDArray[np.float64],
-                  lo: NDArray[np.float64], hi: NDArray[np.float64], ecd: bool,
-                  z0: NDArray[np.float64], T0: float) -> Any:
+    def _bounds(self, nlp: EpigraphNlp, cfg: Config, lo: NDArray[np.float64],
+                hi: NDArray[np.float64], ecd: bool) -> tuple[NDArray[np.float64], ...]:
+        """``lbx, ubx, lbg, ubg`` of the NLP for this solve."""
         st = cfg.solve
         N = nlp.points
-        x0 = np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
         lbx = np.concatenate([lo, np.zeros(2 * N)])
         ubx = np.concatenate([hi, np.full(2 * N, np.inf)])
         lbg = np.full(nlp.ng, -np.inf)
@@ -462,6 +677,15 @@ class EfficiencyProblem:
         if st.speed_max is not None:
             lim = np.tile(st.speed_max, N)
             lbg[nlp.rows["speed"]], ubg[nlp.rows["speed"]] = -lim, lim
+        q_lo, q_hi = position_bounds(cfg)
+        lbg[nlp.rows["position"]], ubg[nlp.rows["position"]] = np.tile(q_lo, N), np.tile(q_hi, N)
+        return lbx, ubx, lbg, ubg
+
+    def _solve_at(self, nlp: EpigraphNlp, cfg: Config, par: NDArray[np.float64],
+                  lo: NDArray[np.float64], hi: NDArray[np.float64], ecd: bool,
+                  z0: NDArray[np.float64], T0: float) -> Any:
+        lbx, ubx, lbg, ubg = self._bounds(nlp, cfg, lo, hi, ecd)
+        x0 = np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
         return nlp.solver.solve(x0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
 
     def _verify(self, ev: Evaluator, nlp: EpigraphNlp, o: Any, cfg: Config, gamma: float,
@@ -469,14 +693,17 @@ class EfficiencyProblem:
         z, T, _ = nlp.split(o.x)
         st = cfg.solve
         eta_nodes = 1.0 / o.f if o.f > 0 else float("nan")
+        q_lo, q_hi = position_bounds(cfg)
         return verify_solution(ev, ev.trajectory(z, T), eta_nodes=eta_nodes, ecd=ecd,
                                phi_min=st.phi_min, gamma=gamma, tau_max=st.tau_max,
-                               speed_max=st.speed_max, eta_rtol=st.eta_rtol)
+                               speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
+                               eta_rtol=st.eta_rtol)
 
     def _result(self, o: Any, nlp: EpigraphNlp, rep: VerificationReport, ev: Evaluator,
                 gamma: float, ecd: bool, stats: dict[str, Any],
                 records: tuple[StartOutcome, ...], lo: NDArray[np.float64],
-                hi: NDArray[np.float64]) -> EfficiencyResult:
+                hi: NDArray[np.float64], optima: tuple[LocalOptimum, ...] = (),
+                scr: ScreenReport | None = None) -> EfficiencyResult:
         z, T, _ = nlp.split(o.x)
         cfg = ev.config
         st = cfg.solve
@@ -517,7 +744,36 @@ class EfficiencyProblem:
             energy_ratio=e.E1_avg / e.E2_avg, second_law=rep.second_law,
             work_net=np.asarray(e.work_net, float), constraint_slacks=slacks,
             multipliers=mult, active=active, starts=records, verification=rep,
+            local_optima=optima, screen=scr,
         )
+
+
+def _lower_config(config: Config) -> Config:
+    """``config`` with :data:`BASE_HARMONICS` harmonics and no refinement (the seed problem)."""
+    return dataclasses.replace(
+        config, fourier=FourierSettings(BASE_HARMONICS),
+        solve=dataclasses.replace(config.solve, max_refinements=0))
+
+
+def pad_harmonics(c: ArrayLike, bmap: BoundaryMap, qA: ArrayLike, qB: ArrayLike
+                  ) -> NDArray[np.float64]:
+    """Free coefficients (of ``bmap``) of the lower-harmonic motion ``c`` padded with zeros.
+
+    The padded motion is the same motion: it meets the same boundary
+    conditions, so it is a feasible start of the problem with more harmonics.
+    """
+    c = np.asarray(c, float)
+    m_lo = (c.size // 2 - 1) // 2
+    m_hi = bmap.basis.harmonics
+    if m_lo > m_hi:
+        raise InputError(f"cannot pad {m_lo} harmonics to {m_hi}")
+    cj = c.reshape(2, 2 * m_lo + 1)
+    out = np.zeros((2, 2 * m_hi + 1))
+    out[:, : m_lo + 1] = cj[:, : m_lo + 1]
+    out[:, m_hi + 1 : m_hi + 1 + m_lo] = cj[:, m_lo + 1 :]
+    qab = np.concatenate([np.asarray(qA, float), np.asarray(qB, float)])
+    z, *_ = np.linalg.lstsq(bmap.Ns, out.ravel() - bmap.S @ qab, rcond=None)
+    return np.asarray(z, float)
 
 
 def solve_efficiency(

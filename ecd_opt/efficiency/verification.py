@@ -17,7 +17,8 @@ reported figure and constraint on the fine grid and passes only if
 - ``|eta_nodes - eta_fine| <= eta_rtol * eta_fine``,
 - the ECD class and second-law inequality hold to ``avg_atol`` (if imposed),
 - torque and speed limits hold on the fine grid up to a relative
-  ``eta_rtol`` overshoot (they are imposed at the nodes only).
+  ``eta_rtol`` overshoot (they are imposed at the nodes only), and
+  joint-position bounds up to ``eta_rtol max(1, |bound|)`` rad.
 """
 
 from __future__ import annotations
@@ -88,6 +89,8 @@ class VerificationReport:
         ``phi12_avg (E1_avg - gamma E2_avg)`` [W J] on the fine grid.
     max_abs_tau, max_abs_speed : tuple of float
         Fine-grid peaks of ``|tau_i|`` [N m] and ``|dq_i|`` [rad/s].
+    q_range : tuple of (float, float)
+        Fine-grid ``(min, max)`` of ``q1`` and of ``q2`` [rad].
     checks : tuple of Check
         All checks in order.
     fine_points : int
@@ -104,6 +107,7 @@ class VerificationReport:
     max_abs_speed: tuple[float, float]
     checks: tuple[Check, ...]
     fine_points: int
+    q_range: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
 
     @property
     def failures(self) -> tuple[str, ...]:
@@ -113,7 +117,8 @@ class VerificationReport:
     @property
     def needs_refinement(self) -> bool:
         """True when only node-resolution checks failed (eta or limits between nodes)."""
-        refinable = {"eta_nodes_vs_fine", "torque_1", "torque_2", "speed_1", "speed_2"}
+        refinable = {"eta_nodes_vs_fine", "torque_1", "torque_2", "speed_1", "speed_2",
+                     "q_min_1", "q_min_2", "q_max_1", "q_max_2"}
         return bool(self.failures) and set(self.failures) <= refinable
 
     def to_dict(self) -> dict[str, Any]:
@@ -122,6 +127,7 @@ class VerificationReport:
                 "eta_rel_diff": self.eta_rel_diff, "second_law": self.second_law,
                 "max_abs_tau": list(self.max_abs_tau),
                 "max_abs_speed": list(self.max_abs_speed),
+                "q_range": [list(r) for r in self.q_range],
                 "fine_points": self.fine_points, "failures": list(self.failures),
                 "checks": [c.to_dict() for c in self.checks],
                 "evaluation": self.evaluation.to_dict()}
@@ -137,6 +143,8 @@ def verify_solution(
     gamma: float,
     tau_max: tuple[float, float] | None = None,
     speed_max: tuple[float, float] | None = None,
+    q_min: Any = None,
+    q_max: Any = None,
     eta_rtol: float = 1e-3,
     boundary_tol: float = BOUNDARY_TOL,
     avg_atol: float = AVG_ATOL,
@@ -158,6 +166,9 @@ def verify_solution(
         Their bounds [W] and weight [-].
     tau_max, speed_max : pair of float, optional
         Node limits [N m], [rad/s] that were imposed.
+    q_min, q_max : pair of float, optional
+        Joint-position bounds [rad] that were imposed (infinite entries are
+        not checked).
     eta_rtol : float
         Accepted relative node-vs-fine difference of ``eta`` and relative
         overshoot of the limits between nodes.
@@ -173,7 +184,8 @@ def verify_solution(
     nd = dict(zip(evaluator.fine.nodes.name_out(), evaluator.fine.nodes(
         traj.c, traj.T, np.asarray(cfg.task.force), cfg.arm.to_vector(),
         cfg.efficiency.to_vector())))
-    tau, dq = np.asarray(nd["tau"]), np.asarray(nd["dq"])
+    tau, dq, q = np.asarray(nd["tau"]), np.asarray(nd["dq"]), np.asarray(nd["q"])
+    q_lo, q_hi = q.min(axis=1), q.max(axis=1)
     max_tau = np.max(np.abs(tau), axis=1)
     max_dq = np.max(np.abs(dq), axis=1)
     eta_fine = float(ev.eta)
@@ -195,10 +207,18 @@ def verify_solution(
         for i in range(2):
             checks.append(_check(f"speed_{i + 1}", float(max_dq[i]), "<=", speed_max[i],
                                  eta_rtol * speed_max[i]))
+    for i in range(2):
+        if q_min is not None and np.isfinite(q_min[i]):
+            checks.append(_check(f"q_min_{i + 1}", float(q_lo[i]), ">=", float(q_min[i]),
+                                 eta_rtol * max(1.0, abs(float(q_min[i])))))
+        if q_max is not None and np.isfinite(q_max[i]):
+            checks.append(_check(f"q_max_{i + 1}", float(q_hi[i]), "<=", float(q_max[i]),
+                                 eta_rtol * max(1.0, abs(float(q_max[i])))))
     return VerificationReport(
         passed=all(c.ok for c in checks), eta_nodes=float(eta_nodes), eta_fine=eta_fine,
         eta_rel_diff=float(rel), evaluation=ev, second_law=float(second),
         max_abs_tau=(float(max_tau[0]), float(max_tau[1])),
         max_abs_speed=(float(max_dq[0]), float(max_dq[1])),
         checks=tuple(checks), fine_points=int(evaluator.fine.points),
+        q_range=((float(q_lo[0]), float(q_hi[0])), (float(q_lo[1]), float(q_hi[1]))),
     )

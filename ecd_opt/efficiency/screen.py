@@ -1,0 +1,214 @@
+"""The global phase of the efficiency solve: screen the whole box before Ipopt.
+
+Notation
+--------
+``X = (z, T)`` a candidate motion: free Fourier coefficients ``z`` [rad] in
+``|z_j| <= screen_z`` and period ``T`` [s] in ``[T_min, T_max]`` (searched
+in ``log T``). ``eta_nodes = W_out / E_in`` [-] with ``E_in`` [J] at the
+``N`` quadrature nodes of the NLP (:class:`ecd_opt.batch.ScreenEvaluator`).
+``v(X) >= 0`` the relative violation of the constraints the solve imposes
+(ECD class ``phi12_avg >= phi_min`` [W], the second-law inequality,
+torque, speed and position limits and the elbow branch), each scaled to a
+dimensionless size.
+
+Ipopt finds the local optimum of the basin it starts in; on electrical
+drives the best basin can be narrow and far from the straight line between
+``A`` and ``B``. The screen ranks candidates by the penalised merit
+
+``f(X) = E_in / W_out + PENALTY v(X)``
+
+(``1 / eta`` among feasible candidates; a violating candidate ranks below a
+feasible one unless it is clearly more efficient and only slightly
+infeasible), then hands Ipopt the best candidates that are far apart
+(:func:`spread_best`), not copies of one basin:
+
+- ``de``: :func:`scipy.optimize.differential_evolution` (vectorised,
+  seeded, no polishing) with about ``budget`` evaluations; every evaluated
+  candidate is kept for the selection;
+- ``random``: ``budget`` uniform candidates (seeded);
+- ``none``: no candidates.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import differential_evolution
+
+from ..batch import SCREEN_OUTPUTS, ScreenEvaluator
+
+__all__ = ["ScreenBounds", "ScreenReport", "merit", "screen", "spread_best", "PENALTY"]
+
+logger = logging.getLogger(__name__)
+
+#: weight of the relative constraint violation in the merit [-]
+PENALTY = 10.0
+#: smallest normalised distance (max over coordinates, box = [0, 1]) between two candidates
+MIN_SEPARATION = 0.1
+_COL = {name: i for i, name in enumerate(SCREEN_OUTPUTS)}
+
+
+@dataclass(frozen=True)
+class ScreenBounds:
+    """What a candidate must satisfy (``None``/infinite entries are not imposed).
+
+    Attributes
+    ----------
+    W_out : float
+        Useful work per cycle [J], > 0.
+    ecd : bool
+        Whether the ECD class and second-law rows are imposed.
+    phi_min, gamma : float
+        ECD class bound [W] and second-law weight [-].
+    tau_max, speed_max : ndarray (2,)
+        Limits [N m], [rad/s] (``inf`` when absent).
+    q_lo, q_hi : ndarray (2,)
+        Position bounds [rad] (``-inf``/``inf`` when absent; they include the
+        elbow branch of ``keep_elbow``).
+    """
+
+    W_out: float
+    ecd: bool
+    phi_min: float
+    gamma: float
+    tau_max: NDArray[np.float64]
+    speed_max: NDArray[np.float64]
+    q_lo: NDArray[np.float64]
+    q_hi: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ScreenReport:
+    """What the screen did: ``method``, ``evaluations``, ``seconds``, the best merit's ``eta``."""
+
+    method: str
+    evaluations: int
+    seconds: float
+    best_eta: float
+    candidates: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return {"method": self.method, "evaluations": self.evaluations, "seconds": self.seconds,
+                "best_eta": self.best_eta, "candidates": self.candidates}
+
+
+def merit(fig: NDArray[np.float64], b: ScreenBounds) -> NDArray[np.float64]:
+    """Penalised ``1 / eta`` of the rows of ``fig`` (columns :data:`SCREEN_OUTPUTS`)."""
+    E_in, phi, E1, E2 = (fig[:, _COL[k]] for k in ("E_in", "phi12_avg", "E1_avg", "E2_avg"))
+    E_in = np.where(E_in > 0, E_in, np.inf)
+    viol = np.zeros(fig.shape[0])
+    e_scale = np.abs(E1) + np.abs(E2) + 1e-12
+    if b.ecd:
+        # phi12 in W against the mean power of the useful work; the second law relative
+        viol += np.maximum(b.phi_min - phi, 0.0) / (e_scale + b.phi_min + 1e-12)
+        viol += np.maximum(phi, 0.0) * np.maximum(E1 - b.gamma * E2, 0.0) / (
+            (np.abs(phi) + 1e-12) * e_scale)
+    for key, lim in (("tau", b.tau_max), ("dq", b.speed_max)):
+        for i in range(2):
+            if np.isfinite(lim[i]):
+                viol += np.maximum(fig[:, _COL[f"{key}{i + 1}_peak"]] - lim[i], 0.0) / lim[i]
+    for i in range(2):
+        if np.isfinite(b.q_lo[i]):
+            viol += np.maximum(b.q_lo[i] - fig[:, _COL[f"q{i + 1}_min"]], 0.0)
+        if np.isfinite(b.q_hi[i]):
+            viol += np.maximum(fig[:, _COL[f"q{i + 1}_max"]] - b.q_hi[i], 0.0)
+    out: NDArray[np.float64] = E_in / b.W_out + PENALTY * viol
+    return np.where(np.isfinite(out), out, 1e300)
+
+
+def spread_best(U: NDArray[np.float64], f: NDArray[np.float64], k: int,
+                min_separation: float = MIN_SEPARATION) -> list[int]:
+    """Indices of the ``k`` best rows of ``U`` (by ``f``) that are pairwise far apart.
+
+    ``U`` holds candidates in the unit box; two rows closer than
+    ``min_separation`` in every coordinate count as one basin.
+    """
+    chosen: list[int] = []
+    for i in np.argsort(f, kind="stable"):
+        if len(chosen) >= k:
+            break
+        if all(np.max(np.abs(U[i] - U[j])) >= min_separation for j in chosen):
+            chosen.append(int(i))
+    return chosen
+
+
+def screen(
+    evaluator: ScreenEvaluator,
+    par: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    bounds: ScreenBounds,
+    *,
+    method: str,
+    budget: int,
+    count: int,
+    seed: int,
+) -> tuple[list[tuple[NDArray[np.float64], float]], ScreenReport]:
+    """Search the box ``[lo, hi]`` (last entry ``T``) and return up to ``count`` starts.
+
+    Coordinates with ``lo == hi`` (held fixed) are not searched.
+
+    Returns
+    -------
+    starts : list of (z, T)
+        Best candidates that are far apart, best first.
+    report : ScreenReport
+    """
+    t0 = time.perf_counter()
+    lo = np.asarray(lo, float)
+    hi = np.asarray(hi, float)
+    if method == "none" or count == 0:
+        return [], ScreenReport(method, 0, 0.0, float("nan"), 0)
+    free = np.flatnonzero(hi > lo)
+    a = lo.copy()
+    span = hi - lo
+    a[-1], span[-1] = np.log(lo[-1]), np.log(hi[-1]) - np.log(lo[-1])
+    seen_U: list[NDArray[np.float64]] = []
+    seen_f: list[NDArray[np.float64]] = []
+
+    def to_X(U: NDArray[np.float64]) -> NDArray[np.float64]:
+        X = np.tile(lo, (U.shape[0], 1))
+        X[:, free] = a[free] + U * span[free]
+        if hi[-1] > lo[-1]:
+            X[:, -1] = np.exp(X[:, -1])
+        return X
+
+    def objective(U: NDArray[np.float64]) -> NDArray[np.float64]:
+        f = merit(evaluator.evaluate(to_X(U), par), bounds)
+        seen_U.append(U.copy())
+        seen_f.append(f)
+        return f
+
+    rng = np.random.default_rng(seed)
+    D = free.size
+    if method == "random":
+        objective(rng.uniform(0.0, 1.0, (budget, D)))
+    else:
+        pop = 15
+        gens = max(budget // (pop * D) - 1, 1)
+        differential_evolution(
+            lambda u: objective(np.ascontiguousarray(np.atleast_2d(u.T))),
+            [(0.0, 1.0)] * D, popsize=pop, maxiter=gens, tol=0.0, atol=0.0,
+            polish=False, init="sobol" if _pow2(pop * D) else "latinhypercube",
+            rng=rng, vectorized=True, updating="deferred", mutation=(0.5, 1.0),
+            recombination=0.7)
+    U = np.vstack(seen_U)
+    f = np.concatenate(seen_f)
+    idx = spread_best(U, f, count)
+    X = to_X(U[idx])
+    starts = [(x[:-1].copy(), float(x[-1])) for x in X]
+    best = float(1.0 / f[idx[0]]) if idx and f[idx[0]] < 1e299 else float("nan")
+    rep = ScreenReport(method, int(f.size), time.perf_counter() - t0, best, len(starts))
+    logger.info("screen %s: %d evaluations in %.2f s, best eta_nodes %.5g", method, f.size,
+                rep.seconds, best)
+    return starts, rep
+
+
+def _pow2(n: int) -> bool:
+    return n > 0 and n & (n - 1) == 0
