@@ -8,9 +8,13 @@ each optimum. The *price of the second law* is ``eta_without - eta_with``
 [-]: what the ECD class and the averaged second-law inequality cost.
 
 :func:`run_job` computes ``gamma_21`` (unless ``solve.gamma`` is set),
-solves the efficiency NLP with the ECD constraints, then without them (the
-ECD optimum is one of the starts, so the relaxed optimum is never worse),
-and returns a :class:`JobResult`. :func:`write_job_outputs` writes
+solves the efficiency NLP with the ECD constraints, then without them, and
+returns a :class:`JobResult`. Both solves are screened globally; they are
+*cross-seeded* so that the price of the second law compares global answers,
+not two basins: the relaxed solve starts from the ECD optimum (which is
+feasible for it), and whenever the relaxed optimum beats the ECD one the ECD
+solve is re-run from it (and the relaxed one again from a better ECD
+optimum, at most :data:`CROSS_ROUNDS` times). :func:`write_job_outputs` writes
 ``result.json``, ``trajectory.npz`` and the figures.
 """
 
@@ -28,6 +32,7 @@ import numpy as np
 
 from ._io import write_json, write_npz
 from .config.core import Config
+from .efficiency.landscape import merge
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .errors import ConvergenceWarning
 from .gamma import GammaResult, solve_gamma
@@ -41,7 +46,9 @@ logger = logging.getLogger(__name__)
 
 #: figure files written by :func:`write_job_outputs`
 FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
-                                 "path.png", "cycle.gif")
+                                 "path.png", "landscape.png", "cycle.gif")
+#: rounds of cross-seeding between the two solves
+CROSS_ROUNDS = 3
 
 
 def price_of_second_law(with_ecd: EfficiencyResult,
@@ -132,6 +139,8 @@ class JobResult:
         else:
             lines.append("price of the second law: not available (an optimum is not verified; "
                          "result.json holds the solver's last iterates)")
+        lines += [f"local optima {what}: {r.landscape_line()}"
+                  for what, r in (("with ECD", a), ("without ECD", b))]
         lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -199,6 +208,10 @@ def run_job(
         res_free = prob.solve(gamma, ecd=False, starts=starts,
                               initial=[(res_ecd.z, res_ecd.T)])
         stats["without_ecd_seconds"] = time.perf_counter() - t
+        t = time.perf_counter()
+        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free)
+        stats["cross_seed_seconds"] = time.perf_counter() - t
+        stats["cross_seed_rounds"] = rounds
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
     parts = [(gres.success if gres is not None else True,
@@ -217,6 +230,46 @@ def run_job(
         price=price_of_second_law(res_ecd, res_free), config=config, notes=tuple(notes),
         problem=prob,
     )
+
+
+def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
+               free: EfficiencyResult, rounds: int = CROSS_ROUNDS
+               ) -> tuple[EfficiencyResult, EfficiencyResult, int]:
+    """Re-run each solve from the other's optimum while that helps; returns the re-solves made.
+
+    The ECD optimum is feasible without ECD, so ``eta_free >= eta_ecd``
+    should hold; a relaxed optimum above the ECD one may lie in a basin
+    the ECD solve missed. Each re-run starts only from the other optimum
+    (no screen, no local starts); it replaces the earlier answer only when
+    it is verified and better, and the landscapes are merged.
+    """
+    made = 0
+    for _ in range(rounds):
+        changed = False
+        if free.success and (not ecd.success or free.eta > ecd.eta):
+            again = prob.solve(gamma, ecd=True, starts=0, screen="none",
+                               initial=[(free.z, free.T)])
+            made += 1
+            if again.success and (not ecd.success or again.eta > ecd.eta):
+                ecd, changed = _adopt(ecd, again), True
+        if ecd.success and (not free.success or ecd.eta > free.eta):
+            again = prob.solve(gamma, ecd=False, starts=0, screen="none",
+                               initial=[(ecd.z, ecd.T)])
+            made += 1
+            if again.success and (not free.success or again.eta > free.eta):
+                free, changed = _adopt(free, again), True
+        if not changed:
+            break
+    return ecd, free, made
+
+
+def _adopt(old: EfficiencyResult, new: EfficiencyResult) -> EfficiencyResult:
+    """``new`` as the answer, keeping the landscape, starts and screen of ``old`` too."""
+    stats = dict(new.stats)
+    stats["cross_seeded"] = True
+    return dataclasses.replace(new, stats=stats, starts=old.starts + new.starts,
+                               local_optima=merge(old.local_optima, new.local_optima),
+                               screen=old.screen)
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
@@ -280,14 +333,17 @@ def write_job_outputs(result: JobResult, out_dir: str | Path, *,
     paths = [write_json(out / "result.json", result),
              write_npz(out / "trajectory.npz", **arrays)]
     if plots:
-        paths += _write_figures(out, series, cfg)
+        paths += _write_figures(out, series, cfg, result)
     return paths
 
 
-def _write_figures(out: Path, series: dict[str, np.ndarray], cfg: Config) -> list[Path]:
-    from .plotting import write_cycle_figures, write_cycle_gif
+def _write_figures(out: Path, series: dict[str, np.ndarray], cfg: Config,
+                   result: JobResult) -> list[Path]:
+    from .plotting import write_cycle_figures, write_cycle_gif, write_landscape_figure
 
     paths = write_cycle_figures(out, series, cfg.task.A, cfg.task.B, tau_max=cfg.solve.tau_max)
+    paths.append(write_landscape_figure(out / "landscape.png", result.with_ecd.local_optima,
+                                        result.without_ecd.local_optima))
     paths.append(write_cycle_gif(out / "cycle.gif", series["t"], series["q"], cfg.arm.l1,
                                  cfg.arm.l2, cfg.task.A, cfg.task.B, frames=40, dpi=60))
     return paths

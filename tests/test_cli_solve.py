@@ -39,9 +39,9 @@ def test_solve_table_and_figures(tmp_path, capsys):
     cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\n")
     assert main(["solve", "--config", cfg, "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "with ECD" in text and "eta" in text and "wrote 8 files" in text
+    assert "with ECD" in text and "eta" in text and "wrote 9 files" in text
     for name in ("joints.png", "torques.png", "powers.png", "energies.png", "path.png",
-                 "cycle.gif"):
+                 "landscape.png", "cycle.gif"):
         assert (out / name).is_file()
 
 

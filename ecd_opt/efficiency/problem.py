@@ -468,8 +468,12 @@ class EfficiencyProblem:
             T=float(o.x[nlp0.n_free]), iterations=o.iterations, seconds=o.seconds,
             origin=origins[k]) for k, (o, (_, T0)) in enumerate(zip(outcomes, x_starts)))
         entries = self._landscape(ev, outcomes, cfg, gamma, ecd)
-        best, nlp, report, level, refine_seconds = self._select(
+        best, nlp, report, level, refine_seconds, refined = self._select(
             ev, outcomes, entries, cfg, par, lo, hi, gamma, ecd)
+        for j, (o_r, nlp_r, rep_r) in refined.items():
+            k, _, opt = entries[j]
+            z_r, T_r, _ = nlp_r.split(o_r.x)
+            entries[j] = (k, rep_r, _optimum(rep_r, z_r, T_r, opt.starts))
         seconds = [r.seconds for r in records]
         stats = {"iterations": best.iterations, "seconds": float(sum(seconds)),
                  "median_start_seconds": float(np.median(seconds)), "starts": len(records),
@@ -508,7 +512,7 @@ class EfficiencyProblem:
 
         for i, (z, T) in enumerate(initial):
             add(v.array(f"initial[{i}].z", z, (nf,)), T, "initial")
-        if self.lower is not None and not fixed:
+        if self.lower is not None and not fixed and (n_starts or method != "none"):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ConvergenceWarning)
                 low = self.lower.solve(gamma, config=_lower_config(cfg), ecd=ecd,
@@ -567,31 +571,31 @@ class EfficiencyProblem:
         for g in groups:
             k = good[g[0]]
             rep = self._verify(ev, nlp, outcomes[k], cfg, gamma, ecd)
-            e = rep.evaluation
-            opt = LocalOptimum(
-                eta=e.eta, eta_nodes=rep.eta_nodes, T=Ts[g[0]], phi12_avg=e.phi12_avg,
-                E1_avg=e.E1_avg, E2_avg=e.E2_avg, energy_ratio=e.E1_avg / e.E2_avg,
-                count=len(g), elbow_flip=bool(rep.q_range[1][0] < 0.0 < rep.q_range[1][1]),
-                tau_peak=rep.max_abs_tau, verified=rep.passed,
-                starts=tuple(good[i] for i in g), z=zs[g[0]])
-            entries.append((k, rep, opt))
+            entries.append((k, rep, _optimum(rep, zs[g[0]], Ts[g[0]],
+                                             tuple(good[i] for i in g))))
         return entries
 
     def _select(self, ev: Evaluator, outcomes: Sequence[Any],
                 entries: Sequence[tuple[int, VerificationReport, LocalOptimum]], cfg: Config,
                 par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
-                gamma: float, ecd: bool) -> tuple[Any, EpigraphNlp, VerificationReport, int,
-                                                  float]:
-        """The best verified optimum, after refining the promising unverified ones."""
+                gamma: float, ecd: bool
+                ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float,
+                           dict[int, tuple[Any, EpigraphNlp, VerificationReport]]]:
+        """The best verified optimum, after refining the promising unverified ones.
+
+        Also returns the refined solves by entry index (their figures replace
+        the base-node ones in the landscape).
+        """
         nlp0 = self.nlp
         chosen: tuple[Any, EpigraphNlp, VerificationReport, int] | None = None
         best_eta = -np.inf
         for k, rep, _ in entries:
             if rep.passed and rep.eta_fine > best_eta:
                 chosen, best_eta = (outcomes[k], nlp0, rep, 0), rep.eta_fine
+        refined: dict[int, tuple[Any, EpigraphNlp, VerificationReport]] = {}
         fallback: tuple[Any, EpigraphNlp, VerificationReport, int] | None = None
         seconds, tried = 0.0, 0
-        for k, rep, _ in entries:  # best node eta first
+        for j, (k, rep, _) in enumerate(entries):  # best node eta first
             if tried >= _REFINE_CANDIDATES:
                 break
             if rep.passed or not rep.needs_refinement or not rep.eta_nodes > best_eta:
@@ -600,6 +604,8 @@ class EfficiencyProblem:
             o, nlp, rep_r, level, secs = self._refine(ev, outcomes[k], rep, cfg, par, lo, hi,
                                                      gamma, ecd)
             seconds += secs
+            if o.success:
+                refined[j] = (o, nlp, rep_r)
             if o.success and rep_r.passed and rep_r.eta_fine > best_eta:
                 chosen, best_eta = (o, nlp, rep_r, level), rep_r.eta_fine
             elif fallback is None:
@@ -616,7 +622,7 @@ class EfficiencyProblem:
                 best_k = next(k for k, o in enumerate(outcomes) if o.status == common)
             o = outcomes[best_k]
             chosen = (o, nlp0, self._verify(ev, nlp0, o, cfg, gamma, ecd), 0)
-        return (*chosen, seconds)
+        return (*chosen, seconds, refined)
 
     def _refine(self, ev: Evaluator, o: Any, rep: VerificationReport, cfg: Config,
                 par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
@@ -746,6 +752,17 @@ class EfficiencyProblem:
             multipliers=mult, active=active, starts=records, verification=rep,
             local_optima=optima, screen=scr,
         )
+
+
+def _optimum(rep: VerificationReport, z: NDArray[np.float64], T: float,
+             starts: tuple[int, ...]) -> LocalOptimum:
+    """A landscape entry from the fine-grid check of one optimum."""
+    e = rep.evaluation
+    return LocalOptimum(
+        eta=e.eta, eta_nodes=rep.eta_nodes, T=T, phi12_avg=e.phi12_avg, E1_avg=e.E1_avg,
+        E2_avg=e.E2_avg, energy_ratio=e.E1_avg / e.E2_avg, count=len(starts),
+        elbow_flip=bool(rep.q_range[1][0] < 0.0 < rep.q_range[1][1]),
+        tau_peak=rep.max_abs_tau, verified=rep.passed, starts=starts, z=np.asarray(z, float))
 
 
 def _lower_config(config: Config) -> Config:
