@@ -238,10 +238,13 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
     """Re-run each solve from the other's optimum while that helps; returns the re-solves made.
 
     The ECD optimum is feasible without ECD, so ``eta_free >= eta_ecd``
-    should hold; a relaxed optimum above the ECD one may lie in a basin
+    must hold; a relaxed optimum above the ECD one may lie in a basin
     the ECD solve missed. Each re-run starts only from the other optimum
     (no screen, no local starts); it replaces the earlier answer only when
-    it is verified and better, and the landscapes are merged.
+    it is verified and better, and the landscapes are merged. If the
+    relaxed answer still ends below the ECD one, the ECD optimum itself,
+    re-verified without ECD (:meth:`EfficiencyProblem.relax`), is the
+    relaxed answer: ``eta_free >= eta_ecd`` by construction.
     """
     made = 0
     for _ in range(rounds):
@@ -260,6 +263,12 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
                 free, changed = _adopt(free, again), True
         if not changed:
             break
+    if ecd.success and free.eta < ecd.eta:  # round-off or a worse basin: the ECD point wins
+        relaxed = prob.relax(ecd)
+        if relaxed.success:
+            free = dataclasses.replace(relaxed, starts=free.starts,
+                                       local_optima=merge(free.local_optima),
+                                       screen=free.screen)
     return ecd, free, made
 
 

@@ -118,13 +118,15 @@ def test_ecd_optimum_never_better_than_unconstrained(optimum, optimum_free):
 
 
 def test_starts_are_kept_and_spread(optimum):
-    assert len(optimum.starts) == STARTS
-    T0 = [s.T0 for s in optimum.starts]
+    local = [s for s in optimum.starts if s.origin == "local"]
+    assert len(local) == STARTS  # next to the screen's candidates
+    assert {s.origin for s in optimum.starts} <= {"local", "screen"}
+    T0 = [s.T0 for s in local]
     assert all(0.5 < t < 10.0 for t in T0) and T0 == sorted(T0)
     np.testing.assert_allclose(np.diff(np.log(T0)), np.log(20.0) / STARTS, rtol=1e-12)
     assert optimum.stats["converged"] == sum(s.success for s in optimum.starts)
     d = optimum.to_dict()
-    assert d["status"] == optimum.status.value and len(d["starts"]) == STARTS
+    assert d["status"] == optimum.status.value and len(d["starts"]) == len(optimum.starts)
     assert "eta" in optimum.summary()
 
 

@@ -492,6 +492,35 @@ class EfficiencyProblem:
             warnings.warn(msg, ConvergenceWarning, stacklevel=2)
         return result
 
+    def relax(self, result: EfficiencyResult, *, config: Config | None = None
+              ) -> EfficiencyResult:
+        """An ECD optimum as an answer of the problem without ECD (re-verified without it).
+
+        The ECD optimum is feasible without the ECD rows, so the relaxed
+        optimum is never worse than it; when a relaxed solve ends below it
+        (a worse local optimum, or solver round-off), this is the better
+        relaxed answer. Multipliers of the dropped rows are reported as 0.
+        """
+        cfg = self._config_for(config)
+        st = cfg.solve
+        qA, qB = cfg.task.joint_endpoints(cfg.arm)
+        ev = dataclasses.replace(self.evaluator, config=cfg, qA=qA, qB=qB)
+        q_lo, q_hi = position_bounds(cfg)
+        rep = verify_solution(ev, result.trajectory, eta_nodes=result.eta_nodes, ecd=False,
+                              phi_min=st.phi_min, gamma=result.gamma, tau_max=st.tau_max,
+                              speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
+                              eta_rtol=st.eta_rtol)
+        dropped = ("ecd_class", "second_law")
+        slacks = {k: (None if k in dropped else x) for k, x in result.constraint_slacks.items()}
+        active = {k: (False if k in dropped else x) for k, x in result.active.items()}
+        mult = {k: (0.0 if k in dropped else x) for k, x in result.multipliers.items()}
+        ok = result.success and rep.passed
+        return dataclasses.replace(
+            result, ecd=False, success=ok,
+            status=result.status if ok or not result.success else SolveStatus.UNVERIFIED,
+            verification=rep, constraint_slacks=slacks, active=active, multipliers=mult,
+            stats={**result.stats, "relaxed_from_ecd": True})
+
     # -- the steps of solve ----------------------------------------------------------------
 
     def _gather_starts(

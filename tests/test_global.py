@@ -1,0 +1,274 @@
+"""The global phase, the landscape of local optima, joint limits and cross-seeding.
+
+References: the electrical-drive case of issue 9 (``R = k = gear = 1``,
+``regen = 0``), whose best optimum ``eta = 0.23856`` at ``T = 6.23 s`` (an
+elbow flip) was found by a wide 16-start search and confirmed by ``ecd-opt
+evaluate``; the default solve's 4-harmonic optimum padded with zeros is a
+6-harmonic motion (so 6 harmonics can never be worse); relaxation (the ECD
+optimum is feasible without ECD); identities of the screen evaluator
+against the NLP's own node Functions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from ecd_opt.batch import SCREEN_OUTPUTS
+from ecd_opt.cli.main import main
+from ecd_opt.config.core import Config, FourierSettings
+from ecd_opt.config.drive import DriveParams
+from ecd_opt.config.solve import SolveSettings
+from ecd_opt.efficiency.landscape import cluster
+from ecd_opt.efficiency.problem import (
+    EfficiencyProblem,
+    check_efficiency_task,
+    pad_harmonics,
+    position_bounds,
+)
+from ecd_opt.efficiency.screen import ScreenBounds, merit, screen, spread_best
+from ecd_opt.errors import ConvergenceWarning, InputError
+from ecd_opt.fourier import BoundaryMap, FourierBasis, FourierTrajectory
+from ecd_opt.job import run_job
+
+GAMMA_21 = 1.64 / 0.75  # SPEC.md section 4
+ELECTRICAL_ETA = 0.2385  # issue 9: verified wide-search optimum 0.23856
+HARMONICS_RTOL = 1e-6  # more harmonics never lose, up to solver tolerance
+PAD_ATOL = 1e-12  # padded motion equals the original [rad]
+SCREEN_RTOL = 1e-10  # screen evaluator vs the NLP's node Functions
+ELECTRICAL = DriveParams(model="electrical", R=1.0, k=1.0, gear=1.0, regen=0.0)
+
+
+def electrical(**solve: object) -> Config:
+    return Config(efficiency=ELECTRICAL, solve=SolveSettings(**solve))  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="module")
+def el_problem(model):
+    return EfficiencyProblem.build(electrical(), model=model)
+
+
+# -- fast identities ---------------------------------------------------------------------------
+
+def test_pad_harmonics_is_the_same_motion():
+    rng = np.random.default_rng(1)
+    qA, qB = np.array([-0.7, 1.2]), np.array([0.3, 0.9])
+    low, high = BoundaryMap(FourierBasis(4)), BoundaryMap(FourierBasis(6))
+    z4 = rng.uniform(-0.3, 0.3, low.n_free)
+    c4 = low.coefficients(z4, qA, qB)
+    z6 = pad_harmonics(c4, high, qA, qB)
+    t = np.linspace(0.0, 2.0, 57)
+    for a, b in zip(FourierTrajectory.from_coefficients(c4, 2.0).evaluate(t),
+                    FourierTrajectory.from_coefficients(high.coefficients(z6, qA, qB),
+                                                        2.0).evaluate(t)):
+        np.testing.assert_allclose(a, b, atol=PAD_ATOL)
+
+
+def test_screen_evaluator_matches_the_nlp_nodes(el_problem):
+    prob = el_problem
+    nlp = prob.nlp
+    par = prob.parameters(prob.config, GAMMA_21)
+    rng = np.random.default_rng(2)
+    X = np.column_stack([rng.uniform(-0.3, 0.3, (5, nlp.n_free)), rng.uniform(1, 6, 5)])
+    fig = prob.screener.evaluate(X, par)
+    assert fig.shape == (5, len(SCREEN_OUTPUTS))
+    for row, x in zip(fig, X):
+        z, T = x[:-1], float(x[-1])
+        P = np.asarray(nlp.node_powers(z, T, par))
+        s = np.maximum(P, 0.0).T.ravel()
+        xx = np.concatenate([z, [T], s])
+        E_in, phi, E1, E2, _ = (float(a) for a in nlp.averages(xx, par))
+        np.testing.assert_allclose(row[:4], [E_in, phi, E1, E2], rtol=SCREEN_RTOL)
+        c = prob.evaluator.averages.bmap.coefficients(z, par[0:2], par[2:4])
+        nd = dict(zip(prob.evaluator.averages.nodes.name_out(), prob.evaluator.averages.nodes(
+            c, T, par[4:6], par[6:16], par[16:23])))
+        tau, dq, q = (np.asarray(nd[k]) for k in ("tau", "dq", "q"))
+        want = [*np.abs(tau).max(1), *np.abs(dq).max(1), q[0].min(), q[0].max(), q[1].min(),
+                q[1].max()]
+        np.testing.assert_allclose(row[4:], want, rtol=SCREEN_RTOL)
+
+
+def test_merit_ranks_feasible_by_efficiency_and_penalises_violations():
+    b = ScreenBounds(W_out=6.0, ecd=True, phi_min=0.0, gamma=GAMMA_21,
+                     tau_max=np.array([5.0, np.inf]), speed_max=np.full(2, np.inf),
+                     q_lo=np.array([-np.inf, 0.05]), q_hi=np.full(2, np.inf))
+    base = np.array([12.0, 0.1, 1.0, 1.0, 4.0, 1.0, 1.0, 1.0, -1.0, 1.0, 0.5, 1.0])
+    fig = np.tile(base, (5, 1))
+    fig[1, 0] = 24.0  # half as efficient
+    fig[2, 1] = -0.2  # ECD class violated
+    fig[3, 4] = 6.0  # torque limit violated
+    fig[4, 10] = -0.2  # elbow branch left
+    f = merit(fig, b)
+    assert f[0] == pytest.approx(2.0)
+    assert f[1] == pytest.approx(4.0)
+    assert all(f[k] > f[0] for k in (2, 3, 4))
+
+
+def test_spread_best_skips_copies_of_one_basin():
+    U = np.array([[0.5, 0.5], [0.52, 0.5], [0.1, 0.9], [0.9, 0.1]])
+    f = np.array([1.0, 1.1, 2.0, 3.0])
+    assert spread_best(U, f, 3) == [0, 2, 3]
+
+
+def test_cluster_groups_equal_optima_best_first():
+    c = [np.zeros(3), np.full(3, 0.5), np.full(3, 1e-4), np.full(3, 0.5 + 2e-3)]
+    T = [2.0, 3.0, 2.0 * (1 + 1e-4), 3.0]
+    groups = cluster(c, T, [1.0, 2.0, 1.5, 0.5])
+    assert groups == [[1], [2, 0], [3]]
+
+
+def test_screen_is_seeded_and_reproducible(el_problem):
+    prob = el_problem
+    par = prob.parameters(prob.config, GAMMA_21)
+    lo, hi = prob._box(prob.config, None)
+    lo[:-1], hi[:-1] = -0.3, 0.3
+    b = ScreenBounds(W_out=float(par[-1]), ecd=True, phi_min=0.0, gamma=GAMMA_21,
+                     tau_max=np.full(2, np.inf), speed_max=np.full(2, np.inf),
+                     q_lo=np.full(2, -np.inf), q_hi=np.full(2, np.inf))
+    runs = [screen(prob.screener, par, lo, hi, b, method=m, budget=600, count=3, seed=s)
+            for m, s in (("de", 3), ("de", 3), ("de", 4), ("random", 3), ("random", 3))]
+    same = [np.concatenate([np.append(z, T) for z, T in r[0]]) for r in runs]
+    np.testing.assert_array_equal(same[0], same[1])
+    np.testing.assert_array_equal(same[3], same[4])
+    assert not np.array_equal(same[0], same[2])
+    assert runs[0][1].evaluations >= 600 * 0.8 and runs[3][1].evaluations == 600
+    for starts, _ in runs:
+        for z, T in starts:
+            assert np.all(np.abs(z) <= 0.3) and lo[-1] <= T <= hi[-1]
+
+
+def test_serial_and_parallel_starts_give_the_same_result(el_problem):
+    kw = {"starts": 2, "seed": 5, "screen": "random"}
+    cfg = electrical(screen_budget=300, polish=2, max_refinements=0, fine_factor=16)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        a = el_problem.solve(GAMMA_21, config=cfg, workers=1, **kw)
+        b = el_problem.solve(GAMMA_21, config=cfg, workers=2, **kw)
+    assert a.stats["workers"] == 1 and b.stats["workers"] == 2
+    np.testing.assert_array_equal(a.z, b.z)
+    assert a.T == b.T and a.eta == b.eta
+    assert [s.eta_nodes for s in a.starts] == [s.eta_nodes for s in b.starts]
+    assert [s.origin for s in a.starts] == ["screen", "screen", "local", "local"]
+
+
+# -- limits --------------------------------------------------------------------------------------
+
+def test_position_bounds_and_infeasible_limits():
+    cfg = Config(solve=SolveSettings(keep_elbow=True, elbow_margin=0.1))
+    lo, hi = position_bounds(cfg)
+    assert lo[1] == 0.1 and np.isinf(lo[0]) and np.all(np.isinf(hi))
+    qA, qB = cfg.task.joint_endpoints(cfg.arm)
+    check_efficiency_task(Config(solve=SolveSettings(q_min=(-3.0, 0.0), q_max=(3.0, 3.0))))
+    with pytest.raises(InputError, match="task.B needs q1"):
+        check_efficiency_task(Config(solve=SolveSettings(q_max=(qB[0] - 0.01, 4.0))))
+    with pytest.raises(InputError, match="task.A needs q2"):
+        check_efficiency_task(Config(solve=SolveSettings(q_min=(-4.0, qA[1] + 0.01))))
+    with pytest.raises(InputError, match="solve.q_max"):
+        SolveSettings(q_min=(0.0, 0.0), q_max=(1.0, -1.0))
+
+
+def test_position_limit_holds_on_the_fine_grid(problem_default):
+    prob, free = problem_default
+    hi = free.verification.q_range[0][1]
+    qA, qB = prob.evaluator.qA, prob.evaluator.qB
+    cap = max(qA[0], qB[0]) + 0.5 * (hi - max(qA[0], qB[0]))  # below the free optimum's peak
+    cfg = dataclasses.replace(prob.config, solve=dataclasses.replace(
+        prob.config.solve, q_max=(cap, 4.0)))
+    res = prob.solve(GAMMA_21, config=cfg, starts=2, screen="none")
+    assert res.success
+    assert res.verification.q_range[0][1] <= cap * (1 + 1e-3)
+    assert res.eta <= free.eta * (1 + 1e-9)
+
+
+@pytest.fixture(scope="module")
+def problem_default(model):
+    prob = EfficiencyProblem.build(Config(), model=model)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        free = prob.solve(GAMMA_21, starts=2, screen="none")
+    return prob, free
+
+
+# -- the targets of issue 9 ----------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_electrical_case_found_and_no_negative_price(model):
+    job = run_job(electrical(), model=model)
+    a, b = job.with_ecd, job.without_ecd
+    assert a.success and b.success
+    assert a.eta >= ELECTRICAL_ETA
+    assert b.eta >= a.eta
+    assert job.price["delta_eta"] >= 0.0
+    best = a.local_optima[0]
+    assert best.verified and best.eta == pytest.approx(a.eta, rel=1e-3)
+    assert best.elbow_flip  # the optimum passes the straight arm
+    d = job.to_dict()
+    assert d["with_ecd"]["local_optima"] and d["without_ecd"]["local_optima"]
+    assert "distinct" in job.summary()
+
+
+@pytest.mark.slow
+def test_keep_elbow_stays_on_the_branch_and_costs_efficiency(el_problem):
+    cfg = electrical(keep_elbow=True)
+    res = el_problem.solve(GAMMA_21, config=cfg)
+    assert res.success
+    assert res.verification.q_range[1][0] > 0.0  # elbow up over the whole fine grid
+    assert res.verification.q_range[1][0] >= cfg.solve.elbow_margin * (1 - 1e-3)
+    assert res.eta < ELECTRICAL_ETA
+    assert not any(o.elbow_flip for o in res.local_optima if o.verified)
+
+
+@pytest.mark.slow
+def test_more_harmonics_never_lose(model):
+    res = {}
+    for m in (4, 6):
+        cfg = Config(fourier=FourierSettings(m))
+        prob = EfficiencyProblem.build(cfg, model=model)
+        assert (prob.lower is not None) == (m > 4)
+        res[m] = prob.solve(GAMMA_21)
+        assert res[m].success
+    assert res[6].eta >= res[4].eta * (1 - HARMONICS_RTOL)
+    assert res[6].stats["points"] >= res[4].stats["points"]
+    assert "lower_harmonics" in [s.origin for s in res[6].starts]
+
+
+# -- bad input -----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("toml, needle", [
+    ("[solve]\nq_min = [-3.0, 1.5]\n", "task.A needs q2"),
+    ("[solve]\nq_max = [-1.0, 3.0]\n", "needs q1"),
+    ("[solve]\nscreen_budget = -5\n", "solve.screen_budget"),
+    ("[solve]\nscreen = \"everything\"\n", "solve.screen"),
+    ("[solve]\nworkers = 0\n", "solve.workers"),
+    ("[solve]\npolish = -1\n", "solve.polish"),
+    ("[solve]\nscreen_z = 2.0\n", "solve.screen_z"),
+    ("[solve]\nkeep_elbow = 1\n", "solve.keep_elbow"),
+    ("[task]\nelbow = -1\n[solve]\nkeep_elbow = true\nq_max = [4.0, -0.5]\n", "needs q2"),
+])
+def test_bad_limits_screen_workers_exit_2_nothing_written(tmp_path, capsys, toml, needle):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(toml)
+    out = tmp_path / "res"
+    assert main(["solve", "--config", str(cfg), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_result_json_lists_local_optima(tmp_path, capsys):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[solve]\nstarts = 1\ngamma = 2.5\nscreen_budget = 300\npolish = 1\n")
+    out = tmp_path / "res"
+    assert main(["solve", "--config", str(cfg), "--out", str(out), "--no-plots"]) == 0
+    d = json.loads((out / "result.json").read_text())
+    for key in ("with_ecd", "without_ecd"):
+        opts = d[key]["local_optima"]
+        assert opts and {"eta", "T", "phi12_avg", "E1_avg", "E2_avg", "count", "elbow_flip",
+                         "tau_peak", "verified"} <= set(opts[0])
+        assert d[key]["screen"]["method"] == "de"
+    assert d["without_ecd"]["eta"] >= d["with_ecd"]["eta"]
+    assert "local optima with ECD" in capsys.readouterr().out
