@@ -47,7 +47,10 @@ def test_solve_table_and_figures(tmp_path, capsys):
 
 def test_infeasible_torque_limit_exits_1_and_says_so(tmp_path, capsys):
     out = tmp_path / "res"
-    cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\ntau_max = [3.0, 3.0]\n")
+    # the local start only, so the status is Ipopt's own verdict (not a screened start that
+    # meets the limit at the nodes only, which is "unverified", also exit 1)
+    cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\ntau_max = [3.0, 3.0]\n"
+                "screen = \"none\"\n")
     assert main(["solve", "--config", cfg, "--out", str(out), "--no-plots"]) == 1
     d = json.loads((out / "result.json").read_text())
     assert d["success"] is False

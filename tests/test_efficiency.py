@@ -217,13 +217,14 @@ def test_torque_limit_below_holding_torque_is_infeasible(problem, model):
     hold = G - J.T @ np.asarray(cfg.task.force)
     limits = tuple(0.5 * np.abs(hold))
     bad = dataclasses.replace(cfg, solve=SolveSettings(tau_max=limits))
+    # the local start only: Ipopt's own verdict (screened starts: tests/test_global.py)
     with pytest.warns(ConvergenceWarning):
-        res = problem.solve(GAMMA_21, config=bad, starts=1)
+        res = problem.solve(GAMMA_21, config=bad, starts=1, screen="none")
     assert res.success is False
     assert res.status is SolveStatus.INFEASIBLE
     assert res.message == "Infeasible_Problem_Detected"
     with pytest.raises(SolverError):
-        problem.solve(GAMMA_21, config=bad, starts=1, strict=True)
+        problem.solve(GAMMA_21, config=bad, starts=1, strict=True, screen="none")
 
 
 def test_feasible_torque_limit_holds_on_fine_grid(problem, optimum):

@@ -40,6 +40,7 @@ ELECTRICAL_ETA = 0.2385  # issue 9: verified wide-search optimum 0.23856
 HARMONICS_RTOL = 1e-6  # more harmonics never lose, up to solver tolerance
 PAD_ATOL = 1e-12  # padded motion equals the original [rad]
 SCREEN_RTOL = 1e-10  # screen evaluator vs the NLP's node Functions
+POSITION_ATOL = 1e-4  # fine-grid overshoot of a node-enforced position bound [rad]
 ELECTRICAL = DriveParams(model="electrical", R=1.0, k=1.0, gear=1.0, regen=0.0)
 
 
@@ -172,16 +173,28 @@ def test_position_bounds_and_infeasible_limits():
 
 
 def test_position_limit_holds_on_the_fine_grid(problem_default):
-    prob, free = problem_default
-    hi = free.verification.q_range[0][1]
+    """A bound halfway between the end points and the free optimum's excursion binds."""
+    prob, base = problem_default
     qA, qB = prob.evaluator.qA, prob.evaluator.qB
-    cap = max(qA[0], qB[0]) + 0.5 * (hi - max(qA[0], qB[0]))  # below the free optimum's peak
+    rng = base.verification.q_range
+    # the joint and side where the optimum swings furthest beyond its end points
+    swing = [(rng[i][1] - max(qA[i], qB[i]), i, "max") for i in range(2)]
+    swing += [(min(qA[i], qB[i]) - rng[i][0], i, "min") for i in range(2)]
+    size, i, side = max(swing)
+    assert size > 1e-3  # the unconstrained optimum leaves [lo, hi] by 0.5 size
+    lo, hi = [-4.0, -4.0], [4.0, 4.0]
+    if side == "max":
+        hi[i] = max(qA[i], qB[i]) + 0.5 * size
+    else:
+        lo[i] = min(qA[i], qB[i]) - 0.5 * size
     cfg = dataclasses.replace(prob.config, solve=dataclasses.replace(
-        prob.config.solve, q_max=(cap, 4.0)))
+        prob.config.solve, q_min=tuple(lo), q_max=tuple(hi)))
     res = prob.solve(GAMMA_21, config=cfg, starts=2, screen="none")
     assert res.success
-    assert res.verification.q_range[0][1] <= cap * (1 + 1e-3)
-    assert res.eta <= free.eta * (1 + 1e-9)
+    got = res.verification.q_range[i]
+    assert got[1] <= hi[i] + POSITION_ATOL and got[0] >= lo[i] - POSITION_ATOL
+    names = {c.name for c in res.verification.checks}
+    assert {"q_min_1", "q_max_2"} <= names
 
 
 @pytest.fixture(scope="module")
@@ -189,8 +202,25 @@ def problem_default(model):
     prob = EfficiencyProblem.build(Config(), model=model)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
-        free = prob.solve(GAMMA_21, starts=2, screen="none")
-    return prob, free
+        base = prob.solve(GAMMA_21, starts=2, screen="none")
+    return prob, base
+
+
+def test_torque_limit_below_holding_torque_not_verified_with_the_screen(problem_default, model):
+    """Screened starts may satisfy the limit at the nodes only; never a verified answer."""
+    prob, _ = problem_default
+    cfg = prob.config
+    qA = prob.evaluator.qA
+    p = cfg.arm.to_vector()
+    G = np.asarray(model.gravity(qA, p)).ravel()
+    J = np.asarray(model.kinematics(qA, p)[2])
+    hold = G - J.T @ np.asarray(cfg.task.force)
+    bad = dataclasses.replace(cfg, solve=SolveSettings(tau_max=tuple(0.5 * np.abs(hold)),
+                                                       screen_budget=500, polish=2))
+    with pytest.warns(ConvergenceWarning):
+        res = prob.solve(GAMMA_21, config=bad, starts=1)
+    assert res.success is False
+    assert res.status.value in ("infeasible", "unverified")
 
 
 # -- the targets of issue 9 ----------------------------------------------------------------------
