@@ -92,3 +92,49 @@ def array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must contain only finite numbers")
     return arr
+
+
+def pair(
+    name: str,
+    value: Any,
+    *,
+    broadcast: bool = False,
+    above: float | None = None,
+    increasing: bool = False,
+    ends: tuple[str, str] | None = None,
+) -> tuple[float, float]:
+    """Return ``value`` as a pair ``(a, b)`` of finite floats: the one pair/interval check.
+
+    Parameters
+    ----------
+    name : str
+        Field name for messages (``"classify.T_range"``, ``"gamma"``...).
+    value : pair of numbers (or a number when ``broadcast``)
+        The value to check.
+    broadcast : bool
+        A single number applies to both entries (per-joint settings).
+    above : float, optional
+        Each entry must be ``> above``.
+    increasing : bool
+        Require ``a < b`` (an interval ``[lo, hi]``).
+    ends : (str, str), optional
+        Names of the two entries (``("T_min", "T_max")``): messages then say
+        ``name.T_min`` instead of ``name[0]``.
+    """
+    if broadcast and np.isscalar(value) and not isinstance(value, (str, bytes)):
+        value = (value, value)
+    if ends is not None and isinstance(value, (Sequence, np.ndarray)) and len(value) != 2:
+        raise InputError(f"{name} must be a pair ({ends[0]}, {ends[1]}), got {value!r}")
+    a, b = vector(name, value, 2)
+    labels = (f"{name}.{ends[0]}", f"{name}.{ends[1]}") if ends else (f"{name}[0]", f"{name}[1]")
+    if above is not None:
+        for label, x in zip(labels, (a, b)):
+            if not x > above:
+                rng = "(0, inf)" if above == 0 else f"({above}, inf)"
+                raise InputError(f"{label} must be > {above:g} (allowed range {rng}), got {x!r}")
+    if increasing and not a < b:
+        if ends:
+            raise InputError(f"{labels[0]} must be < {labels[1]}, got {ends[0]} = {a}, "
+                             f"{ends[1]} = {b} (inverted or empty interval)")
+        raise InputError(f"{name} must be [lo, hi] with lo < hi, got [{a}, {b}]")
+    return a, b

@@ -33,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from . import _validate as v
+from ._nodes import node_states
 from .config.core import DEFAULT_POINTS
 from .errors import InputError
 from .fourier import BoundaryMap, FourierBasis
@@ -104,23 +105,17 @@ def _node_expressions(
     model: ArmModel, basis: FourierBasis, points: int, tb_fraction: float,
     c: ca.SX, T: ca.SX, F: ca.SX, p: ca.SX, drive: ca.SX,
 ) -> dict[str, ca.SX]:
-    nj = basis.n_joint
-    _, B0, B1, B2 = basis.nodes(points)
-    C = ca.reshape(c, nj, 2)  # column i: coefficients of joint i
-    w = 2 * np.pi / T
-    q = ca.mtimes(ca.DM(B0), C).T
-    dq = w * ca.mtimes(ca.DM(B1), C).T
-    ddq = w**2 * ca.mtimes(ca.DM(B2), C).T
-    pf = model.power_flow.map(points)
-    tau, jp, phi12, _phi21, _dE1, _dE2, P_ext, E1, E2 = pf(q, dq, ddq, F, p)
+    q, dq, ddq = node_states(basis, points, c, T)
+    pf = model.power_flow.map(points).call({"q": q, "dq": dq, "ddq": ddq, "F": F, "p": p})
+    tau, jp = pf["tau"], pf["joint_power"]
     R, k, n = drive[0:2], drive[2:4], drive[4:6]
     current = tau / ca.repmat(n * k, 1, points)
     P_el = jp + ca.repmat(R, 1, points) * current**2
-    ee = model.kinematics.map(points)(q, p)[1]
+    ee = model.kinematics.map(points).call({"q": q, "p": p})["ee"]
     t = T * ca.DM(np.arange(points) / points).T
     return {"t": t, "q": q, "dq": dq, "ddq": ddq, "tau": tau, "joint_power": jp,
-            "electrical_power": P_el, "phi12": phi12, "E1": E1, "E2": E2, "ee": ee,
-            "P_ext": P_ext}
+            "electrical_power": P_el, "phi12": pf["phi12"], "E1": pf["E1"], "E2": pf["E2"],
+            "ee": ee, "P_ext": pf["P_ext"]}
 
 
 def build_cycle_averages(
@@ -189,8 +184,8 @@ def build_cycle_averages(
     B0b, _, _ = basis.rows([2 * np.pi * bmap.tb_fraction])
     qa = ca.mtimes(ca.DM(B0a), C).T
     qb = ca.mtimes(ca.DM(B0b), C).T
-    ee_a = model.kinematics(qa, p)[1]
-    ee_b = model.kinematics(qb, p)[1]
+    ee_a = model.kinematics.call({"q": qa, "p": p})["ee"]
+    ee_b = model.kinematics.call({"q": qb, "p": p})["ee"]
     W_out = -ca.dot(F, ee_b - ee_a)
     outs = [
         avg(nd["E1"]), avg(nd["E2"]), avg(nd["phi12"]), cyc(jp), cyc(pos(jp)),

@@ -52,6 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
+from ._nodes import node_states
 from ._simd import SimdKernel, poly_sincos
 from .averages import CycleAverages, build_cycle_averages
 from .config.core import Config
@@ -77,8 +78,8 @@ DEFAULT_FLAGS: tuple[str, ...] = (
 )
 #: columns of the mapped Function that finishes a batch smaller than a chunk
 TAIL = 256
-#: relative size below which a basis product is a round-off of an exact zero
-_CHOP = 1e-13
+#: node quantities averaged per sample (outputs of ``ArmModel.power_flow``), in BATCH_OUTPUTS order
+BATCH_NODE: tuple[str, ...] = ("phi12", "E1", "E2")
 
 
 @dataclass(frozen=True)
@@ -202,44 +203,28 @@ class BatchEvaluator:
         chunk = v.integer("classify.chunk", chunk, 256, 1 << 20)
         n_thr = min(os.cpu_count() or 1, 64) if threads is None else threads
         n_thr = v.integer("threads", n_thr, 1, 1024)
+        if backend not in ("auto", "simd", "jit", "vm"):
+            raise InputError(f"backend must be auto, simd, jit or vm, got {backend!r}")
         mdl = build_arm_model() if model is None else model
         av = build_cycle_averages(
             mdl, harmonics=cfg.fourier.harmonics, points=cfg.quadrature.points,
             tb_fraction=cfg.task.tb_fraction,
         )
         qA, qB = cfg.task.joint_endpoints(cfg.arm)
-        nf = av.bmap.n_free
-        X = ca.SX.sym("X", nf + 1)
-        if backend not in ("auto", "simd", "jit", "vm"):
-            raise InputError(f"backend must be auto, simd, jit or vm, got {backend!r}")
-        qAB = np.concatenate([qA, qB])
-        cc = find_compiler() if compile and backend != "vm" else None
-        if compile and backend != "vm" and cc is None:
-            _log.warning("no C compiler found: the batch evaluator runs on CasADi's "
-                         "virtual machine (several times slower)")
-        kernel: SimdKernel | None = None
-        if cc is not None and backend in ("auto", "simd"):
-            poly = ca.Function("phi12_batch", [X],
-                               [_averages_expr(mdl, av, X, qAB, cfg, poly_sincos)],
-                               ["X"], ["averages"])
-            kernel = SimdKernel.compile(poly, cc)
-            if kernel is not None:
-                function, used = poly, "simd"
-            else:
-                _log.warning("falling back to CasADi's JIT for the batch evaluator")
-        if kernel is None:
-            expr = _averages_expr(mdl, av, X, qAB, cfg)
-            function, used = ca.Function("phi12_batch", [X], [expr], ["X"], ["averages"]), "vm"
-            if cc is not None:
-                jitted = _jit(X, expr, cc, flags)
-                if jitted is not None:
-                    function, used = jitted, "jit"
-        mapped = function.map(chunk, "thread", n_thr)
-        tail = function.map(TAIL, "thread", n_thr)
+        X = ca.SX.sym("X", av.bmap.n_free + 1)
+
+        def expr(sincos: SinCos | None = None) -> ca.SX:
+            return _averages_expr(mdl, av, X, np.concatenate([qA, qB]), cfg, sincos)
+
+        cc = _compiler(compile and backend != "vm")
+        function, used, kernel = _compiled_kernel(X, expr, cc, backend)
+        if function is None:
+            function, used = _casadi_function(X, expr(), cc, flags)
         names = (*av.bmap.free_names(), "T")
-        return cls(function=function, mapped=mapped, mapped_tail=tail, chunk=chunk, threads=n_thr,
-                   compiled=used != "vm", feature_names=names, points=av.points, backend=used,
-                   kernel=kernel)
+        return cls(function=function, mapped=function.map(chunk, "thread", n_thr),
+                   mapped_tail=function.map(TAIL, "thread", n_thr), chunk=chunk,
+                   threads=n_thr, compiled=used != "vm", feature_names=names,
+                   points=av.points, backend=used, kernel=kernel)
 
     def evaluate(self, X: ArrayLike, *, progress: bool = False) -> BatchAverages:
         """Cycle averages of the rows of ``X`` (shape ``(n, n_features)``).
@@ -304,6 +289,42 @@ class BatchEvaluator:
         return Xa
 
 
+def _compiler(wanted: bool) -> str | None:
+    """The C compiler to use, or ``None`` (warned when one was wanted but none is found)."""
+    if not wanted:
+        return None
+    cc = find_compiler()
+    if cc is None:
+        _log.warning("no C compiler found: the batch evaluator runs on CasADi's "
+                     "virtual machine (several times slower)")
+    return cc
+
+
+def _compiled_kernel(
+    X: ca.SX, expr: Callable[[SinCos | None], ca.SX], cc: str | None, backend: str,
+) -> tuple[ca.Function | None, str, SimdKernel | None]:
+    """Step 1 of the fall-back chain: the SIMD kernel (polynomial ``sin``/``cos``), if wanted."""
+    if cc is None or backend not in ("auto", "simd"):
+        return None, "vm", None
+    poly = ca.Function("phi12_batch", [X], [expr(poly_sincos)], ["X"], ["averages"])
+    kernel = SimdKernel.compile(poly, cc)
+    if kernel is None:
+        _log.warning("falling back to CasADi's JIT for the batch evaluator")
+        return None, "vm", None
+    return poly, "simd", kernel
+
+
+def _casadi_function(
+    X: ca.SX, expr: ca.SX, cc: str | None, flags: Sequence[str],
+) -> tuple[ca.Function, str]:
+    """Steps 2 and 3: CasADi's JIT when a compiler is found, else its virtual machine."""
+    if cc is not None:
+        jitted = _jit(X, expr, cc, flags)
+        if jitted is not None:
+            return jitted, "jit"
+    return ca.Function("phi12_batch", [X], [expr], ["X"], ["averages"]), "vm"
+
+
 def _bind(buf: Any, x: NDArray[np.float64], res: NDArray[np.float64]) -> None:
     """Point the Function buffer at ``x`` and ``res`` (C-contiguous, no copy)."""
     buf.set_arg(0, x.data)  # the size comes from the memoryview
@@ -317,14 +338,15 @@ def _averages_expr(
     """``(phi12_avg, E1_avg, E2_avg)`` of one sample ``X = (z, T)`` as SX."""
     nf, N = av.bmap.n_free, av.points
     z, T = X[:nf], X[nf]
-    _, B0, B1, B2 = av.basis.nodes(N)
-    states = [_node_rows(B, av.bmap.Ns, av.bmap.S @ qAB, av.basis.n_joint, z) for B in (B0, B1, B2)]
-    w = 2 * np.pi / T
+    q_n, dq_n, ddq_n = node_states(av.basis, N, z, T, c0=av.bmap.S @ qAB, G=av.bmap.Ns,
+                                   paired=True)
     q, dq, ddq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2), ca.SX.sym("ddq", 2)
-    pf = model.power_flow(q, dq, ddq, np.asarray(cfg.task.force), cfg.arm.to_vector())
-    node = _angle_sum_trig(ca.Function("node", [q, dq, ddq], [pf[2], pf[7], pf[8]]), sincos)
-    phi12, E1, E2 = node.map(N)(states[0], w * states[1], w**2 * states[2])
-    return ca.cse(ca.vertcat(ca.sum2(phi12) / N, ca.sum2(E1) / N, ca.sum2(E2) / N))
+    pf = model.power_flow.call({"q": q, "dq": dq, "ddq": ddq, "F": np.asarray(cfg.task.force),
+                                "p": cfg.arm.to_vector()})
+    node = _angle_sum_trig(ca.Function("node", [q, dq, ddq], [pf[k] for k in BATCH_NODE],
+                                       ["q", "dq", "ddq"], list(BATCH_NODE)), sincos)
+    out = node.map(N).call({"q": q_n, "dq": dq_n, "ddq": ddq_n})
+    return ca.cse(ca.vertcat(*(ca.sum2(out[k]) / N for k in BATCH_NODE)))
 
 
 def _angle_sum_trig(f: ca.Function, sincos: SinCos | None = None) -> ca.Function:
@@ -391,36 +413,6 @@ def _angle_sum_trig(f: ca.Function, sincos: SinCos | None = None) -> ca.Function
 
 def _exact_sincos(x: ca.SX) -> tuple[ca.SX, ca.SX]:
     return ca.sin(x), ca.cos(x)
-
-
-def _node_rows(
-    B: NDArray[np.float64], Ns: NDArray[np.float64], c0: NDArray[np.float64], nj: int, z: ca.SX
-) -> ca.SX:
-    """``B c`` per joint (a ``2 x N`` SX) with ``c = c0 + Ns z``, nodes paired ``k, N - k``."""
-    N = B.shape[0]
-    rows = []
-    for i in range(2):
-        sl = slice(i * nj, (i + 1) * nj)
-        G, g = B @ Ns[sl], B @ c0[sl]
-        tiny = _CHOP * max(1.0, float(np.abs(G).max()), float(np.abs(g).max()))
-        vals: list[ca.SX] = [ca.SX(0)] * N
-        vals[0] = _affine(G[0], g[0], z, tiny)
-        if N % 2 == 0:
-            vals[N // 2] = _affine(G[N // 2], g[N // 2], z, tiny)
-        for k in range(1, (N + 1) // 2):
-            even = _affine(0.5 * (G[k] + G[N - k]), 0.5 * (g[k] + g[N - k]), z, tiny)
-            odd = _affine(0.5 * (G[k] - G[N - k]), 0.5 * (g[k] - g[N - k]), z, tiny)
-            vals[k], vals[N - k] = even + odd, even - odd
-        rows.append(ca.horzcat(*vals))
-    return ca.vertcat(*rows)
-
-
-def _affine(coef: NDArray[np.float64], const: float, z: ca.SX, tiny: float) -> ca.SX:
-    """``const + coef . z`` as SX, dropping entries below ``tiny`` (round-off of exact zeros)."""
-    acc = ca.SX(const) if abs(const) > tiny else ca.SX(0)
-    for j in np.flatnonzero(np.abs(coef) > tiny):
-        acc = acc + float(coef[j]) * z[int(j)]
-    return acc
 
 
 def _jit(X: ca.SX, expr: ca.SX, compiler: str, flags: Sequence[str]) -> ca.Function | None:

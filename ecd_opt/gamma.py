@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from . import _validate as v
 from ._nlp import NlpSolver
+from ._nodes import node_states
 from .config.core import Config
 from .config.gamma import GammaSettings, t_bounds
 from .errors import ConvergenceWarning, InputError, SolverError
@@ -209,15 +210,12 @@ def energy_average_function(model: ArmModel, basis: FourierBasis, points: int) -
     A slim Function built from ``model.energies`` and the Fourier basis at
     the nodes (precomputed constants, derivatives scaled by ``w = 2 pi / T``).
     """
-    _, B0, B1, _ = basis.nodes(points)
     c = ca.SX.sym("c", basis.n_coeffs)
     T = ca.SX.sym("T")
     p = ca.SX.sym("p", 10)
-    C = ca.reshape(c, basis.n_joint, 2)
-    q = ca.mtimes(ca.DM(B0), C).T
-    dq = (2 * np.pi / T) * ca.mtimes(ca.DM(B1), C).T
-    out = model.energies.map(points)(q, dq, p)
-    E1, E2 = out[4], out[5]
+    q, dq, _ = node_states(basis, points, c, T)
+    out = model.energies.map(points).call({"q": q, "dq": dq, "p": p})
+    E1, E2 = out["E1"], out["E2"]
     return ca.Function("energy_averages", [c, T, p],
                        [ca.sum2(E1) / points, ca.sum2(E2) / points],
                        ["c", "T", "p"], ["E1_avg", "E2_avg"])

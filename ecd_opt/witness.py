@@ -135,8 +135,8 @@ def gamma12_witness(
     for k, om in enumerate(w):
         q = np.vstack([np.full(points, q1_hold), q2_0 + phase])
         dq = np.vstack([np.zeros(points), np.full(points, om)])
-        out = list(f(q, dq, p))
-        E1a[k] = float(np.mean(np.asarray(out[4])))
-        E2a[k] = float(np.mean(np.asarray(out[5])))
+        out = f.call({"q": q, "dq": dq, "p": p})
+        E1a[k] = float(np.mean(np.asarray(out["E1"])))
+        E2a[k] = float(np.mean(np.asarray(out["E2"])))
     return Gamma12Witness(q1_hold=q1_hold, omega=w, T=2 * np.pi / w, E1_avg=E1a,
                           E2_avg=E2a, ratio=E2a / E1a, points=points)

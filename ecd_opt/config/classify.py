@@ -28,16 +28,6 @@ CLASSIFIER_MODELS: tuple[str, ...] = ("qda", "logistic")
 DEFAULT_EPS: tuple[float, ...] = (0.0, 0.5, 1.0, 2.0, 4.0)
 
 
-def interval(name: str, value: Any, *, lo_min: float | None = None) -> tuple[float, float]:
-    """Return ``value`` as ``(lo, hi)`` with ``lo < hi`` (and ``lo > lo_min`` if given)."""
-    lo, hi = v.vector(name, value, 2)
-    if not lo < hi:
-        raise InputError(f"{name} must be [lo, hi] with lo < hi, got [{lo}, {hi}]")
-    if lo_min is not None and not lo > lo_min:
-        raise InputError(f"{name} lower end must be > {lo_min}, got [{lo}, {hi}]")
-    return lo, hi
-
-
 def eps_list(name: str, value: Any) -> tuple[float, ...]:
     """Return ``value`` as a non-empty tuple of finite ``eps >= 0``."""
     if isinstance(value, (int, float)):
@@ -94,9 +84,10 @@ class ClassifySettings:
     def __post_init__(self) -> None:
         object.__setattr__(self, "samples", v.integer("classify.samples", self.samples, 10))
         object.__setattr__(self, "seed", v.integer("classify.seed", self.seed, 0))
-        object.__setattr__(self, "z_range", interval("classify.z_range", self.z_range))
         object.__setattr__(
-            self, "T_range", interval("classify.T_range", self.T_range, lo_min=0.0)
+            self, "z_range", v.pair("classify.z_range", self.z_range, increasing=True))
+        object.__setattr__(
+            self, "T_range", v.pair("classify.T_range", self.T_range, above=0.0, increasing=True)
         )
         object.__setattr__(
             self, "test_fraction", v.in_open("classify.test_fraction", self.test_fraction, 0, 1)

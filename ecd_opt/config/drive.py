@@ -33,13 +33,6 @@ __all__ = ["DriveParams", "DRIVE_MODELS"]
 DRIVE_MODELS: tuple[str, ...] = ("mechanical", "electrical")
 
 
-def _pair(name: str, value: Any) -> tuple[float, float]:
-    if np.isscalar(value):
-        value = (value, value)
-    a, b = v.vector(name, value, 2)
-    return a, b
-
-
 @dataclass(frozen=True)
 class DriveParams:
     """Which input-energy model to use and its motor parameters.
@@ -76,9 +69,9 @@ class DriveParams:
             raise InputError(
                 f"efficiency.model must be one of {', '.join(DRIVE_MODELS)}, got {self.model!r}"
             )
-        R = _pair("efficiency.R", self.R)
-        k = _pair("efficiency.k", self.k)
-        gear = _pair("efficiency.gear", self.gear)
+        R = v.pair("efficiency.R", self.R, broadcast=True)
+        k = v.pair("efficiency.k", self.k, broadcast=True)
+        gear = v.pair("efficiency.gear", self.gear, broadcast=True)
         for i in range(2):
             v.nonnegative(f"efficiency.R[{i}]", R[i])
             v.positive(f"efficiency.k[{i}]", k[i])

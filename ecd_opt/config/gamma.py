@@ -13,7 +13,6 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as v
-from ..errors import InputError
 
 __all__ = ["GammaSettings", "t_bounds"]
 
@@ -63,14 +62,5 @@ class GammaSettings:
 
 
 def t_bounds(prefix: str, bounds: Any) -> tuple[float, float]:
-    try:
-        lo_raw, hi_raw = bounds
-    except (TypeError, ValueError):
-        raise InputError(
-            f"{prefix} T bounds must be a pair (T_min, T_max), got {bounds!r}") from None
-    lo = v.positive(f"{prefix}.T_min", lo_raw)
-    hi = v.positive(f"{prefix}.T_max", hi_raw)
-    if not lo < hi:
-        raise InputError(f"{prefix}.T_min must be < {prefix}.T_max, got T_min = {lo}, "
-                         f"T_max = {hi} (inverted or empty T bounds)")
-    return lo, hi
+    """``(T_min, T_max)`` [s] with ``0 < T_min < T_max``; messages say ``prefix.T_min``."""
+    return v.pair(prefix, bounds, above=0.0, increasing=True, ends=("T_min", "T_max"))

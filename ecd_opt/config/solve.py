@@ -17,8 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from .. import _validate as v
 from ..errors import InputError
 
@@ -28,13 +26,7 @@ __all__ = ["SolveSettings"]
 def _limits(name: str, value: Any) -> tuple[float, float] | None:
     if value is None:
         return None
-    if np.isscalar(value):
-        value = (value, value)
-    a, b = v.vector(name, value, 2)
-    for i, x in enumerate((a, b)):
-        if not x > 0.0:
-            raise InputError(f"{name}[{i}] must be > 0 (allowed range (0, inf)), got {x!r}")
-    return a, b
+    return v.pair(name, value, broadcast=True, above=0.0)
 
 
 @dataclass(frozen=True)
@@ -90,10 +82,8 @@ class SolveSettings:
     tol: float = 1e-8
 
     def __post_init__(self) -> None:
-        t_min = v.positive("solve.T_min", self.T_min)
-        t_max = v.positive("solve.T_max", self.T_max)
-        if not t_max > t_min:
-            raise InputError(f"solve.T_max must be > solve.T_min = {t_min}, got {t_max}")
+        t_min, t_max = v.pair("solve", (self.T_min, self.T_max), above=0.0, increasing=True,
+                              ends=("T_min", "T_max"))
         object.__setattr__(self, "T_min", t_min)
         object.__setattr__(self, "T_max", t_max)
         object.__setattr__(self, "z_max", v.positive("solve.z_max", self.z_max))

@@ -273,16 +273,7 @@ def jacobi_test(
     -------
     JacobiResult
     """
-    if np.isscalar(interval):
-        a, b = 0.0, v.positive("horizon", interval)
-    else:
-        try:
-            a_raw, b_raw = interval  # type: ignore[misc]
-        except (TypeError, ValueError):
-            raise InputError(f"interval must be (a, b) or a horizon, got {interval!r}") from None
-        a, b = v.finite("interval.a", a_raw), v.finite("interval.b", b_raw)
-        if not b > a:
-            raise InputError(f"interval must have b > a (a positive horizon), got ({a}, {b})")
+    a, b = _interval(interval)
     segment = v.positive("segment", segment)
     samples = v.integer("samples", samples, 2, 1_000_000)
     Pf, p_const = _as_function("P", P, None)
@@ -291,6 +282,59 @@ def jacobi_test(
     Rf, r_const = _as_function("R", R, n)
     if Qf(a).shape != (n, n) or Rf(a).shape != (n, n):
         raise InputError(f"P, Q and R must all be {n} x {n}")
+    run = _integrate(Pf, Qf, Rf, n, a, b, segment=segment, samples=samples, rtol=rtol,
+                     atol=atol)
+    definiteness, lo, hi = _definiteness(run.P_eigs)
+    closed, agrees = None, None
+    if p_const and q_const and r_const and R is None:
+        closed, agrees = _closed_form_check(Pf(a), Qf(a), a, b, run.conjugate_point)
+    return JacobiResult(
+        success=run.success, message=run.message, a=a, b=b, conjugate_point=run.conjugate_point,
+        P_definiteness=definiteness, P_min_eigenvalue=lo, P_max_eigenvalue=hi,
+        verdict=_verdict(definiteness, run.conjugate_point, b), t=run.t, det_sign=run.sign,
+        log_abs_det=run.logdet, closed_form=closed, closed_form_agrees=agrees,
+    )
+
+
+def _interval(interval: tuple[float, float] | float) -> tuple[float, float]:
+    """Step 1: ``(a, b)`` from a pair or a horizon ``T`` (meaning ``(0, T)``)."""
+    if np.isscalar(interval):
+        return 0.0, v.positive("horizon", interval)
+    try:
+        a_raw, b_raw = interval  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise InputError(f"interval must be (a, b) or a horizon, got {interval!r}") from None
+    a, b = v.finite("interval.a", a_raw), v.finite("interval.b", b_raw)
+    if not b > a:
+        raise InputError(f"interval must have b > a (a positive horizon), got ({a}, {b})")
+    return a, b
+
+
+@dataclass
+class _Run:
+    """What the integration of the Jacobi system found (private)."""
+
+    t: NDArray[np.float64]
+    sign: NDArray[np.float64]
+    logdet: NDArray[np.float64]
+    conjugate_point: float | None
+    success: bool
+    message: str
+    P_eigs: list[NDArray[np.float64]]
+
+
+def _integrate(
+    Pf: Callable[[float], NDArray[np.float64]], Qf: Callable[[float], NDArray[np.float64]],
+    Rf: Callable[[float], NDArray[np.float64]], n: int, a: float, b: float, *,
+    segment: float, samples: int, rtol: float, atol: float,
+) -> _Run:
+    """Step 2: integrate ``(h, P h' + R^T h)`` from ``h(a) = 0`` segment by segment.
+
+    Each segment ends with a QR renormalisation of ``(H, Y)`` (its log scale
+    is carried in ``log |det h|``); an event stops at the first zero of
+    ``det h`` (divided by ``(t - a)^n`` on the first segment, where ``h``
+    starts at zero).
+    """
     P_eigs: list[NDArray[np.float64]] = []
 
     def rhs(t: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -306,7 +350,7 @@ def jacobi_test(
     logdet = np.full(samples, -np.inf)
     H0, Y0 = np.zeros((n, n)), Pf(a) + Rf(a).T @ np.zeros((n, n))
     x = np.concatenate([H0.ravel(), Y0.ravel()])
-    log_scale, t0 = 0.0, a
+    log_scale = 0.0
     cp: float | None = None
     success, message = True, "reached the end of the interval"
     n_seg = int(np.ceil((b - a) / segment))
@@ -344,25 +388,29 @@ def jacobi_test(
             logdet = np.append(logdet[keep], -np.inf)
             t_out = np.append(t_out[keep], cp)
             break
-        xe = sol.y[:, -1]
-        Qr, Rr = np.linalg.qr(np.vstack([xe[: n * n].reshape(n, n), xe[n * n:].reshape(n, n)]))
-        d = np.sign(np.diag(Rr))
-        d[d == 0] = 1.0
-        Qr, Rr = Qr * d, d[:, None] * Rr
-        log_scale += float(np.sum(np.log(np.abs(np.diag(Rr)))))
-        x = np.concatenate([Qr[:n].ravel(), Qr[n:].ravel()])
-    definiteness, lo, hi = _definiteness(P_eigs)
-    closed = None
-    agrees = None
-    if p_const and q_const and r_const and R is None:
-        closed = closed_form_jacobi(Pf(a), Qf(a), a)
-        cf = closed.conjugate_point
-        cf_in = cf if cf is not None and cf <= b else None
-        agrees = (cf_in is None and cp is None) or (
-            cf_in is not None and cp is not None and abs(cf_in - cp) <= 1e-6 * max(1.0, cp))
-    return JacobiResult(
-        success=success, message=message, a=a, b=b, conjugate_point=cp,
-        P_definiteness=definiteness, P_min_eigenvalue=lo, P_max_eigenvalue=hi,
-        verdict=_verdict(definiteness, cp, b), t=t_out, det_sign=sign, log_abs_det=logdet,
-        closed_form=closed, closed_form_agrees=agrees,
-    )
+        x, step = _renormalise(sol.y[:, -1], n)
+        log_scale += step
+    return _Run(t=t_out, sign=sign, logdet=logdet, conjugate_point=cp, success=success,
+                message=message, P_eigs=P_eigs)
+
+
+def _renormalise(xe: NDArray[np.float64], n: int) -> tuple[NDArray[np.float64], float]:
+    """QR of the stacked ``(H; Y)`` with a positive diagonal; returns ``Q`` and ``log |det R|``."""
+    Qr, Rr = np.linalg.qr(np.vstack([xe[: n * n].reshape(n, n), xe[n * n:].reshape(n, n)]))
+    d = np.sign(np.diag(Rr))
+    d[d == 0] = 1.0
+    Qr, Rr = Qr * d, d[:, None] * Rr
+    return (np.concatenate([Qr[:n].ravel(), Qr[n:].ravel()]),
+            float(np.sum(np.log(np.abs(np.diag(Rr))))))
+
+
+def _closed_form_check(
+    P: NDArray[np.float64], Q: NDArray[np.float64], a: float, b: float, cp: float | None,
+) -> tuple[ClosedFormJacobi, bool]:
+    """Step 3: the closed-form conjugate point of constant coefficients, and whether it agrees."""
+    closed = closed_form_jacobi(P, Q, a)
+    cf = closed.conjugate_point
+    cf_in = cf if cf is not None and cf <= b else None
+    agrees = (cf_in is None and cp is None) or (
+        cf_in is not None and cp is not None and abs(cf_in - cp) <= 1e-6 * max(1.0, cp))
+    return closed, agrees

@@ -142,7 +142,8 @@ def build_second_variation(model: ArmModel | None = None) -> SecondVariation:
     model = build_arm_model() if model is None else model
     q, dq, ddq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2), ca.SX.sym("ddq", 2)
     p = ca.SX.sym("p", 10)
-    _K1, _K2, V1, V2, E1, E2 = model.energies(q, dq, p)
+    en = model.energies.call({"q": q, "dq": dq, "p": p})
+    V1, V2, E1, E2 = en["V1"], en["V2"], en["E1"], en["E2"]
     F = E2 / E1
     F_q = ca.gradient(F, q)
     F_dq = ca.gradient(F, dq)
@@ -275,7 +276,8 @@ def static_extremals(
     zero = np.zeros(2)
     out: list[StaticExtremal] = []
     for r in roots:
-        E1, E2 = (float(e) for e in list(sv.energies(r, zero, p))[4:6])
+        en = sv.energies.call({"q": r, "dq": zero, "p": p})
+        E1, E2 = float(en["E1"]), float(en["E2"])
         pq = sv.at(r, zero, zero, arm)
         eig = np.linalg.eigvalsh(np.asarray(sv.static_hessian(r, p)))
         out.append(StaticExtremal(q=r, E1=E1, E2=E2, ratio=E1 / E2, kind=_kind(eig),

@@ -180,14 +180,15 @@ def analyse_static_point(
         qv = np.asarray(v.vector("q", np.asarray(q, dtype=float), 2), dtype=float)
     zero = np.zeros(2)
     d = sv.at(qv, zero, zero, arm)
-    E = [float(e) for e in list(sv.energies(qv, zero, arm.to_vector()))]
+    en = sv.energies.call({"q": qv, "dq": zero, "p": arm.to_vector()})
+    E1, E2 = float(en["E1"]), float(en["E2"])
     P, Q = d["P"], d["Q"]
     if np.linalg.cond(P) > 1e12:
         raise InputError(f"P is singular at q = ({qv[0]}, {qv[1]}): the Jacobi system is "
                          "not defined there (choose another --at point)")
     jac = jacobi_test(P, Q, (0.0, horizon))
     return StaticPointAnalysis(
-        q=qv, E1=E[4], E2=E[5], ratio=E[4] / E[5], P=P, Q=Q,
+        q=qv, E1=E1, E2=E2, ratio=E1 / E2, P=P, Q=Q,
         P_eigenvalues=np.asarray(np.linalg.eigvalsh(P), dtype=float),
         Q_eigenvalues=np.asarray(np.linalg.eigvalsh(Q), dtype=float),
         PinvQ_eigenvalues=np.linalg.eigvals(np.linalg.solve(P, Q)),
