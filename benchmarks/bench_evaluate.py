@@ -62,7 +62,7 @@ def main() -> None:
     Z = rng.uniform(-0.5, 0.5, (10, n))
     T = rng.uniform(0.5, 5.0, (1, n))
     cfg = ev.config
-    fixed = (ev.qAB, np.asarray(cfg.task.force), cfg.arm.to_vector(), cfg.efficiency.to_vector())
+    fixed = (ev.qAB, np.asarray(cfg.task.force), cfg.arm.to_vector(), cfg.drive.to_vector())
     f = ev.averages.of_free
     serial = f.map(n)
     threaded = f.map(n, "thread", 2)

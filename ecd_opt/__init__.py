@@ -7,54 +7,94 @@ Notation
 ``c`` full Fourier coefficients, ``z`` the free ones after eliminating the
 8 boundary constraints, ``X = (z, T)`` the paper's features; ``E1, E2`` link
 energies [J]; ``phi12`` power from link 2 into link 1 [W]; ``avg`` the cycle
-average; ``eta = W_out / E_in`` the efficiency.
+average; ``eta = W_out / E_in`` the efficiency. Conventions and the
+corrections to the paper: ``docs/conventions.md``.
+
+The top level holds the curated names of :data:`__all__`, grouped by the
+data flow (model, task, evaluate, gamma, variation, classify, efficiency,
+job). They are imported on first use (PEP 562), so ``import ecd_opt`` does
+not load CasADi. Everything else lives in the subpackages and modules:
+``ecd_opt.config``, ``ecd_opt.classify``, ``ecd_opt.efficiency``,
+``ecd_opt.variation``, ``ecd_opt.result``, ``ecd_opt.plotting``...
 """
 
-from .averages import AVERAGE_NAMES, CycleAverages, build_cycle_averages
-from .batch import BatchAverages, BatchEvaluator
-from .classify.band import BandMetrics, band_metrics, predict_band
-from .classify.dataset import PhiDataset, load_dataset, make_dataset, sample_features
-from .classify.logistic import LogisticModel, fit_logistic
-from .classify.pipeline import ClassificationResult, classify_phi12, fit_classifier
-from .classify.polynomial import QuadraticPolynomial
-from .classify.qda import QDAModel, fit_qda
-from .config.classify import ClassifySettings
-from .config.core import Config, load_config
-from .config.drive import DriveParams
-from .config.solve import SolveSettings
-from .efficiency.problem import EfficiencyProblem, EfficiencyResult, StartOutcome, solve_efficiency
-from .efficiency.verification import VerificationReport, verify_solution
-from .errors import ConvergenceWarning, EcdOptError, InputError, SolverError
-from .evaluate import CycleEvaluation, Evaluator
-from .fourier import BoundaryMap, FourierBasis, FourierTrajectory
-from .gamma import GammaProblem, GammaResult, GammaSettings, solve_gamma
-from .job import JobResult, run_job, write_job_outputs
-from .model import ArmModel, build_arm_model
-from .params import PARAM_NAMES, ArmParams
-from .status import SolveStatus
-from .task import Task, forward_kinematics, inverse_kinematics
-from .variation.jacobi import JacobiResult, closed_form_jacobi, jacobi_test
-from .variation.second_variation import SecondVariation, build_second_variation, static_extremals
-from .variation.static_point import StaticPointAnalysis, analyse_static_point
-from .witness import Gamma12Witness, gamma12_witness
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
+#: public name -> module that defines it, grouped as in the data flow
+_NAMES: dict[str, str] = {
+    # model
+    "ArmParams": "params", "build_arm_model": "model",
+    # task and configuration
+    "Task": "task", "Config": "config.core", "load_config": "config.core",
+    # evaluate one trajectory
+    "FourierTrajectory": "fourier", "Evaluator": "evaluate",
+    # gamma
+    "solve_gamma": "gamma", "gamma12_witness": "witness",
+    # second variation
+    "analyse_static_point": "variation.static_point", "jacobi_test": "variation.jacobi",
+    # classification
+    "classify_phi12": "classify.pipeline", "BatchEvaluator": "batch",
+    # efficiency
+    "solve_efficiency": "efficiency.problem", "EfficiencyProblem": "efficiency.problem",
+    # the main job
+    "run_job": "job",
+    # status and errors
+    "SolveStatus": "status", "InputError": "errors", "SolverError": "errors",
+    "ConvergenceWarning": "errors",
+}
+
+_SUBMODULES = frozenset({
+    "config", "classify", "efficiency", "variation", "plotting", "cli", "result", "reports",
+    "params", "task", "model", "fourier", "averages", "quadrature", "evaluate", "batch",
+    "gamma", "witness", "job", "trajectory_file", "errors", "status",
+})
+
 __all__ = [
-    "AVERAGE_NAMES", "ArmModel", "ArmParams", "BoundaryMap", "Config", "ConvergenceWarning",
-    "CycleAverages", "CycleEvaluation", "DriveParams", "EcdOptError", "Evaluator",
-    "FourierBasis", "FourierTrajectory", "InputError", "PARAM_NAMES", "SolveStatus",
-    "SolverError", "Task", "build_arm_model", "build_cycle_averages", "forward_kinematics",
-    "inverse_kinematics", "load_config", "__version__",
-    "GammaProblem", "GammaResult", "GammaSettings", "solve_gamma",
-    "JacobiResult", "closed_form_jacobi", "jacobi_test", "StaticPointAnalysis",
-    "analyse_static_point", "SecondVariation", "build_second_variation", "static_extremals",
-    "Gamma12Witness", "gamma12_witness",
-    "BandMetrics", "band_metrics", "predict_band", "BatchAverages", "BatchEvaluator",
-    "ClassificationResult", "classify_phi12", "fit_classifier", "ClassifySettings",
-    "PhiDataset", "load_dataset", "make_dataset", "sample_features", "LogisticModel",
-    "fit_logistic", "QuadraticPolynomial", "QDAModel", "fit_qda",
-    "EfficiencyProblem", "EfficiencyResult", "StartOutcome", "solve_efficiency",
-    "SolveSettings", "VerificationReport", "verify_solution", "JobResult", "run_job",
-    "write_job_outputs",
+    "ArmParams", "build_arm_model",                      # model
+    "Task", "Config", "load_config",                     # task and configuration
+    "FourierTrajectory", "Evaluator",                    # evaluate
+    "solve_gamma", "gamma12_witness",                    # gamma
+    "analyse_static_point", "jacobi_test",               # variation
+    "classify_phi12", "BatchEvaluator",                  # classify
+    "solve_efficiency", "EfficiencyProblem",             # efficiency
+    "run_job",                                           # job
+    "SolveStatus", "InputError", "SolverError", "ConvergenceWarning",  # status, errors
 ]
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+    from .batch import BatchEvaluator
+    from .classify.pipeline import classify_phi12
+    from .config.core import Config, load_config
+    from .efficiency.problem import EfficiencyProblem, solve_efficiency
+    from .errors import ConvergenceWarning, InputError, SolverError
+    from .evaluate import Evaluator
+    from .fourier import FourierTrajectory
+    from .gamma import solve_gamma
+    from .job import run_job
+    from .model import build_arm_model
+    from .params import ArmParams
+    from .status import SolveStatus
+    from .task import Task
+    from .variation.jacobi import jacobi_test
+    from .variation.static_point import analyse_static_point
+    from .witness import gamma12_witness
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name (or a submodule) on first use."""
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'ecd_opt' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -160,7 +160,7 @@ class Evaluator:
 
     def _args(self, c: NDArray[np.float64], T: float) -> list[Any]:
         cfg = self.config
-        return [c, T, np.asarray(cfg.task.force), cfg.arm.to_vector(), cfg.efficiency.to_vector()]
+        return [c, T, np.asarray(cfg.task.force), cfg.arm.to_vector(), cfg.drive.to_vector()]
 
     def trajectory(self, z: ArrayLike, T: float) -> FourierTrajectory:
         """The trajectory of free coefficients ``z`` for the configured task."""
@@ -196,7 +196,7 @@ class Evaluator:
 
         nodes = self.fine.nodes(*args)
         nd = dict(zip(self.fine.nodes.name_out(), (np.asarray(x) for x in nodes)))
-        rho = self.config.efficiency.regen
+        rho = self.config.drive.regen
         samples = self.fine.points
 
         def powers(t: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -207,7 +207,7 @@ class Evaluator:
         E_mech = float(work_pos.sum())
         E_el = float(((1 - rho) * pos[2:] + rho * cycle_integral(nd["electrical_power"], T)).sum())
         W_out = float(out["W_out"][0])
-        model = self.config.efficiency.model
+        model = self.config.drive.model
         E_in = E_mech if model == "mechanical" else E_el
         E_nodes = float(out[f"E_in_{model}"][0])
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -238,8 +238,8 @@ class Evaluator:
         tau = np.asarray(self.model.inverse_dynamics(q, dq, ddq, np.asarray(cfg.task.force),
                                                      cfg.arm.to_vector()))
         jp = tau * dq
-        R, k, n = (np.asarray(x)[:, None] for x in (cfg.efficiency.R, cfg.efficiency.k,
-                                                     cfg.efficiency.gear))
+        R, k, n = (np.asarray(x)[:, None] for x in (cfg.drive.R, cfg.drive.k,
+                                                     cfg.drive.gear))
         return jp, jp + R * (tau / (n * k)) ** 2
 
     def boundary_residual(self, traj: FourierTrajectory) -> float:

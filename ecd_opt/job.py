@@ -116,7 +116,7 @@ class JobResult:
 
         lines = [
             f"ecd-opt solve: {self.status.value} ({self.message}); "
-            f"{self.config.efficiency.model} drive, W_out = {a.W_out:.6g} J",
+            f"{self.config.drive.model} drive, W_out = {a.W_out:.6g} J",
             f"gamma = {self.gamma:.6g} ({src})",
             f"{'':22s}{'with ECD':>14s}{'without ECD':>14s}",
             f"{'eta':22s}" + cells("14.6g", lambda r: r.eta),
@@ -249,7 +249,7 @@ def trajectory_series(prob: EfficiencyProblem, res: EfficiencyResult,
     """Fine-grid time series of an optimum (the arrays of ``trajectory.npz``)."""
     fine = prob.evaluator.fine
     out = fine.nodes(res.c, res.T, np.asarray(config.task.force), config.arm.to_vector(),
-                     config.efficiency.to_vector())
+                     config.drive.to_vector())
     names = fine.nodes.name_out()
     series = {k: np.asarray(x) for k, x in zip(names, out)}
     for k in ("t", "phi12", "E1", "E2", "P_ext"):

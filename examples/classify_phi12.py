@@ -13,12 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ecd_opt import (
-    BatchEvaluator,
-    Config,
-    QuadraticPolynomial,
-    classify_phi12,
-)
+from ecd_opt import BatchEvaluator, Config, classify_phi12
+from ecd_opt.classify import QuadraticPolynomial
 
 SAMPLES = int(sys.argv[1]) if len(sys.argv) > 1 else 50_000
 OUT = Path("classify_phi12_out")  # relative to the working directory

@@ -11,12 +11,11 @@ from ecd_opt import (
     ArmParams,
     analyse_static_point,
     build_arm_model,
-    build_second_variation,
     gamma12_witness,
     jacobi_test,
     solve_gamma,
-    static_extremals,
 )
+from ecd_opt.variation import build_second_variation, static_extremals
 
 model = build_arm_model()
 

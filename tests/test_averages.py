@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 from scipy.special import j0
 
-from ecd_opt import ArmParams, DriveParams, Task, build_cycle_averages
-from ecd_opt.fourier import FourierTrajectory
+from ecd_opt import ArmParams, FourierTrajectory, Task
+from ecd_opt.averages import build_cycle_averages
+from ecd_opt.config.drive import DriveParams
 from ecd_opt.quadrature import cycle_positive_integral
 
 EXACT = 1e-12

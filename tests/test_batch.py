@@ -99,7 +99,7 @@ def test_matches_foundation_function(vm, evaluator):
     qAB = np.concatenate([evaluator.qA, evaluator.qB])
     f = av.of_free.map(X.shape[0])
     outs = f(X[:, :-1].T, X[:, -1:].T, qAB, np.asarray(cfg.task.force), cfg.arm.to_vector(),
-             cfg.efficiency.to_vector())
+             cfg.drive.to_vector())
     ref = np.column_stack([np.asarray(outs[AVERAGE_NAMES.index(k)]).ravel()
                            for k in BATCH_OUTPUTS])
     assert _rel(vm.evaluate_array(X), ref) < TOL_FOUNDATION

@@ -65,11 +65,11 @@ def test_infeasible_torque_limit_exits_1_and_says_so(tmp_path, capsys):
 
 @pytest.mark.parametrize("toml, args, needle", [
     ("[task]\nforce = [0.0, 5.0]\n", [], "W_out"),
-    ("[efficiency]\nmodel = \"electrical\"\nR = 0.0\nregen = 1.0\n", [], "degenerate"),
-    ("[efficiency]\nR = -1.0\n", [], "efficiency.R"),
-    ("[efficiency]\nk = 0.0\n", [], "efficiency.k"),
-    ("[efficiency]\ngear = -3.0\n", [], "efficiency.gear"),
-    ("[efficiency]\nregen = 2.0\n", [], "efficiency.regen"),
+    ("[drive]\nmodel = \"electrical\"\nR = 0.0\nregen = 1.0\n", [], "degenerate"),
+    ("[drive]\nR = -1.0\n", [], "drive.R"),
+    ("[drive]\nk = 0.0\n", [], "drive.k"),
+    ("[drive]\ngear = -3.0\n", [], "drive.gear"),
+    ("[drive]\nregen = 2.0\n", [], "drive.regen"),
     ("[solve]\nT_min = 5.0\nT_max = 1.0\n", [], "solve.T_max"),
     ("[solve]\nphi_min = -0.5\n", [], "solve.phi_min"),
     ("[solve]\nbogus = 1\n", [], "bogus"),

@@ -60,7 +60,7 @@ def dense_eta(model, res, cfg: Config, points: int = DENSE_POINTS) -> tuple[floa
     F = np.asarray(cfg.task.force)
     tau = np.asarray(model.inverse_dynamics.map(points)(q, dq, ddq, F, cfg.arm.to_vector()))
     P = tau * dq
-    d = cfg.efficiency
+    d = cfg.drive
     if d.model == "electrical":
         P = P + np.asarray(d.R)[:, None] * (tau / (np.asarray(d.gear) * np.asarray(d.k))
                                             [:, None]) ** 2
@@ -154,7 +154,7 @@ def test_epigraph_objective_is_exact_positive_part(problem, model):
     """At s = max(P, 0) the epigraph objective equals the node E_in of the averages."""
     rng = np.random.default_rng(3)
     for drive in (DriveParams(), DriveParams(model="electrical", regen=0.4)):
-        cfg = dataclasses.replace(Config(), efficiency=drive)
+        cfg = dataclasses.replace(Config(), drive=drive)
         par = problem.parameters(cfg, GAMMA_21)
         nlp = problem.nlp
         z, T = rng.uniform(-0.2, 0.2, nlp.n_free), 1.7
@@ -168,7 +168,7 @@ def test_epigraph_objective_is_exact_positive_part(problem, model):
 
 
 def test_electrical_drive_optimum(problem, model):
-    cfg = dataclasses.replace(Config(), efficiency=DriveParams(model="electrical", regen=0.5))
+    cfg = dataclasses.replace(Config(), drive=DriveParams(model="electrical", regen=0.5))
     res = problem.solve(GAMMA_21, config=cfg, starts=2)
     assert res.success and res.model == "electrical"
     eta, _ = dense_eta(model, res, cfg)
@@ -259,13 +259,23 @@ def test_solve_settings_errors_name_the_key(table, key):
 
 @pytest.mark.parametrize("table, key", [
     ({"model": "electrical", "R": 0.0, "regen": 1.0}, "degenerate"),
-    ({"R": -1.0}, "efficiency.R"), ({"k": 0.0}, "efficiency.k"),
-    ({"gear": -2.0}, "efficiency.gear"), ({"regen": 1.5}, "efficiency.regen"),
-    ({"regen": -0.1}, "efficiency.regen"),
+    ({"R": -1.0}, "drive.R"), ({"k": 0.0}, "drive.k"),
+    ({"gear": -2.0}, "drive.gear"), ({"regen": 1.5}, "drive.regen"),
+    ({"regen": -0.1}, "drive.regen"),
 ])
-def test_drive_errors(table, key):
+@pytest.mark.parametrize("name", ["drive", "efficiency"])  # [efficiency]: the old name
+def test_drive_errors(table, key, name):
     with pytest.raises(InputError, match=key):
-        Config.from_dict({"efficiency": table})
+        Config.from_dict({name: table})
+
+
+def test_drive_table_alias():
+    new = Config.from_dict({"drive": {"model": "electrical", "regen": 0.5}})
+    old = Config.from_dict({"efficiency": {"model": "electrical", "regen": 0.5}})
+    assert new == old and new.drive.regen == 0.5 and new.efficiency is new.drive
+    assert "drive" in new.to_dict() and "efficiency" not in new.to_dict()
+    with pytest.raises(InputError, match=r"both \[drive\] and \[efficiency\]"):
+        Config.from_dict({"drive": {}, "efficiency": {}})
 
 
 def test_nonpositive_useful_work_is_an_error(model):

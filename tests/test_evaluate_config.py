@@ -68,11 +68,11 @@ def test_config_defaults_and_round_trip(tmp_path):
     path.write_text(
         '[arm]\nm1 = 2.0\n[task]\nA = [1.0, -0.5]\nforce = [0.0, -3.0]\n'
         '[fourier]\nharmonics = 3\n[quadrature]\npoints = 48\n'
-        '[efficiency]\nmodel = "electrical"\nR = [1.0, 2.0]\nregen = 0.5\n'
+        '[drive]\nmodel = "electrical"\nR = [1.0, 2.0]\nregen = 0.5\n'
     )
     cfg = load_config(path)
     assert cfg.arm.m1 == 2.0 and cfg.task.A == (1.0, -0.5) and cfg.fourier.harmonics == 3
-    assert cfg.quadrature.points == 48 and cfg.efficiency.R == (1.0, 2.0)
+    assert cfg.quadrature.points == 48 and cfg.drive.R == (1.0, 2.0)
     assert Config.from_dict(cfg.to_dict()) == cfg
 
 
@@ -86,7 +86,7 @@ def test_config_defaults_and_round_trip(tmp_path):
         ("[task]\nA = [5.0, 0.0]\n", None),
         ("[fourier]\nharmonics = 1\n", "fourier.harmonics"),
         ("[quadrature]\npoints = 10\n", "quadrature.points"),
-        ("[efficiency]\nregen = 2\n", "efficiency.regen"),
+        ("[drive]\nregen = 2\n", "drive.regen"),
         ("[task]\nelbow = 2\n", "task.elbow"),
         ("arm = 3\n", "must be a table"),
     ],

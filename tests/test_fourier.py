@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ecd_opt import BoundaryMap, FourierBasis, FourierTrajectory, InputError
+from ecd_opt import FourierTrajectory, InputError
+from ecd_opt.fourier import BoundaryMap, FourierBasis
 
 BC_TOL = 1e-12
 

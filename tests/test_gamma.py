@@ -70,7 +70,7 @@ def test_free_sup_beats_random_trajectories(free_result):
         c[0], c[nc // 2] = rng.uniform(-np.pi, np.pi, 2)
         T = rng.uniform(0.5, 10.0)
         out = ev.averages.of_coefficients(c, T, [0, -5], ArmParams().to_vector(),
-                                          ev.config.efficiency.to_vector())
+                                          ev.config.drive.to_vector())
         ratio = float(out[0]) / float(out[1])
         assert ratio <= free_result.gamma_21 + BRUTE_SLACK
 
@@ -89,7 +89,7 @@ def test_task_constrained_gamma_matches_evaluator_and_brute_force(task_result):
     Z = rng.uniform(-0.5, 0.5, (ev.averages.bmap.n_free, n))
     T = rng.uniform(0.5, 10.0, (1, n))
     out = ev.averages.of_free.map(n)(Z, T, ev.qAB, [0, -5], ArmParams().to_vector(),
-                                     ev.config.efficiency.to_vector())
+                                     ev.config.drive.to_vector())
     ratios = np.asarray(out[0]).ravel() / np.asarray(out[1]).ravel()
     assert np.max(ratios) <= r.gamma_21 + BRUTE_SLACK
 

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from ecd_opt import ArmParams, DriveParams, InputError, Task, forward_kinematics
-from ecd_opt.task import inverse_kinematics
+from ecd_opt import ArmParams, InputError, Task
+from ecd_opt.config.drive import DriveParams
+from ecd_opt.task import forward_kinematics, inverse_kinematics
 
 ATOL_IK = 1e-12
 
@@ -95,15 +96,15 @@ def test_drive_validation():
     assert DriveParams().model == "mechanical"
     d = DriveParams(model="electrical", R=2.0, regen=0.5)
     assert d.R == (2.0, 2.0) and d.to_vector().shape == (7,)
-    with pytest.raises(InputError, match="efficiency.model"):
+    with pytest.raises(InputError, match="drive.model"):
         DriveParams(model="hydraulic")  # type: ignore[arg-type]
     with pytest.raises(InputError, match="degenerate"):
         DriveParams(model="electrical", R=0.0, regen=1.0)
-    with pytest.raises(InputError, match=r"efficiency.R\[0\]"):
+    with pytest.raises(InputError, match=r"drive.R\[0\]"):
         DriveParams(R=(-1.0, 1.0))
-    with pytest.raises(InputError, match=r"efficiency.k\[1\]"):
+    with pytest.raises(InputError, match=r"drive.k\[1\]"):
         DriveParams(k=(1.0, 0.0))
-    with pytest.raises(InputError, match=r"efficiency.gear"):
+    with pytest.raises(InputError, match=r"drive.gear"):
         DriveParams(gear=-3.0)
-    with pytest.raises(InputError, match=r"efficiency.regen must be in \[0.0, 1.0\]"):
+    with pytest.raises(InputError, match=r"drive.regen must be in \[0.0, 1.0\]"):
         DriveParams(regen=1.5)

@@ -27,7 +27,7 @@ def traj(evaluator):
 def node_eta(evaluator, traj) -> float:
     cfg = evaluator.config
     out = evaluator.averages.of_coefficients(traj.c, traj.T, np.asarray(cfg.task.force),
-                                             cfg.arm.to_vector(), cfg.efficiency.to_vector())
+                                             cfg.arm.to_vector(), cfg.drive.to_vector())
     return float(dict(zip(evaluator.averages.of_coefficients.name_out(), out))[
         "eta_mechanical"])
 

@@ -1,14 +1,16 @@
 """TOML configuration of a run.
 
-Tables (every key optional; defaults of ``SPEC.md``):
+Tables (every key optional; the defaults are the paper's arm and the default
+task of ``docs/conventions.md``):
 
 - ``[arm]``: ``m1 m2 I1 I2 l1 l2 lc1 lc2 H g`` (:class:`~ecd_opt.params.ArmParams`)
 - ``[task]``: ``A = [x, y]``, ``B = [x, y]``, ``force = [fx, fy]``, ``elbow``,
   ``tb_fraction`` (:class:`~ecd_opt.task.Task`)
 - ``[fourier]``: ``harmonics`` (:class:`FourierSettings`)
 - ``[quadrature]``: ``points`` (:class:`QuadratureSettings`)
-- ``[efficiency]``: ``model``, ``R``, ``k``, ``gear``, ``regen``
-  (:class:`~ecd_opt.config.drive.DriveParams`)
+- ``[drive]``: ``model``, ``R``, ``k``, ``gear``, ``regen`` of the drive that
+  defines the input energy (:class:`~ecd_opt.config.drive.DriveParams`);
+  ``[efficiency]`` is accepted as the old name of this table (not both)
 - ``[solve]``: bounds, constraints, multi-start and verification of the
   efficiency NLP (:class:`~ecd_opt.config.solve.SolveSettings`)
 - ``[gamma]``: ``starts``, ``seed``, ``T_min``, ``T_max``, ``amplitude``,
@@ -44,6 +46,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+#: old name of the [drive] table, still accepted
+_OLD_DRIVE = "efficiency"
 #: default quadrature nodes: N vs 2N agree to ~1e-12 relative on the default task
 DEFAULT_POINTS = 64
 
@@ -72,13 +76,16 @@ class QuadratureSettings:
 
 @dataclass(frozen=True)
 class Config:
-    """A whole run configuration; every table has the defaults of ``SPEC.md``."""
+    """A whole run configuration; every table has its defaults (``docs/conventions.md``).
+
+    ``efficiency`` is a read-only alias of ``drive`` (the table's old name).
+    """
 
     arm: ArmParams = field(default_factory=ArmParams)
     task: Task = field(default_factory=Task)
     fourier: FourierSettings = field(default_factory=FourierSettings)
     quadrature: QuadratureSettings = field(default_factory=QuadratureSettings)
-    efficiency: DriveParams = field(default_factory=DriveParams)
+    drive: DriveParams = field(default_factory=DriveParams)
     solve: SolveSettings = field(default_factory=SolveSettings)
     gamma: GammaSettings = field(default_factory=GammaSettings)
     classify: ClassifySettings = field(default_factory=ClassifySettings)
@@ -91,9 +98,22 @@ class Config:
                 f"got {self.quadrature.points}"
             )
 
+    @property
+    def efficiency(self) -> DriveParams:
+        """The ``[drive]`` table under its old name."""
+        return self.drive
+
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Config:
-        """Build from a parsed TOML mapping; unknown tables or keys are errors."""
+        """Build from a parsed TOML mapping; unknown tables or keys are errors.
+
+        ``[efficiency]`` is read as ``[drive]`` (its old name); giving both is an error.
+        """
+        if _OLD_DRIVE in data:
+            if "drive" in data:
+                raise InputError(f"config has both [drive] and [{_OLD_DRIVE}] (the old name of "
+                                 "[drive]); give only [drive]")
+            data = {("drive" if k == _OLD_DRIVE else k): t for k, t in data.items()}
         kinds = {f.name: f for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - set(kinds))
         if unknown:

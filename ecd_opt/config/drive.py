@@ -67,19 +67,19 @@ class DriveParams:
     def __post_init__(self) -> None:
         if self.model not in DRIVE_MODELS:
             raise InputError(
-                f"efficiency.model must be one of {', '.join(DRIVE_MODELS)}, got {self.model!r}"
+                f"drive.model must be one of {', '.join(DRIVE_MODELS)}, got {self.model!r}"
             )
-        R = v.pair("efficiency.R", self.R, broadcast=True)
-        k = v.pair("efficiency.k", self.k, broadcast=True)
-        gear = v.pair("efficiency.gear", self.gear, broadcast=True)
+        R = v.pair("drive.R", self.R, broadcast=True)
+        k = v.pair("drive.k", self.k, broadcast=True)
+        gear = v.pair("drive.gear", self.gear, broadcast=True)
         for i in range(2):
-            v.nonnegative(f"efficiency.R[{i}]", R[i])
-            v.positive(f"efficiency.k[{i}]", k[i])
-            v.positive(f"efficiency.gear[{i}]", gear[i])
-        rho = v.in_closed("efficiency.regen", self.regen, 0.0, 1.0)
+            v.nonnegative(f"drive.R[{i}]", R[i])
+            v.positive(f"drive.k[{i}]", k[i])
+            v.positive(f"drive.gear[{i}]", gear[i])
+        rho = v.in_closed("drive.regen", self.regen, 0.0, 1.0)
         if self.model == "electrical" and rho == 1.0 and min(R) == 0.0:
             raise InputError(
-                "efficiency: R = 0 with regen = 1 is degenerate (a conservative cycle costs "
+                "drive: R = 0 with regen = 1 is degenerate (a conservative cycle costs "
                 "no energy); use R > 0 on both motors or regen < 1"
             )
         object.__setattr__(self, "R", R)

@@ -172,7 +172,7 @@ def verify_solution(
     cfg = evaluator.config
     nd = dict(zip(evaluator.fine.nodes.name_out(), evaluator.fine.nodes(
         traj.c, traj.T, np.asarray(cfg.task.force), cfg.arm.to_vector(),
-        cfg.efficiency.to_vector())))
+        cfg.drive.to_vector())))
     tau, dq = np.asarray(nd["tau"]), np.asarray(nd["dq"])
     max_tau = np.max(np.abs(tau), axis=1)
     max_dq = np.max(np.abs(dq), axis=1)
