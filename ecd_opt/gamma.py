@@ -404,6 +404,7 @@ def solve_gamma(
     model: ArmModel | None = None,
     T_bounds: tuple[float, float] | None = None,
     strict: bool = False,
+    problem: GammaProblem | None = None,
 ) -> GammaResult:
     """``gamma_21`` for a config: build the NLP and run a seeded multi-start.
 
@@ -425,6 +426,9 @@ def solve_gamma(
         ``(T_min, T_max)`` [s], ``0 < T_min < T_max``.
     strict : bool
         Raise :class:`SolverError` when no start converges.
+    problem : GammaProblem, optional
+        Reuse a built NLP of the same harmonics, nodes, ``tb_fraction`` and
+        ``task_constrained`` (e.g. in a sweep).
 
     Returns
     -------
@@ -437,10 +441,16 @@ def solve_gamma(
     settings = GammaSettings(starts=base.starts if starts is None else starts,
                              seed=base.seed if seed is None else seed, T_min=lo, T_max=hi,
                              amplitude=base.amplitude, coefficient_bound=base.coefficient_bound)
-    problem = GammaProblem.build(harmonics=config.fourier.harmonics,
-                                 points=config.quadrature.points,
-                                 task_constrained=task_constrained,
-                                 tb_fraction=config.task.tb_fraction, model=model)
+    if problem is None:
+        problem = GammaProblem.build(harmonics=config.fourier.harmonics,
+                                     points=config.quadrature.points,
+                                     task_constrained=task_constrained,
+                                     tb_fraction=config.task.tb_fraction, model=model)
+    elif (problem.basis.harmonics, problem.points, problem.bmap.tb_fraction,
+          problem.task_constrained) != (config.fourier.harmonics, config.quadrature.points,
+                                        config.task.tb_fraction, bool(task_constrained)):
+        raise InputError("problem: a GammaProblem built for other harmonics, nodes, "
+                         "tb_fraction or task_constrained than the config's")
     qAB = None
     if task_constrained:
         qA, qB = config.task.joint_endpoints(config.arm)

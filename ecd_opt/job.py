@@ -30,7 +30,7 @@ from ._io import write_json, write_npz
 from .config.core import Config
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .errors import ConvergenceWarning
-from .gamma import GammaResult, solve_gamma
+from .gamma import GammaProblem, GammaResult, solve_gamma
 from .model import ArmModel, build_arm_model
 from .status import SolveStatus
 
@@ -155,6 +155,8 @@ def run_job(
     *,
     starts: int | None = None,
     model: ArmModel | None = None,
+    problem: EfficiencyProblem | None = None,
+    gamma_problem: GammaProblem | None = None,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -166,6 +168,11 @@ def run_job(
         Multi-start count of both efficiency solves (default ``solve.starts``).
     model : ArmModel, optional
         Reuse a built model.
+    problem : EfficiencyProblem, optional
+        Reuse a built efficiency NLP (its harmonics, nodes and
+        ``tb_fraction`` must be those of ``config``), e.g. in a sweep.
+    gamma_problem : GammaProblem, optional
+        Reuse a built (free) gamma NLP for ``gamma_21``.
 
     Returns
     -------
@@ -182,21 +189,21 @@ def run_job(
         t = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            gres = solve_gamma(config, model=model)
+            gres = solve_gamma(config, model=model, problem=gamma_problem)
         stats["gamma_seconds"] = time.perf_counter() - t
         gamma, source = float(gres.gamma_21), "computed"
     else:
         gamma, source = float(config.solve.gamma), "config"
     t = time.perf_counter()
-    prob = EfficiencyProblem.build(config, model=model)
+    prob = EfficiencyProblem.build(config, model=model) if problem is None else problem
     stats["build_seconds"] = time.perf_counter() - t
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         t = time.perf_counter()
-        res_ecd = prob.solve(gamma, ecd=True, starts=starts)
+        res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts)
         stats["with_ecd_seconds"] = time.perf_counter() - t
         t = time.perf_counter()
-        res_free = prob.solve(gamma, ecd=False, starts=starts,
+        res_free = prob.solve(gamma, config=config, ecd=False, starts=starts,
                               initial=[(res_ecd.z, res_ecd.T)])
         stats["without_ecd_seconds"] = time.perf_counter() - t
     stats["seconds"] = time.perf_counter() - t0

@@ -13,6 +13,12 @@ split is random).
 
 The samples come from ``numpy.random.default_rng(seed)`` in one call, so the
 same seed gives the same bytes whatever the chunk size of the evaluator.
+On a parallel backend (:mod:`ecd_opt.parallel`) the rows are cut into
+blocks of :data:`BLOCK_ROWS`; each worker regenerates its block's rows by
+advancing the same PCG64 stream to the block's first draw
+(:func:`sample_block`), so the dataset is bitwise the serial one on every
+backend, for any worker count and completion order, and only a seed and a
+row range cross the wire.
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ import dataclasses
 import json
 import os
 import time
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,10 +41,14 @@ from ..batch import BatchEvaluator
 from ..config.classify import ClassifySettings
 from ..config.core import Config
 from ..errors import InputError
+from ..fourier import BoundaryMap, FourierBasis
 
-__all__ = ["PhiDataset", "sample_features", "make_dataset", "load_dataset"]
+__all__ = ["PhiDataset", "sample_features", "sample_block", "make_dataset", "load_dataset"]
 
 _ARRAYS = ("X", "phi12_avg", "E1_avg", "E2_avg")
+
+#: rows per task of a parallel dataset
+BLOCK_ROWS = 1 << 18
 
 
 def sample_features(settings: ClassifySettings, n_free: int) -> NDArray[np.float64]:
@@ -45,6 +56,28 @@ def sample_features(settings: ClassifySettings, n_free: int) -> NDArray[np.float
     n_free = v.integer("n_free", n_free, 1)
     rng = np.random.default_rng(settings.seed)
     X = rng.random((settings.samples, n_free + 1))
+    (zlo, zhi), (tlo, thi) = settings.z_range, settings.T_range
+    X[:, :n_free] *= zhi - zlo
+    X[:, :n_free] += zlo
+    X[:, n_free] *= thi - tlo
+    X[:, n_free] += tlo
+    return X
+
+
+def sample_block(settings: ClassifySettings, n_free: int, start: int,
+                 stop: int) -> NDArray[np.float64]:
+    """Rows ``[start, stop)`` of :func:`sample_features`, bitwise, without the others.
+
+    ``default_rng(seed)`` is PCG64, which draws one 64-bit output per
+    float64; advancing it by ``start * (n_free + 1)`` outputs lands on the
+    first draw of row ``start``.
+    """
+    n_free = v.integer("n_free", n_free, 1)
+    start = v.integer("start", start, 0, settings.samples)
+    stop = v.integer("stop", stop, start, settings.samples)
+    bitgen = np.random.PCG64(settings.seed)
+    bitgen.advance(start * (n_free + 1))
+    X = np.random.Generator(bitgen).random((stop - start, n_free + 1))
     (zlo, zhi), (tlo, thi) = settings.z_range, settings.T_range
     X[:, :n_free] *= zhi - zlo
     X[:, :n_free] += zlo
@@ -130,6 +163,7 @@ def make_dataset(
     seed: int | None = None,
     evaluator: BatchEvaluator | None = None,
     progress: bool = False,
+    executor: Executor | None = None,
 ) -> PhiDataset:
     """Sample ``X`` per ``config.classify`` and evaluate the averages.
 
@@ -143,6 +177,10 @@ def make_dataset(
         A prebuilt evaluator of the same config (built here when absent).
     progress : bool
         Progress bar on a terminal while evaluating.
+    executor : concurrent.futures.Executor, optional
+        Evaluate in blocks of :data:`BLOCK_ROWS` rows on this executor
+        (:func:`ecd_opt.parallel.open_executor`), merged in sample order;
+        the result is bitwise the serial one.
     """
     cfg = Config() if config is None else config
     changes: dict[str, Any] = {}
@@ -152,6 +190,8 @@ def make_dataset(
         changes["seed"] = seed
     settings = dataclasses.replace(cfg.classify, **changes) if changes else cfg.classify
     cfg = dataclasses.replace(cfg, classify=settings)
+    if executor is not None:
+        return _parallel_dataset(cfg, executor, progress)
     ev = evaluator if evaluator is not None else BatchEvaluator.from_config(
         cfg, chunk=settings.chunk, compile=settings.compile)
     t0 = time.perf_counter()
@@ -164,3 +204,40 @@ def make_dataset(
     return PhiDataset(X=X, phi12_avg=avg.phi12_avg, E1_avg=avg.E1_avg, E2_avg=avg.E2_avg,
                       feature_names=ev.feature_names, n_test=settings.n_test,
                       config=cfg.to_dict(), stats=stats)
+
+
+def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDataset:
+    from .._worker import BlockTask, dataset_block
+    from ..parallel import run_tasks
+
+    settings = cfg.classify
+    n = settings.samples
+    names = (*BoundaryMap(FourierBasis(cfg.fourier.harmonics),
+                          cfg.task.tb_fraction).free_names(), "T")
+    d = cfg.to_dict()
+    tasks = [BlockTask(config=d, start=a, stop=min(a + BLOCK_ROWS, n))
+             for a in range(0, n, BLOCK_ROWS)]
+    t0 = time.perf_counter()
+    X = sample_features(settings, len(names) - 1)
+    t1 = time.perf_counter()
+    bar = _bar(n, progress)
+    out = run_tasks(executor, dataset_block, tasks,
+                    on_result=lambda i, r: bar.update(len(r)) if bar is not None else None)
+    if bar is not None:
+        bar.close()
+    avg = np.concatenate(out) if out else np.empty((0, 3))
+    t2 = time.perf_counter()
+    stats = {"sample_seconds": t1 - t0, "evaluate_seconds": t2 - t1, "blocks": len(tasks),
+             "points": cfg.quadrature.points, "threads": 1, "compiled": None}
+    return PhiDataset(X=X, phi12_avg=np.ascontiguousarray(avg[:, 0]),
+                      E1_avg=np.ascontiguousarray(avg[:, 1]),
+                      E2_avg=np.ascontiguousarray(avg[:, 2]), feature_names=names,
+                      n_test=settings.n_test, config=cfg.to_dict(), stats=stats)
+
+
+def _bar(total: int, show: bool) -> Any:
+    if not show:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, unit="sample", unit_scale=True, desc="phi12_avg")

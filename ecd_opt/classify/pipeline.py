@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -155,6 +156,7 @@ def classify_phi12(
     evaluator: BatchEvaluator | None = None,
     progress: bool = False,
     strict: bool = False,
+    executor: Executor | None = None,
 ) -> ClassificationResult:
     """Make the dataset, fit the quadratic and measure it on held-out samples.
 
@@ -172,6 +174,9 @@ def classify_phi12(
     strict : bool
         Raise :class:`~ecd_opt.errors.SolverError` if the logistic fit does
         not converge.
+    executor : concurrent.futures.Executor, optional
+        Evaluate the dataset in blocks on this executor
+        (:func:`ecd_opt.parallel.open_executor`); bitwise the serial dataset.
     """
     t0 = time.perf_counter()
     cfg = Config() if config is None else config
@@ -181,10 +186,12 @@ def classify_phi12(
             changes[key] = val
     settings = dataclasses.replace(cfg.classify, **changes) if changes else cfg.classify
     cfg = dataclasses.replace(cfg, classify=settings)
-    ev = evaluator if evaluator is not None else BatchEvaluator.from_config(
-        cfg, chunk=settings.chunk, compile=settings.compile)
+    ev = None
+    if executor is None:
+        ev = evaluator if evaluator is not None else BatchEvaluator.from_config(
+            cfg, chunk=settings.chunk, compile=settings.compile)
     t1 = time.perf_counter()
-    data = make_dataset(cfg, evaluator=ev, progress=progress)
+    data = make_dataset(cfg, evaluator=ev, progress=progress, executor=executor)
     t2 = time.perf_counter()
     y = data.labels
     n_train = data.n_train

@@ -16,6 +16,8 @@ Tables (every key optional; defaults of ``SPEC.md``):
 - ``[classify]``: ``samples``, ``seed``, ``z_range``, ``T_range``, ``test_fraction``,
   ``eps``, ``model``, ``logistic_samples``, ``chunk``, ``compile`` of the sign
   classification (:class:`~ecd_opt.config.classify.ClassifySettings`)
+- ``[sweep]``: grids over dotted config keys, ``"arm.m2" = [0.5, 1.0]``, for
+  ``ecd-opt sweep`` (:class:`~ecd_opt.config.sweep.SweepSettings`)
 
 Unknown tables and keys are errors naming them.
 """
@@ -38,6 +40,7 @@ from .classify import ClassifySettings
 from .drive import DriveParams
 from .gamma import GammaSettings
 from .solve import SolveSettings
+from .sweep import SweepSettings
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -82,6 +85,7 @@ class Config:
     solve: SolveSettings = field(default_factory=SolveSettings)
     gamma: GammaSettings = field(default_factory=GammaSettings)
     classify: ClassifySettings = field(default_factory=ClassifySettings)
+    sweep: SweepSettings = field(default_factory=SweepSettings)
 
     def __post_init__(self) -> None:
         lo = 4 * self.fourier.harmonics + 1
@@ -105,6 +109,9 @@ class Config:
             if not isinstance(table, Mapping):
                 raise InputError(f"config entry {name!r} must be a table [{name}]")
             kind = _table_type(cls, name)
+            if kind is SweepSettings:  # its keys are dotted config keys, not fields
+                kwargs[name] = SweepSettings.from_table(table)
+                continue
             allowed = [f.name for f in dataclasses.fields(kind) if f.init]
             bad = sorted(set(table) - set(allowed))
             if bad:
@@ -124,6 +131,8 @@ class Config:
         out: dict[str, Any] = {}
         for f in dataclasses.fields(self):
             obj = getattr(self, f.name)
+            if isinstance(obj, SweepSettings) and not obj.grid:
+                continue  # no sweep: the table is left out
             d = obj.to_dict() if hasattr(obj, "to_dict") else dataclasses.asdict(obj)
             out[f.name] = {k: (list(x) if isinstance(x, tuple) else x) for k, x in d.items()}
         return out

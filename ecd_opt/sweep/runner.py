@@ -1,0 +1,249 @@
+"""Run a design sweep on a backend, resumable, with tables and figures.
+
+Notation
+--------
+Points, rows and columns as in :mod:`ecd_opt.sweep.grid` and
+:mod:`ecd_opt.sweep.table`. A point is *done* when the journal of the
+output folder holds its row (failed points included: their status is their
+result); a rerun of the same sweep into the same folder solves only the
+points that are not done.
+
+:func:`run_sweep` validates everything first (every point's config, the
+backend, the output folder, a journal of another sweep), so bad input
+raises :class:`~ecd_opt.errors.InputError` before any solve and before
+anything is written. Each worker process solves its points with the main
+job (:func:`ecd_opt.job.run_job`), reusing the NLPs it built for the same
+harmonics, nodes and ``tb_fraction`` (:mod:`ecd_opt._worker`); points are
+submitted grouped by that key.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .. import _worker
+from .._io import save_figure
+from ..config.core import Config
+from ..errors import InputError
+from ..parallel import Backend, open_executor, run_tasks
+from .grid import expand_grid
+from .table import JOURNAL_NAME, SweepJournal, fingerprint, write_tables
+
+__all__ = ["SweepProgress", "SweepResult", "run_sweep", "figure_names"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SweepProgress:
+    """Handed to ``on_point`` after each finished point.
+
+    ``done`` of ``total`` points are done (``reused`` of them from an
+    earlier run); ``eta_seconds`` estimates the time left from the mean
+    time per point of this run [s].
+    """
+
+    done: int
+    total: int
+    reused: int
+    row: dict[str, Any]
+    elapsed: float
+    eta_seconds: float
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Outcome of :func:`run_sweep`.
+
+    Attributes
+    ----------
+    success : bool
+        Every point succeeded.
+    status : str
+        ``"solved"`` or ``"failed"`` (some point did not succeed).
+    message : str
+        How many points failed, or ``"all points solved"``.
+    stats : dict
+        ``seconds`` (this run), ``points``, ``computed`` (this run),
+        ``reused`` (from the journal), ``failed``, ``backend``, ``workers``.
+    keys : tuple of str
+        The swept dotted keys.
+    rows : tuple of dict
+        One row per point, in point order (:mod:`ecd_opt.sweep.table`).
+    files : tuple of Path
+        Files written (tables, figures).
+    """
+
+    success: bool
+    status: str
+    message: str
+    stats: dict[str, Any]
+    keys: tuple[str, ...]
+    rows: tuple[dict[str, Any], ...]
+    files: tuple[Path, ...] = field(default=())
+
+    @property
+    def failed(self) -> int:
+        """Number of points that did not succeed."""
+        return sum(1 for r in self.rows if not r.get("success"))
+
+    def summary(self) -> str:
+        """A few lines: counts, time, the best point."""
+        st = self.stats
+        lines = [f"ecd-opt sweep: {self.message}; {st['points']} points over "
+                 f"{', '.join(self.keys)} ({st['computed']} solved now, {st['reused']} from an "
+                 f"earlier run) in {st['seconds']:.1f} s on {st['backend']}"]
+        good = [r for r in self.rows if r.get("eta") is not None]
+        if good:
+            best = max(good, key=lambda r: r["eta"])
+            where = ", ".join(f"{k} = {best[k]}" for k in self.keys)
+            lines.append(f"best eta (with ECD) {best['eta']:.6g} at {where}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``sweep.json`` without the rows' file metadata."""
+        return {"success": self.success, "status": self.status, "message": self.message,
+                "stats": self.stats, "keys": list(self.keys), "rows": list(self.rows)}
+
+
+def figure_names(keys: tuple[str, ...]) -> tuple[str, ...]:
+    """Figure files of a sweep over ``keys``: one per key, a heat map for two or more."""
+    names = tuple(f"eta_vs_{k}.png" for k in keys)
+    return names + (("heatmap.png",) if len(keys) >= 2 else ())
+
+
+def run_sweep(
+    config: Config,
+    *,
+    backend: Backend | str = "serial",
+    workers: int | None = None,
+    out: str | Path | None = None,
+    plots: bool = True,
+    on_point: Callable[[SweepProgress], None] | None = None,
+) -> SweepResult:
+    """Solve every point of ``config.sweep`` on ``backend``; resume from ``out``.
+
+    Parameters
+    ----------
+    config : Config
+        Base config with a ``[sweep]`` table.
+    backend : Backend or str
+        ``"serial"``, ``"processes"``, ``"local"`` or ``"tcp://HOST:PORT"``.
+    workers : int, optional
+        Worker processes when ``backend`` is a string (default: one per core).
+    out : path, optional
+        Output folder: the journal (rows appended as points finish),
+        ``sweep.csv``, ``sweep.json`` and the figures. ``None``: nothing is
+        written and nothing resumed.
+    plots : bool
+        Write the figures.
+    on_point : callable, optional
+        Called in this process with a :class:`SweepProgress` after each point.
+
+    Returns
+    -------
+    SweepResult
+        Failed points are rows with their status; never raises for them.
+
+    Raises
+    ------
+    InputError
+        For a bad grid, backend or output folder, before any work.
+    """
+    t0 = time.perf_counter()
+    points = expand_grid(config)
+    be = backend if isinstance(backend, Backend) else Backend(backend, workers)
+    be.check_reachable()
+    keys = config.sweep.keys
+    base = config.to_dict()
+    fp = fingerprint({k: d for k, d in base.items() if k != "sweep"}, keys)
+    out_dir = None if out is None else Path(out)
+    done: dict[str, dict[str, Any]] = {}
+    if out_dir is not None:
+        if out_dir.exists() and not out_dir.is_dir():
+            raise InputError(f"--out {str(out_dir)!r} exists and is not a folder")
+        by_key = {p.key: p for p in points}
+        for row in SweepJournal.read_rows(out_dir / JOURNAL_NAME, fp):
+            p = by_key.get(_row_key(row, keys))
+            if p is not None:
+                done[p.key] = {**row, "point": p.index}
+    todo = sorted((p for p in points if p.key not in done),
+                  key=lambda p: _worker.efficiency_key(p.config))
+    reused = len(done)
+    logger.info("sweep: %d points, %d done earlier, %d to solve on %s", len(points), reused,
+                len(todo), be.scheduler)
+    journal = None
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        journal = SweepJournal(out_dir / JOURNAL_NAME, fp, keys)
+        journal.open(sorted(done.values(), key=lambda r: r["point"]))
+    rows = dict(done)
+    t_run = time.perf_counter()
+    tasks = [_worker.PointTask(index=p.index, values=p.values, config=p.config.to_dict())
+             for p in todo]
+
+    def finished(i: int, row: dict[str, Any]) -> None:
+        rows[todo[i].key] = row
+        if journal is not None:
+            journal.append(row)
+        n_now = len(rows) - reused
+        elapsed = time.perf_counter() - t_run
+        left = len(points) - len(rows)
+        prog = SweepProgress(done=len(rows), total=len(points), reused=reused, row=row,
+                             elapsed=elapsed, eta_seconds=elapsed / n_now * left)
+        logger.info("sweep point %d/%d done: %s eta=%s", prog.done, prog.total,
+                    row.get("status"), row.get("eta"))
+        if on_point is not None:
+            on_point(prog)
+
+    try:
+        if tasks:
+            with open_executor(be) as ex:
+                run_tasks(ex, _worker.solve_point, tasks, on_result=finished)
+    finally:
+        if journal is not None:
+            journal.close()
+    ordered = tuple(rows[p.key] for p in points)
+    failed = sum(1 for r in ordered if not r.get("success"))
+    stats = {"seconds": time.perf_counter() - t0, "points": len(points),
+             "computed": len(todo), "reused": reused, "failed": failed,
+             "backend": be.scheduler, "workers": be.n_workers}
+    message = (f"{failed} of {len(points)} points failed" if failed
+               else "all points solved")
+    files: list[Path] = []
+    if out_dir is not None:
+        meta = {"success": not failed, "message": message, "stats": stats,
+                "config": {k: d for k, d in base.items() if k != "sweep"}}
+        files += write_tables(out_dir, keys, ordered, meta)
+        if plots:
+            files += _write_figures(out_dir, keys, ordered)
+    return SweepResult(success=not failed, status="failed" if failed else "solved",
+                       message=message, stats=stats, keys=keys, rows=ordered,
+                       files=tuple(files))
+
+
+def _row_key(row: dict[str, Any], keys: tuple[str, ...]) -> str:
+    from ..config.sweep import canonical
+
+    return canonical({k: row.get(k) for k in keys})
+
+
+def _write_figures(out: Path, keys: tuple[str, ...],
+                   rows: tuple[dict[str, Any], ...]) -> list[Path]:
+    from ..plotting import plot_sweep_eta, plot_sweep_heatmap
+
+    paths = []
+    for key, name in zip(keys, figure_names(keys)):
+        ax = plot_sweep_eta(rows, key, keys)
+        ax.figure.tight_layout()
+        paths.append(save_figure(ax.figure, out / name, dpi=110))
+    if len(keys) >= 2:
+        ax = plot_sweep_heatmap(rows, keys[0], keys[1])
+        ax.figure.tight_layout()
+        paths.append(save_figure(ax.figure, out / "heatmap.png", dpi=110))
+    return paths
