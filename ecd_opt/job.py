@@ -35,7 +35,7 @@ from .config.core import Config
 from .efficiency.landscape import merge
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .errors import ConvergenceWarning
-from .gamma import GammaResult, solve_gamma
+from .gamma import GammaProblem, GammaResult, solve_gamma
 from .model import ArmModel, build_arm_model
 from .status import SolveStatus
 
@@ -123,7 +123,7 @@ class JobResult:
 
         lines = [
             f"ecd-opt solve: {self.status.value} ({self.message}); "
-            f"{self.config.efficiency.model} drive, W_out = {a.W_out:.6g} J",
+            f"{self.config.drive.model} drive, W_out = {a.W_out:.6g} J",
             f"gamma = {self.gamma:.6g} ({src})",
             f"{'':22s}{'with ECD':>14s}{'without ECD':>14s}",
             f"{'eta':22s}" + cells("14.6g", lambda r: r.eta),
@@ -164,6 +164,8 @@ def run_job(
     *,
     starts: int | None = None,
     model: ArmModel | None = None,
+    problem: EfficiencyProblem | None = None,
+    gamma_problem: GammaProblem | None = None,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -175,6 +177,11 @@ def run_job(
         Multi-start count of both efficiency solves (default ``solve.starts``).
     model : ArmModel, optional
         Reuse a built model.
+    problem : EfficiencyProblem, optional
+        Reuse a built efficiency NLP (its harmonics, nodes and
+        ``tb_fraction`` must be those of ``config``), e.g. in a sweep.
+    gamma_problem : GammaProblem, optional
+        Reuse a built (free) gamma NLP for ``gamma_21``.
 
     Returns
     -------
@@ -191,21 +198,21 @@ def run_job(
         t = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            gres = solve_gamma(config, model=model)
+            gres = solve_gamma(config, model=model, problem=gamma_problem)
         stats["gamma_seconds"] = time.perf_counter() - t
         gamma, source = float(gres.gamma_21), "computed"
     else:
         gamma, source = float(config.solve.gamma), "config"
     t = time.perf_counter()
-    prob = EfficiencyProblem.build(config, model=model)
+    prob = EfficiencyProblem.build(config, model=model) if problem is None else problem
     stats["build_seconds"] = time.perf_counter() - t
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         t = time.perf_counter()
-        res_ecd = prob.solve(gamma, ecd=True, starts=starts)
+        res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts)
         stats["with_ecd_seconds"] = time.perf_counter() - t
         t = time.perf_counter()
-        res_free = prob.solve(gamma, ecd=False, starts=starts,
+        res_free = prob.solve(gamma, config=config, ecd=False, starts=starts,
                               initial=[(res_ecd.z, res_ecd.T)])
         stats["without_ecd_seconds"] = time.perf_counter() - t
         t = time.perf_counter()
@@ -311,7 +318,7 @@ def trajectory_series(prob: EfficiencyProblem, res: EfficiencyResult,
     """Fine-grid time series of an optimum (the arrays of ``trajectory.npz``)."""
     fine = prob.evaluator.fine
     out = fine.nodes(res.c, res.T, np.asarray(config.task.force), config.arm.to_vector(),
-                     config.efficiency.to_vector())
+                     config.drive.to_vector())
     names = fine.nodes.name_out()
     series = {k: np.asarray(x) for k, x in zip(names, out)}
     for k in ("t", "phi12", "E1", "E2", "P_ext"):

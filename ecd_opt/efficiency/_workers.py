@@ -6,15 +6,18 @@ A *task* is one Ipopt start ``(x0, lbx, ubx, lbg, ubg)`` of one solver with
 one parameter vector ``p``. :func:`solve_starts` returns the outcomes in
 task order, so the result does not depend on how many workers ran them.
 
-MUMPS inside Ipopt is not thread-safe, so the starts run in processes. Each
-worker receives the solver once (a CasADi Function pickles through its
-serialisation, about a millisecond to restore) at start-up and keeps it for
-all its tasks; the process-local holder below is that worker's copy, never
-used in the parent.
+MUMPS inside Ipopt is not thread-safe, so the starts run in processes,
+started like every local worker of the package
+(:data:`ecd_opt.parallel.START_METHOD`, ``spawn``). Each worker receives the
+solver once at start-up (a CasADi Function pickles through its
+serialisation, about a millisecond to restore, against seconds to rebuild
+the NLP with its exact Hessian) and keeps it for all its tasks; the
+process-local holder below is that worker's copy, never used in the parent.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
@@ -23,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._nlp import NlpOutcome, NlpSolver
+from ..parallel import START_METHOD
 
 __all__ = ["Task", "solve_starts"]
 
@@ -51,5 +55,7 @@ def solve_starts(solver: NlpSolver, p: NDArray[np.float64], tasks: Sequence[Task
     n = min(workers, len(tasks))
     if n <= 1:
         return [_solve(solver, p, t) for t in tasks]
-    with ProcessPoolExecutor(max_workers=n, initializer=_init, initargs=(solver, p)) as pool:
+    ctx = multiprocessing.get_context(START_METHOD)
+    with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_init,
+                             initargs=(solver, p)) as pool:
         return list(pool.map(_run, tasks))

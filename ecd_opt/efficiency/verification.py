@@ -183,7 +183,7 @@ def verify_solution(
     cfg = evaluator.config
     nd = dict(zip(evaluator.fine.nodes.name_out(), evaluator.fine.nodes(
         traj.c, traj.T, np.asarray(cfg.task.force), cfg.arm.to_vector(),
-        cfg.efficiency.to_vector())))
+        cfg.drive.to_vector())))
     tau, dq, q = np.asarray(nd["tau"]), np.asarray(nd["dq"]), np.asarray(nd["q"])
     q_lo, q_hi = q.min(axis=1), q.max(axis=1)
     max_tau = np.max(np.abs(tau), axis=1)
