@@ -45,7 +45,7 @@ ELECTRICAL = DriveParams(model="electrical", R=1.0, k=1.0, gear=1.0, regen=0.0)
 
 
 def electrical(**solve: object) -> Config:
-    return Config(efficiency=ELECTRICAL, solve=SolveSettings(**solve))  # type: ignore[arg-type]
+    return Config(drive=ELECTRICAL, solve=SolveSettings(**solve))  # type: ignore[arg-type]
 
 
 @pytest.fixture(scope="module")
@@ -269,7 +269,7 @@ def test_more_harmonics_never_lose(model):
 # -- bad input -----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("toml, needle", [
-    ("[solve]\nq_min = [-3.0, 1.5]\n", "task.A needs q2"),
+    ("[solve]\nq_min = [-3.0, 1.6]\n", "task.A needs q2"),
     ("[solve]\nq_max = [-1.0, 3.0]\n", "needs q1"),
     ("[solve]\nscreen_budget = -5\n", "solve.screen_budget"),
     ("[solve]\nscreen = \"everything\"\n", "solve.screen"),
@@ -277,7 +277,8 @@ def test_more_harmonics_never_lose(model):
     ("[solve]\npolish = -1\n", "solve.polish"),
     ("[solve]\nscreen_z = 2.0\n", "solve.screen_z"),
     ("[solve]\nkeep_elbow = 1\n", "solve.keep_elbow"),
-    ("[task]\nelbow = -1\n[solve]\nkeep_elbow = true\nq_max = [4.0, -0.5]\n", "needs q2"),
+    ("[task]\nelbow = -1\n[solve]\nkeep_elbow = true\nq_max = [4.0, -1.7]\n",
+     "task.A needs q2"),
 ])
 def test_bad_limits_screen_workers_exit_2_nothing_written(tmp_path, capsys, toml, needle):
     cfg = tmp_path / "c.toml"
@@ -289,6 +290,7 @@ def test_bad_limits_screen_workers_exit_2_nothing_written(tmp_path, capsys, toml
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_result_json_lists_local_optima(tmp_path, capsys):
     cfg = tmp_path / "c.toml"
     cfg.write_text("[solve]\nstarts = 1\ngamma = 2.5\nscreen_budget = 300\npolish = 1\n")
