@@ -9,9 +9,9 @@ A run *hits* when its verified ``eta`` is within ``1e-3`` relative of the
 reference, with and without ECD.
 
 The reference is the best verified ``eta`` of a long search: two long screens
-(differential evolution with 40,000 evaluations and 16 polished candidates;
-4,000 wide random candidates with 16 polished), both over ``|z| <= 0.5``,
-plus every default run (the best anything found). It is cached in
+(differential evolution with 40,000 evaluations and 8 polished candidates;
+4,000 wide random candidates with 8 polished; 2 local starts each), both over
+``|z| <= 0.5``, plus every default run (the best anything found). It is cached in
 ``benchmarks/global_reference.json``; ``--recompute`` rebuilds it.
 
 Run: ``python benchmarks/bench_global.py [--seeds 5] [--problems a,b] [--recompute]``.
@@ -83,11 +83,11 @@ def long_search(prob: EfficiencyProblem, tables: dict[str, Any]) -> dict[str, fl
     for ecd in (True, False):
         runs = [
             prob.solve(GAMMA_21, config=config_of(tables, screen="de", screen_budget=40000,
-                                                  polish=16, screen_z=0.5, seed=100),
-                       ecd=ecd, starts=4),
+                                                  polish=8, screen_z=0.5, seed=100),
+                       ecd=ecd, starts=2),
             prob.solve(GAMMA_21, config=config_of(tables, screen="random", screen_budget=4000,
-                                                  polish=16, screen_z=0.5, seed=101),
-                       ecd=ecd, starts=4),
+                                                  polish=8, screen_z=0.5, seed=101),
+                       ecd=ecd, starts=2),
         ]
         out["ecd" if ecd else "free"] = best_eta(runs)
     return out

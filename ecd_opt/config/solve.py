@@ -53,7 +53,8 @@ class SolveSettings:
     z_max : float
         Bound of every free coefficient, ``|z_j| <= z_max`` [rad], > 0.
     starts : int
-        Multi-start count (1 to 1000); the ``T`` starts are spread
+        Local starts (near the straight line between ``A`` and ``B``; 1 to
+        1000), next to the screen's candidates; the ``T`` starts are spread
         geometrically over ``[T_min, T_max]``.
     seed : int
         Seed of the random ``z`` starts (>= 0).
@@ -106,7 +107,7 @@ class SolveSettings:
     T_min: float = 0.5
     T_max: float = 10.0
     z_max: float = 1.5
-    starts: int = 8
+    starts: int = 4
     seed: int = 0
     phi_min: float = 0.0
     gamma: float | None = None
