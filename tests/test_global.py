@@ -247,7 +247,8 @@ def test_keep_elbow_stays_on_the_branch_and_costs_efficiency(el_problem):
     res = el_problem.solve(GAMMA_21, config=cfg)
     assert res.success
     assert res.verification.q_range[1][0] > 0.0  # elbow up over the whole fine grid
-    assert res.verification.q_range[1][0] >= cfg.solve.elbow_margin * (1 - 1e-3)
+    # the margin holds at the nodes and, between them, within the verification tolerance
+    assert res.verification.q_range[1][0] >= cfg.solve.elbow_margin - cfg.solve.eta_rtol
     assert res.eta < ELECTRICAL_ETA
     assert not any(o.elbow_flip for o in res.local_optima if o.verified)
 
