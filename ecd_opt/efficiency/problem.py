@@ -456,7 +456,7 @@ class EfficiencyProblem:
         par = self.parameters(cfg, gamma)
         ev = dataclasses.replace(self.evaluator, config=cfg, qA=par[0:2], qB=par[2:4])
         lo, hi = self._box(cfg, fixed)
-        x_starts, origins, scr = self._gather_starts(
+        x_starts, origins, scr, low = self._gather_starts(
             cfg, gamma, ecd, par, lo, hi, n_starts, seed, initial, fixed, method, n_workers)
         if not x_starts:
             raise InputError("starts: 0 starts and no initial point: nothing to solve from")
@@ -474,6 +474,10 @@ class EfficiencyProblem:
             k, _, opt = entries[j]
             z_r, T_r, _ = nlp_r.split(o_r.x)
             entries[j] = (k, rep_r, _optimum(rep_r, z_r, T_r, opt.starts))
+        if low is not None and low.success:
+            best, nlp, report, level, secs = self._from_lower(
+                ev, low, (best, nlp, report, level), cfg, par, lo, hi, gamma, ecd)
+            refine_seconds += secs
         seconds = [r.seconds for r in records]
         stats = {"iterations": best.iterations, "seconds": float(sum(seconds)),
                  "median_start_seconds": float(np.median(seconds)), "starts": len(records),
@@ -528,8 +532,12 @@ class EfficiencyProblem:
         lo: NDArray[np.float64], hi: NDArray[np.float64], n_starts: int, seed: int,
         initial: Sequence[tuple[ArrayLike, float]], fixed: Mapping[str, float] | None,
         method: str, n_workers: int,
-    ) -> tuple[list[tuple[NDArray[np.float64], float]], list[str], ScreenReport | None]:
-        """Starts in order: given, padded lower-harmonic optimum, screened, local."""
+    ) -> tuple[list[tuple[NDArray[np.float64], float]], list[str], ScreenReport | None,
+               EfficiencyResult | None]:
+        """Starts in order: given, padded lower-harmonic optimum, screened, local.
+
+        Also returns the lower-harmonic optimum (or ``None``).
+        """
         nf = lo.size - 1
         out: list[tuple[NDArray[np.float64], float]] = []
         origins: list[str] = []
@@ -541,6 +549,7 @@ class EfficiencyProblem:
 
         for i, (z, T) in enumerate(initial):
             add(v.array(f"initial[{i}].z", z, (nf,)), T, "initial")
+        low = None
         if self.lower is not None and not fixed and (n_starts or method != "none"):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ConvergenceWarning)
@@ -574,7 +583,7 @@ class EfficiencyProblem:
         for k in range(n_starts):
             z0 = np.zeros(nf) if k == 0 else rng.uniform(-_Z_START_SCALE, _Z_START_SCALE, nf)
             add(z0, T0s[k], "local")
-        return out, origins, scr
+        return out, origins, scr, low
 
     def _solve_many(self, nlp: EpigraphNlp, cfg: Config, par: NDArray[np.float64],
                     lo: NDArray[np.float64], hi: NDArray[np.float64], ecd: bool,
@@ -653,12 +662,45 @@ class EfficiencyProblem:
             chosen = (o, nlp0, self._verify(ev, nlp0, o, cfg, gamma, ecd), 0)
         return (*chosen, seconds, refined)
 
+    def _from_lower(self, ev: Evaluator, low: EfficiencyResult,
+                    chosen: tuple[Any, EpigraphNlp, VerificationReport, int], cfg: Config,
+                    par: NDArray[np.float64], lo: NDArray[np.float64],
+                    hi: NDArray[np.float64], gamma: float, ecd: bool
+                    ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
+        """More harmonics never lose: re-solve from the padded lower optimum at its own nodes.
+
+        The verified lower-harmonic optimum, padded, is a feasible motion of
+        this problem; solved on the node count where it was verified (not the
+        base nodes, where it may slide into a basin that cheats between
+        nodes), it gives a local optimum at least as good. It replaces
+        ``chosen`` when it verifies better.
+        """
+        level = min(int(low.stats.get("refinements", 0)), cfg.solve.max_refinements)
+        nlp = self.levels[level]
+        z0 = pad_harmonics(low.c, self.evaluator.averages.bmap, par[0:2], par[2:4])
+        o = self._solve_at(nlp, cfg, par, lo, hi, ecd, z0, low.T)
+        rep = self._verify(ev, nlp, o, cfg, gamma, ecd)
+        o, nlp, rep, level_r, secs = self._refine_from(ev, o, nlp, level, rep, cfg, par, lo, hi,
+                                                      gamma, ecd)
+        best_o, _, best_rep, _ = chosen
+        if o.success and rep.passed and (not (best_o.success and best_rep.passed)
+                                         or rep.eta_fine > best_rep.eta_fine):
+            return o, nlp, rep, level_r, o.seconds + secs
+        return (*chosen, o.seconds + secs)
+
     def _refine(self, ev: Evaluator, o: Any, rep: VerificationReport, cfg: Config,
                 par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
                 gamma: float, ecd: bool
                 ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
         """Re-solve on doubled nodes from ``o`` until the fine-grid check passes."""
-        nlp, level, seconds = self.nlp, 0, 0.0
+        return self._refine_from(ev, o, self.nlp, 0, rep, cfg, par, lo, hi, gamma, ecd)
+
+    def _refine_from(self, ev: Evaluator, o: Any, nlp: EpigraphNlp, level: int,
+                     rep: VerificationReport, cfg: Config, par: NDArray[np.float64],
+                     lo: NDArray[np.float64], hi: NDArray[np.float64], gamma: float, ecd: bool
+                     ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
+        """:meth:`_refine` from ``o`` solved at ``level``."""
+        seconds = 0.0
         while (o.success and not rep.passed and rep.needs_refinement
                and level < cfg.solve.max_refinements):
             level += 1
@@ -795,10 +837,8 @@ def _optimum(rep: VerificationReport, z: NDArray[np.float64], T: float,
 
 
 def _lower_config(config: Config) -> Config:
-    """``config`` with :data:`BASE_HARMONICS` harmonics and no refinement (the seed problem)."""
-    return dataclasses.replace(
-        config, fourier=FourierSettings(BASE_HARMONICS),
-        solve=dataclasses.replace(config.solve, max_refinements=0))
+    """``config`` with :data:`BASE_HARMONICS` harmonics (the seed problem)."""
+    return dataclasses.replace(config, fourier=FourierSettings(BASE_HARMONICS))
 
 
 def pad_harmonics(c: ArrayLike, bmap: BoundaryMap, qA: ArrayLike, qB: ArrayLike
