@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
+from .._nlp import NlpOutcome
 from ..averages import build_cycle_averages
 from ..batch import ScreenEvaluator
 from ..config.core import Config, FourierSettings
@@ -672,21 +673,49 @@ class EfficiencyProblem:
         The verified lower-harmonic optimum, padded, is a feasible motion of
         this problem; solved on the node count where it was verified (not the
         base nodes, where it may slide into a basin that cheats between
-        nodes), it gives a local optimum at least as good. It replaces
-        ``chosen`` when it verifies better.
+        nodes), it gives a local optimum at least as good. Failing that, the
+        padded optimum itself (:meth:`_padded_outcome`) is the answer. Either
+        replaces ``chosen`` when it verifies better.
         """
         level = min(int(low.stats.get("refinements", 0)), cfg.solve.max_refinements)
         nlp = self.levels[level]
         z0 = pad_harmonics(low.c, self.evaluator.averages.bmap, par[0:2], par[2:4])
         o = self._solve_at(nlp, cfg, par, lo, hi, ecd, z0, low.T)
         rep = self._verify(ev, nlp, o, cfg, gamma, ecd)
-        o, nlp, rep, level_r, secs = self._refine_from(ev, o, nlp, level, rep, cfg, par, lo, hi,
+        secs = o.seconds
+        o, nlp, rep, level_r, more = self._refine_from(ev, o, nlp, level, rep, cfg, par, lo, hi,
                                                       gamma, ecd)
-        best_o, _, best_rep, _ = chosen
-        if o.success and rep.passed and (not (best_o.success and best_rep.passed)
-                                         or rep.eta_fine > best_rep.eta_fine):
-            return o, nlp, rep, level_r, o.seconds + secs
-        return (*chosen, o.seconds + secs)
+        secs += more
+        for cand in ((o, nlp, rep, level_r),
+                     self._padded_outcome(ev, low, z0, level, cfg, par, gamma, ecd)):
+            c_o, _, c_rep, _ = cand
+            best_o, _, best_rep, _ = chosen
+            if c_o.success and c_rep.passed and (not (best_o.success and best_rep.passed)
+                                                 or c_rep.eta_fine > best_rep.eta_fine):
+                chosen = cand
+        return (*chosen, secs)
+
+    def _padded_outcome(self, ev: Evaluator, low: EfficiencyResult, z0: NDArray[np.float64],
+                        level: int, cfg: Config, par: NDArray[np.float64], gamma: float,
+                        ecd: bool) -> tuple[NlpOutcome, EpigraphNlp, VerificationReport, int]:
+        """The padded lower optimum itself as an outcome at ``level`` (its own multipliers).
+
+        The same motion as the verified lower optimum, so it verifies the
+        same: the guarantee when no Ipopt solve of this problem does better.
+        """
+        nlp = self.levels[level]
+        x = np.concatenate([z0, [low.T], np.maximum(
+            np.asarray(nlp.node_powers(z0, low.T, par)), 0.0).T.ravel()])
+        E_in = float(nlp.averages(x, par)[0])
+        lam_x, lam_g = np.zeros(nlp.nx), np.zeros(nlp.ng)
+        lam_x[nlp.n_free] = low.multipliers.get("T", 0.0)
+        for row in ("ecd_class", "second_law"):
+            lam_g[nlp.rows[row]] = low.multipliers.get(row, 0.0)
+        o = NlpOutcome(success=True, status=low.status,
+                       message=f"{low.message} (lower-harmonic optimum, padded)", x=x,
+                       f=E_in / float(par[-1]), g=np.zeros(nlp.ng), lam_x=lam_x, lam_g=lam_g,
+                       iterations=0, seconds=0.0, stats={"iter_count": 0})
+        return o, nlp, self._verify(ev, nlp, o, cfg, gamma, ecd), level
 
     def _refine(self, ev: Evaluator, o: Any, rep: VerificationReport, cfg: Config,
                 par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
