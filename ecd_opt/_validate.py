@@ -1,4 +1,12 @@
-"""Small validation helpers shared by the parameter dataclasses (private)."""
+"""Validation helpers shared by the parameter dataclasses and readers (private).
+
+Only ``int`` and ``float`` (and numpy integer/floating scalars) are numbers:
+``bool`` and ``str`` are rejected even though ``float()`` would accept them,
+because TOML and JSON have real number types. Integers too large for a
+float (a 400-digit literal) are rejected with the field's name, never an
+``OverflowError``. Every check takes optional bounds ``lo``/``hi`` so that a
+field can carry its physically meaningful range.
+"""
 
 from __future__ import annotations
 
@@ -10,37 +18,90 @@ import numpy as np
 
 from .errors import InputError
 
+#: allowed period range [s] of every trajectory, bound and sample: a millisecond to
+#: almost three hours (outside it the cycle averages under- or overflow)
+PERIOD_MIN, PERIOD_MAX = 1e-3, 1e4
+#: largest magnitude of a Fourier coefficient [rad] (a thousand radians is 160 turns)
+COEFFICIENT_MAX = 1e3
 
-def finite(name: str, value: Any) -> float:
-    """Return ``value`` as a float, raising :class:`InputError` unless finite."""
+
+def is_number(value: Any) -> bool:
+    """True for ``int``/``float`` and numpy integer/floating scalars, never ``bool``."""
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    return isinstance(value, (int, float, np.integer, np.floating))
+
+
+def _range(lo: float | None, hi: float | None) -> str:
+    if lo is None and hi is None:
+        return ""
+    return f" (allowed range [{'-inf' if lo is None else lo:g}, {'inf' if hi is None else hi:g}])"
+
+
+def number(name: str, value: Any, lo: float | None = None, hi: float | None = None) -> float:
+    """Return ``value`` as a finite float in ``[lo, hi]`` (either end optional).
+
+    Raises :class:`InputError` naming ``name`` for a non-number (``bool``,
+    ``str``...), an integer too large for a float, a non-finite value or a
+    value out of range.
+    """
+    if not is_number(value):
+        raise InputError(f"{name} must be a finite number{_range(lo, hi)}, got {_show(value)}")
     try:
         x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a finite number, got {value!r}") from None
+    except OverflowError:
+        raise InputError(f"{name} is too large{_range(lo, hi)}, got an integer of "
+                         f"{_digits(value)} digits") from None
     if not math.isfinite(x):
-        raise InputError(f"{name} must be a finite number, got {value!r}")
+        raise InputError(f"{name} must be a finite number{_range(lo, hi)}, got {x!r}")
+    if (lo is not None and x < lo) or (hi is not None and x > hi):
+        raise InputError(f"{name} must be in [{'-inf' if lo is None else f'{lo:g}'}, "
+                         f"{'inf' if hi is None else f'{hi:g}'}], got {x!r}")
     return x
 
 
-def positive(name: str, value: Any) -> float:
-    """Return ``value`` as a float, requiring ``0 < value < inf``."""
-    x = finite(name, value)
-    if x <= 0.0:
-        raise InputError(f"{name} must be > 0 (allowed range (0, inf)), got {x!r}")
+def _digits(value: Any) -> int:
+    return int(abs(int(value)).bit_length() * math.log10(2)) + 1
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def period(name: str, value: Any) -> float:
+    """Return ``value`` as a period [s]: ``> 0`` and in ``[PERIOD_MIN, PERIOD_MAX]``."""
+    return number(name, positive(name, value), PERIOD_MIN, PERIOD_MAX)
+
+
+def finite(name: str, value: Any) -> float:
+    """Return ``value`` as a float, raising :class:`InputError` unless a finite number."""
+    return number(name, value)
+
+
+def positive(name: str, value: Any, hi: float | None = None, *, lo: float = 0.0) -> float:
+    """Return ``value`` as a float, requiring ``lo < value (<= hi)`` (``lo`` = 0 by default)."""
+    x = number(name, value)
+    if x <= lo or (hi is not None and x > hi):
+        if hi is None:
+            raise InputError(f"{name} must be > {lo:g} (allowed range ({lo:g}, inf)), got {x!r}")
+        raise InputError(f"{name} must be in ({lo:g}, {hi:g}], got {x!r}")
     return x
 
 
-def nonnegative(name: str, value: Any) -> float:
-    """Return ``value`` as a float, requiring ``0 <= value < inf``."""
-    x = finite(name, value)
-    if x < 0.0:
-        raise InputError(f"{name} must be >= 0 (allowed range [0, inf)), got {x!r}")
+def nonnegative(name: str, value: Any, hi: float | None = None) -> float:
+    """Return ``value`` as a float, requiring ``0 <= value (<= hi)``."""
+    x = number(name, value)
+    if x < 0.0 or (hi is not None and x > hi):
+        if hi is None:
+            raise InputError(f"{name} must be >= 0 (allowed range [0, inf)), got {x!r}")
+        raise InputError(f"{name} must be in [0, {hi:g}], got {x!r}")
     return x
 
 
 def in_closed(name: str, value: Any, lo: float, hi: float) -> float:
     """Return ``value`` as a float in the closed interval ``[lo, hi]``."""
-    x = finite(name, value)
+    x = number(name, value)
     if not lo <= x <= hi:
         raise InputError(f"{name} must be in [{lo}, {hi}], got {x!r}")
     return x
@@ -48,47 +109,68 @@ def in_closed(name: str, value: Any, lo: float, hi: float) -> float:
 
 def in_open(name: str, value: Any, lo: float, hi: float) -> float:
     """Return ``value`` as a float in the open interval ``(lo, hi)``."""
-    x = finite(name, value)
+    x = number(name, value)
     if not lo < x < hi:
         raise InputError(f"{name} must be in ({lo}, {hi}), got {x!r}")
     return x
 
 
 def integer(name: str, value: Any, lo: int, hi: int | None = None) -> int:
-    """Return ``value`` as an int with ``lo <= value (<= hi)``; bools are rejected."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
+    """Return ``value`` as an int with ``lo <= value (<= hi)``; bools and strings are rejected."""
+    if not is_number(value):
+        raise InputError(f"{name} must be an integer, got {_show(value)}")
+    if isinstance(value, (float, np.floating)):
+        if not (math.isfinite(value) and float(value).is_integer()):
             raise InputError(f"{name} must be an integer, got {value!r}")
     v = int(value)
     if v < lo or (hi is not None and v > hi):
         rng = f"in [{lo}, {hi}]" if hi is not None else f">= {lo}"
-        raise InputError(f"{name} must be an integer {rng}, got {v}")
+        shown = str(v) if abs(v) < 10**30 else f"an integer of {_digits(v)} digits"
+        raise InputError(f"{name} must be an integer {rng}, got {shown}")
     return v
 
 
-def vector(name: str, value: Any, size: int) -> tuple[float, ...]:
-    """Return ``value`` as a tuple of ``size`` finite floats."""
+def vector(name: str, value: Any, size: int, lo: float | None = None,
+           hi: float | None = None) -> tuple[float, ...]:
+    """Return ``value`` as a tuple of ``size`` finite floats (each in ``[lo, hi]``)."""
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
-        raise InputError(f"{name} must be a list of {size} finite numbers, got {value!r}")
+        raise InputError(f"{name} must be a list of {size} finite numbers, got {_show(value)}")
     if isinstance(value, np.ndarray):
         arr = list(value.ravel())
     else:
         arr = list(value)
     if len(arr) != size:
         raise InputError(f"{name} must have {size} entries, got {len(arr)}")
-    return tuple(finite(f"{name}[{i}]", v) for i, v in enumerate(arr))
+    return tuple(number(f"{name}[{i}]", x, lo, hi) for i, x in enumerate(arr))
 
 
-def array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """Return ``value`` as a float array of exactly ``shape`` with finite entries."""
-    try:
+def array(name: str, value: Any, shape: tuple[int, ...], bound: float | None = None
+          ) -> np.ndarray:
+    """Return ``value`` as a float array of exactly ``shape``, finite (``|x| <= bound``).
+
+    Nested lists are checked entry by entry: strings, booleans and integers
+    too large for a float are rejected with the entry's index.
+    """
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind not in "iuf":
+            raise InputError(f"{name} must be a numeric array of shape {shape}, "
+                             f"got dtype {value.dtype}")
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a numeric array of shape {shape}") from None
+    else:
+        arr = np.asarray(_nested(name, value), dtype=float)
     if arr.shape != shape:
         raise InputError(f"{name} must have shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must contain only finite numbers")
+    if bound is not None and arr.size and float(np.max(np.abs(arr))) > bound:
+        raise InputError(f"{name} entries must be in [-{bound:g}, {bound:g}], "
+                         f"got {float(np.max(np.abs(arr)))!r}")
     return arr
+
+
+def _nested(name: str, value: Any) -> Any:
+    if isinstance(value, (list, tuple)):
+        return [_nested(f"{name}[{i}]", x) for i, x in enumerate(value)]
+    if isinstance(value, np.ndarray):
+        return array(name, value, value.shape)
+    return number(name, value)

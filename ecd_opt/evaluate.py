@@ -165,8 +165,8 @@ class Evaluator:
     def trajectory(self, z: ArrayLike, T: float) -> FourierTrajectory:
         """The trajectory of free coefficients ``z`` for the configured task."""
         bmap = self.averages.bmap
-        z = v.array("z", z, (bmap.n_free,))
-        return FourierTrajectory.from_free(bmap, z, v.positive("T", T), self.qA, self.qB)
+        z = v.array("z", z, (bmap.n_free,), v.COEFFICIENT_MAX)
+        return FourierTrajectory.from_free(bmap, z, v.period("T", T), self.qA, self.qB)
 
     def default_trajectory(self) -> FourierTrajectory:
         """The built-in trajectory ``z = 0``, ``T = 2 s``: a cosine A -> B -> A."""

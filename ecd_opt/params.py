@@ -28,6 +28,16 @@ __all__ = ["ArmParams", "PARAM_NAMES"]
 
 PARAM_NAMES: tuple[str, ...] = ("m1", "m2", "I1", "I2", "l1", "l2", "lc1", "lc2", "H", "g")
 
+#: allowed ranges ``(lo, hi]`` of the positive parameters: a gram to ten tonnes, a
+#: millimetre to a hundred metres, gravity of a small moon to ten times Jupiter's;
+#: wide enough for any arm, narrow enough that every energy and power stays finite
+RANGES: dict[str, tuple[float, float]] = {
+    "m1": (1e-3, 1e4), "m2": (1e-3, 1e4), "I1": (1e-9, 1e4), "I2": (1e-9, 1e4),
+    "l1": (1e-3, 1e2), "l2": (1e-3, 1e2), "g": (1e-2, 250.0),
+}
+#: ``H`` may exceed its lower bound ``max(lc1, l1 + lc2)`` by at most this many ``l1 + l2``
+H_SPAN = 100.0
+
 
 @dataclass(frozen=True)
 class ArmParams:
@@ -36,11 +46,12 @@ class ArmParams:
     Parameters
     ----------
     m1, m2 : float
-        Link masses [kg], > 0.
+        Link masses [kg], in ``[1e-3, 1e4]``.
     I1, I2 : float
-        Link moments of inertia about the centres of mass [kg m^2], > 0.
+        Link moments of inertia about the centres of mass [kg m^2], in
+        ``[1e-9, 1e4]``.
     l1, l2 : float
-        Link lengths [m], > 0.
+        Link lengths [m], in ``[1e-3, 100]``.
     lc1, lc2 : float or None
         Joint-to-centre-of-mass distances [m], in ``(0, l_i]``. ``None``
         gives the paper's ``0.2 l1`` and ``0.25 l2``.
@@ -48,9 +59,9 @@ class ArmParams:
         Potential-energy reference level [m]. ``None`` gives ``l1 + l2``.
         Must satisfy ``H > lc1`` and ``H > l1 + lc2`` so that both link
         energies stay positive in every configuration (the paper's bound
-        divides by them).
+        divides by them), and ``H <= max(lc1, l1 + lc2) + 100 (l1 + l2)``.
     g : float
-        Gravitational acceleration [m/s^2], > 0.
+        Gravitational acceleration [m/s^2], in ``[0.01, 250]``.
 
     Raises
     ------
@@ -70,8 +81,8 @@ class ArmParams:
     g: float = 9.81
 
     def __post_init__(self) -> None:
-        for name in ("m1", "m2", "I1", "I2", "l1", "l2", "g"):
-            object.__setattr__(self, name, v.positive(f"arm.{name}", getattr(self, name)))
+        for name, (lo, hi) in RANGES.items():
+            object.__setattr__(self, name, v.number(f"arm.{name}", getattr(self, name), lo, hi))
         l1, l2 = self.l1, self.l2
         lc1 = 0.2 * l1 if self.lc1 is None else v.finite("arm.lc1", self.lc1)
         lc2 = 0.25 * l2 if self.lc2 is None else v.finite("arm.lc2", self.lc2)
@@ -85,6 +96,11 @@ class ArmParams:
             raise InputError(
                 f"arm.H must be > max(lc1, l1 + lc2) = {h_min} so that both link "
                 f"energies stay positive, got {H!r}"
+            )
+        if H > h_min + H_SPAN * (l1 + l2):
+            raise InputError(
+                f"arm.H must be in ({h_min:g}, {h_min + H_SPAN * (l1 + l2):g}] (at most "
+                f"{H_SPAN:g} (l1 + l2) above max(lc1, l1 + lc2)), got {H!r}"
             )
         object.__setattr__(self, "lc1", lc1)
         object.__setattr__(self, "lc2", lc2)

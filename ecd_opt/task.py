@@ -27,6 +27,8 @@ __all__ = ["Task", "inverse_kinematics", "forward_kinematics"]
 
 #: relative margin from the workspace boundary and the inner singular radius
 _SINGULAR_MARGIN = 1e-6
+#: largest magnitude of each force component [N]
+FORCE_MAX = 1e6
 
 
 def forward_kinematics(q: ArrayLike, arm: ArmParams) -> NDArray[np.float64]:
@@ -94,7 +96,8 @@ class Task:
     A, B : tuple of float
         End-effector points [m]; must differ and be reachable.
     force : tuple of float
-        ``F_ext = (Fx, Fy)`` [N], constant, at the end effector.
+        ``F_ext = (Fx, Fy)`` [N], constant, at the end effector; each
+        component in ``[-1e6, 1e6]``.
     elbow : {+1, -1}
         Inverse-kinematics branch (``+1``: ``q2 > 0``).
     tb_fraction : float
@@ -114,8 +117,9 @@ class Task:
             raise InputError(f"task.A and task.B must differ, both are {A}")
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)
-        object.__setattr__(self, "force", v.vector("task.force", self.force, 2))
-        if isinstance(self.elbow, bool) or self.elbow not in (1, -1):
+        object.__setattr__(self, "force", v.vector("task.force", self.force, 2,
+                                                         -FORCE_MAX, FORCE_MAX))
+        if not v.is_number(self.elbow) or self.elbow not in (1, -1):
             raise InputError(f"task.elbow must be +1 or -1, got {self.elbow!r}")
         object.__setattr__(self, "elbow", int(self.elbow))
         object.__setattr__(

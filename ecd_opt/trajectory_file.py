@@ -1,9 +1,10 @@
 """Read and write trajectory JSON files.
 
-A trajectory file is one JSON object with ``T`` [s] and either ``z`` (the
-free coefficients, ``2 (2m + 1) - 8`` numbers, for the configured task) or
-full coefficients ``a`` (2 rows of ``m + 1``, ``a_i0`` first) and ``b``
-(2 rows of ``m``), which need no task.
+A trajectory file is one JSON object with ``T`` [s] (in ``[1e-3, 1e4]``) and
+either ``z`` (the free coefficients, ``2 (2m + 1) - 8`` numbers, for the
+configured task) or full coefficients ``a`` (2 rows of ``m + 1``, ``a_i0``
+first) and ``b`` (2 rows of ``m``), which need no task. Every coefficient is
+a JSON number (not a string or boolean) in ``[-1e3, 1e3]`` [rad].
 """
 
 from __future__ import annotations
@@ -35,18 +36,18 @@ def parse_trajectory(
         raise InputError(f"unknown trajectory key(s): {', '.join(unknown)}; allowed: T, z, a, b")
     if "T" not in data:
         raise InputError("trajectory.T (period, s, > 0) is missing")
-    T = v.positive("trajectory.T", data["T"])
+    T = v.period("trajectory.T", data["T"])
     has_z, has_ab = "z" in data, ("a" in data or "b" in data)
     if has_z == has_ab:
         raise InputError("trajectory must give either z or both a and b")
     m = bmap.basis.harmonics
     if has_z:
-        z = v.array("trajectory.z", data["z"], (bmap.n_free,))
+        z = v.array("trajectory.z", data["z"], (bmap.n_free,), v.COEFFICIENT_MAX)
         return FourierTrajectory.from_free(bmap, z, T, qA, qB)
     if "a" not in data or "b" not in data:
         raise InputError("trajectory must give both a and b (or z)")
-    a = v.array("trajectory.a", data["a"], (2, m + 1))
-    b = v.array("trajectory.b", data["b"], (2, m))
+    a = v.array("trajectory.a", data["a"], (2, m + 1), v.COEFFICIENT_MAX)
+    b = v.array("trajectory.b", data["b"], (2, m), v.COEFFICIENT_MAX)
     return FourierTrajectory(a=a, b=b, T=T)
 
 
@@ -61,7 +62,7 @@ def read_trajectory(
         raise InputError(f"trajectory file {str(p)!r} cannot be read: {exc}") from None
     try:
         data = json.loads(text)
-    except json.JSONDecodeError as exc:
+    except ValueError as exc:  # JSONDecodeError, or an integer literal over Python's digit limit
         raise InputError(f"trajectory file {str(p)!r} is not valid JSON: {exc}") from None
     return parse_trajectory(data, bmap, qA, qB)
 

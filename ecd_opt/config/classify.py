@@ -26,11 +26,18 @@ __all__ = ["ClassifySettings", "CLASSIFIER_MODELS", "DEFAULT_EPS"]
 CLASSIFIER_MODELS: tuple[str, ...] = ("qda", "logistic")
 #: default tolerance band half widths of the metrics
 DEFAULT_EPS: tuple[float, ...] = (0.0, 0.5, 1.0, 2.0, 4.0)
+#: largest band half width (a log-odds of 1e6 is beyond any fitted ``f``)
+EPS_MAX = 1e6
 
 
-def interval(name: str, value: Any, *, lo_min: float | None = None) -> tuple[float, float]:
-    """Return ``value`` as ``(lo, hi)`` with ``lo < hi`` (and ``lo > lo_min`` if given)."""
-    lo, hi = v.vector(name, value, 2)
+def interval(name: str, value: Any, *, lo_min: float | None = None,
+             within: tuple[float, float] | None = None) -> tuple[float, float]:
+    """Return ``value`` as ``(lo, hi)`` with ``lo < hi`` (and ``lo > lo_min`` if given).
+
+    With ``within = (a, b)`` both ends must lie in ``[a, b]``.
+    """
+    a, b = within if within is not None else (None, None)
+    lo, hi = v.vector(name, value, 2, a, b)
     if not lo < hi:
         raise InputError(f"{name} must be [lo, hi] with lo < hi, got [{lo}, {hi}]")
     if lo_min is not None and not lo > lo_min:
@@ -40,11 +47,11 @@ def interval(name: str, value: Any, *, lo_min: float | None = None) -> tuple[flo
 
 def eps_list(name: str, value: Any) -> tuple[float, ...]:
     """Return ``value`` as a non-empty tuple of finite ``eps >= 0``."""
-    if isinstance(value, (int, float)):
+    if v.is_number(value) or isinstance(value, bool):
         value = (value,)
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) == 0:
         raise InputError(f"{name} must be a non-empty list of numbers >= 0, got {value!r}")
-    return tuple(v.nonnegative(f"{name}[{i}]", x) for i, x in enumerate(value))
+    return tuple(v.nonnegative(f"{name}[{i}]", x, EPS_MAX) for i, x in enumerate(value))
 
 
 @dataclass(frozen=True)
@@ -58,14 +65,16 @@ class ClassifySettings:
     seed : int
         Seed of the sampling (>= 0); the same seed gives the same bytes.
     z_range : pair of float
-        Interval ``[lo, hi]`` [rad] of every free coefficient, ``lo < hi``.
+        Interval ``[lo, hi]`` [rad] of every free coefficient, ``lo < hi``,
+        within ``[-1e3, 1e3]``.
     T_range : pair of float
-        Interval ``[lo, hi]`` [s] of the period, ``0 < lo < hi``.
+        Interval ``[lo, hi]`` [s] of the period, ``lo < hi``, within
+        ``[1e-3, 1e4]``.
     test_fraction : float
         Share of the samples held out for the metrics, in ``(0, 1)``.
     eps : list of float
-        Tolerance band half widths ``eps >= 0`` of the metrics [-] (units of
-        ``f``, a log-odds).
+        Tolerance band half widths ``0 <= eps <= 1e6`` of the metrics [-]
+        (units of ``f``, a log-odds).
     model : {"qda", "logistic"}
         Gaussian quadratic discriminant (the paper's) or logistic
         regression on the quadratic features.
@@ -94,9 +103,12 @@ class ClassifySettings:
     def __post_init__(self) -> None:
         object.__setattr__(self, "samples", v.integer("classify.samples", self.samples, 10))
         object.__setattr__(self, "seed", v.integer("classify.seed", self.seed, 0))
-        object.__setattr__(self, "z_range", interval("classify.z_range", self.z_range))
+        object.__setattr__(self, "z_range", interval("classify.z_range", self.z_range,
+                                                          within=(-v.COEFFICIENT_MAX,
+                                                                  v.COEFFICIENT_MAX)))
         object.__setattr__(
-            self, "T_range", interval("classify.T_range", self.T_range, lo_min=0.0)
+            self, "T_range", interval("classify.T_range", self.T_range, lo_min=0.0,
+                                     within=(v.PERIOD_MIN, v.PERIOD_MAX))
         )
         object.__setattr__(
             self, "test_fraction", v.in_open("classify.test_fraction", self.test_fraction, 0, 1)

@@ -155,6 +155,6 @@ def load_config(path: str | os.PathLike[str] | None = None) -> Config:
         raise InputError(f"config file {str(p)!r} cannot be read: {exc.strerror or exc}") from None
     try:
         data = tomllib.loads(text.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+    except (ValueError, UnicodeDecodeError) as exc:  # also an integer over the digit limit
         raise InputError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
     return Config.from_dict(data)

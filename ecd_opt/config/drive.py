@@ -34,7 +34,7 @@ DRIVE_MODELS: tuple[str, ...] = ("mechanical", "electrical")
 
 
 def _pair(name: str, value: Any) -> tuple[float, float]:
-    if np.isscalar(value):
+    if v.is_number(value) or isinstance(value, (bool, str)):
         value = (value, value)
     a, b = v.vector(name, value, 2)
     return a, b
@@ -49,11 +49,12 @@ class DriveParams:
     model : {"mechanical", "electrical"}
         Efficiency model, see the module docstring.
     R : float or pair of float
-        Winding resistance per motor [ohm], >= 0 (a scalar applies to both).
+        Winding resistance per motor [ohm], in ``[0, 1e6]`` (a scalar applies
+        to both).
     k : float or pair of float
-        Torque constant per motor [N m/A], > 0.
+        Torque constant per motor [N m/A], in ``[1e-6, 1e3]``.
     gear : float or pair of float
-        Gear ratio per joint (motor turns per joint turn), > 0.
+        Gear ratio per joint (motor turns per joint turn), in ``[1e-3, 1e5]``.
     regen : float
         Regeneration efficiency ``rho`` in ``[0, 1]``.
 
@@ -80,9 +81,9 @@ class DriveParams:
         k = _pair("efficiency.k", self.k)
         gear = _pair("efficiency.gear", self.gear)
         for i in range(2):
-            v.nonnegative(f"efficiency.R[{i}]", R[i])
-            v.positive(f"efficiency.k[{i}]", k[i])
-            v.positive(f"efficiency.gear[{i}]", gear[i])
+            v.nonnegative(f"efficiency.R[{i}]", R[i], 1e6)
+            v.number(f"efficiency.k[{i}]", k[i], 1e-6, 1e3)
+            v.number(f"efficiency.gear[{i}]", gear[i], 1e-3, 1e5)
         rho = v.in_closed("efficiency.regen", self.regen, 0.0, 1.0)
         if self.model == "electrical" and rho == 1.0 and min(R) == 0.0:
             raise InputError(

@@ -29,13 +29,14 @@ class GammaSettings:
     seed : int
         Seed of the start generator, >= 0.
     T_min, T_max : float
-        Period bounds [s], ``0 < T_min < T_max`` (``SPEC.md``: 0.5 and 10).
+        Period bounds [s], ``1e-3 <= T_min < T_max <= 1e4`` (defaults 0.5
+        and 10).
     amplitude : float
         Starting harmonic coefficients (and task ``z``) are uniform in
-        ``[-amplitude, amplitude]`` [rad], > 0.
+        ``[-amplitude, amplitude]`` [rad], in ``(0, 1e3]``.
     coefficient_bound : float
         Box bound ``|c_k| <= coefficient_bound`` [rad] on every coefficient
-        (``|z_k|`` in the task case), > 0.
+        (``|z_k|`` in the task case), in ``(0, 1e3]``.
     """
 
     starts: int = 8
@@ -51,9 +52,11 @@ class GammaSettings:
         lo, hi = t_bounds("gamma", (self.T_min, self.T_max))
         object.__setattr__(self, "T_min", lo)
         object.__setattr__(self, "T_max", hi)
-        object.__setattr__(self, "amplitude", v.positive("gamma.amplitude", self.amplitude))
+        object.__setattr__(self, "amplitude", v.positive("gamma.amplitude", self.amplitude,
+                                                                      v.COEFFICIENT_MAX))
         object.__setattr__(self, "coefficient_bound",
-                           v.positive("gamma.coefficient_bound", self.coefficient_bound))
+                           v.positive("gamma.coefficient_bound", self.coefficient_bound,
+                                      v.COEFFICIENT_MAX))
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict of the fields."""
@@ -68,8 +71,8 @@ def t_bounds(prefix: str, bounds: Any) -> tuple[float, float]:
     except (TypeError, ValueError):
         raise InputError(
             f"{prefix} T bounds must be a pair (T_min, T_max), got {bounds!r}") from None
-    lo = v.positive(f"{prefix}.T_min", lo_raw)
-    hi = v.positive(f"{prefix}.T_max", hi_raw)
+    lo = v.period(f"{prefix}.T_min", lo_raw)
+    hi = v.period(f"{prefix}.T_max", hi_raw)
     if not lo < hi:
         raise InputError(f"{prefix}.T_min must be < {prefix}.T_max, got T_min = {lo}, "
                          f"T_max = {hi} (inverted or empty T bounds)")

@@ -17,23 +17,23 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from .. import _validate as v
 from ..errors import InputError
 
 __all__ = ["SolveSettings"]
 
+#: largest torque [N m] / speed [rad/s] limit, class bound [W] and gamma [-] accepted
+LIMIT_MAX = 1e9
+
 
 def _limits(name: str, value: Any) -> tuple[float, float] | None:
     if value is None:
         return None
-    if np.isscalar(value):
+    if v.is_number(value) or isinstance(value, (bool, str)):
         value = (value, value)
     a, b = v.vector(name, value, 2)
     for i, x in enumerate((a, b)):
-        if not x > 0.0:
-            raise InputError(f"{name}[{i}] must be > 0 (allowed range (0, inf)), got {x!r}")
+        v.positive(f"{name}[{i}]", x, LIMIT_MAX)
     return a, b
 
 
@@ -44,22 +44,24 @@ class SolveSettings:
     Parameters
     ----------
     T_min, T_max : float
-        Bounds of the period [s], ``0 < T_min < T_max``.
+        Bounds of the period [s], ``1e-3 <= T_min < T_max <= 1e4``.
     z_max : float
-        Bound of every free coefficient, ``|z_j| <= z_max`` [rad], > 0.
+        Bound of every free coefficient, ``|z_j| <= z_max`` [rad], in
+        ``(0, 1e3]``.
     starts : int
         Multi-start count (1 to 1000); the ``T`` starts are spread
         geometrically over ``[T_min, T_max]``.
     seed : int
         Seed of the random ``z`` starts (>= 0).
     phi_min : float
-        ECD class bound ``phi12_avg >= phi_min`` [W], >= 0.
+        ECD class bound ``phi12_avg >= phi_min`` [W], in ``[0, 1e9]``.
     gamma : float or None
-        Second-law weight [-], > 0; ``None`` (key absent) means the computed
-        ``gamma_21``.
+        Second-law weight [-], in ``(0, 1e9]``; ``None`` (key absent) means
+        the computed ``gamma_21``.
     tau_max, speed_max : pair of float or None
-        Torque limits [N m] and joint-speed limits [rad/s] per joint, > 0
-        (a scalar applies to both); ``None`` (absent) means no limit.
+        Torque limits [N m] and joint-speed limits [rad/s] per joint, in
+        ``(0, 1e9]`` (a scalar applies to both); ``None`` (absent) means no
+        limit.
     fine_factor : int
         Fine verification grid has ``fine_factor * N`` nodes (2 to 256).
     eta_rtol : float
@@ -90,18 +92,20 @@ class SolveSettings:
     tol: float = 1e-8
 
     def __post_init__(self) -> None:
-        t_min = v.positive("solve.T_min", self.T_min)
-        t_max = v.positive("solve.T_max", self.T_max)
+        t_min = v.period("solve.T_min", self.T_min)
+        t_max = v.period("solve.T_max", self.T_max)
         if not t_max > t_min:
             raise InputError(f"solve.T_max must be > solve.T_min = {t_min}, got {t_max}")
         object.__setattr__(self, "T_min", t_min)
         object.__setattr__(self, "T_max", t_max)
-        object.__setattr__(self, "z_max", v.positive("solve.z_max", self.z_max))
+        object.__setattr__(self, "z_max", v.positive("solve.z_max", self.z_max,
+                                                                  v.COEFFICIENT_MAX))
         object.__setattr__(self, "starts", v.integer("solve.starts", self.starts, 1, 1000))
         object.__setattr__(self, "seed", v.integer("solve.seed", self.seed, 0))
-        object.__setattr__(self, "phi_min", v.nonnegative("solve.phi_min", self.phi_min))
+        object.__setattr__(self, "phi_min", v.nonnegative("solve.phi_min", self.phi_min,
+                                                                        LIMIT_MAX))
         if self.gamma is not None:
-            object.__setattr__(self, "gamma", v.positive("solve.gamma", self.gamma))
+            object.__setattr__(self, "gamma", v.positive("solve.gamma", self.gamma, LIMIT_MAX))
         object.__setattr__(self, "tau_max", _limits("solve.tau_max", self.tau_max))
         object.__setattr__(self, "speed_max", _limits("solve.speed_max", self.speed_max))
         object.__setattr__(self, "fine_factor",
