@@ -8,10 +8,19 @@ bounds; the outcome is an :class:`NlpOutcome` with Ipopt's own status.
 Ipopt is silent by default; extra Ipopt options pass through as
 ``ipopt_options`` (keys without the ``ipopt.`` prefix). Unknown options
 raise :class:`~ecd_opt.errors.InputError` at construction.
+
+CasADi's own warnings during a solve (``nlp_f failed: NaN detected``...)
+are captured and logged at INFO level instead of reaching stderr. CasADi
+turns a Ctrl-C inside Ipopt into the status ``NonIpopt_Exception_Thrown``
+and returns; :meth:`NlpSolver.solve` raises ``KeyboardInterrupt`` again so
+that an interrupt stops the run.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
+import logging
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -25,6 +34,8 @@ from .errors import InputError
 from .status import SolveStatus, status_from_ipopt
 
 _SILENT: dict[str, Any] = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -115,10 +126,17 @@ class NlpSolver:
         if lam_g0 is not None:
             args["lam_g0"] = np.asarray(lam_g0, float)
         t0 = time.perf_counter()
-        sol = self.solver(**args)
+        captured = io.StringIO()
+        with contextlib.redirect_stderr(captured):  # CasADi writes its warnings to sys.stderr
+            sol = self.solver(**args)
         seconds = time.perf_counter() - t0
+        text = captured.getvalue()
+        for line in text.splitlines():
+            _log.info("casadi: %s", line)
         st = self.solver.stats()
         message = str(st.get("return_status", "unknown"))
+        if message == "NonIpopt_Exception_Thrown" and "KeyboardInterrupt" in text:
+            raise KeyboardInterrupt
         status = status_from_ipopt(message)
         f = float(sol["f"])
         success = bool(st.get("success", False)) and np.isfinite(f)

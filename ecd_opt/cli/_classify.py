@@ -5,7 +5,8 @@ Writes into ``--out DIR``: ``dataset.npz`` (arrays ``X``, ``phi12_avg``,
 ``L0, L1, L2, L3`` in the paper's order plus the fit), ``metrics.json``
 (``samples``, ``seconds``, ``per_eps``...), ``band.png`` (``f(X)`` of 100
 test samples with the band of the largest ``eps``, like the paper's Fig. 2)
-and ``coverage.png`` (coverage and accuracy against ``eps``).
+and ``coverage.png`` (coverage and accuracy against ``eps``). The folder is
+replaced as a whole when every file is written, and locked during the run.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import sys
 from pathlib import Path
 
 from .._io import save_figure, write_json
+from .._rundir import run_folder
 from ..classify.pipeline import classify_phi12
 from ..config.classify import CLASSIFIER_MODELS, eps_list
 from ..errors import InputError
@@ -22,6 +24,8 @@ from ._common import add_config_argument, add_json_argument, config_from, emit, 
 
 NAME = "classify"
 HELP = "sign classification of avg(phi12): dataset, quadratic fit, banded metrics"
+#: every file a run writes: an existing folder of only these is an earlier run
+OUTPUT_NAMES = ("dataset.npz", "model.json", "metrics.json", "band.png", "coverage.png")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -53,18 +57,19 @@ def run(args: argparse.Namespace) -> int:
     """Run the pipeline, write the files and print the metrics."""
     cfg = config_from(args)
     eps = parse_eps(args.eps) if args.eps is not None else None
-    res = classify_phi12(cfg, samples=args.samples, seed=args.seed, eps=eps, model=args.model,
-                         progress=sys.stderr.isatty())
     out = Path(args.out)
-    res.dataset.save(out / "dataset.npz")
-    res.fitted.polynomial.save(out / "model.json", **{
-        k: val for k, val in res.fitted.to_dict().items()
-        if k not in res.fitted.polynomial.to_dict()})
-    write_json(out / "metrics.json", res.to_dict())
-    for name, ax in (("band.png", res.plot_band()), ("coverage.png", res.plot_metrics())):
-        fig = ax.figure
-        fig.tight_layout()
-        save_figure(fig, out / name, dpi=120)
+    with run_folder(out, known=OUTPUT_NAMES, command="classify") as stage:
+        res = classify_phi12(cfg, samples=args.samples, seed=args.seed, eps=eps,
+                             model=args.model, progress=sys.stderr.isatty())
+        res.dataset.save(stage / "dataset.npz")
+        res.fitted.polynomial.save(stage / "model.json", **{
+            k: val for k, val in res.fitted.to_dict().items()
+            if k not in res.fitted.polynomial.to_dict()})
+        write_json(stage / "metrics.json", res.to_dict())
+        for name, ax in (("band.png", res.plot_band()), ("coverage.png", res.plot_metrics())):
+            fig = ax.figure
+            fig.tight_layout()
+            save_figure(fig, stage / name, dpi=120)
     if args.json:
         emit_json(res.to_dict())
     else:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .._io import save_figure
+from .._rundir import check_figure_path
 from ..gamma import solve_gamma
 from ..model import build_arm_model
 from ..witness import gamma12_witness
@@ -31,6 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Solve, print, return 0 (or 1 when no start converged)."""
     config = config_from(args)
+    if args.plot is not None:
+        check_figure_path(args.plot)
     model = build_arm_model()
     res = solve_gamma(config, task_constrained=args.task_constrained, starts=args.starts,
                       seed=args.seed, model=model)

@@ -4,7 +4,9 @@ Computes ``gamma_21`` (unless ``solve.gamma`` is set), the most efficient
 cycle with and without the ECD constraints, prints a short table (or
 ``result.json`` with ``--json``) and writes ``result.json``,
 ``trajectory.npz`` and the figures into ``--out`` (default
-``ecd-results/``). Exit 0 when both optima are verified on the fine grid,
+``ecd-results/``); the folder is replaced as a whole at the end (an earlier
+run's files never stay beside the new ones) and locked while the run
+works. Exit 0 when both optima are verified on the fine grid,
 1 on solver failure or failed verification (the files still say what
 happened), 2 on bad input (nothing is written).
 """
@@ -12,18 +14,19 @@ happened), 2 on bad input (nothing is written).
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from .. import _validate as v
 from .._io import dumps
-from ..errors import InputError
-from ..job import run_job, write_job_outputs
+from .._rundir import run_folder
+from ..job import FIGURE_NAMES, run_job, write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit
 
 NAME = "solve"
 HELP = "the most efficient cycle with and without the ECD constraints (the main job)"
 
 DEFAULT_OUT = "ecd-results"
+#: every file a run writes: an existing folder of only these is an earlier run
+OUTPUT_NAMES = ("result.json", "trajectory.npz", *FIGURE_NAMES)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,10 +44,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the job, write the files, print the table; return the exit code."""
     starts = None if args.starts is None else v.integer("--starts", _int(args.starts), 1, 1000)
     config = config_from(args)
-    if Path(args.out).exists() and not Path(args.out).is_dir():
-        raise InputError(f"--out {args.out!r} exists and is not a folder")
-    result = run_job(config, starts=starts)
-    paths = write_job_outputs(result, args.out, plots=not args.no_plots)
+    with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage:
+        result = run_job(config, starts=starts)
+        paths = write_job_outputs(result, stage, plots=not args.no_plots)
     if args.json:
         emit(dumps(result))
     else:

@@ -7,6 +7,7 @@ import argparse
 import numpy as np
 
 from .._io import save_figure
+from .._rundir import check_figure_path
 from ..errors import InputError
 from ..variation.static_point import DEFAULT_HORIZON, analyse_static_point
 from ._common import add_config_argument, add_json_argument, config_from, emit, emit_json
@@ -42,6 +43,8 @@ def run(args: argparse.Namespace) -> int:
     """Analyse and print; 0 on success, 1 if the integration failed."""
     config = config_from(args)
     q = None if args.at is None else _point(args.at)
+    if args.plot is not None:
+        check_figure_path(args.plot)
     res = analyse_static_point(q, config.arm, horizon=args.horizon)
     if args.plot:
         ax = res.plot()

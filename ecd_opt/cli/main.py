@@ -2,7 +2,11 @@
 
 Exit codes: 0 success; 1 a solver failure or failed verification (the
 result still says what happened); 2 bad input (one line on stderr, no
-traceback).
+traceback); 130 interrupted (Ctrl-C: one line, no result folder written).
+
+Figures are drawn with matplotlib's Agg backend whatever ``MPLBACKEND``
+says; Python warnings (numpy ``RuntimeWarning``...) and CasADi's own
+messages go to the log, shown with ``-v``.
 
 Each sub-command lives in its own module of this package, exposing ``NAME``,
 ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``.
@@ -11,11 +15,14 @@ Each sub-command lives in its own module of this package, exposing ``NAME``,
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+import os
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
 from types import ModuleType
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from ..errors import EcdOptError, InputError
 from . import _classify, _evaluate, _gamma, _solve, _variation
@@ -23,6 +30,7 @@ from . import _classify, _evaluate, _gamma, _solve, _variation
 COMMANDS: tuple[ModuleType, ...] = (_solve, _evaluate, _gamma, _variation, _classify)
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
+EXIT_INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -56,14 +64,44 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code) if isinstance(exc.code, int) else EXIT_INPUT
     logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
                         format="%(levelname)s %(name)s: %(message)s")
+    _agg_backend()
     try:
-        return int(args._run(args))
+        with _warnings_to_log():
+            return int(args._run(args))
+    except KeyboardInterrupt:
+        sys.stderr.write(f"ecd-opt {args.command}: interrupted\n")
+        return EXIT_INTERRUPTED
     except InputError as exc:
         sys.stderr.write(f"ecd-opt {args.command}: error: {exc}\n")
         return EXIT_INPUT
     except EcdOptError as exc:
         sys.stderr.write(f"ecd-opt {args.command}: failed: {exc}\n")
         return EXIT_FAILED
+
+
+def _agg_backend() -> None:
+    """Draw with Agg: files only, whatever ``MPLBACKEND`` says (a bad one would raise)."""
+    if "matplotlib" in sys.modules:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"
+
+
+@contextlib.contextmanager
+def _warnings_to_log() -> Iterator[None]:
+    """Route Python warnings to the ``py.warnings`` logger (INFO, shown with ``-v``)."""
+    log = logging.getLogger("py.warnings")
+
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: Any = None, line: str | None = None) -> None:
+        log.info("%s: %s", category.__name__, message)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = show
+        yield
 
 
 def console_main() -> NoReturn:  # pragma: no cover - thin wrapper
