@@ -21,9 +21,12 @@ CasADi's virtual machine, by rounding.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
+import hashlib
 import logging
 import math
+import os
 import platform
 import shutil
 import subprocess
@@ -39,6 +42,8 @@ from numpy.typing import NDArray
 
 _log = logging.getLogger(__name__)
 
+#: environment variable naming the folder of compiled kernels (default: the user cache)
+CACHE_ENV = "ECD_OPT_CACHE_DIR"
 #: samples per SIMD vector (16 doubles: two AVX-512 registers; fastest measured here)
 LANES = 16
 # pi/2 = _PI2_HI + _PI2_MID + _PI2_LO (33 + 33 + 53 bits, from a 58-digit value): the first
@@ -150,22 +155,15 @@ class SimdKernel:
         except ValueError as exc:
             _log.warning("no SIMD kernel: %s", exc)
             return None
-        tmp = Path(tempfile.mkdtemp(prefix="ecd_opt_simd_"))
-        try:
-            (tmp / "kernel.c").write_text(source)
-            proc = subprocess.run([compiler, *compiler_flags(), "-o", str(tmp / "kernel.so"),
-                                   str(tmp / "kernel.c"), "-lm"],
-                                  capture_output=True, text=True, check=False)
-            if proc.returncode != 0:
-                _log.warning("SIMD kernel did not compile: %s",
-                             (proc.stderr.strip().splitlines() or ["(no message)"])[-1])
-                return None
-            lib = ctypes.CDLL(str(tmp / "kernel.so"))
-        except OSError as exc:
-            _log.warning("SIMD kernel could not be built or loaded: %s", exc)
+        flags = compiler_flags()
+        text = "\0".join([source, compiler, *flags, _cpu_id()])
+        key = hashlib.sha256(text.encode()).hexdigest()[:32]
+        cached = _cache_dir() / f"simd-{key}.so"
+        lib = _load(cached) if cached.is_file() else None
+        if lib is None:
+            lib = _build(source, compiler, flags, cached)
+        if lib is None:
             return None
-        finally:  # the loaded library stays mapped after its file is removed
-            shutil.rmtree(tmp, ignore_errors=True)
         lib.block.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long]
         lib.block.restype = None
         return cls(library=lib, n_in=f.nnz_in(0), n_out=f.nnz_out(0), lanes=lanes)
@@ -199,3 +197,66 @@ class SimdKernel:
             res = np.empty((L, Y.shape[1]))
             block(xin.ctypes.data, res.ctypes.data, L)
             Y[full:] = res[: n - full]
+
+
+def _cache_dir() -> Path:
+    """Folder of compiled kernels: ``$ECD_OPT_CACHE_DIR`` or the user cache folder."""
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return Path(env)
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("ecd-opt", appauthor=False)) / "kernels"
+
+
+def _cpu_id() -> str:
+    """Machine and CPU feature flags (``-march=native`` code is only valid on such a CPU)."""
+    flags = ""
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith(("flags", "Features")):
+                flags = line
+                break
+    return f"{platform.machine()} {flags}"
+
+
+def _load(path: Path) -> Any:
+    try:
+        return ctypes.CDLL(str(path))
+    except OSError as exc:  # a damaged cache entry: rebuild it
+        _log.info("cached SIMD kernel %s not loadable (%s): rebuilding", path, exc)
+        return None
+
+
+def _build(source: str, compiler: str, flags: list[str], cached: Path) -> Any:
+    """Compile ``source``; keep the library in the cache when it is writable.
+
+    Any failure (no writable temporary folder, compiler error, load error)
+    logs a warning and returns ``None``: the caller falls back to CasADi.
+    """
+    tmp: Path | None = None
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix="ecd_opt_simd_"))
+        (tmp / "kernel.c").write_text(source)
+        proc = subprocess.run([compiler, *flags, "-o", str(tmp / "kernel.so"),
+                               str(tmp / "kernel.c"), "-lm"],
+                              capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            _log.warning("SIMD kernel did not compile: %s",
+                         (proc.stderr.strip().splitlines() or ["(no message)"])[-1])
+            return None
+        try:  # atomic: a concurrent process sees the old entry or the whole new one
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            part = cached.with_name(f".{cached.name}.{os.getpid()}.part")
+            shutil.copyfile(tmp / "kernel.so", part)
+            os.replace(part, cached)
+            return ctypes.CDLL(str(cached))
+        except OSError as exc:
+            _log.info("SIMD kernel not cached (%s)", exc)
+        return ctypes.CDLL(str(tmp / "kernel.so"))
+    except OSError as exc:
+        _log.warning("SIMD kernel could not be built or loaded: %s", exc)
+        return None
+    finally:  # the loaded library stays mapped after its file is removed
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)

@@ -425,21 +425,23 @@ def _affine(coef: NDArray[np.float64], const: float, z: ca.SX, tiny: float) -> c
 
 def _jit(X: ca.SX, expr: ca.SX, compiler: str, flags: Sequence[str]) -> ca.Function | None:
     """Compile ``X -> expr`` to C in a private temporary folder (removed afterwards)."""
-    tmp = tempfile.mkdtemp(prefix="ecd_opt_jit_")
-    opts: dict[str, Any] = {
-        "jit": True, "compiler": "shell", "jit_name": "phi12_batch", "jit_temp_suffix": True,
-        "jit_cleanup": False,
-        "jit_options": {"compiler": compiler, "flags": list(flags), "directory": tmp + "/",
-                        "cleanup": False, "verbose": False},
-    }
+    tmp: str | None = None
     try:
+        tmp = tempfile.mkdtemp(prefix="ecd_opt_jit_")
+        opts: dict[str, Any] = {
+            "jit": True, "compiler": "shell", "jit_name": "phi12_batch",
+            "jit_temp_suffix": True, "jit_cleanup": False,
+            "jit_options": {"compiler": compiler, "flags": list(flags), "directory": tmp + "/",
+                            "cleanup": False, "verbose": False},
+        }
         return ca.Function("phi12_batch", [X], [expr], ["X"], ["averages"], opts)
-    except RuntimeError as exc:
+    except (RuntimeError, OSError) as exc:
         _log.warning("JIT compilation failed (%s): the batch evaluator runs on CasADi's "
                      "virtual machine", str(exc).splitlines()[0] if str(exc) else exc)
         return None
     finally:  # the loaded library stays mapped after its file is removed
-        shutil.rmtree(tmp, ignore_errors=True)
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _progress(it: range, n: int, chunk: int, show: bool) -> Iterator[int]:

@@ -11,7 +11,9 @@ for the piecewise-linear interpolant of the samples, splitting each
 interval at its zero crossing, which removes the ``O(h)`` kink error of
 ``max(y, 0)`` sampled at the nodes and leaves ``O(h^2)``.
 :func:`cycle_positive_integral_exact` needs the function itself, not samples:
-it locates every zero crossing within its bracket and integrates each signed piece
+it finds every zero crossing, also two or more inside one grid interval (a
+short sign excursion), by bisecting intervals whose local parabola leaves
+room for one, locates each by regula falsi and integrates each signed piece
 by Gauss-Legendre quadrature, which is accurate to near machine precision for
 smooth integrands. It is the reference the reported ``E_in`` comes from.
 """
@@ -73,6 +75,60 @@ def _bracketed_roots(
     return b
 
 
+def _parabola_safe(ya: NDArray[Any], ym: NDArray[Any], yb: NDArray[Any], margin: float
+                   ) -> NDArray[np.bool_]:
+    """True where the parabola through ``(-1, ya), (0, ym), (1, yb)`` explains the signs seen.
+
+    With no sign change among the three values the parabola must not reach
+    zero in ``[-1, 1]`` nor come within ``margin`` times its curvature term
+    of it (a dip between the samples could hide two roots); with a sign
+    change it has as many roots in ``[-1, 1]`` as sign changes, always.
+    """
+    slope, curv = 0.5 * (yb - ya), 0.5 * (ya + yb) - ym
+    changes = (ya * ym < 0) | (ym * yb < 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s_star = np.where(curv != 0, -slope / (2 * np.where(curv != 0, curv, 1.0)), 2.0)
+        ext = ym + slope * s_star + curv * s_star**2
+    inside = np.abs(s_star) < 1.0
+    ref = np.where(ym != 0, ym, np.where(ya != 0, ya, yb))
+    dips = inside & ((ext * ref <= 0) | (np.abs(ext) <= margin * np.abs(curv)))
+    return changes | ~dips
+
+
+def _sign_brackets(
+    f: Callable[[NDArray[Any]], ArrayLike], t: NDArray[np.float64], y: NDArray[np.float64],
+    depth: int, margin: float,
+) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
+    """Brackets ``(row, lo, hi)`` of every sign change of every row of ``f`` on ``[t0, t-1]``.
+
+    Each grid interval is bisected while the parabola through its ends and
+    midpoint does not explain the signs seen (:func:`_parabola_safe`), at
+    most ``depth`` times; then every half with a sign change is one bracket.
+    """
+    n_rows = y.shape[0]
+    rows = np.repeat(np.arange(n_rows), t.size - 1)
+    a, b = np.tile(t[:-1], n_rows), np.tile(t[1:], n_rows)
+    ya, yb = y[:, :-1].ravel(), y[:, 1:].ravel()
+    out_r, out_lo, out_hi = [], [], []
+    for level in range(depth + 1):
+        if rows.size == 0:
+            break
+        m = 0.5 * (a + b)
+        ym = np.asarray(f(m), dtype=np.float64)[rows, np.arange(rows.size)]
+        done = _parabola_safe(ya, ym, yb, margin) | (level == depth)
+        for lo, hi, flo, fhi in ((a, m, ya, ym), (m, b, ym, yb)):
+            hit = done & (flo * fhi < 0)
+            out_r.append(rows[hit])
+            out_lo.append(lo[hit])
+            out_hi.append(hi[hit])
+        keep = ~done
+        rows = np.concatenate([rows[keep], rows[keep]])
+        a, b = np.concatenate([a[keep], m[keep]]), np.concatenate([m[keep], b[keep]])
+        ya, yb = np.concatenate([ya[keep], ym[keep]]), np.concatenate([ym[keep], yb[keep]])
+    return (np.concatenate(out_r).astype(np.intp), np.concatenate(out_lo),
+            np.concatenate(out_hi))
+
+
 def cycle_positive_integral_exact(
     f: Callable[[NDArray[Any]], ArrayLike],
     T: float,
@@ -80,14 +136,20 @@ def cycle_positive_integral_exact(
     *,
     gauss: int = 8,
     iterations: int = 50,
+    depth: int = 12,
+    margin: float = 1.0,
 ) -> NDArray[np.float64]:
     """``oint [f_r(t)]^+ dt`` of each row ``r`` of smooth periodic ``f``, near machine precision.
 
-    The period is cut into ``samples`` intervals; each sign change of a row is
-    located by safeguarded regula falsi (Illinois), and ``f`` is integrated on both sides of it with
-    ``gauss``-point Gauss-Legendre quadrature, keeping the positive side. This
-    assumes at most one zero of each row per interval (choose ``samples``
-    well above the number of zeros).
+    Every zero of each row is located, however many fall in one of the
+    ``samples`` intervals: each interval is bisected while the parabola
+    through its ends and midpoint leaves room for a sign change the samples
+    do not show (a short excursion between two samples has two zeros), up to
+    ``depth`` times (an excursion down to ``T / (samples 2^depth)`` long is
+    resolved); each sign change is then located by safeguarded regula falsi
+    (Illinois). Each row is integrated between consecutive zeros and grid
+    points with ``gauss``-point Gauss-Legendre quadrature, keeping the
+    positive pieces.
 
     Parameters
     ----------
@@ -96,26 +158,34 @@ def cycle_positive_integral_exact(
     T : float
         Period [s].
     samples : int
-        Number of intervals.
+        Number of intervals of the grid.
+    gauss : int
+        Gauss-Legendre points per piece.
+    iterations : int
+        Largest number of Illinois steps per zero.
+    depth : int
+        Largest number of bisections of a grid interval.
+    margin : float
+        An interval is bisected when the parabola's extremum comes within
+        ``margin`` times its curvature term of zero.
     """
     t = np.arange(samples + 1) * (T / samples)
     y = np.asarray(f(t), dtype=np.float64)
     n_rows = y.shape[0]
-    y0, y1 = y[:, :-1], y[:, 1:]
-    split = np.broadcast_to(t[1:], y0.shape).copy()
-    r_idx, i_idx = np.nonzero(y0 * y1 < 0)
-    if r_idx.size:
-        split[r_idx, i_idx] = _bracketed_roots(f, r_idx, t[i_idx], t[i_idx + 1], iterations)
-    # the positive pieces: whole intervals with both ends >= 0 (not both zero), and the
-    # positive side of each interval with a zero crossing
-    whole_r, whole_i = np.nonzero((y0 >= 0) & (y1 >= 0) & ((y0 > 0) | (y1 > 0)))
-    left = y0[r_idx, i_idx] > 0  # crossing from + to -: the positive side is on the left
-    rows = np.concatenate([whole_r, r_idx])
-    a = np.concatenate([t[whole_i], np.where(left, t[i_idx], split[r_idx, i_idx])])
-    b = np.concatenate([t[whole_i + 1], np.where(left, split[r_idx, i_idx], t[i_idx + 1])])
+    r_idx, lo, hi = _sign_brackets(f, t, y, depth, margin)
+    roots = _bracketed_roots(f, r_idx, lo, hi, iterations) if r_idx.size else lo
+    piece_r, piece_a, piece_b = [], [], []
+    for r in range(n_rows):  # pieces of row r: between consecutive grid points and zeros
+        knots = np.unique(np.concatenate([t, roots[r_idx == r]]))
+        piece_r.append(np.full(knots.size - 1, r))
+        piece_a.append(knots[:-1])
+        piece_b.append(knots[1:])
+    rows = np.concatenate(piece_r)
+    a, b = np.concatenate(piece_a), np.concatenate(piece_b)
     xg, wg = np.polynomial.legendre.leggauss(gauss)
     half = 0.5 * (b - a)
     nodes = (0.5 * (a + b))[:, None] + half[:, None] * xg[None, :]
     vals = np.asarray(f(nodes.ravel()), dtype=np.float64)
     vals = vals[np.repeat(rows, gauss), np.arange(nodes.size)].reshape(nodes.shape)
-    return np.bincount(rows, weights=half * (vals @ wg), minlength=n_rows).astype(np.float64)
+    piece = half * (vals @ wg)  # each piece has one sign: its positive part is max(., 0)
+    return np.bincount(rows, weights=np.maximum(piece, 0.0), minlength=n_rows).astype(np.float64)

@@ -25,3 +25,10 @@ def evaluator(model):
     from ecd_opt.evaluate import Evaluator
 
     return Evaluator.from_config(model=model)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _kernel_cache(tmp_path_factory):
+    """Compiled SIMD kernels go to a private folder, never the user's cache."""
+    os.environ["ECD_OPT_CACHE_DIR"] = str(tmp_path_factory.mktemp("kernel-cache"))
+    yield
