@@ -169,7 +169,7 @@ def cycle_positive_integral_exact(
         An interval is bisected when the parabola's extremum comes within
         ``margin`` times its curvature term of zero.
     """
-    t = np.arange(samples + 1) * (T / samples)
+    t = np.arange(samples + 1, dtype=np.float64) * (T / samples)
     y = np.asarray(f(t), dtype=np.float64)
     n_rows = y.shape[0]
     r_idx, lo, hi = _sign_brackets(f, t, y, depth, margin)

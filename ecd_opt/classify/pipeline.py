@@ -23,6 +23,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from .._memory import check_fits
 from ..batch import BatchEvaluator
 from ..config.classify import CLASSIFIER_MODELS
 from ..config.core import Config
@@ -127,6 +128,38 @@ class ClassificationResult:
         return plot_band_metrics(self.per_eps, ax=ax)
 
 
+#: float64 arrays of length ``samples`` (or wider) alive at once, per feature column: the
+#: features, their standardised copy and the outputs (E1, E2, phi12), labels and ``f``
+_COPIES = 3
+
+
+def check_sample_size(cfg: Config) -> None:
+    """Check ``classify.samples`` before any work: enough for the fit, not too many for memory.
+
+    The quadratic discriminant fits a covariance per class, which needs at
+    least ``n_features + 1`` training samples in each class; the whole
+    dataset (``samples x (n_features + 4)`` doubles, with copies) must fit in
+    the available memory.
+
+    Raises
+    ------
+    InputError
+        Naming ``classify.samples`` (``--samples``) and the bound.
+    """
+    st = cfg.classify
+    m = cfg.fourier.harmonics
+    n_features = 2 * (2 * m + 1) - 8 + 1
+    n_train = st.samples - st.n_test
+    if st.model == "qda" and n_train < 2 * (n_features + 1):
+        need = -(-2 * (n_features + 1) // (1 - st.test_fraction))
+        raise InputError(
+            f"classify.samples (--samples) = {st.samples} leaves {n_train} training samples; "
+            f"the qda fit needs at least n_features + 1 = {n_features + 1} in each class, "
+            f"so samples >= {int(need)} (many more for a useful fit)")
+    check_fits("classify.samples (--samples)", st.samples,
+               float(st.samples) * (n_features + 4) * 8 * _COPIES)
+
+
 def fit_classifier(
     X: NDArray[np.float64], y: NDArray[np.int8], *, model: str = "qda",
     feature_names: tuple[str, ...] | None = None, max_samples: int | None = None,
@@ -181,6 +214,7 @@ def classify_phi12(
             changes[key] = val
     settings = dataclasses.replace(cfg.classify, **changes) if changes else cfg.classify
     cfg = dataclasses.replace(cfg, classify=settings)
+    check_sample_size(cfg)
     ev = evaluator if evaluator is not None else BatchEvaluator.from_config(
         cfg, chunk=settings.chunk, compile=settings.compile)
     t1 = time.perf_counter()

@@ -144,7 +144,8 @@ def fit_qda(
         if k < n + 1:
             raise InputError(
                 f"class phi12_avg {'>' if label > 0 else '<='} 0 has {k} samples; fitting its "
-                f"covariance needs at least n_features + 1 = {n + 1}"
+                f"covariance needs at least n_features + 1 = {n + 1}; raise classify.samples "
+                "(--samples)"
             )
         U = (Xa[mask] - mean) / scale
         mu = U.mean(axis=0)

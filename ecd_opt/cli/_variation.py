@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 
 import numpy as np
 
@@ -16,23 +17,38 @@ NAME = "variation"
 HELP = "P, Q, Euler-Lagrange residual and Jacobi's condition at a static point"
 
 
-def _point(text: str) -> tuple[float, float]:
-    parts = text.split(",")
+#: largest accepted joint angle magnitude [rad] of ``--at``
+ANGLE_MAX = 1e3
+#: an argument that starts with "-" but is a number or a pair "q1,q2" (a negative angle)
+_NEGATIVE_NUMBERS = re.compile(r"^-(\d|\.\d)[\d.eE+-]*(,[-+]?[\d.eE+-]*)?$")
+
+
+def _point(values: list[str]) -> tuple[float, float]:
+    """``--at q1 q2`` or ``--at q1,q2`` -> ``(q1, q2)`` [rad]."""
+    parts = [p for text in values for p in text.split(",") if p.strip()]
+    shown = " ".join(values)
     try:
+        if len(parts) != 2:
+            raise ValueError
         q1, q2 = (float(x) for x in parts)
     except ValueError:
-        raise InputError(f"--at must be two numbers 'q1,q2' in rad, got {text!r}") from None
-    if not (np.isfinite(q1) and np.isfinite(q2)):
-        raise InputError(f"--at must be two finite numbers 'q1,q2' in rad, got {text!r}")
+        raise InputError(f"--at must be two numbers 'q1 q2' (or 'q1,q2') in rad, got {shown!r}"
+                         ) from None
+    if not (np.isfinite(q1) and np.isfinite(q2)) or max(abs(q1), abs(q2)) > ANGLE_MAX:
+        raise InputError(f"--at must be two finite numbers in [-{ANGLE_MAX:g}, {ANGLE_MAX:g}] "
+                         f"rad, got {shown!r}")
     return q1, q2
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``variation``."""
     add_config_argument(parser)
-    parser.add_argument("--at", metavar="q1,q2", default=None,
-                        help="static point [rad] (default: the static extremal of largest "
-                             "E1/E2, with the list of all static extremals)")
+    parser.add_argument("--at", metavar="Q", nargs="+", default=None,
+                        help="static point 'q1 q2' (or 'q1,q2') [rad], negative angles "
+                             "allowed (default: the static extremal of largest E1/E2, with "
+                             "the list of all static extremals)")
+    # argparse takes "-1.57,0" for an option unless it matches the parser's number pattern
+    parser._negative_number_matcher = _NEGATIVE_NUMBERS
     parser.add_argument("--horizon", type=float, default=DEFAULT_HORIZON, metavar="T",
                         help=f"Jacobi interval [0, T] in s (default {DEFAULT_HORIZON})")
     parser.add_argument("--plot", metavar="FILE", default=None, help="save det h(t)")

@@ -61,7 +61,12 @@ class ClassifySettings:
     Parameters
     ----------
     samples : int
-        Number of random samples ``X`` (>= 10), training plus test.
+        Number of random samples ``X`` (>= 10), training plus test. The
+        ``qda`` fit needs ``n_features + 1`` training samples in each class,
+        so at least ``2 (n_features + 1) / (1 - test_fraction)`` (30 for the
+        default 4 harmonics); the dataset must fit in memory (about
+        ``24 (n_features + 4)`` bytes per sample). Both are checked before
+        any work.
     seed : int
         Seed of the sampling (>= 0); the same seed gives the same bytes.
     z_range : pair of float

@@ -13,6 +13,7 @@ slip of the exact ``1.2625 / (2 * 16.0884) = 0.0392``).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -37,8 +38,16 @@ __all__ = ["StaticPointAnalysis", "analyse_static_point", "PAPER_P", "PAPER_Q",
 #: the paper's printed P and Q at q = (-pi/2, 0) (three decimals)
 PAPER_P: tuple[tuple[float, float], ...] = ((0.051, 0.040), (0.040, 0.033))
 PAPER_Q: tuple[tuple[float, float], ...] = ((0.298, 0.076), (0.076, 0.076))
+_log = logging.getLogger(__name__)
+
 #: default Jacobi horizon [s] (the upper period bound of SPEC.md section 2)
 DEFAULT_HORIZON = 10.0
+#: largest Jacobi horizon [s]: a hundred times the longest period of a cycle
+HORIZON_MAX = 1000.0
+#: above this horizon [s] a warning estimates the run time
+HORIZON_WARN = 100.0
+#: integration cost [s] per second of horizon, roughly (7 to 34 ms measured on 2 cores)
+SECONDS_PER_HORIZON_SECOND = 1e-2
 
 
 @dataclass(frozen=True)
@@ -160,7 +169,9 @@ def analyse_static_point(
     arm : ArmParams, optional
         Arm parameters (default: the paper's).
     horizon : float
-        Jacobi interval ``[0, horizon]`` [s], > 0.
+        Jacobi interval ``[0, horizon]`` [s], in ``(0, 1000]`` (the run time
+        grows linearly, roughly 10 ms per second of horizon; above 100 s a
+        warning gives the estimate).
     with_extremals : bool
         Also list all static extremals (always done when ``q`` is ``None``).
     variation : SecondVariation, optional
@@ -169,7 +180,10 @@ def analyse_static_point(
         Model to build them from (ignored when ``variation`` is given).
     """
     arm = ArmParams() if arm is None else arm
-    horizon = v.positive("horizon", horizon)
+    horizon = v.positive("horizon", horizon, HORIZON_MAX)
+    if horizon > HORIZON_WARN:
+        _log.warning("a Jacobi horizon of %g s takes roughly %.0f s to integrate",
+                     horizon, horizon * SECONDS_PER_HORIZON_SECOND)
     sv = build_second_variation(model) if variation is None else variation
     extremals: tuple[StaticExtremal, ...] = ()
     if q is None or with_extremals:
