@@ -9,7 +9,8 @@ issued; ``strict=True`` turns it into a :class:`SolverError`.
 
 from __future__ import annotations
 
-__all__ = ["EcdOptError", "InputError", "SolverError", "ConvergenceWarning"]
+__all__ = ["EcdOptError", "InputError", "SolverError", "NonFiniteResultError",
+           "ConvergenceWarning"]
 
 
 class EcdOptError(Exception):
@@ -22,6 +23,10 @@ class InputError(EcdOptError, ValueError):
 
 class SolverError(EcdOptError, RuntimeError):
     """A numerical solver did not converge and ``strict=True`` was requested."""
+
+
+class NonFiniteResultError(EcdOptError, ArithmeticError):
+    """A computed quantity overflowed (inf or NaN): never reported as a result."""
 
 
 class ConvergenceWarning(UserWarning):

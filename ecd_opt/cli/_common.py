@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+from collections.abc import Iterator, Mapping
+from typing import Any
 
 from .._io import dumps
 from ..config.core import Config, load_config
+from ..errors import NonFiniteResultError
 
 
 def add_config_argument(parser: argparse.ArgumentParser) -> None:
@@ -32,3 +36,23 @@ def emit(text: str) -> None:
 def emit_json(obj: object) -> None:
     """Write ``obj`` as one JSON document to stdout."""
     emit(dumps(obj))
+
+
+def _nonfinite(obj: Any, name: str) -> Iterator[str]:
+    if isinstance(obj, Mapping):
+        for k, x in obj.items():
+            yield from _nonfinite(x, f"{name}.{k}" if name else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, x in enumerate(obj):
+            yield from _nonfinite(x, f"{name}[{i}]")
+    elif isinstance(obj, float) and not math.isfinite(obj):
+        yield name
+
+
+def require_finite(result: Mapping[str, Any]) -> None:
+    """Raise :class:`NonFiniteResultError` naming every inf/NaN number of ``result``."""
+    bad = list(_nonfinite(result, ""))
+    if bad:
+        raise NonFiniteResultError(
+            f"{', '.join(bad[:4])}{' ...' if len(bad) > 4 else ''} not finite (overflow); "
+            "the input is outside the range where the computation is accurate")

@@ -6,7 +6,14 @@ import argparse
 
 from ..evaluate import Evaluator
 from ..trajectory_file import read_trajectory
-from ._common import add_config_argument, add_json_argument, config_from, emit, emit_json
+from ._common import (
+    add_config_argument,
+    add_json_argument,
+    config_from,
+    emit,
+    emit_json,
+    require_finite,
+)
 
 NAME = "evaluate"
 HELP = "cycle averages, efficiency and checks of one trajectory"
@@ -25,6 +32,7 @@ def run(args: argparse.Namespace) -> int:
     ev = Evaluator.from_config(config_from(args))
     traj = read_trajectory(args.trajectory, ev.averages.bmap, ev.qA, ev.qB)
     res = ev.evaluate(traj)
+    require_finite(res.to_dict())  # an overflowed quantity is never a result: exit 1
     if args.json:
         emit_json(res.to_dict())
     else:

@@ -14,10 +14,13 @@ happened), 2 on bad input (nothing is written).
 from __future__ import annotations
 
 import argparse
+import logging
 
 from .. import _validate as v
 from .._io import dumps
 from .._rundir import run_folder
+from ..config.core import Config
+from ..errors import InputError
 from ..job import FIGURE_NAMES, run_job, write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit
 
@@ -27,6 +30,24 @@ HELP = "the most efficient cycle with and without the ECD constraints (the main 
 DEFAULT_OUT = "ecd-results"
 #: every file a run writes: an existing folder of only these is an earlier run
 OUTPUT_NAMES = ("result.json", "trajectory.npz", *FIGURE_NAMES)
+#: ``harmonics x points`` of the default config, and the sizes that warn / are refused: the
+#: NLP's unrolled nodes grow with the product, its run time faster (50 x 256 took > 500 s)
+SIZE_DEFAULT, SIZE_WARN, SIZE_MAX = 4 * 64, 2048, 16384
+
+_log = logging.getLogger(__name__)
+
+
+def check_problem_size(config: Config) -> None:
+    """Refuse ``harmonics x points`` above :data:`SIZE_MAX`; warn above :data:`SIZE_WARN`."""
+    m, n = config.fourier.harmonics, config.quadrature.points
+    size = m * n
+    if size > SIZE_MAX:
+        raise InputError(
+            f"fourier.harmonics x quadrature.points = {m} x {n} = {size} is more than solve "
+            f"handles in reasonable time (at most {SIZE_MAX}; the default is 4 x 64)")
+    if size > SIZE_WARN:
+        _log.warning("fourier.harmonics x quadrature.points = %d x %d is %.0f times the "
+                     "default size: expect a run of many minutes", m, n, size / SIZE_DEFAULT)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -44,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the job, write the files, print the table; return the exit code."""
     starts = None if args.starts is None else v.integer("--starts", _int(args.starts), 1, 1000)
     config = config_from(args)
+    check_problem_size(config)
     with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage:
         result = run_job(config, starts=starts)
         paths = write_job_outputs(result, stage, plots=not args.no_plots)
