@@ -101,8 +101,13 @@ def check_out_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
     or a folder that cannot be written.
     """
     out = _resolve(path, option)
+    _check_names(out, Path(out.anchor), option)
     if out.exists() and not out.is_dir():
         raise InputError(f"{option} {str(path)!r} exists and is not a folder")
+    cwd = Path(os.path.abspath(os.getcwd()))
+    if cwd == out or out in cwd.parents:
+        raise InputError(f"{option} {str(path)!r} is the current folder or holds it; the run "
+                         "replaces its output folder as a whole, so name a folder inside it")
     anc, _missing = _existing_ancestor(out.parent, option)
     _check_names(out, anc, option)
     _probe(anc, option, out)
@@ -112,6 +117,7 @@ def check_out_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
 def check_figure_path(path: str | os.PathLike[str], option: str = "--plot") -> Path:
     """Check a figure destination before the work: a known format, a writable folder."""
     out = _resolve(path, option)
+    _check_names(out, Path(out.anchor), option)
     fmt = out.suffix.lstrip(".").lower() or "png"
     if fmt not in FIGURE_FORMATS:
         raise InputError(f"{option} {str(path)!r}: unknown figure format {fmt!r}; use one of "

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from .._io import save_figure, write_json
 from .._rundir import run_folder
@@ -57,8 +56,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the pipeline, write the files and print the metrics."""
     cfg = config_from(args)
     eps = parse_eps(args.eps) if args.eps is not None else None
-    out = Path(args.out)
-    with run_folder(out, known=OUTPUT_NAMES, command="classify") as stage:
+    with run_folder(args.out, known=OUTPUT_NAMES, command="classify") as stage:
         res = classify_phi12(cfg, samples=args.samples, seed=args.seed, eps=eps,
                              model=args.model, progress=sys.stderr.isatty())
         res.dataset.save(stage / "dataset.npz")
@@ -74,5 +72,5 @@ def run(args: argparse.Namespace) -> int:
         emit_json(res.to_dict())
     else:
         emit(res.summary())
-        emit(f"wrote dataset.npz, model.json, metrics.json, band.png, coverage.png in {out}")
+        emit(f"wrote dataset.npz, model.json, metrics.json, band.png, coverage.png in {args.out}")
     return 0 if res.success else 1
