@@ -187,7 +187,9 @@ def test_read_only_destination(tmp_path, capsys):
 
 # ---- run folders: one unit -------------------------------------------------------------
 
-SMALL_SOLVE = "[solve]\nstarts = 1\ngamma = 2.5\n"
+#: a verified solve in a few seconds: 2 harmonics, 32 nodes, one start, gamma given
+SMALL_SOLVE = ("[fourier]\nharmonics = 2\n[quadrature]\npoints = 32\n"
+               "[solve]\nstarts = 1\ngamma = 2.5\n")
 
 
 def _manifest_matches(folder: Path) -> None:
@@ -289,6 +291,29 @@ def test_solver_failure_prints_no_casadi_or_numpy_warnings(tmp_path, capsys):
                  "--no-plots"]) == 1
     err = capsys.readouterr().err
     assert "CasADi" not in err and "Warning" not in err
+
+
+def test_ctrl_c_inside_ipopt_is_an_interrupt():
+    """CasADi turns SIGINT inside Ipopt into a status; the wrapper raises it again."""
+    import threading
+
+    import casadi as ca
+
+    from ecd_opt._nlp import NlpSolver
+
+    n = 1500
+    x = ca.SX.sym("x", n)
+    f = ca.sumsqr(ca.sin(x) * ca.cos(x[::-1])) + ca.sum1((x - 1) ** 4)
+    g = ca.vertcat(*[x[i] * x[i + 1] - 0.3 for i in range(n - 1)])
+    nlp = NlpSolver.build(x, ca.SX(0, 1), f, g,
+                          ipopt_options={"max_iter": 100000, "tol": 1e-300, "acceptable_iter": 0})
+    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        nlp.solve(np.linspace(0.1, 1, n), lbg=0.0)
+    timer.join()
+    assert time.monotonic() - t0 < 30
 
 
 # ---- the exact positive part -----------------------------------------------------------
