@@ -174,3 +174,60 @@ def _nested(name: str, value: Any) -> Any:
     if isinstance(value, np.ndarray):
         return array(name, value, value.shape)
     return number(name, value)
+
+
+def pair(
+    name: str,
+    value: Any,
+    *,
+    broadcast: bool = False,
+    above: float | None = None,
+    increasing: bool = False,
+    ends: tuple[str, str] | None = None,
+    within: tuple[float | None, float | None] = (None, None),
+) -> tuple[float, float]:
+    """Return ``value`` as a pair ``(a, b)`` of finite floats: the one pair/interval check.
+
+    Parameters
+    ----------
+    name : str
+        Field name for messages (``"classify.T_range"``, ``"gamma"``...).
+    value : pair of numbers (or a number when ``broadcast``)
+        The value to check.
+    broadcast : bool
+        A single number applies to both entries (per-joint settings).
+    above : float, optional
+        Each entry must be ``> above``.
+    increasing : bool
+        Require ``a < b`` (an interval ``[lo, hi]``).
+    ends : (str, str), optional
+        Names of the two entries (``("T_min", "T_max")``): messages then say
+        ``name.T_min`` instead of ``name[0]``.
+    within : (float or None, float or None)
+        Both entries must lie in ``[lo, hi]`` (either end optional): the
+        field's physical range.
+    """
+    if broadcast and np.isscalar(value) and not isinstance(value, (str, bytes)):
+        value = (value, value)
+    if ends is not None and isinstance(value, (Sequence, np.ndarray)) and len(value) != 2:
+        raise InputError(f"{name} must be a pair ({ends[0]}, {ends[1]}), got {value!r}")
+    lo, hi = within
+    labels = (f"{name}.{ends[0]}", f"{name}.{ends[1]}") if ends else (f"{name}[0]", f"{name}[1]")
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise InputError(f"{name} must be a list of 2 finite numbers, got {_show(value)}")
+    if len(value) != 2:
+        raise InputError(f"{name} must have 2 entries, got {len(value)}")
+    a, b = (number(label, x) for label, x in zip(labels, value))
+    if above is not None:
+        for label, x in zip(labels, (a, b)):
+            if not x > above:
+                rng = "(0, inf)" if above == 0 else f"({above}, inf)"
+                raise InputError(f"{label} must be > {above:g} (allowed range {rng}), got {x!r}")
+    if increasing and not a < b:
+        if ends:
+            raise InputError(f"{labels[0]} must be < {labels[1]}, got {ends[0]} = {a}, "
+                             f"{ends[1]} = {b} (inverted or empty interval)")
+        raise InputError(f"{name} must be [lo, hi] with lo < hi, got [{a}, {b}]")
+    for label, x in zip(labels, (a, b)):
+        number(label, x, lo, hi)
+    return a, b

@@ -30,21 +30,6 @@ DEFAULT_EPS: tuple[float, ...] = (0.0, 0.5, 1.0, 2.0, 4.0)
 EPS_MAX = 1e6
 
 
-def interval(name: str, value: Any, *, lo_min: float | None = None,
-             within: tuple[float, float] | None = None) -> tuple[float, float]:
-    """Return ``value`` as ``(lo, hi)`` with ``lo < hi`` (and ``lo > lo_min`` if given).
-
-    With ``within = (a, b)`` both ends must lie in ``[a, b]``.
-    """
-    a, b = within if within is not None else (None, None)
-    lo, hi = v.vector(name, value, 2, a, b)
-    if not lo < hi:
-        raise InputError(f"{name} must be [lo, hi] with lo < hi, got [{lo}, {hi}]")
-    if lo_min is not None and not lo > lo_min:
-        raise InputError(f"{name} lower end must be > {lo_min}, got [{lo}, {hi}]")
-    return lo, hi
-
-
 def eps_list(name: str, value: Any) -> tuple[float, ...]:
     """Return ``value`` as a non-empty tuple of finite ``eps >= 0``."""
     if v.is_number(value) or isinstance(value, bool):
@@ -108,12 +93,12 @@ class ClassifySettings:
     def __post_init__(self) -> None:
         object.__setattr__(self, "samples", v.integer("classify.samples", self.samples, 10))
         object.__setattr__(self, "seed", v.integer("classify.seed", self.seed, 0))
-        object.__setattr__(self, "z_range", interval("classify.z_range", self.z_range,
-                                                          within=(-v.COEFFICIENT_MAX,
-                                                                  v.COEFFICIENT_MAX)))
         object.__setattr__(
-            self, "T_range", interval("classify.T_range", self.T_range, lo_min=0.0,
-                                     within=(v.PERIOD_MIN, v.PERIOD_MAX))
+            self, "z_range", v.pair("classify.z_range", self.z_range, increasing=True,
+                           within=(-v.COEFFICIENT_MAX, v.COEFFICIENT_MAX)))
+        object.__setattr__(
+            self, "T_range", v.pair("classify.T_range", self.T_range, above=0.0, increasing=True,
+                           within=(v.PERIOD_MIN, v.PERIOD_MAX))
         )
         object.__setattr__(
             self, "test_fraction", v.in_open("classify.test_fraction", self.test_fraction, 0, 1)

@@ -29,12 +29,7 @@ LIMIT_MAX = 1e9
 def _limits(name: str, value: Any) -> tuple[float, float] | None:
     if value is None:
         return None
-    if v.is_number(value) or isinstance(value, (bool, str)):
-        value = (value, value)
-    a, b = v.vector(name, value, 2)
-    for i, x in enumerate((a, b)):
-        v.positive(f"{name}[{i}]", x, LIMIT_MAX)
-    return a, b
+    return v.pair(name, value, broadcast=True, above=0.0, within=(None, LIMIT_MAX))
 
 
 @dataclass(frozen=True)
@@ -92,10 +87,9 @@ class SolveSettings:
     tol: float = 1e-8
 
     def __post_init__(self) -> None:
-        t_min = v.period("solve.T_min", self.T_min)
-        t_max = v.period("solve.T_max", self.T_max)
-        if not t_max > t_min:
-            raise InputError(f"solve.T_max must be > solve.T_min = {t_min}, got {t_max}")
+        t_min, t_max = v.pair("solve", (self.T_min, self.T_max), above=0.0, increasing=True,
+                              ends=("T_min", "T_max"),
+                              within=(v.PERIOD_MIN, v.PERIOD_MAX))
         object.__setattr__(self, "T_min", t_min)
         object.__setattr__(self, "T_max", t_max)
         object.__setattr__(self, "z_max", v.positive("solve.z_max", self.z_max,
