@@ -216,7 +216,6 @@ def test_earlier_run_is_replaced_not_mixed(tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
 
 
-@pytest.mark.slow
 def test_classify_over_a_folder_named_like_an_output(tmp_path, capsys):
     out = tmp_path / "o"
     (out / "band.png").mkdir(parents=True)
