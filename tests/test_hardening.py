@@ -292,6 +292,20 @@ def test_solver_failure_prints_no_casadi_or_numpy_warnings(tmp_path, capsys):
     assert "CasADi" not in err and "Warning" not in err
 
 
+def test_casadi_warnings_go_to_the_log(capsys, caplog):
+    import casadi as ca
+
+    from ecd_opt._nlp import NlpSolver
+
+    x = ca.SX.sym("x", 2)
+    nlp = NlpSolver.build(x, ca.SX(0, 1), ca.log(x[0]) + x[1] ** 2, ca.SX(0, 1))
+    with caplog.at_level(logging.INFO, logger="ecd_opt._nlp"):
+        out = nlp.solve([-1.0, 1.0])
+    assert not out.success
+    assert capsys.readouterr().err == ""
+    assert "NaN detected" in caplog.text
+
+
 def test_ctrl_c_inside_ipopt_is_an_interrupt():
     """CasADi turns SIGINT inside Ipopt into a status; the wrapper raises it again."""
     import threading
