@@ -140,14 +140,20 @@ def _sha256(path: Path) -> str:
 
 def _is_replaceable(folder: Path, known: Iterable[str]) -> bool:
     """An empty folder, a folder of an earlier run (manifest) or of only known output names."""
-    names = {p.name for p in folder.iterdir()}
+    try:
+        names = {p.name for p in folder.iterdir()}
+    except OSError:
+        return False
     return not names or MANIFEST in names or names <= set(known)
 
 
 @contextlib.contextmanager
 def _lock(out: Path, option: str) -> Iterator[None]:
-    import fcntl
-
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: no lock, the stage still keeps runs whole
+        yield
+        return
     key = hashlib.sha256(os.fsencode(out)).hexdigest()[:16]
     lock_path = out.parent / f".ecd-opt-{key}.lock"
     while True:
