@@ -23,7 +23,9 @@ import numpy as np
 def to_jsonable(obj: Any) -> Any:
     """Convert numpy arrays/scalars, enums, dataclasses, paths to JSON types.
 
-    Non-finite floats become ``None`` (JSON has no NaN/inf).
+    Non-finite floats become ``None`` (JSON has no NaN/inf); a complex
+    number becomes ``[re, im]`` (a complex array whose imaginary parts all
+    vanish becomes its real part).
     """
     if isinstance(obj, enum.Enum):
         return obj.value
@@ -36,7 +38,13 @@ def to_jsonable(obj: Any) -> Any:
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
+        if np.iscomplexobj(obj):
+            scale = max(1.0, float(np.max(np.abs(obj)))) if obj.size else 1.0
+            if np.all(np.abs(obj.imag) <= 1e-12 * scale):
+                return to_jsonable(obj.real.tolist())
         return to_jsonable(obj.tolist())
+    if isinstance(obj, (complex, np.complexfloating)):
+        return [to_jsonable(obj.real), to_jsonable(obj.imag)]
     if isinstance(obj, (np.bool_, bool)):
         return bool(obj)
     if isinstance(obj, (np.integer, int)):

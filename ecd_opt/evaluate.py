@@ -20,7 +20,7 @@ value is reported too.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,6 +32,8 @@ from .errors import InputError
 from .fourier import FourierTrajectory
 from .model import ArmModel, build_arm_model
 from .quadrature import cycle_integral, cycle_positive_integral_exact
+from .result import ResultContract
+from .status import SolveStatus
 
 __all__ = ["Evaluator", "CycleEvaluation", "DEFAULT_TRAJECTORY_T"]
 
@@ -40,8 +42,8 @@ DEFAULT_TRAJECTORY_T = 2.0
 _SMOOTH = ("E1_avg", "E2_avg", "phi12_avg", "work_net", "W_ext")
 
 
-@dataclass(frozen=True)
-class CycleEvaluation:
+@dataclass(frozen=True, repr=False)
+class CycleEvaluation(ResultContract):
     """Cycle averages and efficiency of one trajectory (units in brackets).
 
     Attributes
@@ -92,12 +94,31 @@ class CycleEvaluation:
     boundary_residual: float
     quadrature: dict[str, Any] = field(default_factory=dict)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict with the SPEC names."""
-        d = {k: getattr(self, k) for k in self.__dataclass_fields__}
-        d["work_net"] = self.work_net.tolist()
-        d["work_pos"] = self.work_pos.tolist()
-        return d
+    _headline: ClassVar[tuple[str, ...]] = ("T", "E1_avg", "E2_avg", "phi12_avg", "E_in",
+                                            "eta", "boundary_residual")
+
+    @property
+    def success(self) -> bool:
+        """Every reported figure is finite (an evaluation, not a solve)."""
+        vals = [self.E1_avg, self.E2_avg, self.phi12_avg, self.E_in, self.eta]
+        return bool(np.all(np.isfinite(vals)))
+
+    @property
+    def status(self) -> SolveStatus:
+        """``SOLVED`` when :attr:`success`, else ``FAILED``."""
+        return SolveStatus.SOLVED if self.success else SolveStatus.FAILED
+
+    @property
+    def message(self) -> str:
+        """In words."""
+        q = self.quadrature
+        return (f"evaluated on N = {q.get('points')} nodes (fine grid "
+                f"{q.get('fine_points')})" if self.success else "non-finite figures")
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """The quadrature figures (:attr:`quadrature`)."""
+        return dict(self.quadrature)
 
     def summary(self) -> str:
         """A short human-readable table."""

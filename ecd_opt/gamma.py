@@ -27,9 +27,8 @@ arm then rests at ``q = (a_10, a_20)`` and ``T`` is immaterial.
 from __future__ import annotations
 
 import logging
-import warnings
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
@@ -40,10 +39,11 @@ from ._nlp import NlpSolver
 from ._nodes import node_states
 from .config.core import Config
 from .config.gamma import GammaSettings, t_bounds
-from .errors import ConvergenceWarning, InputError, SolverError
+from .errors import InputError
 from .fourier import BoundaryMap, FourierBasis
 from .model import ArmModel, build_arm_model
 from .params import ArmParams
+from .result import ResultContract, StartRecord, raise_or_warn
 from .status import SolveStatus
 
 __all__ = ["GammaSettings", "GammaStart", "GammaResult", "GammaProblem", "solve_gamma",
@@ -55,47 +55,12 @@ _LOG = logging.getLogger(__name__)
 STATIC_TOL = 1e-4
 
 
-@dataclass(frozen=True)
-class GammaStart:
-    """Outcome of one start (``ratio`` is ``avg(E1)/avg(E2)`` at Ipopt's answer).
-
-    Attributes
-    ----------
-    index : int
-        Start number (0-based).
-    success, status, message
-        Ipopt's verdict, its :class:`SolveStatus` and ``return_status``.
-    ratio : float
-        ``avg(E1) / avg(E2)`` [-] at the returned point (NaN if not finite).
-    T : float
-        Period [s] at the returned point.
-    iterations : int
-        Ipopt iterations.
-    seconds : float
-        Wall time of the solve [s].
-    x : ndarray
-        The returned decision vector ``(c, T)`` or ``(z, T)``.
-    """
-
-    index: int
-    success: bool
-    status: SolveStatus
-    message: str
-    ratio: float
-    T: float
-    iterations: int
-    seconds: float
-    x: NDArray[np.float64] = field(repr=False)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (without ``x``)."""
-        return {"index": self.index, "success": self.success, "status": self.status.value,
-                "message": self.message, "ratio": self.ratio, "T": self.T,
-                "iterations": self.iterations, "seconds": self.seconds}
+#: the start record of the gamma multi-start (one type for every multi-start)
+GammaStart = StartRecord
 
 
-@dataclass(frozen=True)
-class GammaResult:
+@dataclass(frozen=True, repr=False)
+class GammaResult(ResultContract):
     """Best of a multi-start gamma solve.
 
     Attributes
@@ -129,7 +94,7 @@ class GammaResult:
         Whether the trajectory was forced through the task's A and B.
     best_index : int
         Index of the best start in ``starts``.
-    starts : tuple of GammaStart
+    starts : tuple of StartRecord
         Every start's outcome, failures included.
     seed : int
         Seed of the start generator.
@@ -155,7 +120,7 @@ class GammaResult:
     coefficients: NDArray[np.float64] = field(repr=False)
     task_constrained: bool = False
     best_index: int = 0
-    starts: tuple[GammaStart, ...] = ()
+    starts: tuple[StartRecord, ...] = ()
     seed: int = 0
     active_bounds: tuple[str, ...] = ()
 
@@ -164,20 +129,22 @@ class GammaResult:
         """Number of starts Ipopt did not solve."""
         return sum(not s.success for s in self.starts)
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict with the ``SPEC.md`` names."""
-        return {
-            "success": self.success, "status": self.status.value, "message": self.message,
-            "iterations": self.iterations, "seconds": self.seconds,
-            "gamma_21": self.gamma_21, "E1_avg": self.E1_avg, "E2_avg": self.E2_avg,
-            "T": self.T, "T_immaterial": self.static, "static": self.static,
-            "harmonic_amplitude": self.harmonic_amplitude, "q_static": self.q_static.tolist(),
-            "coefficients": self.coefficients.tolist(),
-            "task_constrained": self.task_constrained, "best_index": self.best_index,
-            "seed": self.seed, "n_failed": self.n_failed,
-            "active_bounds": list(self.active_bounds),
-            "starts": [s.to_dict() for s in self.starts],
-        }
+    _headline: ClassVar[tuple[str, ...]] = (
+        "gamma_21", "E1_avg", "E2_avg", "static", "q_static", "T", "task_constrained",
+        "n_failed")
+    _json_properties: ClassVar[tuple[str, ...]] = ("n_failed",)
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """``iterations`` (summed over the starts) and ``seconds``."""
+        return {"iterations": self.iterations, "seconds": self.seconds,
+                "starts": len(self.starts), "n_failed": self.n_failed}
+
+    def plot(self, ax: Any = None) -> Any:
+        """Ratio reached by each start; see :func:`ecd_opt.plotting.plot_gamma_starts`."""
+        from .plotting import plot_gamma_starts
+
+        return plot_gamma_starts(self, ax=ax)
 
     def summary(self) -> str:
         """A short human-readable report."""
@@ -202,6 +169,12 @@ class GammaResult:
             lines.append(f"  #{s.index:<3d} {s.status.value:14s} ratio {s.ratio:.9g}  "
                          f"T {s.T:.4g} s  {s.iterations} it  {s.message}")
         return "\n".join(lines)
+
+
+def _ratio(s: StartRecord) -> float:
+    """The start's ratio, ``-inf`` when missing or not finite (never the best)."""
+    r = s.ratio
+    return float(r) if r is not None and np.isfinite(r) else -np.inf
 
 
 def energy_average_function(model: ArmModel, basis: FourierBasis, points: int) -> ca.Function:
@@ -338,15 +311,15 @@ class GammaProblem:
         lbx = np.full(nx, -settings.coefficient_bound)
         ubx = np.full(nx, settings.coefficient_bound)
         lbx[-1], ubx[-1] = settings.T_min, settings.T_max
-        starts: list[GammaStart] = []
+        starts: list[StartRecord] = []
         for k, x0 in enumerate(self.start_points(settings)):
             out = self.solver.solve(x0, p=p, lbx=lbx, ubx=ubx)
             x = np.clip(out.x, lbx, ubx)  # Ipopt may sit a relaxed 1e-8 outside a bound
             E1, E2 = (float(e) for e in self.averages(self._coefficients(x, qAB), x[-1], p[:10]))
             ratio = E1 / E2 if np.isfinite(E1 / E2) else float("nan")
-            starts.append(GammaStart(index=k, success=bool(out.success), status=out.status,
-                                     message=out.message, ratio=float(ratio), T=float(x[-1]),
-                                     iterations=out.iterations, seconds=out.seconds, x=x))
+            starts.append(StartRecord(index=k, success=bool(out.success), status=out.status,
+                                      message=out.message, ratio=float(ratio), T=float(x[-1]),
+                                      iterations=out.iterations, seconds=out.seconds, x=x))
             _LOG.debug("gamma start %d: %s ratio %.9g", k, out.message, ratio)
         return self._best(starts, qAB, p[:10], settings, strict)
 
@@ -361,14 +334,15 @@ class GammaProblem:
             out.append("T_max")
         return tuple(out)
 
-    def _best(self, starts: list[GammaStart], qAB: NDArray[np.float64] | None,
+    def _best(self, starts: list[StartRecord], qAB: NDArray[np.float64] | None,
               p_arm: NDArray[np.float64], settings: GammaSettings,
               strict: bool) -> GammaResult:
-        ok = [s for s in starts if s.success and np.isfinite(s.ratio)]
-        pool = ok or [s for s in starts if np.isfinite(s.ratio)] or starts
-        best = max(pool, key=lambda s: s.ratio if np.isfinite(s.ratio) else -np.inf)
-        c = self._coefficients(best.x, qAB)
-        E1, E2 = (float(e) for e in self.averages(c, best.x[-1], p_arm))
+        ok = [s for s in starts if s.success and np.isfinite(_ratio(s))]
+        pool = ok or [s for s in starts if np.isfinite(_ratio(s))] or starts
+        best = max(pool, key=_ratio)
+        bx = np.asarray(best.x, dtype=float)
+        c = self._coefficients(bx, qAB)
+        E1, E2 = (float(e) for e in self.averages(c, bx[-1], p_arm))
         nj = self.basis.n_joint
         harm = np.concatenate([c[1:nj], c[nj + 1:]])
         amp = float(np.max(np.abs(harm)))
@@ -376,11 +350,8 @@ class GammaProblem:
         static = amp < STATIC_TOL and not self.task_constrained
         success = bool(ok)
         if not success:
-            msg = (f"gamma NLP: none of {len(starts)} starts converged "
-                   f"(best: {best.message})")
-            if strict:
-                raise SolverError(msg)
-            warnings.warn(msg, ConvergenceWarning, stacklevel=3)
+            raise_or_warn(f"gamma NLP: none of {len(starts)} starts converged "
+                          f"(best: {best.message})", strict, stacklevel=4)
         return GammaResult(
             success=success, status=best.status, message=best.message,
             iterations=sum(s.iterations for s in starts),
@@ -389,7 +360,7 @@ class GammaProblem:
             harmonic_amplitude=amp, q_static=q0, coefficients=c,
             task_constrained=self.task_constrained, best_index=best.index,
             starts=tuple(starts), seed=settings.seed,
-            active_bounds=() if static else self._active_bounds(best.x, settings),
+            active_bounds=() if static else self._active_bounds(bx, settings),
         )
 
 

@@ -10,38 +10,30 @@ each optimum. The *price of the second law* is ``eta_without - eta_with``
 :func:`run_job` computes ``gamma_21`` (unless ``solve.gamma`` is set),
 solves the efficiency NLP with the ECD constraints, then without them (the
 ECD optimum is one of the starts, so the relaxed optimum is never worse),
-and returns a :class:`JobResult`. :func:`write_job_outputs` writes
-``result.json``, ``trajectory.npz`` and the figures.
+and returns a :class:`JobResult`. Writing ``result.json``,
+``trajectory.npz`` and the figures is :func:`ecd_opt.reports.write_job_outputs`;
+this module only orchestrates.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import time
 import warnings
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
-import numpy as np
-
-from ._io import write_json, write_npz
 from .config.core import Config
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
-from .errors import ConvergenceWarning
+from .errors import ConvergenceWarning, SolverError
 from .gamma import GammaResult, solve_gamma
 from .model import ArmModel, build_arm_model
+from .result import ResultContract
 from .status import SolveStatus
 
-__all__ = ["JobResult", "run_job", "write_job_outputs", "price_of_second_law",
-           "FIGURE_NAMES"]
+__all__ = ["JobResult", "run_job", "price_of_second_law"]
 
 logger = logging.getLogger(__name__)
-
-#: figure files written by :func:`write_job_outputs`
-FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
-                                 "path.png", "cycle.gif")
 
 
 def price_of_second_law(with_ecd: EfficiencyResult,
@@ -61,8 +53,8 @@ def price_of_second_law(with_ecd: EfficiencyResult,
             "relative": d_eta / without_ecd.eta if both and without_ecd.eta else float("nan")}
 
 
-@dataclass(frozen=True)
-class JobResult:
+@dataclass(frozen=True, repr=False)
+class JobResult(ResultContract):
     """Outcome of the main job.
 
     Attributes
@@ -84,8 +76,8 @@ class JobResult:
         The gamma solve, when computed.
     with_ecd, without_ecd : EfficiencyResult
         The two optima.
-    price : dict
-        :func:`price_of_second_law`.
+    price_of_second_law : dict
+        :func:`price_of_second_law` (also as ``price``).
     config : Config
         The configuration of the run.
     notes : tuple of str
@@ -101,10 +93,47 @@ class JobResult:
     gamma_result: GammaResult | None
     with_ecd: EfficiencyResult
     without_ecd: EfficiencyResult
-    price: dict[str, Any]
+    price_of_second_law: dict[str, Any]
     config: Config
     notes: tuple[str, ...] = ()
-    problem: EfficiencyProblem | None = field(default=None, repr=False, compare=False)
+
+    _headline: ClassVar[tuple[str, ...]] = ("gamma", "gamma_source", "eta_with_ecd",
+                                            "eta_without_ecd", "delta_eta")
+    _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21",)
+
+    @property
+    def price(self) -> dict[str, Any]:
+        """:attr:`price_of_second_law`."""
+        return self.price_of_second_law
+
+    @property
+    def gamma_21(self) -> float | None:
+        """``gamma_21`` when it was computed, else ``None``."""
+        return None if self.gamma_result is None else self.gamma_result.gamma_21
+
+    @property
+    def eta_with_ecd(self) -> float:
+        """``eta`` of the ECD optimum [-]."""
+        return self.with_ecd.eta
+
+    @property
+    def eta_without_ecd(self) -> float:
+        """``eta`` of the optimum without ECD [-]."""
+        return self.without_ecd.eta
+
+    @property
+    def delta_eta(self) -> float:
+        """The price of the second law, ``eta_without - eta_with`` (NaN unless both verified)."""
+        return float(self.price_of_second_law["delta_eta"])
+
+    def series(self, points: int | None = None) -> dict[str, Any]:
+        """Time series of both optima: ``{"with_ecd": ..., "without_ecd": ...}``."""
+        return {"with_ecd": self.with_ecd.series(points),
+                "without_ecd": self.without_ecd.series(points)}
+
+    def plot(self, ax: Any = None) -> Any:
+        """The standard figure set of the ECD optimum (:meth:`EfficiencyResult.plot`)."""
+        return self.with_ecd.plot(ax=ax)
 
     def summary(self) -> str:
         """The short table printed by ``ecd-opt solve``."""
@@ -135,26 +164,13 @@ class JobResult:
         lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
-    def to_dict(self) -> dict[str, Any]:
-        """``result.json``: every field of both optima, gamma, price, config."""
-        return {
-            "success": self.success, "status": self.status.value, "message": self.message,
-            "stats": self.stats, "gamma": self.gamma, "gamma_source": self.gamma_source,
-            "gamma_21": (self.gamma_result.gamma_21 if self.gamma_result is not None
-                         else None),
-            "gamma_result": (self.gamma_result.to_dict() if self.gamma_result is not None
-                             else None),
-            "with_ecd": self.with_ecd.to_dict(), "without_ecd": self.without_ecd.to_dict(),
-            "price_of_second_law": self.price, "notes": list(self.notes),
-            "config": self.config.to_dict(),
-        }
-
 
 def run_job(
     config: Config | None = None,
     *,
     starts: int | None = None,
     model: ArmModel | None = None,
+    strict: bool = False,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -166,11 +182,14 @@ def run_job(
         Multi-start count of both efficiency solves (default ``solve.starts``).
     model : ArmModel, optional
         Reuse a built model.
+    strict : bool
+        Raise :class:`SolverError` when gamma or an optimum is not converged
+        and verified (default: return the result; check ``success``).
 
     Returns
     -------
     JobResult
-        Never raises on non-convergence; check ``success``.
+        Without ``strict``, never raises on non-convergence.
     """
     t0 = time.perf_counter()
     config = Config() if config is None else config
@@ -211,11 +230,13 @@ def run_job(
                                                                    res_ecd.message)
     for w in notes:
         logger.info("%s", w)
+    if failed and strict:
+        raise SolverError(f"ecd-opt job: {status.value} ({message})")
     return JobResult(
         success=not failed, status=status, message=message, stats=stats, gamma=gamma,
         gamma_source=source, gamma_result=gres, with_ecd=res_ecd, without_ecd=res_free,
-        price=price_of_second_law(res_ecd, res_free), config=config, notes=tuple(notes),
-        problem=prob,
+        price_of_second_law=price_of_second_law(res_ecd, res_free), config=config,
+        notes=tuple(notes),
     )
 
 
@@ -242,57 +263,3 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
         notes.append("the relaxed optimum is below the ECD one: a local optimum of the "
                      "relaxed problem")
     return notes
-
-
-def trajectory_series(prob: EfficiencyProblem, res: EfficiencyResult,
-                      config: Config) -> dict[str, np.ndarray]:
-    """Fine-grid time series of an optimum (the arrays of ``trajectory.npz``)."""
-    fine = prob.evaluator.fine
-    out = fine.nodes(res.c, res.T, np.asarray(config.task.force), config.arm.to_vector(),
-                     config.drive.to_vector())
-    names = fine.nodes.name_out()
-    series = {k: np.asarray(x) for k, x in zip(names, out)}
-    for k in ("t", "phi12", "E1", "E2", "P_ext"):
-        series[k] = series[k].ravel()
-    return series
-
-
-def write_job_outputs(result: JobResult, out_dir: str | Path, *,
-                      plots: bool = True) -> list[Path]:
-    """Write ``result.json``, ``trajectory.npz`` and (optionally) the figures.
-
-    Returns the written paths. ``trajectory.npz`` holds the ECD optimum's
-    fine-grid series (``t, q, dq, ddq, tau, joint_power, electrical_power,
-    phi12, E1, E2, ee``) and the same series of the optimum without ECD with
-    the prefix ``free_``.
-    """
-    out = Path(out_dir)
-    cfg = result.config
-    prob = result.problem
-    if prob is None:
-        prob = EfficiencyProblem.build(cfg)
-    series = trajectory_series(prob, result.with_ecd, cfg)
-    free = trajectory_series(prob, result.without_ecd, cfg)
-    arrays: dict[str, Any] = dict(series)
-    arrays.update({f"free_{k}": x for k, x in free.items()})
-    arrays["T"] = np.array(result.with_ecd.T)
-    arrays["free_T"] = np.array(result.without_ecd.T)
-    paths = [write_json(out / "result.json", result),
-             write_npz(out / "trajectory.npz", **arrays)]
-    if plots:
-        paths += _write_figures(out, series, cfg)
-    return paths
-
-
-def _write_figures(out: Path, series: dict[str, np.ndarray], cfg: Config) -> list[Path]:
-    from .plotting import write_cycle_figures, write_cycle_gif
-
-    paths = write_cycle_figures(out, series, cfg.task.A, cfg.task.B, tau_max=cfg.solve.tau_max)
-    paths.append(write_cycle_gif(out / "cycle.gif", series["t"], series["q"], cfg.arm.l1,
-                                 cfg.arm.l2, cfg.task.A, cfg.task.B, frames=40, dpi=60))
-    return paths
-
-
-def replace_solve(config: Config, **changes: Any) -> Config:
-    """``config`` with some ``[solve]`` keys changed (a sweep helper)."""
-    return dataclasses.replace(config, solve=dataclasses.replace(config.solve, **changes))

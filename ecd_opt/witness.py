@@ -21,7 +21,7 @@ Along the family ``K1 = 0`` and ``V1`` is constant, while ``avg(K2) =
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,6 +30,8 @@ from . import _validate as v
 from .errors import InputError
 from .model import ArmModel, build_arm_model
 from .params import ArmParams
+from .result import ResultContract
+from .status import SolveStatus
 
 __all__ = ["Gamma12Witness", "gamma12_witness", "DEFAULT_SPIN_RATES"]
 
@@ -37,8 +39,8 @@ __all__ = ["Gamma12Witness", "gamma12_witness", "DEFAULT_SPIN_RATES"]
 DEFAULT_SPIN_RATES: tuple[float, ...] = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
 
 
-@dataclass(frozen=True)
-class Gamma12Witness:
+@dataclass(frozen=True, repr=False)
+class Gamma12Witness(ResultContract):
     """Ratios ``avg(E2)/avg(E1)`` along the spinning-link-2 family.
 
     Attributes
@@ -55,6 +57,9 @@ class Gamma12Witness:
         ``avg(E2) / avg(E1)`` [-], increasing without bound in ``omega``.
     points : int
         Quadrature nodes per period.
+
+    ``success`` (``status`` ``SOLVED``) when the ratios increase strictly with
+    the spin rate (:attr:`unbounded`).
     """
 
     q1_hold: float
@@ -65,18 +70,36 @@ class Gamma12Witness:
     ratio: NDArray[np.float64]
     points: int = field(default=64)
 
+    _headline: ClassVar[tuple[str, ...]] = ("q1_hold", "omega", "ratio", "unbounded")
+    _json_properties: ClassVar[tuple[str, ...]] = ("unbounded",)
+
+    @property
+    def success(self) -> bool:
+        """The ratios grow with the spin rate."""
+        return self.unbounded
+
+    @property
+    def status(self) -> SolveStatus:
+        """``SOLVED`` when :attr:`unbounded`, else ``FAILED``."""
+        return SolveStatus.SOLVED if self.unbounded else SolveStatus.FAILED
+
+    @property
+    def message(self) -> str:
+        """In words."""
+        if self.unbounded:
+            return "avg(E2)/avg(E1) increases strictly with the spin rate: gamma_12 is unbounded"
+        return "the ratios do not increase strictly with the spin rate"
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """``points`` and the number of spin rates."""
+        return {"points": self.points, "rates": int(self.omega.size)}
+
     @property
     def unbounded(self) -> bool:
         """Ratios strictly increase with the spin rate (sorted rates)."""
         order = np.argsort(self.omega)
         return bool(np.all(np.diff(self.ratio[order]) > 0))
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        return {"q1_hold": self.q1_hold, "omega": self.omega.tolist(), "T": self.T.tolist(),
-                "E1_avg": self.E1_avg.tolist(), "E2_avg": self.E2_avg.tolist(),
-                "ratio": self.ratio.tolist(), "increasing": self.unbounded,
-                "points": self.points}
 
     def summary(self) -> str:
         """Readable table."""

@@ -13,8 +13,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from ecd_opt import Config, EfficiencyProblem, solve_gamma  # noqa: E402
-from ecd_opt.job import trajectory_series  # noqa: E402
-from ecd_opt.plotting import write_cycle_figures, write_cycle_gif  # noqa: E402
+from ecd_opt.reports import write_cycle_files  # noqa: E402
 
 out = Path("ecd-examples") / "efficiency_solve"
 config = Config()
@@ -34,9 +33,11 @@ for check in result.verification.checks:
           f"(tol {check.tolerance:.1e}) "
           f"{'ok' if check.ok else 'FAILED'}")
 
-# %% Figures of the optimal cycle
-series = trajectory_series(problem, result, config)
-paths = write_cycle_figures(out, series, config.task.A, config.task.B)
-paths.append(write_cycle_gif(out / "cycle.gif", series["t"], series["q"], config.arm.l1,
-                             config.arm.l2, config.task.A, config.task.B))
+# %% The fine-grid time series of the optimum (the arrays of trajectory.npz)
+series = result.series()
+print(series, "columns:", ", ".join(series.columns()))
+series.to_csv(out / "trajectory.csv")
+
+# %% Figures of the optimal cycle (result.plot() returns them as a dict of figures)
+paths = write_cycle_files(out, series)
 print("wrote", ", ".join(p.name for p in paths), "to", out)

@@ -9,7 +9,6 @@ Runs in well under a minute.
 """
 
 # %% Set-up
-import dataclasses
 from pathlib import Path
 
 import matplotlib
@@ -20,7 +19,6 @@ import numpy as np  # noqa: E402
 
 from ecd_opt import Config, EfficiencyProblem, solve_gamma  # noqa: E402
 from ecd_opt._io import save_figure  # noqa: E402
-from ecd_opt.job import replace_solve  # noqa: E402
 
 out = Path("ecd-examples") / "force_sweep"
 base = Config()
@@ -31,11 +29,11 @@ problem = EfficiencyProblem.build(base)
 forces = np.array([2.0, 5.0, 8.0, 12.0])
 rows = []
 for F in forces:
-    cfg = dataclasses.replace(base, task=dataclasses.replace(base.task, force=(0.0, -F)))
+    cfg = base.updated(task={"force": (0.0, -F)})
     with_ecd = problem.solve(gamma, config=cfg, starts=2)
     without = problem.solve(gamma, config=cfg, ecd=False, starts=2,
                             initial=[(with_ecd.z, with_ecd.T)])
-    strict = problem.solve(gamma, config=replace_solve(cfg, phi_min=2.0), starts=1,
+    strict = problem.solve(gamma, config=cfg.updated(solve={"phi_min": 2.0}), starts=1,
                            initial=[(with_ecd.z, with_ecd.T)])
     ok = with_ecd.success and without.success and strict.success
     rows.append((F, with_ecd.eta, without.eta, strict.eta, with_ecd.T, ok))

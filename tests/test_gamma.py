@@ -112,10 +112,12 @@ def test_multistart_is_reproducible_for_a_seed(model):
     assert [s.ratio for s in a.starts] == [s.ratio for s in b.starts]
     assert all(np.array_equal(s.x, t.x) for s, t in zip(a.starts, b.starts))
     da, db = a.to_dict(), b.to_dict()
-    for d in (da, db):
+    for d in (da, db):  # timings differ; everything else is reproducible
         d.pop("seconds")
+        d["stats"].pop("seconds")
         for st in d["starts"]:
             st.pop("seconds")
+            st["stats"].pop("seconds")
     assert da == db
     prob = GammaProblem.build(model=model)
     x11 = prob.start_points(GammaSettings(starts=3, seed=11))
@@ -189,7 +191,7 @@ def test_cli_gamma_json(capsys):
     assert abs(d["gamma_21"] - PAPER_GAMMA) < GAMMA_TOL and d["static"] is True
     assert len(d["starts"]) == 3 and d["seed"] == 4
     w = d["gamma_12_witness"]
-    assert w["increasing"] and w["ratio"][-1] > 100
+    assert w["unbounded"] and w["ratio"][-1] > 100
 
 
 def test_cli_gamma_text_task_and_plot(capsys, tmp_path):

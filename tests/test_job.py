@@ -15,7 +15,8 @@ import pytest
 from PIL import Image
 
 from ecd_opt.config.core import Config
-from ecd_opt.job import FIGURE_NAMES, price_of_second_law, run_job, write_job_outputs
+from ecd_opt.job import price_of_second_law, run_job
+from ecd_opt.reports import FIGURE_NAMES, write_job_outputs
 
 GAMMA_21 = 1.64 / 0.75
 GAMMA_RTOL = 1e-6

@@ -41,7 +41,7 @@ def test_true_node_eta_of_default_passes_when_tolerance_allows(evaluator, traj):
     assert rep.eta_rel_diff == pytest.approx(abs(eta_n - rep.eta_fine) / rep.eta_fine)
     assert abs(rep.evaluation.phi12_avg) < 1e-12  # time-symmetric motion
     assert rep.fine_points == 16 * 64
-    assert rep.to_dict()["passed"] is True
+    assert rep.to_dict()["success"] is True and rep.status.value == "solved"
 
 
 def test_wrong_node_eta_fails_and_asks_for_refinement(evaluator, traj):

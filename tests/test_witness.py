@@ -54,7 +54,7 @@ def test_summary_dict_and_plot(model):
     matplotlib.use("Agg")
     w = gamma12_witness(model=model)
     d = w.to_dict()
-    assert d["increasing"] and len(d["ratio"]) == len(d["omega"])
+    assert d["unbounded"] and len(d["ratio"]) == len(d["omega"])
     assert "without bound" in w.summary()
     ax = w.plot()
     assert len(ax.lines) == 1

@@ -18,7 +18,7 @@ import dataclasses
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,6 +27,7 @@ from ..batch import BatchEvaluator
 from ..config.classify import CLASSIFIER_MODELS
 from ..config.core import Config
 from ..errors import InputError
+from ..result import ResultContract
 from ..status import SolveStatus
 from .band import BandMetrics, band_metrics
 from .dataset import PhiDataset, make_dataset
@@ -40,8 +41,8 @@ __all__ = ["ClassificationResult", "classify_phi12", "fit_classifier"]
 FIGURE_POINTS = 100
 
 
-@dataclass(frozen=True)
-class ClassificationResult:
+@dataclass(frozen=True, repr=False)
+class ClassificationResult(ResultContract):
     """Outcome of :func:`classify_phi12`.
 
     Attributes
@@ -88,6 +89,20 @@ class ClassificationResult:
     fitted: QDAModel | LogisticModel
     dataset: PhiDataset
 
+    _headline: ClassVar[tuple[str, ...]] = ("model", "samples", "n_train", "n_test",
+                                            "accuracy", "seconds")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("polynomial", "test_f", "test_y", "fitted",
+                                                "dataset")
+
+    @property
+    def accuracy(self) -> float | None:
+        """Held-out accuracy at the smallest ``eps`` (``None`` when nothing is covered)."""
+        return min(self.per_eps, key=lambda m: m.eps).accuracy if self.per_eps else None
+
+    def plot(self, ax: Any = None) -> Any:
+        """The paper-like decision-band figure (:meth:`plot_band`)."""
+        return self.plot_band(ax=ax)
+
     def summary(self) -> str:
         """A short readable report."""
         lines = [
@@ -102,15 +117,6 @@ class ClassificationResult:
             lines.append(f"  {m.eps:5.2f}  {m.coverage:.5f}   {acc}  {m.true_pos:<7d} "
                          f"{m.false_pos:<7d} {m.true_neg:<7d} {m.false_neg:<7d} {m.abstained}")
         return "\n".join(lines)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The metrics as a JSON-ready dict (``samples``, ``seconds``, ``per_eps``...)."""
-        return {
-            "success": self.success, "status": self.status.value, "message": self.message,
-            "model": self.model, "samples": self.samples, "n_train": self.n_train,
-            "n_test": self.n_test, "seconds": self.seconds, "stats": dict(self.stats),
-            "per_eps": [m.to_dict() for m in self.per_eps],
-        }
 
     def plot_band(self, eps: float | None = None, ax: Any = None, points: int = FIGURE_POINTS
                   ) -> Any:

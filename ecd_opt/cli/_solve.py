@@ -17,7 +17,8 @@ from pathlib import Path
 from .. import _validate as v
 from .._io import dumps
 from ..errors import InputError
-from ..job import run_job, write_job_outputs
+from ..job import run_job
+from ..reports import write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit
 
 NAME = "solve"

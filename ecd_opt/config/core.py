@@ -98,6 +98,24 @@ class Config:
                 f"got {self.quadrature.points}"
             )
 
+    def updated(self, **tables: Mapping[str, Any]) -> Config:
+        """A copy with some keys of some tables changed (validated like a TOML file).
+
+        ``cfg.updated(solve={"phi_min": 2.0}, task={"force": (0.0, -8.0)})``.
+        """
+        kinds = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(tables) - kinds)
+        if unknown:
+            raise InputError(f"unknown config table(s): {', '.join(unknown)}; "
+                             f"allowed: {', '.join(sorted(kinds))}")
+        changes: dict[str, Any] = {}
+        for name, keys in tables.items():
+            try:
+                changes[name] = dataclasses.replace(getattr(self, name), **dict(keys))
+            except TypeError as exc:
+                raise InputError(f"[{name}]: {exc}") from None
+        return dataclasses.replace(self, **changes)
+
     @property
     def efficiency(self) -> DriveParams:
         """The ``[drive]`` table under its old name."""

@@ -41,7 +41,7 @@ import warnings
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -52,7 +52,10 @@ from ..config.core import Config
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
 from ..fourier import FourierTrajectory
+from ..gamma import solve_gamma
 from ..model import ArmModel, build_arm_model
+from ..result import ResultContract, StartRecord
+from ..series import TrajectorySeries, trajectory_series
 from ..status import SolveStatus
 from ._epigraph import EpigraphNlp, build_epigraph_nlp
 from .verification import VerificationReport, verify_solution
@@ -66,30 +69,12 @@ _Z_START_SCALE = 0.1  # rad, spread of the random z starts
 _ACTIVE_TOL = 1e-5  # distance [W, -, s] within which a constraint counts as binding
 
 
-@dataclass(frozen=True)
-class StartOutcome:
-    """One start of the multi-start: where it began and how Ipopt ended.
-
-    ``eta_nodes`` [-] and ``T`` [s] are those of Ipopt's final iterate.
-    """
-
-    index: int
-    T0: float
-    success: bool
-    status: SolveStatus
-    message: str
-    eta_nodes: float
-    T: float
-    iterations: int
-    seconds: float
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+#: the start record of the efficiency multi-start (one type for every multi-start)
+StartOutcome = StartRecord
 
 
-@dataclass(frozen=True)
-class EfficiencyResult:
+@dataclass(frozen=True, repr=False)
+class EfficiencyResult(ResultContract):
     """An efficiency optimum, verified on the fine grid (figures are fine-grid ones).
 
     Attributes
@@ -137,6 +122,9 @@ class EfficiencyResult:
         Every start's outcome (at the base node count).
     verification : VerificationReport or None
         The fine-grid check (``None`` only if no iterate exists).
+    config : Config or None
+        The configuration of the solve (so :meth:`series` and :meth:`plot`
+        need no problem object; not written by :meth:`to_dict`).
     """
 
     success: bool
@@ -165,6 +153,26 @@ class EfficiencyResult:
     active: dict[str, bool] = field(default_factory=dict)
     starts: tuple[StartOutcome, ...] = ()
     verification: VerificationReport | None = None
+    config: Config | None = field(default=None, compare=False)
+
+    _headline: ClassVar[tuple[str, ...]] = (
+        "ecd", "eta", "E_in", "T", "phi12_avg", "energy_ratio", "gamma")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("config",)
+
+    def series(self, points: int | None = None) -> TrajectorySeries:
+        """Fine-grid time series of the optimum (the arrays of ``trajectory.npz``).
+
+        ``points`` nodes per cycle (default: the verification grid).
+        """
+        return trajectory_series(self, points=points)
+
+    def plot(self, ax: Any = None) -> Any:
+        """The standard figure set (joints, torques, powers, energies, path).
+
+        Returns a dict of figures by name; with ``ax`` only the end-effector
+        path is drawn into it (see :mod:`ecd_opt.plotting`).
+        """
+        return self.series().plot(ax=ax)
 
     @property
     def trajectory(self) -> FourierTrajectory:
@@ -190,21 +198,6 @@ class EfficiencyResult:
             fails = ", ".join(ver.failures) or "none"
             lines.append(f"fine grid ({ver.fine_points} nodes): failed checks {fails}")
         return "\n".join(lines)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict with the SPEC names."""
-        out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):
-            x = getattr(self, f.name)
-            if f.name == "starts":
-                x = [s.to_dict() for s in x]
-            elif f.name == "verification":
-                x = None if x is None else x.to_dict()
-            elif isinstance(x, np.ndarray):
-                x = x.tolist()
-            out[f.name] = x
-        out["status"] = self.status.value
-        return out
 
 
 def check_efficiency_task(config: Config) -> float:
@@ -516,7 +509,7 @@ class EfficiencyProblem:
             E1_avg=e.E1_avg, E2_avg=e.E2_avg, phi12_avg=e.phi12_avg,
             energy_ratio=e.E1_avg / e.E2_avg, second_law=rep.second_law,
             work_net=np.asarray(e.work_net, float), constraint_slacks=slacks,
-            multipliers=mult, active=active, starts=records, verification=rep,
+            multipliers=mult, active=active, starts=records, verification=rep, config=cfg,
         )
 
 
@@ -530,11 +523,17 @@ def solve_efficiency(
 ) -> EfficiencyResult:
     """Build the problem and solve it once (the common case in a few lines).
 
-    ``gamma`` defaults to ``config.solve.gamma``; one of them must be given
-    (the CLI job computes ``gamma_21`` when neither is).
+    ``gamma`` defaults to ``config.solve.gamma``; when neither is given,
+    ``gamma_21`` is computed with :func:`ecd_opt.gamma.solve_gamma` on the
+    same config, exactly as ``ecd-opt solve`` does. The result carries its
+    config: ``solve_efficiency().plot()`` and ``.series()`` need nothing else.
+    ``strict=True`` raises :class:`SolverError` when gamma or the optimum is
+    not converged and verified.
     """
     config = Config() if config is None else config
+    check_efficiency_task(config)
+    model = build_arm_model() if model is None else model
     g = config.solve.gamma if gamma is None else gamma
     if g is None:
-        raise InputError("gamma: give gamma (or solve.gamma), e.g. gamma_21 from solve_gamma")
+        g = solve_gamma(config, model=model, strict=strict).gamma_21
     return EfficiencyProblem.build(config, model=model).solve(g, ecd=ecd, strict=strict)

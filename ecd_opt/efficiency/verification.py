@@ -23,12 +23,14 @@ reported figure and constraint on the fine grid and passes only if
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ..evaluate import CycleEvaluation, Evaluator
 from ..fourier import FourierTrajectory
+from ..result import ResultContract
+from ..status import SolveStatus
 
 __all__ = ["Check", "VerificationReport", "verify_solution", "BOUNDARY_TOL", "AVG_ATOL"]
 
@@ -70,14 +72,15 @@ def _check(name: str, value: float, kind: str, bound: float, tol: float) -> Chec
                  tolerance=float(tol), ok=bool(ok))
 
 
-@dataclass(frozen=True)
-class VerificationReport:
+@dataclass(frozen=True, repr=False)
+class VerificationReport(ResultContract):
     """Outcome of :func:`verify_solution`.
 
     Attributes
     ----------
-    passed : bool
-        Every check holds.
+    success : bool
+        Every check holds (also as ``passed``); ``status`` is ``SOLVED`` or
+        ``UNVERIFIED``, ``message`` names the failed checks.
     eta_nodes, eta_fine : float
         Efficiency at the NLP nodes and on the fine grid [-].
     eta_rel_diff : float
@@ -94,7 +97,7 @@ class VerificationReport:
         Nodes of the fine grid.
     """
 
-    passed: bool
+    success: bool
     eta_nodes: float
     eta_fine: float
     eta_rel_diff: float
@@ -104,6 +107,32 @@ class VerificationReport:
     max_abs_speed: tuple[float, float]
     checks: tuple[Check, ...]
     fine_points: int
+
+    _headline: ClassVar[tuple[str, ...]] = ("eta_nodes", "eta_fine", "eta_rel_diff",
+                                            "second_law", "failures", "fine_points")
+    _json_properties: ClassVar[tuple[str, ...]] = ("failures",)
+
+    @property
+    def passed(self) -> bool:
+        """Every check holds (:attr:`success`)."""
+        return self.success
+
+    @property
+    def status(self) -> SolveStatus:
+        """``SOLVED`` when every check holds, else ``UNVERIFIED``."""
+        return SolveStatus.SOLVED if self.success else SolveStatus.UNVERIFIED
+
+    @property
+    def message(self) -> str:
+        """Which checks failed, in words."""
+        if self.success:
+            return f"all {len(self.checks)} checks hold on {self.fine_points} nodes"
+        return f"failed checks: {', '.join(self.failures)}"
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """``fine_points`` and the number of checks."""
+        return {"fine_points": self.fine_points, "checks": len(self.checks)}
 
     @property
     def failures(self) -> tuple[str, ...]:
@@ -115,16 +144,6 @@ class VerificationReport:
         """True when only node-resolution checks failed (eta or limits between nodes)."""
         refinable = {"eta_nodes_vs_fine", "torque_1", "torque_2", "speed_1", "speed_2"}
         return bool(self.failures) and set(self.failures) <= refinable
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        return {"passed": self.passed, "eta_nodes": self.eta_nodes, "eta_fine": self.eta_fine,
-                "eta_rel_diff": self.eta_rel_diff, "second_law": self.second_law,
-                "max_abs_tau": list(self.max_abs_tau),
-                "max_abs_speed": list(self.max_abs_speed),
-                "fine_points": self.fine_points, "failures": list(self.failures),
-                "checks": [c.to_dict() for c in self.checks],
-                "evaluation": self.evaluation.to_dict()}
 
 
 def verify_solution(
@@ -196,7 +215,7 @@ def verify_solution(
             checks.append(_check(f"speed_{i + 1}", float(max_dq[i]), "<=", speed_max[i],
                                  eta_rtol * speed_max[i]))
     return VerificationReport(
-        passed=all(c.ok for c in checks), eta_nodes=float(eta_nodes), eta_fine=eta_fine,
+        success=all(c.ok for c in checks), eta_nodes=float(eta_nodes), eta_fine=eta_fine,
         eta_rel_diff=float(rel), evaluation=ev, second_law=float(second),
         max_abs_tau=(float(max_tau[0]), float(max_tau[1])),
         max_abs_speed=(float(max_dq[0]), float(max_dq[1])),

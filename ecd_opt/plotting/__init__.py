@@ -18,10 +18,10 @@ from ._cycle import (
     plot_torques,
     write_cycle_figures,
 )
-from ._variation import plot_det_h, plot_witness
+from ._variation import plot_det_h, plot_gamma_starts, plot_witness
 
 __all__: list[str] = []
-__all__ += ["plot_det_h", "plot_witness"]
+__all__ += ["plot_det_h", "plot_gamma_starts", "plot_witness"]
 __all__ += ["animate_cycle", "cycle_figures", "plot_ee_path", "plot_energies",
             "plot_joint_angles", "plot_joint_powers", "plot_joint_speeds", "plot_torques",
             "save_gif", "write_cycle_figures", "write_cycle_gif"]

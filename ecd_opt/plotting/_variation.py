@@ -15,10 +15,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 if TYPE_CHECKING:
+    from ..gamma import GammaResult
     from ..variation.jacobi import JacobiResult
     from ..witness import Gamma12Witness
 
-__all__ = ["plot_det_h", "plot_witness"]
+__all__ = ["plot_det_h", "plot_witness", "plot_gamma_starts"]
 
 
 def _axes(ax: Any) -> Any:
@@ -82,4 +83,33 @@ def plot_witness(witness: Gamma12Witness, ax: Any = None) -> Any:
     ax.set_ylabel(r"$\overline{E}_2 / \overline{E}_1$")
     ax.set_title(rf"$\gamma_{{12}}$ witness (link 1 held at $q_1$ = {witness.q1_hold:.3g} rad)")
     ax.grid(True, which="both", alpha=0.3)
+    return ax
+
+
+def plot_gamma_starts(result: GammaResult, ax: Any = None) -> Any:
+    """``avg(E1)/avg(E2)`` reached by each start of the gamma multi-start, ``gamma_21`` marked.
+
+    Parameters
+    ----------
+    result : GammaResult
+        From :func:`ecd_opt.gamma.solve_gamma`.
+    ax : matplotlib Axes, optional
+        Axes to draw into (a new figure otherwise).
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    ax = _axes(ax)
+    idx = np.array([s.index for s in result.starts], dtype=float)
+    ratio = np.array([np.nan if s.ratio is None else s.ratio for s in result.starts])
+    ok = np.array([s.success for s in result.starts], dtype=bool)
+    ax.plot(idx[ok], ratio[ok], "o", color="C0", label="converged")
+    ax.plot(idx[~ok], ratio[~ok], "x", color="C3", label="not converged")
+    ax.axhline(result.gamma_21, color="0.4", ls="--",
+               label=rf"$\gamma_{{21}}$ = {result.gamma_21:.6g}")
+    ax.set_xlabel("start")
+    ax.set_ylabel(r"$\overline{E}_1 / \overline{E}_2$")
+    ax.set_title(r"$\gamma_{21}$ multi-start")
+    ax.legend(loc="best")
     return ax

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.integrate
@@ -44,6 +44,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
 from ..errors import InputError
+from ..result import ResultContract, raise_or_warn
+from ..status import SolveStatus
 
 __all__ = ["JacobiResult", "ClosedFormJacobi", "jacobi_test", "closed_form_jacobi"]
 
@@ -73,6 +75,11 @@ class ClosedFormJacobi:
     conjugate_point: float | None
     a: float
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (complex eigenvalues as ``[re, im]`` pairs)."""
+        return {"eigenvalues": _eig_json(self.eigenvalues),
+                "conjugate_point": self.conjugate_point, "a": self.a}
+
     def det_h(self, t: ArrayLike) -> NDArray[np.float64]:
         """``det h(t) = prod_k s_k(t - a)`` (real part)."""
         tau = np.asarray(t, dtype=float) - self.a
@@ -83,14 +90,15 @@ class ClosedFormJacobi:
         return np.real(out)
 
 
-@dataclass(frozen=True)
-class JacobiResult:
+@dataclass(frozen=True, repr=False)
+class JacobiResult(ResultContract):
     """Outcome of the Jacobi test on ``[a, b]``.
 
     Attributes
     ----------
     success : bool
-        The integrator reached ``b`` or the conjugate point.
+        The integrator reached ``b`` or the conjugate point (``status``
+        ``SOLVED``, else ``FAILED``).
     message : str
         The integrator's own message.
     a, b : float
@@ -132,24 +140,31 @@ class JacobiResult:
     closed_form: ClosedFormJacobi | None = None
     closed_form_agrees: bool | None = None
 
+    _headline: ClassVar[tuple[str, ...]] = ("a", "b", "conjugate_point", "P_definiteness",
+                                            "verdict", "closed_form_agrees")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("t", "det_sign", "log_abs_det")
+
+    @property
+    def status(self) -> SolveStatus:
+        """``SOLVED`` when the integration reached its end (or the conjugate point)."""
+        return SolveStatus.SOLVED if self.success else SolveStatus.FAILED
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """``samples`` of ``det h``."""
+        return {"samples": int(self.t.size)}
+
+    def plot(self, ax: Any = None) -> Any:
+        """``det h(t)``; see :func:`ecd_opt.plotting.plot_det_h`."""
+        from ..plotting import plot_det_h
+
+        return plot_det_h(self, ax=ax)
+
     @property
     def det_h(self) -> NDArray[np.float64]:
         """``det h(t)`` (may overflow to ``inf`` for long intervals)."""
         with np.errstate(over="ignore"):
             return self.det_sign * np.exp(self.log_abs_det)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (samples omitted)."""
-        cf = self.closed_form
-        return {
-            "success": self.success, "message": self.message, "a": self.a, "b": self.b,
-            "conjugate_point": self.conjugate_point, "P_definiteness": self.P_definiteness,
-            "P_min_eigenvalue": self.P_min_eigenvalue, "P_max_eigenvalue": self.P_max_eigenvalue,
-            "verdict": self.verdict,
-            "closed_form_conjugate_point": None if cf is None else cf.conjugate_point,
-            "closed_form_eigenvalues": None if cf is None else _eig_json(cf.eigenvalues),
-            "closed_form_agrees": self.closed_form_agrees,
-        }
 
     def summary(self) -> str:
         """Readable report."""
@@ -250,6 +265,7 @@ def jacobi_test(
     samples: int = 401,
     rtol: float = 1e-10,
     atol: float = 1e-12,
+    strict: bool = False,
 ) -> JacobiResult:
     """Integrate the Jacobi system and apply Jacobi's sufficient condition.
 
@@ -268,6 +284,9 @@ def jacobi_test(
         Output samples of ``det h`` on ``[a, b]`` (>= 2).
     rtol, atol : float
         Integrator tolerances.
+    strict : bool
+        Raise :class:`~ecd_opt.errors.SolverError` instead of warning when
+        the integration fails.
 
     Returns
     -------
@@ -288,6 +307,8 @@ def jacobi_test(
     closed, agrees = None, None
     if p_const and q_const and r_const and R is None:
         closed, agrees = _closed_form_check(Pf(a), Qf(a), a, b, run.conjugate_point)
+    if not run.success:
+        raise_or_warn(f"Jacobi integration failed: {run.message}", strict)
     return JacobiResult(
         success=run.success, message=run.message, a=a, b=b, conjugate_point=run.conjugate_point,
         P_definiteness=definiteness, P_min_eigenvalue=lo, P_max_eigenvalue=hi,

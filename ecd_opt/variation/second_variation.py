@@ -206,7 +206,7 @@ class StaticExtremal:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
         return {"q": self.q.tolist(), "E1": self.E1, "E2": self.E2, "ratio": self.ratio,
-                "E1_over_E2": self.ratio, "kind": self.kind, "P": self.P.tolist(),
+                "kind": self.kind, "P": self.P.tolist(),
                 "Q": self.Q.tolist(), "hessian_eigenvalues": self.hessian_eigenvalues.tolist(),
                 "gradient_norm": self.gradient_norm}
 

@@ -14,7 +14,7 @@ slip of the exact ``1.2625 / (2 * 16.0884) = 0.0392``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,6 +23,8 @@ from .. import _validate as v
 from ..errors import InputError
 from ..model import ArmModel
 from ..params import ArmParams
+from ..result import ResultContract
+from ..status import SolveStatus
 from .jacobi import JacobiResult, jacobi_test
 from .second_variation import (
     SecondVariation,
@@ -41,8 +43,8 @@ PAPER_Q: tuple[tuple[float, float], ...] = ((0.298, 0.076), (0.076, 0.076))
 DEFAULT_HORIZON = 10.0
 
 
-@dataclass(frozen=True)
-class StaticPointAnalysis:
+@dataclass(frozen=True, repr=False)
+class StaticPointAnalysis(ResultContract):
     """``P``, ``Q``, the Euler-Lagrange residual and the Jacobi test at one point.
 
     Attributes
@@ -64,6 +66,9 @@ class StaticPointAnalysis:
     extremals : tuple of StaticExtremal
         All static extremals in one turn of both joints (may be empty when
         not requested).
+
+    ``success``, ``status``, ``message`` and ``stats`` are those of the
+    Jacobi integration.
     """
 
     q: NDArray[np.float64]
@@ -79,6 +84,46 @@ class StaticPointAnalysis:
     jacobi: JacobiResult
     extremals: tuple[StaticExtremal, ...] = field(default=())
 
+    _headline: ClassVar[tuple[str, ...]] = ("q", "ratio", "P", "Q", "conjugate_point",
+                                            "verdict")
+    _json_properties: ClassVar[tuple[str, ...]] = ("conjugate_point", "verdict", "horizon",
+                                                   "paper_P", "paper_Q")
+
+    @property
+    def success(self) -> bool:
+        """The Jacobi integration succeeded."""
+        return self.jacobi.success
+
+    @property
+    def status(self) -> SolveStatus:
+        """Of the Jacobi integration."""
+        return self.jacobi.status
+
+    @property
+    def message(self) -> str:
+        """Of the Jacobi integration."""
+        return self.jacobi.message
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """Of the Jacobi integration."""
+        return self.jacobi.stats
+
+    @property
+    def horizon(self) -> float:
+        """End of the Jacobi interval [s]."""
+        return self.jacobi.b
+
+    @property
+    def paper_P(self) -> list[list[float]]:
+        """The paper's printed ``P`` at ``(-pi/2, 0)``."""
+        return [list(r) for r in PAPER_P]
+
+    @property
+    def paper_Q(self) -> list[list[float]]:
+        """The paper's printed ``Q`` at ``(-pi/2, 0)``."""
+        return [list(r) for r in PAPER_Q]
+
     @property
     def conjugate_point(self) -> float | None:
         """First conjugate point in ``(0, horizon]`` [s], or ``None``."""
@@ -88,21 +133,6 @@ class StaticPointAnalysis:
     def verdict(self) -> str:
         """Jacobi's verdict (``weak minimum`` ...)."""
         return self.jacobi.verdict
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict with the ``SPEC.md`` names."""
-        return {
-            "q": self.q.tolist(), "E1": self.E1, "E2": self.E2, "E1_over_E2": self.ratio,
-            "P": self.P.tolist(), "Q": self.Q.tolist(),
-            "P_eigenvalues": self.P_eigenvalues.tolist(),
-            "Q_eigenvalues": self.Q_eigenvalues.tolist(),
-            "PinvQ_eigenvalues": _real_or_pairs(self.PinvQ_eigenvalues),
-            "el_residual": self.el_residual.tolist(),
-            "conjugate_point": self.conjugate_point, "verdict": self.verdict,
-            "horizon": self.jacobi.b, "jacobi": self.jacobi.to_dict(),
-            "paper_P": [list(r) for r in PAPER_P], "paper_Q": [list(r) for r in PAPER_Q],
-            "extremals": [e.to_dict() for e in self.extremals],
-        }
 
     def summary(self) -> str:
         """Readable report."""
@@ -149,6 +179,7 @@ def analyse_static_point(
     with_extremals: bool = False,
     variation: SecondVariation | None = None,
     model: ArmModel | None = None,
+    strict: bool = False,
 ) -> StaticPointAnalysis:
     """Second variation and Jacobi test at a static state.
 
@@ -165,6 +196,9 @@ def analyse_static_point(
         Also list all static extremals (always done when ``q`` is ``None``).
     variation : SecondVariation, optional
         Reuse built Functions.
+    strict : bool
+        Raise :class:`~ecd_opt.errors.SolverError` when the Jacobi
+        integration fails (default: warn).
     model : ArmModel, optional
         Model to build them from (ignored when ``variation`` is given).
     """
@@ -186,7 +220,7 @@ def analyse_static_point(
     if np.linalg.cond(P) > 1e12:
         raise InputError(f"P is singular at q = ({qv[0]}, {qv[1]}): the Jacobi system is "
                          "not defined there (choose another --at point)")
-    jac = jacobi_test(P, Q, (0.0, horizon))
+    jac = jacobi_test(P, Q, (0.0, horizon), strict=strict)
     return StaticPointAnalysis(
         q=qv, E1=E1, E2=E2, ratio=E1 / E2, P=P, Q=Q,
         P_eigenvalues=np.asarray(np.linalg.eigvalsh(P), dtype=float),

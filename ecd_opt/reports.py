@@ -1,0 +1,79 @@
+"""Files of the main job: ``result.json``, ``trajectory.npz`` and the figures.
+
+Notation
+--------
+``trajectory.npz`` holds the fine-grid series of the ECD optimum
+(:data:`ecd_opt.series.SERIES_NAMES`: ``t``, ``q``, ``dq``, ``ddq``,
+``tau``, ``joint_power``, ``electrical_power``, ``phi12``, ``E1``, ``E2``,
+``ee``, ``P_ext``, and ``T``) and the same arrays of the optimum without
+ECD with the prefix ``free_``. ``result.json`` is
+:meth:`ecd_opt.job.JobResult.to_dict`. Every file is written atomically
+(:mod:`ecd_opt._io`); the figures come from :mod:`ecd_opt.plotting`,
+imported only when figures are written.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._io import write_json, write_npz
+from .job import JobResult
+from .model import ArmModel, build_arm_model
+from .series import TrajectorySeries, trajectory_series
+
+__all__ = ["write_job_outputs", "FIGURE_NAMES"]
+
+#: figure files written by :func:`write_job_outputs`
+FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
+                                 "path.png", "cycle.gif")
+
+
+def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
+                      plots: bool = True, model: ArmModel | None = None) -> list[Path]:
+    """Write ``result.json``, ``trajectory.npz`` and (optionally) the figures.
+
+    Parameters
+    ----------
+    result : JobResult
+        From :func:`ecd_opt.job.run_job` (it carries its config).
+    out_dir : path
+        Output folder (created when missing).
+    plots : bool
+        Also write :data:`FIGURE_NAMES`.
+    model : ArmModel, optional
+        Reuse a built arm model for the series.
+
+    Returns
+    -------
+    list of Path
+        The written files.
+    """
+    out = Path(out_dir)
+    model = build_arm_model() if model is None else model
+    series = trajectory_series(result.with_ecd, config=result.config, model=model)
+    free = trajectory_series(result.without_ecd, config=result.config, model=model)
+    arrays: dict[str, Any] = dict(series.as_dict())
+    arrays.update({f"free_{k}": x for k, x in free.as_dict().items()})
+    arrays["T"] = np.array(result.with_ecd.T)
+    arrays["free_T"] = np.array(result.without_ecd.T)
+    paths = [write_json(out / "result.json", result),
+             write_npz(out / "trajectory.npz", **arrays)]
+    if plots:
+        paths += write_cycle_files(out, series)
+    return paths
+
+
+def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries) -> list[Path]:
+    """The figures of one cycle as ``<name>.png`` and the animated ``cycle.gif`` in ``out``."""
+    from .plotting import write_cycle_figures, write_cycle_gif
+
+    cfg = series.config
+    paths = write_cycle_figures(out, series.as_dict(), cfg.task.A, cfg.task.B,
+                                tau_max=cfg.solve.tau_max)
+    paths.append(write_cycle_gif(Path(out) / "cycle.gif", series.t, series.q, cfg.arm.l1,
+                                 cfg.arm.l2, cfg.task.A, cfg.task.B, frames=40, dpi=60))
+    return paths

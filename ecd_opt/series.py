@@ -1,0 +1,186 @@
+"""Fine-grid time series of one cycle (the arrays of ``trajectory.npz``).
+
+Notation
+--------
+``M`` samples ``t_k = k T / M``, ``k = 0..M-1``, over one period ``T`` [s].
+Per joint ``i = 1, 2``: ``q_i`` [rad], ``dq_i`` [rad/s], ``ddq_i``
+[rad/s^2], ``tau_i`` [N m], ``P_i = tau_i dq_i`` [W] the joint (motor)
+power, ``P_el_i`` [W] the electrical power of the drive (``P_i`` plus the
+copper loss); per sample ``phi12`` [W] the power from link 2 into link 1,
+``E1``, ``E2`` [J] the link energies, ``x_ee``, ``y_ee`` [m] the end
+effector and ``P_ext = F . v_ee`` [W] the power of the external force.
+
+:func:`trajectory_series` evaluates them from the cycle-average graph
+(:attr:`ecd_opt.averages.CycleAverages.nodes`) for an efficiency result,
+which carries its config. :class:`TrajectorySeries` holds them, converts
+them to a tidy ``pandas.DataFrame`` (one row per sample, one column per
+quantity; pandas is the optional extra ``ecd_opt[pandas]``), writes CSV,
+and draws the standard figures.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _validate as v
+from ._io import write_text
+from .errors import InputError
+
+if TYPE_CHECKING:
+    from .config.core import Config
+    from .efficiency.problem import EfficiencyResult
+    from .model import ArmModel
+
+__all__ = ["TrajectorySeries", "trajectory_series", "SERIES_NAMES"]
+
+#: the arrays of a series (and of ``trajectory.npz``), in order
+SERIES_NAMES: tuple[str, ...] = (
+    "t", "q", "dq", "ddq", "tau", "joint_power", "electrical_power", "phi12", "E1", "E2",
+    "ee", "P_ext",
+)
+#: per-joint arrays and the column prefix of each joint row in :meth:`TrajectorySeries.columns`
+_JOINT_COLUMNS: dict[str, str] = {
+    "q": "q", "dq": "dq", "ddq": "ddq", "tau": "tau", "joint_power": "P",
+    "electrical_power": "P_el",
+}
+
+
+@dataclass(frozen=True)
+class TrajectorySeries:
+    """Time series of one cycle on ``M`` samples (units in the module docstring).
+
+    Attributes
+    ----------
+    t : ndarray (M,)
+    q, dq, ddq, tau, joint_power, electrical_power, ee : ndarray (2, M)
+    phi12, E1, E2, P_ext : ndarray (M,)
+    T : float
+        Period [s].
+    config : Config
+        The configuration (task end points, arm lengths, limits for the figures).
+    """
+
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    dq: NDArray[np.float64]
+    ddq: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    joint_power: NDArray[np.float64]
+    electrical_power: NDArray[np.float64]
+    phi12: NDArray[np.float64]
+    E1: NDArray[np.float64]
+    E2: NDArray[np.float64]
+    ee: NDArray[np.float64]
+    P_ext: NDArray[np.float64]
+    T: float
+    config: Config = dataclasses.field(repr=False, compare=False)
+
+    def __repr__(self) -> str:
+        return f"TrajectorySeries(T={self.T:.6g} s, samples={self.t.size})"
+
+    def as_dict(self) -> dict[str, NDArray[np.float64]]:
+        """The arrays by name (:data:`SERIES_NAMES`), as written to ``trajectory.npz``."""
+        return {k: getattr(self, k) for k in SERIES_NAMES}
+
+    def columns(self) -> dict[str, NDArray[np.float64]]:
+        """Tidy columns: ``t``, ``q1``, ``q2``, ``dq1``, ..., ``tau1``, ``P1``, ``P_el1``, ...,
+        ``phi12``, ``E1``, ``E2``, ``x_ee``, ``y_ee``, ``P_ext``."""
+        cols: dict[str, NDArray[np.float64]] = {"t": self.t}
+        for name, prefix in _JOINT_COLUMNS.items():
+            rows = getattr(self, name)
+            for i in range(rows.shape[0]):
+                cols[f"{prefix}{i + 1}"] = rows[i]
+        for name in ("phi12", "E1", "E2"):
+            cols[name] = getattr(self, name)
+        cols["x_ee"], cols["y_ee"] = self.ee[0], self.ee[1]
+        cols["P_ext"] = self.P_ext
+        return cols
+
+    def to_pandas(self) -> Any:
+        """A tidy ``pandas.DataFrame``: one row per sample, one column per quantity.
+
+        Raises
+        ------
+        ImportError
+            When pandas is not installed (``pip install "ecd_opt[pandas]"``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("TrajectorySeries.to_pandas needs pandas: "
+                              "pip install 'ecd_opt[pandas]' (or pandas)") from None
+        return pd.DataFrame(self.columns())
+
+    def to_csv(self, path: str | os.PathLike[str]) -> Path:
+        """Write the tidy columns as CSV (header row, 17 significant digits), atomically.
+
+        Needs no pandas.
+        """
+        cols = self.columns()
+        data = np.column_stack(list(cols.values()))
+        lines = [",".join(cols)]
+        lines += [",".join(f"{x:.17g}" for x in row) for row in data]
+        return write_text(path, "\n".join(lines) + "\n")
+
+    def plot(self, ax: Any = None) -> Any:
+        """The standard figures (``joints``, ``torques``, ``powers``, ``energies``, ``path``).
+
+        Without ``ax``: a dict of matplotlib figures by name
+        (:func:`ecd_opt.plotting.cycle_figures`). With ``ax``: the end-effector
+        path drawn into it, and the axes returned.
+        """
+        from .plotting import cycle_figures, plot_ee_path
+
+        task = self.config.task
+        if ax is not None:
+            return plot_ee_path(self.as_dict(), task.A, task.B, ax)
+        return cycle_figures(self.as_dict(), task.A, task.B, tau_max=self.config.solve.tau_max)
+
+
+def trajectory_series(
+    result: EfficiencyResult,
+    *,
+    points: int | None = None,
+    config: Config | None = None,
+    model: ArmModel | None = None,
+) -> TrajectorySeries:
+    """Fine-grid time series of an efficiency optimum.
+
+    Parameters
+    ----------
+    result : EfficiencyResult
+        The optimum (its ``c`` and ``T``; its ``config`` unless one is given).
+    points : int, optional
+        Samples per cycle (>= 8); default the verification grid
+        ``solve.fine_factor * quadrature.points``.
+    config : Config, optional
+        Needed only for a result built without one.
+    model : ArmModel, optional
+        Reuse a built arm model.
+    """
+    from .averages import build_cycle_averages
+    from .model import build_arm_model
+
+    cfg = config if config is not None else result.config
+    if cfg is None:
+        raise InputError("config: this result carries no config; pass config=")
+    M = (cfg.solve.fine_factor * cfg.quadrature.points if points is None
+         else v.integer("points", points, 8, 1 << 20))
+    model = build_arm_model() if model is None else model
+    avg = build_cycle_averages(model, harmonics=cfg.fourier.harmonics,
+                               points=max(M, 4 * cfg.fourier.harmonics + 1),
+                               tb_fraction=cfg.task.tb_fraction)
+    out = avg.nodes.call({"c": result.c, "T": result.T, "F": np.asarray(cfg.task.force),
+                          "p": cfg.arm.to_vector(), "drive": cfg.drive.to_vector()})
+    arrays: dict[str, Any] = {}
+    for k in SERIES_NAMES:
+        x = np.asarray(out[k], dtype=float)
+        arrays[k] = x.ravel() if x.shape[0] == 1 else x
+    return TrajectorySeries(**arrays, T=float(result.T), config=cfg)
