@@ -72,7 +72,8 @@ def _short(x: Any) -> str:
         return f"array(shape={x.shape})"
     if isinstance(x, (tuple, list)) and len(x) > 4:
         return f"{type(x).__name__} of {len(x)}"
-    s = repr(x)
+    s = x if isinstance(x, str) else repr(x)
+    s = " ".join(s.split())
     return s if len(s) <= 70 else s[:67] + "..."
 
 
@@ -114,8 +115,9 @@ class ResultContract:
         success, status, message = (getattr(self, k) for k in _CORE)
         lines = [f"{type(self).__name__}(success={bool(success)}, status={_short(status)})",
                  f"  message: {_short(str(message))}"]
-        for name in self._headline[: REPR_LINES - 2]:
-            lines.append(f"  {name} = {_short(getattr(self, name))}")
+        shown = [(k, getattr(self, k)) for k in self._headline]
+        for name, value in [(k, x) for k, x in shown if x is not None][: REPR_LINES - 2]:
+            lines.append(f"  {name} = {_short(value)}")
         return "\n".join(lines)
 
 
