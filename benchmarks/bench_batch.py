@@ -6,7 +6,7 @@ Notation
 period), ``N = 64`` quadrature nodes; both implementations compute
 ``phi12_avg``, ``E1_avg``, ``E2_avg`` per sample by the periodic trapezoid
 rule. The numpy baseline uses the textbook closed forms of ``M``, ``C``,
-``G`` (``SPEC.md`` section 1), Fourier-basis products through BLAS and
+``G`` (``docs/conventions.md`` section 2), Fourier-basis products through BLAS and
 whole-array arithmetic over ``(chunk, N)`` blocks; its best chunk size is
 taken.
 

@@ -6,8 +6,8 @@ Notation
 coefficients [rad] and ``T`` the period [s]; a batch is a C-ordered array of
 shape ``(n, n_features)``, which CasADi sees (zero-copy) as an
 ``n_features x n`` matrix, one column per sample. Per sample the evaluator
-returns ``phi12_avg`` [W], ``E1_avg`` and ``E2_avg`` [J] (``SPEC.md``
-section 1), computed by the periodic trapezoid rule on ``N`` nodes.
+returns ``phi12_avg`` [W], ``E1_avg`` and ``E2_avg`` [J] (``docs/conventions.md``
+section 4), computed by the periodic trapezoid rule on ``N`` nodes.
 
 The per-sample CasADi Function is built from the foundation's graph with
 the task end points ``qAB``, the force ``F`` and the arm ``p`` fixed as

@@ -13,7 +13,7 @@ written in the phase, independent of ``T``. They are eliminated exactly as an
 affine map ``c = S (qA, qB) + N_s z`` with ``z`` the free coefficients
 (``2 (2m + 1) - 8`` numbers). The dependent coefficients are
 ``(a_i0, a_i1, b_i1, b_i2)``, which for ``f = 1/2`` gives the closed form of
-``SPEC.md`` section 2 (``z_i = (a_i2..a_im, b_i3..b_im)``); at fractions
+``docs/conventions.md`` section 5 (``z_i = (a_i2..a_im, b_i3..b_im)``); at fractions
 where that choice is singular (``f = 1/4, 3/4``) a pivoted QR picks another.
 The paper's feature vector is ``X = (z, T)``.
 """

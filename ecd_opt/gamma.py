@@ -7,7 +7,7 @@ Notation
 ``z`` the free ones of a task (``c = S qAB + N_s z``); ``avg(V) = (1/T) oint
 V dt`` by the periodic trapezoid rule on ``N`` nodes; ``E1, E2`` the link
 energies [J] of :attr:`ecd_opt.model.ArmModel.energies`;
-``gamma_21 = sup_{T, q} avg(E1) / avg(E2)`` [-] (``SPEC.md`` section 4).
+``gamma_21 = sup_{T, q} avg(E1) / avg(E2)`` [-] (``docs/conventions.md`` section 6).
 
 Two problems, built once each by :class:`GammaProblem`:
 

@@ -15,7 +15,7 @@ Along the family ``K1 = 0`` and ``V1`` is constant, while ``avg(K2) =
 / [m1 g (H + lc1 sin q1_hold)] -> inf`` as ``omega -> inf``
 
 (the mean of ``sin(q1_hold + q2)`` over a turn vanishes): no finite
-``gamma_12`` exists (``SPEC.md`` section 4).
+``gamma_12`` exists (``docs/conventions.md`` section 6).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ constraints, verifies it on the fine grid and draws the cycle. Figures go to
 ``./ecd-examples/efficiency_solve/``. Runs in about 10 s.
 """
 
-# %% Set-up: the embedded default config (the paper's arm, SPEC's task)
+# %% Set-up: the embedded default config (the paper's arm, the default task)
 from pathlib import Path
 
 import matplotlib

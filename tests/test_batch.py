@@ -19,7 +19,7 @@ from ecd_opt.fourier import FourierTrajectory
 TOL_SAME_GRAPH = 1e-12
 #: relative agreement with the foundation's of_free Function (same sums, other order)
 TOL_FOUNDATION = 1e-12
-#: relative agreement with the hand-typed closed-form dynamics (SPEC 1 hand forms)
+#: relative agreement with the hand-typed closed-form dynamics (hand forms)
 TOL_CLOSED_FORM = 1e-10
 #: relative agreement with the single-sample Evaluator
 TOL_SINGLE = 1e-10

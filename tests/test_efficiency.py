@@ -26,7 +26,7 @@ from ecd_opt.errors import ConvergenceWarning, InputError, SolverError
 from ecd_opt.status import SolveStatus
 from ecd_opt.task import Task
 
-GAMMA_21 = 2.1866666666666666  # SPEC.md section 4: 1.64 / 0.75
+GAMMA_21 = 2.1866666666666666  # docs/conventions.md section 6: 1.64 / 0.75
 BC_TOL = 1e-10  # boundary conditions [rad, rad/s]
 ETA_RTOL = 1e-3  # node vs fine eta and brute force vs NLP (the verification tolerance)
 DENSE_RTOL = 2e-5  # fine-grid eta vs the independent dense recomputation

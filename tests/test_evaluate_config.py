@@ -17,7 +17,7 @@ from ecd_opt.trajectory_file import parse_trajectory, read_trajectory
 def test_default_evaluation(evaluator):
     res = evaluator.evaluate(evaluator.default_trajectory())
     assert res.boundary_residual < 1e-12
-    assert res.quadrature["N_vs_2N"] < 1e-9  # SPEC 1: default N converged
+    assert res.quadrature["N_vs_2N"] < 1e-9  # docs/conventions.md 4: default N converged
     assert res.W_out == pytest.approx(6.0)
     assert res.eta == pytest.approx(res.W_out / res.E_in)
     assert abs(res.work_net.sum()) < 1e-10 and abs(res.W_ext) < 1e-10

@@ -45,7 +45,7 @@ def test_boundary_conditions_property(z, T, qa, qb):
 
 
 def test_closed_form_at_half_period():
-    """SPEC 2: with t_b = T/2 the map is the closed form, independent of T."""
+    """docs/conventions.md 5: with t_b = T/2 the map is the closed form, independent of T."""
     bmap = BoundaryMap()
     assert bmap.n_features == 11
     assert bmap.free_names() == ["a12", "a13", "a14", "b13", "b14",

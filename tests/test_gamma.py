@@ -1,7 +1,7 @@
-"""Tests of the gamma NLP (``SPEC.md`` section 4) and ``ecd-opt gamma``.
+"""Tests of the gamma NLP (``docs/conventions.md`` section 6) and ``ecd-opt gamma``.
 
 References: the paper's ``gamma_21 = E1/E2 = 1.64 / 0.75`` at the hanging
-point (``SPEC.md`` 4); brute-force random sampling through the foundation's
+point (``docs/conventions.md`` 6); brute-force random sampling through the foundation's
 independent :class:`~ecd_opt.evaluate.Evaluator` (never above the NLP's sup);
 the static extremals of :mod:`ecd_opt.variation.second_variation` (a second route to the
 free sup).
@@ -24,7 +24,7 @@ from ecd_opt.gamma import GammaProblem, GammaSettings, solve_gamma
 from ecd_opt.status import SolveStatus
 from ecd_opt.variation.second_variation import static_extremals
 
-GAMMA_TOL = 1e-6          # paper's gamma_21 (SPEC.md 4 asks for 1e-6)
+GAMMA_TOL = 1e-6          # paper's gamma_21 (1e-6 asked for)
 Q_TOL = 1e-5              # optimiser location [rad]
 CROSS_TOL = 1e-9          # NLP ratio vs the independent Evaluator averages (same N)
 BRUTE_SLACK = 1e-9        # sampled ratios may not exceed the sup

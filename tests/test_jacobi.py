@@ -1,4 +1,4 @@
-"""Tests of the Jacobi test (``SPEC.md`` section 5).
+"""Tests of the Jacobi test (``docs/conventions.md`` section 6).
 
 References: the scalar case ``-h'' - h = 0`` (``P = 1``, ``Q = -1``),
 ``h = sin t``, first conjugate point ``pi``; scalar ``P = p``, ``Q = -k``:

@@ -1,6 +1,6 @@
 """The main job: gamma, both optima, the price of the second law, the files.
 
-References: ``gamma_21 = 1.64 / 0.75`` (``SPEC.md`` section 4); the
+References: ``gamma_21 = 1.64 / 0.75`` (``docs/conventions.md`` section 6); the
 relaxation order ``eta_without >= eta_with``; ``trajectory.npz`` against an
 independent re-evaluation of the returned coefficients; the GIF's frame
 count read back with Pillow.

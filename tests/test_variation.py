@@ -1,8 +1,8 @@
-"""Tests of the second variation (``SPEC.md`` section 5) and ``ecd-opt variation``.
+"""Tests of the second variation (``docs/conventions.md`` section 6) and ``ecd-opt variation``.
 
 References: the paper's printed ``P``, ``Q`` at ``q = (-pi/2, 0)`` and the
-exact ``P12 = 1.2625 / (2 * 16.0884)`` of ``SPEC.md`` 5; hand-typed energies
-(the ``SPEC.md`` 1 formulas, in numpy, independent of the CasADi graph) and
+exact ``P12 = 1.2625 / (2 * 16.0884)`` of ``docs/conventions.md`` 6; hand-typed energies
+(the ``docs/conventions.md`` 2 formulas, in numpy, independent of the CasADi graph) and
 central finite differences of ``F = E2 / E1``; the closed-form static points
 ``q1 = +-pi/2``, ``q1 + q2 = +-pi/2`` of ``grad (V2/V1) = 0``.
 """
@@ -34,7 +34,7 @@ def sv():
 
 
 def hand_energies(q, dq, arm):
-    """SPEC.md section 1, typed by hand (numpy)."""
+    """docs/conventions.md section 2, typed by hand (numpy)."""
     m1, m2, I1, I2, l1 = arm.m1, arm.m2, arm.I1, arm.I2, arm.l1
     lc1, lc2, H, g = arm.lc1, arm.lc2, arm.H, arm.g
     c2 = np.cos(q[1])
@@ -77,7 +77,7 @@ def test_P_Q_at_the_hanging_point_match_the_paper(sv):
     assert abs(P[0, 0] - PAPER_P[0][0]) <= PRINTED
     assert abs(P[1, 1] - PAPER_P[1][1]) <= PRINTED
     assert abs(P[0, 1] - 1.2625 / (2 * 16.0884)) < EXACT_TOL
-    assert abs(P[0, 1] - 0.0392) < 5e-5           # SPEC.md 5: exact value 0.0392
+    assert abs(P[0, 1] - 0.0392) < 5e-5           # docs/conventions.md 6: exact value 0.0392
     assert abs(P[0, 1] - PAPER_P[0][1]) < 1e-3    # the paper's 0.040 is a rounding slip
     np.testing.assert_allclose(P, P.T, atol=EXACT_TOL)
     for i in range(2):

@@ -1,8 +1,8 @@
-"""Tests of the ``gamma_12`` witness (``SPEC.md`` section 4).
+"""Tests of the ``gamma_12`` witness (``docs/conventions.md`` section 6).
 
 Reference: the closed form along ``q1 = q1_hold``, ``q2 = omega t``:
 ``avg(E2)/avg(E1) = [1/2 (m2 lc2^2 + I2) omega^2 + m2 g (H + l1 sin q1)]
-/ [m1 g (H + lc1 sin q1)]`` (the SPEC.md 1 energies: ``K1 = 0``, the mean of
+/ [m1 g (H + lc1 sin q1)]`` (the energies of docs/conventions.md 2: ``K1 = 0``, the mean of
 ``sin(q1 + q2)`` over a turn vanishes).
 """
 

@@ -4,7 +4,7 @@ Notation
 --------
 ``f`` the decision function of a sample, ``y`` its true label in ``{+1,
 -1}`` (``+1``: ``phi12_avg > 0``) and ``eps >= 0`` the band half width. The
-banded prediction (``SPEC.md`` section 3) is ``+1`` where ``f > eps``,
+banded prediction (``docs/conventions.md`` section 7) is ``+1`` where ``f > eps``,
 ``-1`` where ``f < -eps`` and ``0`` (abstain) where ``|f| <= eps``.
 Per ``eps``: ``coverage`` = share of samples not abstained, ``accuracy`` =
 share of correct predictions among the covered ones (``None`` when nothing

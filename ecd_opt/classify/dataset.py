@@ -4,7 +4,7 @@ Notation
 --------
 ``X = (z, T)`` the paper's features (``n_free`` free Fourier coefficients
 [rad], then the period ``T`` [s]), sampled uniformly: every ``z_j`` in
-``classify.z_range``, ``T`` in ``classify.T_range`` (``SPEC.md`` section 3).
+``classify.z_range``, ``T`` in ``classify.T_range`` (``docs/conventions.md`` section 7).
 Each sample carries ``phi12_avg`` [W], ``E1_avg`` and ``E2_avg`` [J] from
 the batch evaluator (:mod:`ecd_opt.batch`) and the label ``y =
 sign(phi12_avg)`` (``+1`` where ``phi12_avg > 0``, else ``-1``). The last

@@ -5,7 +5,7 @@ Notation
 ``X = (z, T)`` the paper's features, ``y = sign(phi12_avg)`` the label
 (``+1``: ``phi12_avg > 0`` [W]), ``f(X)`` the fitted quadratic decision
 polynomial (a log-odds: QDA's log-posterior ratio or the logistic score),
-``eps`` the tolerance band half width (``SPEC.md`` section 3). The first
+``eps`` the tolerance band half width (``docs/conventions.md`` section 7). The first
 ``n_train`` samples fit the model; the held-out ``n_test`` give the metrics.
 
 :func:`classify_phi12` runs the whole pipeline; ``seconds`` in its result is

@@ -3,8 +3,8 @@
 Notation
 --------
 ``X = (x_1 .. x_n)`` the features (for the sign classification ``X = (z,
-T)``, ``n = 11``). The polynomial, in the paper's order (``SPEC.md``
-section 3)::
+T)``, ``n = 11``). The polynomial, in the paper's order (``docs/conventions.md``
+section 7)::
 
     f(X) = L0 + sum_i L1_i x_i + sum_i L2_i x_i^2 + sum_{i<j} L3_ij x_i x_j
 

@@ -7,7 +7,7 @@ Notation
 power [W], whose sign is the class label ``y = +1`` (``phi12_avg > 0``) or
 ``y = -1``; ``f(X)`` the quadratic decision function, ``eps`` the half
 width of the tolerance band ``|f| <= eps`` in which the classifier
-abstains (``SPEC.md`` section 3).
+abstains (``docs/conventions.md`` section 7).
 
 This module imports nothing from :mod:`ecd_opt.config.core` so that the config
 can hold a :class:`ClassifySettings` table.

@@ -28,7 +28,7 @@ class GammaSettings:
     seed : int
         Seed of the start generator, >= 0.
     T_min, T_max : float
-        Period bounds [s], ``0 < T_min < T_max`` (``SPEC.md``: 0.5 and 10).
+        Period bounds [s], ``0 < T_min < T_max`` (default 0.5 and 10).
     amplitude : float
         Starting harmonic coefficients (and task ``z``) are uniform in
         ``[-amplitude, amplitude]`` [rad], > 0.

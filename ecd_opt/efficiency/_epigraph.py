@@ -19,7 +19,7 @@ Objective: ``E_in / W_scale`` with
 the exact node value of both drive models (mechanical: ``R = 0``,
 ``rho = 0``). The reformulation is smooth, so Ipopt's exact Hessian applies;
 a smoothed ``max`` would bias ``E_in`` by up to ``delta / 2`` per node and
-was found to stall Ipopt (``FIELD-NOTES.md``).
+drove Ipopt into restoration failures or iteration limits in our tests.
 
 Constraint rows (:data:`ROW_NAMES`, in this order): ``epigraph`` (``2N``
 rows ``s - P >= 0``), ``ecd_class`` (``phi12_avg``, bounded below by

@@ -10,7 +10,7 @@ z`` the full coefficients (:mod:`ecd_opt.fourier`); ``N`` quadrature nodes.
 average inter-link power; ``E1_avg``, ``E2_avg`` [J] average link energies;
 ``gamma`` [-] the second-law weight (default ``gamma_21``).
 
-Problem (``SPEC.md`` section 6)::
+Problem (``docs/conventions.md`` section 8)::
 
     max_{z, T} eta   s.t.  T_min <= T <= T_max,  |z_j| <= z_max,
                            phi12_avg >= phi_min                 (ECD class)

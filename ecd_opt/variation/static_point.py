@@ -7,7 +7,7 @@ integrand of the ``1/J`` bound; ``P = 1/2 F_dqdq``, ``Q = 1/2 (F_qq - d/dt
 F_qdq)`` (:mod:`ecd_opt.variation.second_variation`), constant along the static extremal;
 the Jacobi test on ``[0, horizon]`` [s] (:mod:`ecd_opt.variation.jacobi`). The
 paper's printed values at ``q = (-pi/2, 0)`` are :data:`PAPER_P` and
-:data:`PAPER_Q` (``SPEC.md`` section 5; its ``P12 = 0.040`` is a rounding
+:data:`PAPER_Q` (``docs/conventions.md`` section 6; its ``P12 = 0.040`` is a rounding
 slip of the exact ``1.2625 / (2 * 16.0884) = 0.0392``).
 """
 
@@ -39,7 +39,7 @@ __all__ = ["StaticPointAnalysis", "analyse_static_point", "PAPER_P", "PAPER_Q",
 #: the paper's printed P and Q at q = (-pi/2, 0) (three decimals)
 PAPER_P: tuple[tuple[float, float], ...] = ((0.051, 0.040), (0.040, 0.033))
 PAPER_Q: tuple[tuple[float, float], ...] = ((0.298, 0.076), (0.076, 0.076))
-#: default Jacobi horizon [s] (the upper period bound of SPEC.md section 2)
+#: default Jacobi horizon [s] (the default upper period bound)
 DEFAULT_HORIZON = 10.0
 
 
