@@ -9,7 +9,8 @@ Notation
 :data:`ecd_opt.params.PARAM_NAMES`; ``F`` the constant force [N] applied at
 the end effector (task-space ``(Fx, Fy)``, y up).
 
-Link energies [J] (the physical forms, ``docs/conventions.md`` section 2; the paper prints two typos):
+Link energies [J], the physical forms (``docs/conventions.md`` section 2; the
+paper prints two typos):
 
 - ``K1 = 1/2 (m1 lc1^2 + I1) dq1^2``, ``K2 = 1/2 dq^T D2(q) dq``,
 - ``V1 = m1 g (H + lc1 sin q1)``, ``V2 = m2 g (H + l1 sin q1 + lc2 sin(q1+q2))``,

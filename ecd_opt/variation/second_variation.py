@@ -11,8 +11,8 @@ Subscripts are partial derivatives, ``(F_q dq)_ik = d^2 F / dq_i d dq_k``.
 
 - ``P = 1/2 F_dqdq``, ``Q0 = 1/2 F_qq``, ``R = 1/2 F_qdq`` [1/s^0 ...]: the
   second variation is ``int h'^T P h' + 2 h^T R h' + h^T Q0 h dt``.
-- ``Q = 1/2 (F_qq - d/dt F_qdq)`` (the paper prints ``F_dqdq`` here, a typo; the ``d/dt`` by the chain
-  rule ``d/dt M = M_q dq + M_dq ddq`` along the trajectory), with
+- ``Q = 1/2 (F_qq - d/dt F_qdq)`` (the paper prints ``F_dqdq`` here, a typo;
+  the ``d/dt`` by the chain rule ``d/dt M = M_q dq + M_dq ddq`` along the trajectory), with
   ``F_qdq`` symmetrised; ``S = R - R^T`` is the gyroscopic part left over
   when ``F_qdq`` is not symmetric (zero at every static point). The Jacobi
   equation is ``-(P h')' + S h' + (Q + 1/2 dS/dt) h = 0``, equivalently the
