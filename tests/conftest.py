@@ -25,3 +25,12 @@ def evaluator(model):
     from ecd_opt.evaluate import Evaluator
 
     return Evaluator.from_config(model=model)
+
+
+@pytest.fixture(scope="session")
+def default_job(model):
+    """The main job on the embedded default, 2 starts (shared by the job and contract tests)."""
+    from ecd_opt.config.core import Config
+    from ecd_opt.job import run_job
+
+    return run_job(Config(), starts=2, model=model)

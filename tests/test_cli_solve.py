@@ -11,10 +11,9 @@ from __future__ import annotations
 import json
 
 import pytest
+from references import GAMMA_21
 
 from ecd_opt.cli.main import main
-
-GAMMA_21 = 1.64 / 0.75
 
 
 def write(tmp_path, text: str) -> str:

@@ -16,6 +16,7 @@ import warnings
 
 import numpy as np
 import pytest
+from references import GAMMA_21, W_OUT_DEFAULT
 
 from ecd_opt.config.core import Config
 from ecd_opt.config.drive import DriveParams
@@ -26,7 +27,6 @@ from ecd_opt.errors import ConvergenceWarning, InputError, SolverError
 from ecd_opt.status import SolveStatus
 from ecd_opt.task import Task
 
-GAMMA_21 = 2.1866666666666666  # docs/conventions.md section 6: 1.64 / 0.75
 BC_TOL = 1e-10  # boundary conditions [rad, rad/s]
 ETA_RTOL = 1e-3  # node vs fine eta and brute force vs NLP (the verification tolerance)
 DENSE_RTOL = 2e-5  # fine-grid eta vs the independent dense recomputation
@@ -92,7 +92,7 @@ def test_optimum_eta_matches_independent_recomputation(optimum, model):
     eta, work = dense_eta(model, optimum, Config())
     assert abs(optimum.eta - eta) / eta < DENSE_RTOL
     assert abs(optimum.eta_nodes - optimum.eta) / optimum.eta <= ETA_RTOL
-    assert optimum.W_out == pytest.approx(6.0, rel=1e-12)  # -F.(B - A) = 5 N * 1.2 m
+    assert optimum.W_out == pytest.approx(W_OUT_DEFAULT, rel=1e-12)  # -F.(B - A) = 5 N * 1.2 m
     assert optimum.E_in == pytest.approx(optimum.W_out / optimum.eta, rel=1e-12)
     # net joint work per cycle = oint -F . v_ee dt = 0
     assert abs(work) < WORK_RTOL * optimum.E_in

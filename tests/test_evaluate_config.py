@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from references import W_OUT_DEFAULT
 
 from ecd_opt import Config, InputError, load_config
 from ecd_opt.evaluate import Evaluator
@@ -18,7 +19,7 @@ def test_default_evaluation(evaluator):
     res = evaluator.evaluate(evaluator.default_trajectory())
     assert res.boundary_residual < 1e-12
     assert res.quadrature["N_vs_2N"] < 1e-9  # docs/conventions.md 4: default N converged
-    assert res.W_out == pytest.approx(6.0)
+    assert res.W_out == pytest.approx(W_OUT_DEFAULT)
     assert res.eta == pytest.approx(res.W_out / res.E_in)
     assert abs(res.work_net.sum()) < 1e-10 and abs(res.W_ext) < 1e-10
     assert res.E_in == pytest.approx(res.work_pos.sum())

@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 import pytest
+from references import GAMMA_21
 
 from ecd_opt import ArmParams, Config, Evaluator
 from ecd_opt._io import dumps
@@ -28,7 +29,7 @@ GAMMA_TOL = 1e-6          # paper's gamma_21 (1e-6 asked for)
 Q_TOL = 1e-5              # optimiser location [rad]
 CROSS_TOL = 1e-9          # NLP ratio vs the independent Evaluator averages (same N)
 BRUTE_SLACK = 1e-9        # sampled ratios may not exceed the sup
-PAPER_GAMMA = 1.64 / 0.75
+PAPER_GAMMA = GAMMA_21
 
 
 @pytest.fixture(scope="module")

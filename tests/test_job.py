@@ -13,12 +13,12 @@ import json
 import numpy as np
 import pytest
 from PIL import Image
+from references import GAMMA_21
 
 from ecd_opt.config.core import Config
 from ecd_opt.job import price_of_second_law, run_job
 from ecd_opt.reports import FIGURE_NAMES, write_job_outputs
 
-GAMMA_21 = 1.64 / 0.75
 GAMMA_RTOL = 1e-6
 ETA_RTOL = 1e-3
 SERIES_RTOL = 1e-10
@@ -26,8 +26,9 @@ STARTS = 2
 
 
 @pytest.fixture(scope="module")
-def job(model):
-    return run_job(Config(), starts=STARTS, model=model)
+def job(default_job):
+    """``run_job(Config(), starts=2)`` (the session fixture of conftest)."""
+    return default_job
 
 
 @pytest.fixture(scope="module")

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from references import W_OUT_DEFAULT
 
 from ecd_opt import ArmParams, InputError, Task
 from ecd_opt.config.drive import DriveParams
@@ -59,7 +60,7 @@ def test_default_task_endpoints():
     qA, qB = t.joint_endpoints(a)
     np.testing.assert_allclose(qA, [-np.pi / 2, np.pi / 2], atol=1e-14)
     np.testing.assert_allclose(forward_kinematics(qB, a), t.B, atol=ATOL_IK)
-    assert t.W_out == pytest.approx(6.0)  # 5 N lifted by 1.2 m
+    assert t.W_out == pytest.approx(W_OUT_DEFAULT)  # 5 N lifted by 1.2 m
 
 
 def test_endpoints_take_the_short_way_round():

@@ -13,12 +13,13 @@ import json
 
 import numpy as np
 import pytest
+from references import GAMMA_21, P12_EXACT, PAPER_P, PAPER_Q, STATIC_RATIOS
 
 from ecd_opt import ArmParams, build_arm_model
 from ecd_opt.cli.main import main
 from ecd_opt.errors import InputError
 from ecd_opt.variation.second_variation import build_second_variation, static_extremals
-from ecd_opt.variation.static_point import PAPER_P, PAPER_Q, analyse_static_point
+from ecd_opt.variation.static_point import analyse_static_point
 
 PRINTED = 5e-4 + 1e-12    # half a unit of the paper's third decimal
 EXACT_TOL = 1e-12         # CasADi vs hand-typed closed forms
@@ -77,7 +78,7 @@ def test_P_Q_at_the_hanging_point_match_the_paper(sv):
     assert abs(P[0, 0] - PAPER_P[0][0]) <= PRINTED
     assert abs(P[1, 1] - PAPER_P[1][1]) <= PRINTED
     assert abs(P[0, 1] - 1.2625 / (2 * 16.0884)) < EXACT_TOL
-    assert abs(P[0, 1] - 0.0392) < 5e-5           # docs/conventions.md 6: exact value 0.0392
+    assert abs(P[0, 1] - P12_EXACT) < 5e-5           # docs/conventions.md 6: exact value 0.0392
     assert abs(P[0, 1] - PAPER_P[0][1]) < 1e-3    # the paper's 0.040 is a rounding slip
     np.testing.assert_allclose(P, P.T, atol=EXACT_TOL)
     for i in range(2):
@@ -175,8 +176,8 @@ def test_static_extremals_of_the_paper_arm(sv):
         _, _, _, V1, V2 = hand_energies(e.q, np.zeros(2), arm)
         assert abs(e.ratio - V1 / V2) < EXACT_TOL
         np.testing.assert_allclose(sv.at(e.q)["el_residual"], 0.0, atol=1e-9)
-    assert abs(ext[0].ratio - 1.64 / 0.75) < EXACT_TOL
-    assert [round(e.ratio, 6) for e in ext] == [2.186667, 1.312, 0.834043, 0.687719]
+    assert abs(ext[0].ratio - GAMMA_21) < EXACT_TOL
+    assert tuple(round(e.ratio, 6) for e in ext) == STATIC_RATIOS
 
 
 def test_static_extremals_at_random_parameters(sv):
@@ -196,7 +197,7 @@ def test_analysis_at_the_hanging_point_has_no_conjugate_point(sv):
     assert res.jacobi.P_definiteness == "positive definite"
     assert np.all(np.real(res.PinvQ_eigenvalues) > 0)
     assert res.jacobi.closed_form_agrees
-    assert abs(res.ratio - 1.64 / 0.75) < EXACT_TOL
+    assert abs(res.ratio - GAMMA_21) < EXACT_TOL
 
 
 def test_analysis_default_point_lists_extremals(sv):
@@ -219,7 +220,7 @@ def test_cli_variation_json_default(capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["conjugate_point"] is None and d["verdict"] == "weak minimum"
     assert len(d["extremals"]) == 4
-    assert abs(d["P"][0][1] - 0.0392) < 5e-5
+    assert abs(d["P"][0][1] - P12_EXACT) < 5e-5
     assert max(abs(x) for x in d["el_residual"]) < 1e-12
 
 
@@ -260,3 +261,10 @@ def test_jacobi_along_a_constant_trajectory_equals_the_static_test(sv):
     assert ref.conjugate_point is not None
     assert abs(r.conjugate_point - ref.conjugate_point) < 1e-8
     assert r.P_definiteness == "indefinite"
+
+
+def test_package_paper_values_are_the_references():
+    from ecd_opt.variation import static_point
+
+    assert np.array_equal(static_point.PAPER_P, PAPER_P)
+    assert np.array_equal(static_point.PAPER_Q, PAPER_Q)

@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from references import GAMMA_21
 
 from ecd_opt.efficiency.verification import verify_solution
 
-GAMMA = 2.1866666666666666
+GAMMA = GAMMA_21
 DENSE = 4096
 PEAK_RTOL = 1e-3  # fine-grid peak vs dense peak
 
