@@ -186,7 +186,6 @@ def test_verification_status_when_a_check_fails(default_job):
 
 
 def test_strict_raises_instead_of_warning(model):
-    from ecd_opt.gamma import solve_gamma
     from ecd_opt.variation.jacobi import jacobi_test
 
     cfg = Config.from_dict({"gamma": {"starts": 1}})
