@@ -8,15 +8,20 @@ each optimum. The *price of the second law* is ``eta_without - eta_with``
 [-]: what the ECD class and the averaged second-law inequality cost.
 
 :func:`run_job` computes ``gamma_21`` (unless ``solve.gamma`` is set),
-solves the efficiency NLP with the ECD constraints, then without them (the
-ECD optimum is one of the starts, so the relaxed optimum is never worse),
-and returns a :class:`JobResult`. Writing ``result.json``,
+solves the efficiency NLP with the ECD constraints, then without them, and
+returns a :class:`JobResult`. Both solves are screened globally; they are
+*cross-seeded* so that the price of the second law compares global answers,
+not two basins: the relaxed solve starts from the ECD optimum (which is
+feasible for it), and whenever the relaxed optimum beats the ECD one the ECD
+solve is re-run from it (and the relaxed one again from a better ECD
+optimum, at most :data:`CROSS_ROUNDS` times). Writing ``result.json``,
 ``trajectory.npz`` and the figures is :func:`ecd_opt.reports.write_job_outputs`;
 this module only orchestrates.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 import warnings
@@ -24,6 +29,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from .config.core import Config
+from .efficiency.landscape import merge
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .errors import ConvergenceWarning, SolverError
 from .gamma import GammaProblem, GammaResult, solve_gamma
@@ -34,6 +40,9 @@ from .status import SolveStatus
 __all__ = ["JobResult", "run_job", "price_of_second_law"]
 
 logger = logging.getLogger(__name__)
+
+#: rounds of cross-seeding between the two solves
+CROSS_ROUNDS = 3
 
 
 def price_of_second_law(with_ecd: EfficiencyResult,
@@ -161,6 +170,8 @@ class JobResult(ResultContract):
         else:
             lines.append("price of the second law: not available (an optimum is not verified; "
                          "result.json holds the solver's last iterates)")
+        lines += [f"local optima {what}: {r.landscape_line()}"
+                  for what, r in (("with ECD", a), ("without ECD", b))]
         lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -225,6 +236,10 @@ def run_job(
         res_free = prob.solve(gamma, config=config, ecd=False, starts=starts,
                               initial=[(res_ecd.z, res_ecd.T)])
         stats["without_ecd_seconds"] = time.perf_counter() - t
+        t = time.perf_counter()
+        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free)
+        stats["cross_seed_seconds"] = time.perf_counter() - t
+        stats["cross_seed_rounds"] = rounds
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
     parts = [(gres.success if gres is not None else True,
@@ -245,6 +260,55 @@ def run_job(
         price_of_second_law=price_of_second_law(res_ecd, res_free), config=config,
         notes=tuple(notes),
     )
+
+
+def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
+               free: EfficiencyResult, rounds: int = CROSS_ROUNDS
+               ) -> tuple[EfficiencyResult, EfficiencyResult, int]:
+    """Re-run each solve from the other's optimum while that helps; returns the re-solves made.
+
+    The ECD optimum is feasible without ECD, so ``eta_free >= eta_ecd``
+    must hold; a relaxed optimum above the ECD one may lie in a basin
+    the ECD solve missed. Each re-run starts only from the other optimum
+    (no screen, no local starts); it replaces the earlier answer only when
+    it is verified and better, and the landscapes are merged. If the
+    relaxed answer still ends below the ECD one, the ECD optimum itself,
+    re-verified without ECD (:meth:`EfficiencyProblem.relax`), is the
+    relaxed answer: ``eta_free >= eta_ecd`` by construction.
+    """
+    made = 0
+    for _ in range(rounds):
+        changed = False
+        if free.success and (not ecd.success or free.eta > ecd.eta):
+            again = prob.solve(gamma, ecd=True, starts=0, screen="none",
+                               initial=[(free.z, free.T)])
+            made += 1
+            if again.success and (not ecd.success or again.eta > ecd.eta):
+                ecd, changed = _adopt(ecd, again), True
+        if ecd.success and (not free.success or ecd.eta > free.eta):
+            again = prob.solve(gamma, ecd=False, starts=0, screen="none",
+                               initial=[(ecd.z, ecd.T)])
+            made += 1
+            if again.success and (not free.success or again.eta > free.eta):
+                free, changed = _adopt(free, again), True
+        if not changed:
+            break
+    if ecd.success and free.eta < ecd.eta:  # round-off or a worse basin: the ECD point wins
+        relaxed = prob.relax(ecd)
+        if relaxed.success:
+            free = dataclasses.replace(relaxed, starts=free.starts,
+                                       local_optima=merge(free.local_optima),
+                                       screen=free.screen)
+    return ecd, free, made
+
+
+def _adopt(old: EfficiencyResult, new: EfficiencyResult) -> EfficiencyResult:
+    """``new`` as the answer, keeping the landscape, starts and screen of ``old`` too."""
+    stats = dict(new.stats)
+    stats["cross_seeded"] = True
+    return dataclasses.replace(new, stats=stats, starts=old.starts + new.starts,
+                               local_optima=merge(old.local_optima, new.local_optima),
+                               screen=old.screen)
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,

@@ -118,13 +118,15 @@ def test_ecd_optimum_never_better_than_unconstrained(optimum, optimum_free):
 
 
 def test_starts_are_kept_and_spread(optimum):
-    assert len(optimum.starts) == STARTS
-    T0 = [s.T0 for s in optimum.starts]
+    local = [s for s in optimum.starts if s.origin == "local"]
+    assert len(local) == STARTS  # next to the screen's candidates
+    assert {s.origin for s in optimum.starts} <= {"local", "screen"}
+    T0 = [s.T0 for s in local]
     assert all(0.5 < t < 10.0 for t in T0) and T0 == sorted(T0)
     np.testing.assert_allclose(np.diff(np.log(T0)), np.log(20.0) / STARTS, rtol=1e-12)
     assert optimum.stats["converged"] == sum(s.success for s in optimum.starts)
     d = optimum.to_dict()
-    assert d["status"] == optimum.status.value and len(d["starts"]) == STARTS
+    assert d["status"] == optimum.status.value and len(d["starts"]) == len(optimum.starts)
     assert "eta" in optimum.summary()
 
 
@@ -215,13 +217,14 @@ def test_torque_limit_below_holding_torque_is_infeasible(problem, model):
     hold = G - J.T @ np.asarray(cfg.task.force)
     limits = tuple(0.5 * np.abs(hold))
     bad = dataclasses.replace(cfg, solve=SolveSettings(tau_max=limits))
+    # the local start only: Ipopt's own verdict (screened starts: tests/test_global.py)
     with pytest.warns(ConvergenceWarning):
-        res = problem.solve(GAMMA_21, config=bad, starts=1)
+        res = problem.solve(GAMMA_21, config=bad, starts=1, screen="none")
     assert res.success is False
     assert res.status is SolveStatus.INFEASIBLE
     assert res.message == "Infeasible_Problem_Detected"
     with pytest.raises(SolverError):
-        problem.solve(GAMMA_21, config=bad, starts=1, strict=True)
+        problem.solve(GAMMA_21, config=bad, starts=1, strict=True, screen="none")
 
 
 def test_feasible_torque_limit_holds_on_fine_grid(problem, optimum):
