@@ -249,13 +249,16 @@ def _dask_client(be: Backend) -> Iterator[Any]:
     if be.scheduler == "local":
         n = be.n_workers or 1
         logger.info("starting a Dask LocalCluster with %d workers", n)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.WARNING)
-        try:
-            with Client(cluster) as client:
-                yield client
-        finally:
-            cluster.close()
+        with _quiet_dask():
+            # no dashboard; its HTTP server on a free port (8787 may be taken)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", scheduler_kwargs={"dashboard": False},
+                                   silence_logs=logging.WARNING)
+            try:
+                with Client(cluster) as client:
+                    yield client
+            finally:
+                cluster.close()
         return
     be.check_reachable()
     try:
@@ -264,6 +267,19 @@ def _dask_client(be: Backend) -> Iterator[Any]:
         raise InputError(f"--scheduler {be.scheduler} is unreachable: {exc}") from None
     with client:
         yield client
+
+
+@contextlib.contextmanager
+def _quiet_dask() -> Iterator[None]:
+    """Dask's INFO chatter (scheduler start, each worker) only when this program logs INFO."""
+    log = logging.getLogger("distributed")
+    old = log.level
+    if logging.getLogger().getEffectiveLevel() > logging.INFO:
+        log.setLevel(max(old, logging.WARNING))
+    try:
+        yield
+    finally:
+        log.setLevel(old)
 
 
 def run_tasks(
@@ -293,8 +309,14 @@ def run_tasks(
         The first exception raised by a task (or by a lost worker); the
         remaining tasks are cancelled.
     """
-    futures = {executor.submit(fn, t): i for i, t in enumerate(tasks)}
     results: list[Any] = [None] * len(tasks)
+    if isinstance(executor, SerialExecutor):  # one by one, each reported as it finishes
+        for i, t in enumerate(tasks):
+            results[i] = executor.submit(fn, t).result()
+            if on_result is not None:
+                on_result(i, results[i])
+        return results
+    futures = {executor.submit(fn, t): i for i, t in enumerate(tasks)}
     try:
         for fut in as_completed(futures):
             i = futures[fut]

@@ -208,14 +208,16 @@ def make_dataset(
 
 def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDataset:
     from .._worker import BlockTask, dataset_block
-    from ..parallel import run_tasks
+    from ..parallel import SerialExecutor, run_tasks
 
     settings = cfg.classify
     n = settings.samples
     names = (*BoundaryMap(FourierBasis(cfg.fourier.harmonics),
                           cfg.task.tb_fraction).free_names(), "T")
     d = cfg.to_dict()
-    tasks = [BlockTask(config=d, start=a, stop=min(a + BLOCK_ROWS, n))
+    # one thread per worker process; the serial backend's one process uses all cores
+    threads = None if isinstance(executor, SerialExecutor) else 1
+    tasks = [BlockTask(config=d, start=a, stop=min(a + BLOCK_ROWS, n), threads=threads)
              for a in range(0, n, BLOCK_ROWS)]
     t0 = time.perf_counter()
     X = sample_features(settings, len(names) - 1)
@@ -228,7 +230,7 @@ def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDat
     avg = np.concatenate(out) if out else np.empty((0, 3))
     t2 = time.perf_counter()
     stats = {"sample_seconds": t1 - t0, "evaluate_seconds": t2 - t1, "blocks": len(tasks),
-             "points": cfg.quadrature.points, "threads": 1, "compiled": None}
+             "points": cfg.quadrature.points, "threads": threads, "compiled": None}
     return PhiDataset(X=X, phi12_avg=np.ascontiguousarray(avg[:, 0]),
                       E1_avg=np.ascontiguousarray(avg[:, 1]),
                       E2_avg=np.ascontiguousarray(avg[:, 2]), feature_names=names,

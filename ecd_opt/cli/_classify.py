@@ -18,7 +18,9 @@ from .._io import save_figure, write_json
 from ..classify.pipeline import classify_phi12
 from ..config.classify import CLASSIFIER_MODELS, eps_list
 from ..errors import InputError
+from ..parallel import open_executor
 from ._common import add_config_argument, add_json_argument, config_from, emit, emit_json
+from ._scheduler import add_scheduler_arguments, backend_from
 
 NAME = "classify"
 HELP = "sign classification of avg(phi12): dataset, quadratic fit, banded metrics"
@@ -35,6 +37,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", choices=CLASSIFIER_MODELS, help="quadratic to fit")
     parser.add_argument("--out", metavar="DIR", default="classify-out",
                         help="output folder (default: classify-out)")
+    add_scheduler_arguments(parser, None, "this process, threads over all cores; the "
+                                          "other backends evaluate blocks of samples, bitwise "
+                                          "the same dataset")
     add_json_argument(parser)
 
 
@@ -53,8 +58,15 @@ def run(args: argparse.Namespace) -> int:
     """Run the pipeline, write the files and print the metrics."""
     cfg = config_from(args)
     eps = parse_eps(args.eps) if args.eps is not None else None
-    res = classify_phi12(cfg, samples=args.samples, seed=args.seed, eps=eps, model=args.model,
-                         progress=sys.stderr.isatty())
+    if args.scheduler is None and args.workers is None:
+        res = classify_phi12(cfg, samples=args.samples, seed=args.seed, eps=eps,
+                             model=args.model, progress=sys.stderr.isatty())
+    else:
+        be = backend_from(args)
+        be.check_reachable()
+        with open_executor(be) as ex:
+            res = classify_phi12(cfg, samples=args.samples, seed=args.seed, eps=eps,
+                                 model=args.model, progress=sys.stderr.isatty(), executor=ex)
     out = Path(args.out)
     res.dataset.save(out / "dataset.npz")
     res.fitted.polynomial.save(out / "model.json", **{

@@ -18,9 +18,9 @@ from types import ModuleType
 from typing import NoReturn
 
 from ..errors import EcdOptError, InputError
-from . import _classify, _evaluate, _gamma, _solve, _variation
+from . import _classify, _evaluate, _gamma, _solve, _sweep, _variation
 
-COMMANDS: tuple[ModuleType, ...] = (_solve, _evaluate, _gamma, _variation, _classify)
+COMMANDS: tuple[ModuleType, ...] = (_solve, _evaluate, _gamma, _variation, _classify, _sweep)
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
 
