@@ -93,6 +93,7 @@ BAD_SPECS = [
     ('"arm.m2" = [1.0, 1.0]', "repeats the value"),
     ('"sweep.x" = [1]', "no table [sweep]"),
     ('"fourier.harmonics" = [2, 20]', "quadrature.points must be >="),
+    ('"efficiency.R" = [1.0]\n"drive.R" = [2.0]', "give it once"),
 ]
 
 
@@ -140,6 +141,11 @@ def test_grid_is_the_full_product_last_key_fastest(tmp_path):
         [p.values for p in pts]
     assert Config.from_dict(load_config(_config(tmp_path, SMALL + GRID)).to_dict()).sweep.keys \
         == ("arm.m2", "task.force")
+    # the drive table under its old name, as the issue writes it
+    drive = SMALL + '[sweep]\n"efficiency.R" = [0.1, 1.0]\n"drive.model" = ["electrical"]\n'
+    pts = expand_grid(load_config(_config(tmp_path, drive, "d.toml")))
+    assert [p.config.drive.R for p in pts] == [(0.1, 0.1), (1.0, 1.0)]
+    assert all(p.config.drive.model == "electrical" for p in pts)
 
 
 # -- a failing point is a row ---------------------------------------------------------------

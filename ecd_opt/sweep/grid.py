@@ -13,7 +13,8 @@ values put in.
 :class:`~ecd_opt.errors.InputError` naming the key, the value and the
 allowed range at the first problem: the table is there and not empty;
 each key names an existing table and key (``sweep`` itself cannot be
-swept); each value alone is accepted by its table (type, length, range);
+swept; ``efficiency.*`` is read as ``drive.*``, the table's old name);
+each value alone is accepted by its table (type, length, range);
 each combination is a valid config (e.g. ``quadrature.points >= 4 m + 1``)
 and a valid efficiency problem (``W_out > 0``, A and B reachable, the fine
 grid finer than the refined nodes).
@@ -70,10 +71,19 @@ def sweepable_keys() -> dict[str, tuple[str, ...]]:
     return out
 
 
+#: old table names accepted in dotted keys (``"efficiency.R"`` sets ``[drive] R``)
+_ALIASES = {"efficiency": "drive"}
+
+
+def _split(key: str) -> tuple[str, str]:
+    table, name = key.split(".")
+    return _ALIASES.get(table, table), name
+
+
 def _with(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
     d = copy.deepcopy(base)
     for key, val in changes.items():
-        table, name = key.split(".")
+        table, name = _split(key)
         d.setdefault(table, {})[name] = val
     return d
 
@@ -105,8 +115,12 @@ def expand_grid(config: Config) -> list[SweepPoint]:
         raise InputError("sweep: the config has no [sweep] table with a grid; add e.g. "
                          "[sweep] \"arm.m2\" = [0.5, 1.0, 2.0]")
     allowed = sweepable_keys()
+    tables = [_split(k)[0] for k, _ in grid]
+    if len(set(zip(tables, (_split(k)[1] for k, _ in grid)))) < len(grid):
+        raise InputError("sweep: a key is given under both [drive] and its old name "
+                         "[efficiency]; give it once")
     for key, _ in grid:
-        table, name = key.split(".")
+        table, name = _split(key)
         if table not in allowed:
             raise InputError(f"sweep: unknown key \"{key}\": no table [{table}]; tables: "
                              f"{', '.join(allowed)}")
