@@ -45,6 +45,7 @@ import logging
 import multiprocessing
 import os
 import socket
+import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
@@ -57,8 +58,8 @@ import numpy as np
 from . import _validate as v
 from .errors import InputError
 
-__all__ = ["SCHEDULERS", "Backend", "SerialExecutor", "dask_available", "open_executor",
-           "run_tasks", "task_seeds"]
+__all__ = ["SCHEDULERS", "Backend", "SerialExecutor", "dask_available", "in_worker",
+           "open_executor", "run_tasks", "task_seeds"]
 
 logger = logging.getLogger(__name__)
 
@@ -67,6 +68,9 @@ SCHEDULERS: tuple[str, ...] = ("serial", "processes", "local")
 
 #: the start method of local worker processes (see the module docstring)
 START_METHOD = "spawn"
+
+#: set to "1" in the processes of the ``processes`` pool (see :func:`in_worker`)
+_WORKER_ENV = "ECD_OPT_WORKER"
 
 _T = TypeVar("_T")
 _R = TypeVar("_R")
@@ -102,6 +106,30 @@ class SerialExecutor(Executor):
         """Refuse further tasks (nothing runs in the background)."""
         with self._lock:
             self._shutdown = True
+
+
+def _mark_worker() -> None:
+    os.environ[_WORKER_ENV] = "1"
+
+
+def in_worker() -> bool:
+    """Whether this code runs inside a worker of a parallel backend.
+
+    True in a process of the ``processes`` pool and in a Dask worker. Code
+    that could itself fan out (e.g. the parallel starts of one solve) should
+    then stay serial: the backend already keeps every core busy.
+    """
+    if os.environ.get(_WORKER_ENV) == "1":
+        return True
+    if "distributed" in sys.modules:
+        try:
+            from distributed import get_worker
+
+            get_worker()
+        except (ImportError, ValueError):
+            return False
+        return True
+    return False
 
 
 def dask_available() -> bool:
@@ -228,7 +256,7 @@ def open_executor(backend: Backend | str = "serial", workers: int | None = None
     if be.kind == "processes":
         n = be.n_workers or 1
         logger.info("starting %d worker processes (%s)", n, START_METHOD)
-        pool = ProcessPoolExecutor(max_workers=n,
+        pool = ProcessPoolExecutor(max_workers=n, initializer=_mark_worker,
                                    mp_context=multiprocessing.get_context(START_METHOD))
         try:
             yield pool

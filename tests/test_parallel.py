@@ -15,6 +15,12 @@ def _square(x: int) -> int:
     return x * x
 
 
+def _where(_: int) -> bool:
+    from ecd_opt.parallel import in_worker
+
+    return in_worker()
+
+
 def _fail_on_three(x: int) -> int:
     if x == 3:
         raise ValueError("three")
@@ -66,6 +72,10 @@ def test_processes_return_results_in_task_order():
         out = run_tasks(ex, _square, list(range(7)), on_result=lambda i, r: seen.append(i))
     assert out == [i * i for i in range(7)]
     assert sorted(seen) == list(range(7))
+    with open_executor("processes", 1) as ex:
+        assert run_tasks(ex, _where, [0]) == [True]
+    with open_executor("serial") as ex:
+        assert run_tasks(ex, _where, [0]) == [False]
 
 
 def test_a_failing_task_raises_from_run_tasks():

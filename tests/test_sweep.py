@@ -15,7 +15,7 @@ from ecd_opt.cli.main import main
 from ecd_opt.config.classify import ClassifySettings
 from ecd_opt.config.core import Config, load_config
 from ecd_opt.errors import InputError
-from ecd_opt.parallel import open_executor
+from ecd_opt.parallel import in_worker, open_executor
 from ecd_opt.sweep.grid import expand_grid
 from ecd_opt.sweep.runner import run_sweep
 from ecd_opt.sweep.table import JOURNAL_NAME
@@ -271,6 +271,7 @@ def test_backends_give_bitwise_identical_sweeps_and_datasets(tmp_path, monkeypat
         dask = run_sweep(cfg, backend=cluster.scheduler_address)
         with open_executor(cluster.scheduler_address) as ex:
             data_d = _small_dataset(ex)
+            assert ex.submit(in_worker).result() is True
         local = run_sweep(cfg, backend="local", workers=2)
     finally:
         cluster.close()
@@ -296,3 +297,22 @@ def test_serial_executor_dataset_is_the_default_one():
     with open_executor("serial") as ex:
         data = _small_dataset(ex)
     assert np.array_equal(data.phi12_avg, ref.phi12_avg) and np.array_equal(data.X, ref.X)
+
+
+def test_out_that_is_a_file_exit_2_before_any_work(tmp_path, capsys, no_solves):
+    cfg = _config(tmp_path, SMALL + GRID)
+    (tmp_path / "taken").write_text("x")
+    code = main(["sweep", "--config", str(cfg), "--scheduler", "serial",
+                 "--out", str(tmp_path / "taken")])
+    assert code == 2 and "is not a folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--workers", "0"], "--workers must be an integer in"),
+    (["--scheduler", "tcp://127.0.0.1:1"], "tcp://127.0.0.1:1"),
+])
+def test_classify_bad_backend_exit_2_nothing_written(tmp_path, capsys, args, match):
+    out = tmp_path / "cl"
+    code = main(["classify", "--samples", "100", "--out", str(out), *args])
+    err = capsys.readouterr().err
+    assert code == 2 and match in err and not out.exists()

@@ -1,0 +1,118 @@
+"""Benchmark: sweep and dataset throughput on the serial, processes and Dask backends.
+
+Notation
+--------
+A sweep of ``P`` points (a grid over ``arm.m2`` and ``task.force`` on the
+default task, each point the main job: ``gamma_21`` and the efficiency
+optimum with and without ECD, verified) and a classification dataset of
+``S`` samples (``phi12_avg``, ``E1_avg``, ``E2_avg``), each run on every
+requested backend in the same process run; the wall time includes
+starting the workers and their one-off builds (NLPs, the compiled batch
+kernel), which is what a user waits for. Throughput ratios are reported
+against the first backend listed, and every run is checked to give the
+same ``eta`` (sweep) or bytes (dataset) as the first.
+
+Run::
+
+    python benchmarks/bench_parallel.py sweep --points 64            # the issue's sweep
+    python benchmarks/bench_parallel.py sweep --points 16 --starts 2 # a reduced one
+    python benchmarks/bench_parallel.py dataset --samples 10000000   # the 10M dataset
+    python benchmarks/bench_parallel.py dataset --samples 2000000 --backends processes,local
+
+Timings are only comparable within one run on a quiet machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from typing import Any
+
+import numpy as np
+
+from ecd_opt.classify.dataset import make_dataset
+from ecd_opt.config.core import Config
+from ecd_opt.parallel import Backend, open_executor
+from ecd_opt.sweep.runner import run_sweep
+
+
+def sweep_config(points: int, starts: int) -> Config:
+    """A ``points``-point grid: ``arm.m2`` values times four downward forces."""
+    forces = [[0.0, -f] for f in (2.0, 5.0, 8.0, 12.0)]
+    n_m2 = max(1, points // len(forces))
+    m2 = [round(0.5 + 0.1 * i, 3) for i in range(n_m2)]
+    return Config.from_dict({"solve": {"starts": starts},
+                             "sweep": {"arm.m2": m2, "task.force": forces[:points // n_m2]}})
+
+
+def bench_sweep(args: argparse.Namespace) -> dict[str, Any]:
+    cfg = sweep_config(args.points, args.starts)
+    out: dict[str, Any] = {"points": cfg.sweep.size, "starts": args.starts, "runs": {}}
+    ref = None
+    for name in args.backends.split(","):
+        be = Backend(name, None if name == "serial" else args.workers)
+        t0 = time.perf_counter()
+        res = run_sweep(cfg, backend=be)
+        wall = time.perf_counter() - t0
+        eta = [r["eta"] for r in res.rows]
+        ref = eta if ref is None else ref
+        out["runs"][name] = {"seconds": wall, "points_per_s": res.stats["points"] / wall,
+                             "failed": res.failed, "same_eta_as_first": eta == ref,
+                             "workers": be.n_workers}
+        print(f"sweep {name:10s} {wall:8.1f} s  {res.stats['points'] / wall:.3f} points/s  "
+              f"failed {res.failed}  same eta {eta == ref}", flush=True)
+    return out
+
+
+def bench_dataset(args: argparse.Namespace) -> dict[str, Any]:
+    cfg = Config.from_dict({"classify": {"samples": args.samples}})
+    out: dict[str, Any] = {"samples": args.samples, "runs": {}}
+    ref = None
+    for name in args.backends.split(","):
+        t0 = time.perf_counter()
+        if name == "default":
+            data = make_dataset(cfg)
+        else:
+            with open_executor(Backend(name, None if name == "serial" else args.workers)) as ex:
+                data = make_dataset(cfg, executor=ex)
+        wall = time.perf_counter() - t0
+        ref = data.phi12_avg if ref is None else ref
+        same = bool(np.array_equal(data.phi12_avg, ref))
+        out["runs"][name] = {"seconds": wall, "samples_per_s": args.samples / wall,
+                             "same_as_first": same}
+        print(f"dataset {name:10s} {wall:8.1f} s  {args.samples / wall:.3g} samples/s  "
+              f"same {same}", flush=True)
+        del data
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("what", choices=("sweep", "dataset"))
+    ap.add_argument("--points", type=int, default=64, help="sweep points (multiple of 4)")
+    ap.add_argument("--starts", type=int, default=8, help="multi-start count per solve")
+    ap.add_argument("--samples", type=int, default=10_000_000, help="dataset samples")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--backends", default=None,
+                    help="comma-separated; default serial,processes,local (sweep) or "
+                         "processes,local (dataset); 'default' is the dataset's threaded path")
+    ap.add_argument("--json", metavar="FILE", help="also write the numbers to FILE")
+    args = ap.parse_args()
+    if args.backends is None:
+        args.backends = "serial,processes,local" if args.what == "sweep" else "processes,local"
+    res = bench_sweep(args) if args.what == "sweep" else bench_dataset(args)
+    runs = list(res["runs"].items())
+    first_name, first = runs[0]
+    for name, r in runs[1:]:
+        print(f"{name} / {first_name} throughput: {first['seconds'] / r['seconds']:.2f}x")
+    res["cpu_count"] = os.cpu_count()
+    res["loadavg_after"] = os.getloadavg()
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(res, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
