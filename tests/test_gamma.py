@@ -1,7 +1,7 @@
-"""Tests of the gamma NLP (``SPEC.md`` section 4) and ``ecd-opt gamma``.
+"""Tests of the gamma NLP (``docs/conventions.md`` section 6) and ``ecd-opt gamma``.
 
 References: the paper's ``gamma_21 = E1/E2 = 1.64 / 0.75`` at the hanging
-point (``SPEC.md`` 4); brute-force random sampling through the foundation's
+point (``docs/conventions.md`` 6); brute-force random sampling through the foundation's
 independent :class:`~ecd_opt.evaluate.Evaluator` (never above the NLP's sup);
 the static extremals of :mod:`ecd_opt.variation.second_variation` (a second route to the
 free sup).
@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 import pytest
+from references import GAMMA_21
 
 from ecd_opt import ArmParams, Config, Evaluator
 from ecd_opt._io import dumps
@@ -24,11 +25,11 @@ from ecd_opt.gamma import GammaProblem, GammaSettings, solve_gamma
 from ecd_opt.status import SolveStatus
 from ecd_opt.variation.second_variation import static_extremals
 
-GAMMA_TOL = 1e-6          # paper's gamma_21 (SPEC.md 4 asks for 1e-6)
+GAMMA_TOL = 1e-6          # paper's gamma_21 (1e-6 asked for)
 Q_TOL = 1e-5              # optimiser location [rad]
 CROSS_TOL = 1e-9          # NLP ratio vs the independent Evaluator averages (same N)
 BRUTE_SLACK = 1e-9        # sampled ratios may not exceed the sup
-PAPER_GAMMA = 1.64 / 0.75
+PAPER_GAMMA = GAMMA_21
 
 
 @pytest.fixture(scope="module")
@@ -112,10 +113,12 @@ def test_multistart_is_reproducible_for_a_seed(model):
     assert [s.ratio for s in a.starts] == [s.ratio for s in b.starts]
     assert all(np.array_equal(s.x, t.x) for s, t in zip(a.starts, b.starts))
     da, db = a.to_dict(), b.to_dict()
-    for d in (da, db):
+    for d in (da, db):  # timings differ; everything else is reproducible
         d.pop("seconds")
+        d["stats"].pop("seconds")
         for st in d["starts"]:
             st.pop("seconds")
+            st["stats"].pop("seconds")
     assert da == db
     prob = GammaProblem.build(model=model)
     x11 = prob.start_points(GammaSettings(starts=3, seed=11))
@@ -189,7 +192,7 @@ def test_cli_gamma_json(capsys):
     assert abs(d["gamma_21"] - PAPER_GAMMA) < GAMMA_TOL and d["static"] is True
     assert len(d["starts"]) == 3 and d["seed"] == 4
     w = d["gamma_12_witness"]
-    assert w["increasing"] and w["ratio"][-1] > 100
+    assert w["unbounded"] and w["ratio"][-1] > 100
 
 
 def test_cli_gamma_text_task_and_plot(capsys, tmp_path):

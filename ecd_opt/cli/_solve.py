@@ -21,7 +21,8 @@ from .._io import dumps
 from .._rundir import run_folder
 from ..config.core import Config
 from ..errors import InputError
-from ..job import FIGURE_NAMES, run_job, write_job_outputs
+from ..job import run_job
+from ..reports import FIGURE_NAMES, write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit
 
 NAME = "solve"
