@@ -316,3 +316,29 @@ def test_classify_bad_backend_exit_2_nothing_written(tmp_path, capsys, args, mat
     code = main(["classify", "--samples", "100", "--out", str(out), *args])
     err = capsys.readouterr().err
     assert code == 2 and match in err and not out.exists()
+
+
+@pytest.mark.slow
+def test_reused_nlps_give_the_answer_of_a_fresh_solve(tmp_path, model):
+    """A point solved on a worker's cached NLPs (refined levels built by an earlier
+    point included) is bitwise the point solved by a fresh ``run_job``."""
+    import warnings
+
+    from ecd_opt.job import run_job
+
+    text = SMALL.replace("points = 48", "points = 24").replace(
+        "max_refinements = 0", "max_refinements = 1").replace("eta_rtol = 0.01", "eta_rtol = 0.002")
+    cfg = load_config(_config(tmp_path, text + '[sweep]\n"arm.m2" = [1.0, 0.8]\n'))
+    _worker.clear_cache()
+    res = run_sweep(cfg)
+    _worker.clear_cache()
+    refined = []
+    for p, row in zip(expand_grid(cfg), res.rows):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            job = run_job(p.config, model=model)
+        assert row["eta"] == (job.with_ecd.eta if job.with_ecd.success else None)
+        assert row["eta_free"] == (job.without_ecd.eta if job.without_ecd.success else None)
+        assert row["status"] == job.status.value
+        refined.append(job.with_ecd.stats["refinements"])
+    assert refined[0] >= 1  # the second point ran on a level the first one built

@@ -22,6 +22,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -125,6 +126,7 @@ def run_sweep(
     out: str | Path | None = None,
     plots: bool = True,
     on_point: Callable[[SweepProgress], None] | None = None,
+    executor: Executor | None = None,
 ) -> SweepResult:
     """Solve every point of ``config.sweep`` on ``backend``; resume from ``out``.
 
@@ -144,6 +146,10 @@ def run_sweep(
         Write the figures.
     on_point : callable, optional
         Called in this process with a :class:`SweepProgress` after each point.
+    executor : concurrent.futures.Executor, optional
+        Run on this already open executor (e.g. one cluster for several
+        sweeps, whose workers keep their built NLPs) instead of opening
+        ``backend``'s; it is left open.
 
     Returns
     -------
@@ -202,7 +208,9 @@ def run_sweep(
             on_point(prog)
 
     try:
-        if tasks:
+        if tasks and executor is not None:
+            run_tasks(executor, _worker.solve_point, tasks, on_result=finished)
+        elif tasks:
             with open_executor(be) as ex:
                 run_tasks(ex, _worker.solve_point, tasks, on_result=finished)
     finally:
