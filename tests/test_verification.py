@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from references import GAMMA_21
 
 from ecd_opt.efficiency.verification import verify_solution
 
-GAMMA = 2.1866666666666666
+GAMMA = GAMMA_21
 DENSE = 4096
 PEAK_RTOL = 1e-3  # fine-grid peak vs dense peak
 
@@ -41,7 +42,7 @@ def test_true_node_eta_of_default_passes_when_tolerance_allows(evaluator, traj):
     assert rep.eta_rel_diff == pytest.approx(abs(eta_n - rep.eta_fine) / rep.eta_fine)
     assert abs(rep.evaluation.phi12_avg) < 1e-12  # time-symmetric motion
     assert rep.fine_points == 16 * 64
-    assert rep.to_dict()["passed"] is True
+    assert rep.to_dict()["success"] is True and rep.status.value == "solved"
 
 
 def test_wrong_node_eta_fails_and_asks_for_refinement(evaluator, traj):

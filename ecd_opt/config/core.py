@@ -102,6 +102,24 @@ class Config:
                 f"got {self.quadrature.points}"
             )
 
+    def updated(self, **tables: Mapping[str, Any]) -> Config:
+        """A copy with some keys of some tables changed (validated like a TOML file).
+
+        ``cfg.updated(solve={"phi_min": 2.0}, task={"force": (0.0, -8.0)})``.
+        """
+        kinds = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(tables) - kinds)
+        if unknown:
+            raise InputError(f"unknown config table(s): {', '.join(unknown)}; "
+                             f"allowed: {', '.join(sorted(kinds))}")
+        changes: dict[str, Any] = {}
+        for name, keys in tables.items():
+            try:
+                changes[name] = dataclasses.replace(getattr(self, name), **dict(keys))
+            except TypeError as exc:
+                raise InputError(f"[{name}]: {exc}") from None
+        return dataclasses.replace(self, **changes)
+
     @property
     def efficiency(self) -> DriveParams:
         """The ``[drive]`` table under its old name."""
@@ -184,6 +202,6 @@ def load_config(path: str | os.PathLike[str] | None = None) -> Config:
         raise InputError(f"config file {str(p)!r} cannot be read: {exc.strerror or exc}") from None
     try:
         data = tomllib.loads(text.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+    except (ValueError, UnicodeDecodeError) as exc:  # also an integer over the digit limit
         raise InputError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
     return Config.from_dict(data)

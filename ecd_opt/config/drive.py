@@ -42,11 +42,12 @@ class DriveParams:
     model : {"mechanical", "electrical"}
         Efficiency model, see the module docstring.
     R : float or pair of float
-        Winding resistance per motor [ohm], >= 0 (a scalar applies to both).
+        Winding resistance per motor [ohm], in ``[0, 1e6]`` (a scalar applies
+        to both).
     k : float or pair of float
-        Torque constant per motor [N m/A], > 0.
+        Torque constant per motor [N m/A], in ``[1e-6, 1e3]``.
     gear : float or pair of float
-        Gear ratio per joint (motor turns per joint turn), > 0.
+        Gear ratio per joint (motor turns per joint turn), in ``[1e-3, 1e5]``.
     regen : float
         Regeneration efficiency ``rho`` in ``[0, 1]``.
 
@@ -73,9 +74,9 @@ class DriveParams:
         k = v.pair("drive.k", self.k, broadcast=True)
         gear = v.pair("drive.gear", self.gear, broadcast=True)
         for i in range(2):
-            v.nonnegative(f"drive.R[{i}]", R[i])
-            v.positive(f"drive.k[{i}]", k[i])
-            v.positive(f"drive.gear[{i}]", gear[i])
+            v.nonnegative(f"drive.R[{i}]", R[i], 1e6)
+            v.number(f"drive.k[{i}]", k[i], 1e-6, 1e3)
+            v.number(f"drive.gear[{i}]", gear[i], 1e-3, 1e5)
         rho = v.in_closed("drive.regen", self.regen, 0.0, 1.0)
         if self.model == "electrical" and rho == 1.0 and min(R) == 0.0:
             raise InputError(

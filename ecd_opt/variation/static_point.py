@@ -7,14 +7,15 @@ integrand of the ``1/J`` bound; ``P = 1/2 F_dqdq``, ``Q = 1/2 (F_qq - d/dt
 F_qdq)`` (:mod:`ecd_opt.variation.second_variation`), constant along the static extremal;
 the Jacobi test on ``[0, horizon]`` [s] (:mod:`ecd_opt.variation.jacobi`). The
 paper's printed values at ``q = (-pi/2, 0)`` are :data:`PAPER_P` and
-:data:`PAPER_Q` (``SPEC.md`` section 5; its ``P12 = 0.040`` is a rounding
+:data:`PAPER_Q` (``docs/conventions.md`` section 6; its ``P12 = 0.040`` is a rounding
 slip of the exact ``1.2625 / (2 * 16.0884) = 0.0392``).
 """
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,6 +24,8 @@ from .. import _validate as v
 from ..errors import InputError
 from ..model import ArmModel
 from ..params import ArmParams
+from ..result import ResultContract
+from ..status import SolveStatus
 from .jacobi import JacobiResult, jacobi_test
 from .second_variation import (
     SecondVariation,
@@ -37,12 +40,20 @@ __all__ = ["StaticPointAnalysis", "analyse_static_point", "PAPER_P", "PAPER_Q",
 #: the paper's printed P and Q at q = (-pi/2, 0) (three decimals)
 PAPER_P: tuple[tuple[float, float], ...] = ((0.051, 0.040), (0.040, 0.033))
 PAPER_Q: tuple[tuple[float, float], ...] = ((0.298, 0.076), (0.076, 0.076))
-#: default Jacobi horizon [s] (the upper period bound of SPEC.md section 2)
+_log = logging.getLogger(__name__)
+
+#: default Jacobi horizon [s] (the default upper period bound)
 DEFAULT_HORIZON = 10.0
+#: largest Jacobi horizon [s]: a hundred times the longest period of a cycle
+HORIZON_MAX = 1000.0
+#: above this horizon [s] a warning estimates the run time
+HORIZON_WARN = 100.0
+#: integration cost [s] per second of horizon, roughly (7 to 34 ms measured on 2 cores)
+SECONDS_PER_HORIZON_SECOND = 1e-2
 
 
-@dataclass(frozen=True)
-class StaticPointAnalysis:
+@dataclass(frozen=True, repr=False)
+class StaticPointAnalysis(ResultContract):
     """``P``, ``Q``, the Euler-Lagrange residual and the Jacobi test at one point.
 
     Attributes
@@ -64,6 +75,9 @@ class StaticPointAnalysis:
     extremals : tuple of StaticExtremal
         All static extremals in one turn of both joints (may be empty when
         not requested).
+
+    ``success``, ``status``, ``message`` and ``stats`` are those of the
+    Jacobi integration.
     """
 
     q: NDArray[np.float64]
@@ -79,6 +93,46 @@ class StaticPointAnalysis:
     jacobi: JacobiResult
     extremals: tuple[StaticExtremal, ...] = field(default=())
 
+    _headline: ClassVar[tuple[str, ...]] = ("q", "ratio", "P", "Q", "conjugate_point",
+                                            "verdict")
+    _json_properties: ClassVar[tuple[str, ...]] = ("conjugate_point", "verdict", "horizon",
+                                                   "paper_P", "paper_Q")
+
+    @property
+    def success(self) -> bool:
+        """The Jacobi integration succeeded."""
+        return self.jacobi.success
+
+    @property
+    def status(self) -> SolveStatus:
+        """Of the Jacobi integration."""
+        return self.jacobi.status
+
+    @property
+    def message(self) -> str:
+        """Of the Jacobi integration."""
+        return self.jacobi.message
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """Of the Jacobi integration."""
+        return self.jacobi.stats
+
+    @property
+    def horizon(self) -> float:
+        """End of the Jacobi interval [s]."""
+        return self.jacobi.b
+
+    @property
+    def paper_P(self) -> list[list[float]]:
+        """The paper's printed ``P`` at ``(-pi/2, 0)``."""
+        return [list(r) for r in PAPER_P]
+
+    @property
+    def paper_Q(self) -> list[list[float]]:
+        """The paper's printed ``Q`` at ``(-pi/2, 0)``."""
+        return [list(r) for r in PAPER_Q]
+
     @property
     def conjugate_point(self) -> float | None:
         """First conjugate point in ``(0, horizon]`` [s], or ``None``."""
@@ -88,21 +142,6 @@ class StaticPointAnalysis:
     def verdict(self) -> str:
         """Jacobi's verdict (``weak minimum`` ...)."""
         return self.jacobi.verdict
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict with the ``SPEC.md`` names."""
-        return {
-            "q": self.q.tolist(), "E1": self.E1, "E2": self.E2, "E1_over_E2": self.ratio,
-            "P": self.P.tolist(), "Q": self.Q.tolist(),
-            "P_eigenvalues": self.P_eigenvalues.tolist(),
-            "Q_eigenvalues": self.Q_eigenvalues.tolist(),
-            "PinvQ_eigenvalues": _real_or_pairs(self.PinvQ_eigenvalues),
-            "el_residual": self.el_residual.tolist(),
-            "conjugate_point": self.conjugate_point, "verdict": self.verdict,
-            "horizon": self.jacobi.b, "jacobi": self.jacobi.to_dict(),
-            "paper_P": [list(r) for r in PAPER_P], "paper_Q": [list(r) for r in PAPER_Q],
-            "extremals": [e.to_dict() for e in self.extremals],
-        }
 
     def summary(self) -> str:
         """Readable report."""
@@ -149,6 +188,7 @@ def analyse_static_point(
     with_extremals: bool = False,
     variation: SecondVariation | None = None,
     model: ArmModel | None = None,
+    strict: bool = False,
 ) -> StaticPointAnalysis:
     """Second variation and Jacobi test at a static state.
 
@@ -160,16 +200,24 @@ def analyse_static_point(
     arm : ArmParams, optional
         Arm parameters (default: the paper's).
     horizon : float
-        Jacobi interval ``[0, horizon]`` [s], > 0.
+        Jacobi interval ``[0, horizon]`` [s], in ``(0, 1000]`` (the run time
+        grows linearly, roughly 10 ms per second of horizon; above 100 s a
+        warning gives the estimate).
     with_extremals : bool
         Also list all static extremals (always done when ``q`` is ``None``).
     variation : SecondVariation, optional
         Reuse built Functions.
+    strict : bool
+        Raise :class:`~ecd_opt.errors.SolverError` when the Jacobi
+        integration fails (default: warn).
     model : ArmModel, optional
         Model to build them from (ignored when ``variation`` is given).
     """
     arm = ArmParams() if arm is None else arm
-    horizon = v.positive("horizon", horizon)
+    horizon = v.positive("horizon", horizon, HORIZON_MAX)
+    if horizon > HORIZON_WARN:
+        _log.warning("a Jacobi horizon of %g s takes roughly %.0f s to integrate",
+                     horizon, horizon * SECONDS_PER_HORIZON_SECOND)
     sv = build_second_variation(model) if variation is None else variation
     extremals: tuple[StaticExtremal, ...] = ()
     if q is None or with_extremals:
@@ -186,7 +234,7 @@ def analyse_static_point(
     if np.linalg.cond(P) > 1e12:
         raise InputError(f"P is singular at q = ({qv[0]}, {qv[1]}): the Jacobi system is "
                          "not defined there (choose another --at point)")
-    jac = jacobi_test(P, Q, (0.0, horizon))
+    jac = jacobi_test(P, Q, (0.0, horizon), strict=strict)
     return StaticPointAnalysis(
         q=qv, E1=E1, E2=E2, ratio=E1 / E2, P=P, Q=Q,
         P_eigenvalues=np.asarray(np.linalg.eigvalsh(P), dtype=float),
