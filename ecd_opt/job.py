@@ -22,6 +22,7 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -41,7 +42,12 @@ logger = logging.getLogger(__name__)
 
 #: figure files written by :func:`write_job_outputs`
 FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
-                                 "path.png", "cycle.gif")
+                                 "path.png", "torque_speed.png", "input_energy.png",
+                                 "eta_T.png", "cycle.gif", "cycle.html")
+#: fixed periods of ``eta_T.png`` (re-optimised over z at each)
+ETA_T_POINTS = 5
+
+Progress = Callable[[str], None]
 
 
 def price_of_second_law(with_ecd: EfficiencyResult,
@@ -155,6 +161,7 @@ def run_job(
     *,
     starts: int | None = None,
     model: ArmModel | None = None,
+    progress: Progress | None = None,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -166,6 +173,9 @@ def run_job(
         Multi-start count of both efficiency solves (default ``solve.starts``).
     model : ArmModel, optional
         Reuse a built model.
+    progress : callable, optional
+        Called with one line per finished stage (gamma, each efficiency
+        solve with its starts, refinements and verification).
 
     Returns
     -------
@@ -185,6 +195,8 @@ def run_job(
             gres = solve_gamma(config, model=model)
         stats["gamma_seconds"] = time.perf_counter() - t
         gamma, source = float(gres.gamma_21), "computed"
+        _say(progress, f"gamma_21 = {gamma:.9g} ({gres.status.value}, "
+                       f"{len(gres.starts)} starts, {stats['gamma_seconds']:.1f} s)")
     else:
         gamma, source = float(config.solve.gamma), "config"
     t = time.perf_counter()
@@ -195,10 +207,12 @@ def run_job(
         t = time.perf_counter()
         res_ecd = prob.solve(gamma, ecd=True, starts=starts)
         stats["with_ecd_seconds"] = time.perf_counter() - t
+        _say(progress, _stage_line("with ECD", res_ecd, stats["with_ecd_seconds"]))
         t = time.perf_counter()
         res_free = prob.solve(gamma, ecd=False, starts=starts,
                               initial=[(res_ecd.z, res_ecd.T)])
         stats["without_ecd_seconds"] = time.perf_counter() - t
+        _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"]))
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
     parts = [(gres.success if gres is not None else True,
@@ -217,6 +231,23 @@ def run_job(
         price=price_of_second_law(res_ecd, res_free), config=config, notes=tuple(notes),
         problem=prob,
     )
+
+
+def _say(progress: Progress | None, line: str) -> None:
+    logger.info("%s", line)
+    if progress is not None:
+        progress(line)
+
+
+def _stage_line(name: str, r: EfficiencyResult, seconds: float) -> str:
+    st = r.stats
+    ver = r.verification
+    verified = ("verified on the fine grid" if r.success
+                else f"not verified ({r.status.value})" if ver is None or ver.passed
+                else f"fine-grid check failed ({', '.join(ver.failures)})")
+    return (f"efficiency {name}: {st.get('converged', 0)}/{st.get('starts', 0)} starts "
+            f"converged, {st.get('refinements', 0)} refinement(s), {verified}, "
+            f"{seconds:.1f} s")
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
@@ -258,13 +289,29 @@ def trajectory_series(prob: EfficiencyProblem, res: EfficiencyResult,
 
 
 def write_job_outputs(result: JobResult, out_dir: str | Path, *,
-                      plots: bool = True) -> list[Path]:
+                      plots: bool = True, progress: Progress | None = None) -> list[Path]:
     """Write ``result.json``, ``trajectory.npz`` and (optionally) the figures.
 
-    Returns the written paths. ``trajectory.npz`` holds the ECD optimum's
-    fine-grid series (``t, q, dq, ddq, tau, joint_power, electrical_power,
-    phi12, E1, E2, ee``) and the same series of the optimum without ECD with
-    the prefix ``free_``.
+    ``trajectory.npz`` holds the ECD optimum's fine-grid series (``t, q, dq,
+    ddq, tau, joint_power, electrical_power, phi12, E1, E2, ee``) and the
+    same series of the optimum without ECD with the prefix ``free_``.
+
+    Parameters
+    ----------
+    result : JobResult
+        From :func:`run_job`.
+    out_dir : str or Path
+        Output folder.
+    plots : bool
+        Also write :data:`FIGURE_NAMES` (``eta_T.png`` re-solves the ECD
+        problem at :data:`ETA_T_POINTS` fixed periods).
+    progress : callable, optional
+        Called with one line when the figures are written.
+
+    Returns
+    -------
+    list of Path
+        The written paths.
     """
     out = Path(out_dir)
     cfg = result.config
@@ -280,16 +327,35 @@ def write_job_outputs(result: JobResult, out_dir: str | Path, *,
     paths = [write_json(out / "result.json", result),
              write_npz(out / "trajectory.npz", **arrays)]
     if plots:
-        paths += _write_figures(out, series, cfg)
+        t = time.perf_counter()
+        paths += _write_figures(out, series, free, result, prob)
+        _say(progress, f"figures: {len(paths) - 2} files in {time.perf_counter() - t:.1f} s")
     return paths
 
 
-def _write_figures(out: Path, series: dict[str, np.ndarray], cfg: Config) -> list[Path]:
-    from .plotting import write_cycle_figures, write_cycle_gif
+def _write_figures(out: Path, series: dict[str, np.ndarray], free: dict[str, np.ndarray],
+                   result: JobResult, prob: EfficiencyProblem) -> list[Path]:
+    from .efficiency.fixed_period import default_periods, eta_along_period
+    from .plotting import save_and_close, write_cycle_figures, write_cycle_gif, write_cycle_html
 
-    paths = write_cycle_figures(out, series, cfg.task.A, cfg.task.B, tau_max=cfg.solve.tau_max)
-    paths.append(write_cycle_gif(out / "cycle.gif", series["t"], series["q"], cfg.arm.l1,
-                                 cfg.arm.l2, cfg.task.A, cfg.task.B, frames=40, dpi=60))
+    cfg = result.config
+    a = result.with_ecd
+    electrical = cfg.efficiency.model == "electrical"
+    arm = (cfg.arm.l1, cfg.arm.l2)
+    paths = write_cycle_figures(
+        out, series, cfg.task.A, cfg.task.B, tau_max=cfg.solve.tau_max, arm=arm,
+        force=cfg.task.force, free=free if result.without_ecd.success else None,
+        speed_max=cfg.solve.speed_max, W_out=a.W_out,
+        power_key="electrical_power" if electrical else "joint_power",
+        regen=cfg.efficiency.regen if electrical else 0.0)
+    periods = (default_periods(a, cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS)
+               if a.success else np.geomspace(cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS))
+    valley = eta_along_period(prob, result.gamma, periods, ecd=True,
+                              initial=[(a.z, a.T)] if a.success else ())
+    paths.append(save_and_close(valley.plot(optimum=a), out / "eta_T.png", dpi=90))
+    anim_args = (series["t"], series["q"], cfg.arm.l1, cfg.arm.l2, cfg.task.A, cfg.task.B)
+    paths.append(write_cycle_gif(out / "cycle.gif", *anim_args, power=series["joint_power"]))
+    paths.append(write_cycle_html(out / "cycle.html", *anim_args, power=series["joint_power"]))
     return paths
 
 

@@ -6,7 +6,22 @@ the axes (or figure); none calls ``plt.show()``. One sub-module per topic.
 
 from __future__ import annotations
 
-from ._animation import animate_cycle, save_gif, write_cycle_gif
+from ._animation import (
+    animate_cycle,
+    realtime_frames,
+    save_gif,
+    write_cycle_gif,
+    write_cycle_html,
+)
+from ._arm import (
+    arm_points,
+    cumulative_input_energy,
+    legend_outside,
+    plot_arm_path,
+    plot_cumulative_energy,
+    plot_eta_vs_T,
+    plot_torque_speed,
+)
 from ._classify import plot_band_metrics, plot_decision_band
 from ._cycle import (
     cycle_figures,
@@ -18,6 +33,7 @@ from ._cycle import (
     plot_torques,
     write_cycle_figures,
 )
+from ._files import save_and_close
 from ._variation import plot_det_h, plot_witness
 
 __all__: list[str] = []
@@ -26,3 +42,6 @@ __all__ += ["animate_cycle", "cycle_figures", "plot_ee_path", "plot_energies",
             "plot_joint_angles", "plot_joint_powers", "plot_joint_speeds", "plot_torques",
             "save_gif", "write_cycle_figures", "write_cycle_gif"]
 __all__ += ["plot_band_metrics", "plot_decision_band"]
+__all__ += ["arm_points", "cumulative_input_energy", "legend_outside", "plot_arm_path",
+            "plot_cumulative_energy", "plot_eta_vs_T", "plot_torque_speed", "realtime_frames",
+            "write_cycle_html", "save_and_close"]

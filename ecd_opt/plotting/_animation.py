@@ -1,14 +1,20 @@
-"""Animated stick figure of one cycle (GIF through Pillow).
+"""Animated stick figure of one cycle, with the joint powers as bars beside it.
 
 Notation
 --------
-``q`` [rad] (2 x M) joint angles sampled over one period at times ``t``
-[s]; ``l1``, ``l2`` [m] link lengths; shoulder at the origin, elbow at
-``l1 (cos q1, sin q1)``, end effector ``elbow + l2 (cos(q1+q2), sin(q1+q2))``.
+``q`` [rad] (2 x M) joint angles sampled over one period at equally spaced
+times ``t`` [s]; ``l1``, ``l2`` [m] link lengths; shoulder at the origin,
+elbow at ``l1 (cos q1, sin q1)``, end effector ``elbow + l2 (cos(q1+q2),
+sin(q1+q2))``; ``power`` [W] (2 x M) the joint powers ``tau_i dq_i``.
+Playback is real time: the frame count and delay are chosen so that
+``frames * delay`` matches the period to within about 1% (GIF delays are
+whole multiples of 10 ms).
 """
 
 from __future__ import annotations
 
+import base64
+import io
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -16,14 +22,52 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.animation import FuncAnimation, HTMLWriter, PillowWriter
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
 from .._io import atomic_path
 
-__all__ = ["animate_cycle", "save_gif", "write_cycle_gif"]
+__all__ = ["animate_cycle", "save_gif", "write_cycle_gif", "write_cycle_html",
+           "realtime_frames", "GIF_SIZE_IN", "GIF_DPI"]
+
+#: size of the GIF figure [in]; at :data:`GIF_DPI` this is 800 x 480 px
+GIF_SIZE_IN: tuple[float, float] = (8.0, 4.8)
+#: resolution of the GIF [dots per inch]
+GIF_DPI = 100
+_DELAYS_MS = (40, 50, 80, 100)  # whole centiseconds with an exact fps = 1000 / delay
+_MAX_FRAMES = 150
+
+
+def _period(t: np.ndarray) -> float:
+    return float(t[-1] + (t[1] - t[0])) if t.size > 1 else 1.0
+
+
+def realtime_frames(period: float, max_frames: int = _MAX_FRAMES) -> tuple[int, int]:
+    """Frame count and delay [ms] that play ``period`` [s] in real time.
+
+    Parameters
+    ----------
+    period : float
+        Cycle period [s], > 0.
+    max_frames : int
+        Upper bound on the frame count.
+
+    Returns
+    -------
+    tuple of (int, int)
+        ``(frames, delay_ms)`` with ``delay_ms`` in 40, 50, 80, 100 and
+        ``frames * delay_ms / 1000`` closest to ``period`` (at least 8 frames).
+    """
+    best: tuple[float, int, int] | None = None
+    for d in _DELAYS_MS:
+        n = int(np.clip(round(1000.0 * period / d), 8, max_frames))
+        err = abs(n * d / 1000.0 - period) / period
+        if best is None or err < best[0] - 1e-12:
+            best = (err, n, d)
+    assert best is not None
+    return best[1], best[2]
 
 
 def animate_cycle(
@@ -34,9 +78,11 @@ def animate_cycle(
     A: Sequence[float],
     B: Sequence[float],
     *,
-    frames: int = 40,
+    power: ArrayLike | None = None,
+    frames: int | None = None,
     interval_ms: float | None = None,
     ax: Axes | None = None,
+    power_ax: Axes | None = None,
 ) -> FuncAnimation:
     """A stick-figure animation of the arm over one cycle.
 
@@ -48,50 +94,134 @@ def animate_cycle(
         Link lengths [m].
     A, B : pair of float
         Task points [m], drawn as markers.
-    frames : int
-        Number of frames (samples picked evenly from the M).
+    power : array_like (2, M), optional
+        Joint powers [W], shown as two bars beside the arm.
+    frames : int, optional
+        Number of frames (samples picked evenly from the M); default the
+        real-time count of :func:`realtime_frames`.
     interval_ms : float, optional
-        Delay between frames [ms]; default real time.
+        Delay between frames [ms]; default real time (period / frames).
     ax : matplotlib.axes.Axes, optional
-        Axes to draw into (default: a new 4 x 4 in figure).
+        Axes of the arm (default: a new :data:`GIF_SIZE_IN` figure with a
+        power panel when ``power`` is given).
+    power_ax : matplotlib.axes.Axes, optional
+        Axes of the power bars (with ``ax``).
 
     Returns
     -------
     matplotlib.animation.FuncAnimation
+        The animation (axes in metres, the time in the corner).
     """
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
-    idx = np.linspace(0, t.size, frames, endpoint=False).astype(int)
+    period = _period(t)
+    n = realtime_frames(period)[0] if frames is None else int(frames)
+    fig, draw, _, _ = _scene(t, q, l1, l2, A, B, power, n, ax, power_ax)
+    delay = 1000.0 * period / n if interval_ms is None else interval_ms
+    return FuncAnimation(fig, draw, frames=n, interval=delay, blit=True)
+
+
+def _scene(t: np.ndarray, q: np.ndarray, l1: float, l2: float, A: Sequence[float],
+           B: Sequence[float], power: ArrayLike | None, n: int, ax: Axes | None,
+           power_ax: Axes | None) -> tuple[Figure, Any, list[Any], float]:
+    """Figure, frame callback, animated artists and period of the cycle animation."""
+    period = _period(t)
+    idx = np.linspace(0, t.size, n, endpoint=False).astype(int)
     q1, q2 = q[0, idx], q[1, idx]
     elbow = np.stack([l1 * np.cos(q1), l1 * np.sin(q1)])
     ee = elbow + np.stack([l2 * np.cos(q1 + q2), l2 * np.sin(q1 + q2)])
     if ax is None:
-        _, ax = plt.subplots(figsize=(4, 4))
+        if power is not None:
+            new, (ax, power_ax) = plt.subplots(1, 2, figsize=GIF_SIZE_IN, width_ratios=(3, 1.3))
+            new.subplots_adjust(left=0.09, right=0.97, bottom=0.12, top=0.92, wspace=0.35)
+        else:
+            new, ax = plt.subplots(figsize=(GIF_SIZE_IN[1], GIF_SIZE_IN[1]))
+            new.subplots_adjust(left=0.15, right=0.97, bottom=0.12, top=0.95)
     parent = ax.figure
     fig = parent if isinstance(parent, Figure) else parent.figure  # root of a sub-figure
     r = 1.05 * (l1 + l2)
     ax.set_xlim(-r, r)
     ax.set_ylim(-r, r)
     ax.set_aspect("equal")
-    ax.plot(ee[0], ee[1], color="0.75", lw=0.8)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    full = np.asarray(q, dtype=float)
+    e_all = np.stack([l1 * np.cos(full[0]) + l2 * np.cos(full[0] + full[1]),
+                      l1 * np.sin(full[0]) + l2 * np.sin(full[0] + full[1])])
+    ax.plot(e_all[0], e_all[1], color="0.7", lw=0.8)
     ax.plot([A[0]], [A[1]], "o", color="tab:green")
     ax.plot([B[0]], [B[1]], "s", color="tab:red")
+    ax.annotate("A", (A[0], A[1]), xytext=(6, -12), textcoords="offset points")
+    ax.annotate("B", (B[0], B[1]), xytext=(6, 4), textcoords="offset points")
     (arm,) = ax.plot([], [], "o-", color="tab:blue", lw=3)
     label = ax.text(0.02, 0.95, "", transform=ax.transAxes)
-    period = float(t[-1] + (t[1] - t[0])) if t.size > 1 else 1.0
+    artists: list[Any] = [arm, label]
+    bars = None
+    if power is not None and power_ax is not None:
+        P = np.atleast_2d(np.asarray(power, dtype=float))[:, idx]
+        lim = 1.1 * max(float(np.max(np.abs(P))), 1e-9)
+        bars = power_ax.bar(["joint 1", "joint 2"], [0.0, 0.0], color=["tab:blue", "tab:orange"])
+        power_ax.set_ylim(-lim, lim)
+        power_ax.axhline(0.0, color="0.5", lw=0.6)
+        power_ax.set_ylabel("joint power tau dq [W]")
+        power_ax.set_title("motor power", fontsize="medium")
+        artists += list(bars)
 
     def draw(k: int) -> tuple[Any, ...]:
         arm.set_data([0.0, elbow[0, k], ee[0, k]], [0.0, elbow[1, k], ee[1, k]])
-        label.set_text(f"t = {t[idx[k]]:.2f} s")
-        return arm, label
+        label.set_text(f"t = {t[idx[k]]:.2f} s of T = {period:.2f} s")
+        if bars is not None:
+            for b, h in zip(bars, P[:, k]):
+                b.set_height(h)
+        return tuple(artists)
 
-    delay = 1000.0 * period / frames if interval_ms is None else interval_ms
-    return FuncAnimation(fig, draw, frames=frames, interval=delay, blit=True)
+    return fig, draw, artists, period
 
 
-def save_gif(anim: FuncAnimation, path: str | os.PathLike[str], *, fps: int = 10,
+def _render_frames(fig: Figure, draw: Any, artists: list[Any], n: int, dpi: int
+                   ) -> list[Any]:
+    """RGB frames of the animation by blitting: one full draw, then only the artists."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    fig.set_dpi(dpi)
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    for art in artists:
+        art.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    renderer = canvas.get_renderer()
+    frames = []
+    for k in range(n):
+        canvas.restore_region(background)
+        for art in draw(k):
+            art.draw(renderer)
+        rgba = np.asarray(canvas.buffer_rgba())
+        frames.append(Image.fromarray(rgba[..., :3].copy()))
+    return frames
+
+
+def save_gif(anim: FuncAnimation, path: str | os.PathLike[str], *, fps: float = 10,
              dpi: int = 60) -> Path:
-    """Write the animation as a GIF atomically (temp file renamed into place)."""
+    """Write the animation as a GIF atomically (temp file renamed into place).
+
+    Parameters
+    ----------
+    anim : matplotlib.animation.FuncAnimation
+        The animation.
+    path : path-like
+        Target file.
+    fps : float
+        Frames per second.
+    dpi : int
+        Resolution [dots per inch].
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     with atomic_path(path, suffix=".gif") as tmp:
         anim.save(str(tmp), writer=PillowWriter(fps=fps), dpi=dpi)
     return Path(path)
@@ -106,19 +236,96 @@ def write_cycle_gif(
     A: Sequence[float],
     B: Sequence[float],
     *,
-    frames: int = 40,
-    dpi: int = 60,
+    power: ArrayLike | None = None,
+    frames: int | None = None,
+    dpi: int = GIF_DPI,
 ) -> Path:
-    """Animate one cycle (:func:`animate_cycle`) and save it as a GIF, closing the figure.
+    """Animate one cycle and save it as a GIF (frames blitted, figure closed).
 
-    The GIF plays the cycle in real time, capped to 2 to 25 frames per second.
+    Parameters
+    ----------
+    path : path-like
+        Target ``.gif``.
+    t, q, l1, l2, A, B, power
+        As in :func:`animate_cycle`.
+    frames : int, optional
+        Frame count (default: real time, :func:`realtime_frames`).
+    dpi : int
+        Resolution; the default gives 800 x 480 px with ``power``.
+
+    Returns
+    -------
+    Path
+        ``path``. The GIF plays the cycle in real time (to about 1%).
     """
-    fig, ax = plt.subplots(figsize=(4, 4))
-    anim = animate_cycle(t, q, l1, l2, A, B, frames=frames, ax=ax)
     tt = np.asarray(t, dtype=float)
-    period = float(tt[-1] + (tt[1] - tt[0])) if tt.size > 1 else 1.0
-    fps = int(np.clip(round(frames / period), 2, 25))
+    period = _period(tt)
+    n, delay = realtime_frames(period)
+    if frames is not None:
+        n, delay = int(frames), max(int(round(100.0 * period / int(frames))) * 10, 20)
+    fig, draw, artists, _ = _scene(tt, np.asarray(q, dtype=float), l1, l2, A, B, power, n,
+                                   None, None)
     try:
-        return save_gif(anim, path, fps=fps, dpi=dpi)
+        images = _render_frames(fig, draw, artists, n, dpi)
     finally:
         plt.close(fig)
+    with atomic_path(path, suffix=".gif") as tmp:
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=delay, loop=0)
+    return Path(path)
+
+
+class _FrameHTMLWriter(HTMLWriter):
+    """matplotlib's jshtml page, fed with ready PNG frames."""
+
+    def add_png(self, png: bytes) -> None:
+        self._saved_frames.append(base64.encodebytes(png).decode("ascii"))
+
+
+def write_cycle_html(
+    path: str | os.PathLike[str],
+    t: ArrayLike,
+    q: ArrayLike,
+    l1: float,
+    l2: float,
+    A: Sequence[float],
+    B: Sequence[float],
+    *,
+    power: ArrayLike | None = None,
+    dpi: int = 80,
+) -> Path:
+    """Save the cycle animation as a self-contained HTML page (matplotlib's jshtml player).
+
+    Parameters
+    ----------
+    path : path-like
+        Target ``.html``.
+    t, q, l1, l2, A, B, power
+        As in :func:`animate_cycle`.
+    dpi : int
+        Resolution of the embedded frames.
+
+    Returns
+    -------
+    Path
+        ``path``; the page plays in real time (its frame interval is the
+        period over the frame count).
+    """
+    tt = np.asarray(t, dtype=float)
+    n, delay = realtime_frames(_period(tt))
+    fig, draw, artists, _ = _scene(tt, np.asarray(q, dtype=float), l1, l2, A, B, power, n,
+                                   None, None)
+    try:
+        images = _render_frames(fig, draw, artists, n, dpi)
+        with atomic_path(path, suffix=".html") as tmp:
+            writer = _FrameHTMLWriter(fps=1000.0 / delay, embed_frames=True,
+                                      default_mode="loop", embed_limit=200.0)
+            writer.setup(fig, tmp, dpi=dpi)
+            for im in images:
+                buf = io.BytesIO()
+                im.save(buf, format="PNG")
+                writer.add_png(buf.getvalue())
+            writer.finish()
+    finally:
+        plt.close(fig)
+    return Path(path)

@@ -23,6 +23,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .._io import save_figure
+from ._arm import legend_outside, plot_arm_path, plot_cumulative_energy, plot_torque_speed
 
 __all__ = ["plot_joint_angles", "plot_joint_speeds", "plot_torques", "plot_joint_powers",
            "plot_energies", "plot_ee_path", "cycle_figures", "write_cycle_figures"]
@@ -32,7 +33,7 @@ _JOINTS = ("joint 1", "joint 2")
 
 def _ax(ax: Axes | None) -> Axes:
     if ax is None:
-        _, ax = plt.subplots(figsize=(6, 3.2))
+        _, ax = plt.subplots(figsize=(7.5, 3.2), layout="constrained")
     return ax
 
 
@@ -48,7 +49,7 @@ def plot_joint_angles(series: Mapping[str, Any], ax: Axes | None = None) -> Axes
         ax.plot(t, q[i], label=f"q{i + 1}")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("angle [rad]")
-    ax.legend(loc="best")
+    legend_outside(ax)
     ax.set_title("joint angles")
     return ax
 
@@ -62,7 +63,7 @@ def plot_joint_speeds(series: Mapping[str, Any], ax: Axes | None = None) -> Axes
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("speed [rad/s]")
-    ax.legend(loc="best")
+    legend_outside(ax)
     ax.set_title("joint speeds")
     return ax
 
@@ -79,7 +80,7 @@ def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
                 ax.axhline(sgn * tau_max[i], color=line.get_color(), ls="--", lw=0.8)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torque [N m]")
-    ax.legend(loc="best")
+    legend_outside(ax)
     ax.set_title("joint torques")
     return ax
 
@@ -95,7 +96,7 @@ def plot_joint_powers(series: Mapping[str, Any], ax: Axes | None = None) -> Axes
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("power [W]")
-    ax.legend(loc="best", fontsize="small")
+    legend_outside(ax)
     ax.set_title("joint powers (shaded: positive part, paid by the motors)")
     return ax
 
@@ -115,7 +116,7 @@ def plot_energies(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
     ax2.set_ylabel("phi12 [W]", color="tab:red")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, loc="best", fontsize="small")
+    legend_outside(ax, handles=h1 + h2, labels=l1 + l2, bbox_to_anchor=(1.12, 1.0))
     ax.set_title("link energies and inter-link power")
     return ax
 
@@ -132,39 +133,104 @@ def plot_ee_path(series: Mapping[str, Any], A: Sequence[float], B: Sequence[floa
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend(loc="best", fontsize="small")
+    legend_outside(ax)
     ax.set_title("end-effector path")
     return ax
 
 
 def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[float],
-                  tau_max: Sequence[float] | None = None) -> dict[str, Figure]:
-    """All cycle figures by file stem: ``joints``, ``torques``, ``powers``,
-    ``energies``, ``path``."""
+                  tau_max: Sequence[float] | None = None, *,
+                  arm: tuple[float, float] | None = None,
+                  force: Sequence[float] | None = None,
+                  free: Mapping[str, Any] | None = None,
+                  speed_max: Sequence[float] | None = None,
+                  W_out: float | None = None,
+                  power_key: str = "joint_power", regen: float = 0.0) -> dict[str, Figure]:
+    """All cycle figures by file stem.
+
+    Parameters
+    ----------
+    series : mapping
+        Fine-grid series of the optimum (see the module docstring).
+    A, B : pair of float
+        Task points [m].
+    tau_max : pair of float, optional
+        Torque limits [N m], drawn when given.
+    arm : (l1, l2), optional
+        Link lengths [m]: ``path`` then draws the arm (:func:`plot_arm_path`)
+        and ``torque_speed`` and ``input_energy`` are added.
+    force : pair of float, optional
+        External force [N] (arrow on ``path``).
+    free : mapping, optional
+        Series of the optimum without ECD, overlaid.
+    speed_max : pair of float, optional
+        Speed limits [rad/s] of the torque-speed plots.
+    W_out : float, optional
+        Useful work per cycle [J] on ``input_energy``.
+    power_key, regen
+        Input power series and regeneration share of ``input_energy``.
+
+    Returns
+    -------
+    dict of str to Figure
+        ``joints``, ``torques``, ``powers``, ``energies``, ``path`` and, with
+        ``arm``, ``torque_speed`` and ``input_energy``.
+    """
     figs: dict[str, Figure] = {}
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 5.5), sharex=True)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, layout="constrained")
     plot_joint_angles(series, a1)
     plot_joint_speeds(series, a2)
     a1.set_xlabel("")
     figs["joints"] = fig
     for name, draw in (("torques", lambda ax: plot_torques(series, ax, tau_max)),
                        ("powers", lambda ax: plot_joint_powers(series, ax)),
-                       ("energies", lambda ax: plot_energies(series, ax)),
-                       ("path", lambda ax: plot_ee_path(series, A, B, ax))):
-        fig, ax = plt.subplots(figsize=(6, 3.6) if name != "path" else (5, 5))
+                       ("energies", lambda ax: plot_energies(series, ax))):
+        fig, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
         draw(ax)
         figs[name] = fig
-    for fig in figs.values():
-        fig.tight_layout()
+    if arm is None:
+        fig, ax = plt.subplots(figsize=(6, 5), layout="constrained")
+        plot_ee_path(series, A, B, ax)
+        figs["path"] = fig
+        return figs
+    fig, ax = plt.subplots(figsize=(8, 5.5), layout="constrained")
+    plot_arm_path(series, A, B, l1=arm[0], l2=arm[1], force=force, free=free, ax=ax)
+    figs["path"] = fig
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
+    for j in (0, 1):
+        plot_torque_speed(series, j, tau_max=tau_max, speed_max=speed_max, free=free, ax=axs[j])
+    figs["torque_speed"] = fig
+    fig, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
+    plot_cumulative_energy(series, power_key=power_key, regen=regen, W_out=W_out, free=free,
+                           ax=ax)
+    figs["input_energy"] = fig
     return figs
 
 
 def write_cycle_figures(out_dir: str | os.PathLike[str], series: Mapping[str, Any],
                         A: Sequence[float], B: Sequence[float],
-                        tau_max: Sequence[float] | None = None, *, dpi: int = 90) -> list[Path]:
-    """Save :func:`cycle_figures` as ``<stem>.png`` in ``out_dir`` (atomically) and close them."""
+                        tau_max: Sequence[float] | None = None, *, dpi: int = 90,
+                        **options: Any) -> list[Path]:
+    """Save :func:`cycle_figures` as ``<stem>.png`` in ``out_dir`` (atomically) and close them.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output folder.
+    series, A, B, tau_max
+        As in :func:`cycle_figures`.
+    dpi : int
+        Resolution [dots per inch].
+    **options
+        Keywords of :func:`cycle_figures` (``arm``, ``force``, ``free``...).
+
+    Returns
+    -------
+    list of Path
+        The written files.
+    """
     paths = []
-    for name, fig in cycle_figures(series, A, B, tau_max).items():
+    for name, fig in cycle_figures(series, A, B, tau_max, **options).items():
         try:
             paths.append(save_figure(fig, Path(out_dir) / f"{name}.png", dpi=dpi))
         finally:
