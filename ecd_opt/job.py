@@ -20,9 +20,9 @@ import dataclasses
 import logging
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -215,6 +215,11 @@ def run_job(
         _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"]))
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
+    limited = config.solve.tau_max is not None or config.solve.speed_max is not None
+    if limited and not res_ecd.success:
+        from .efficiency.limits import diagnose_limits
+
+        notes.append(diagnose_limits(prob, config, gamma).message())
     parts = [(gres.success if gres is not None else True,
               gres.status if gres is not None else SolveStatus.SOLVED,
               gres.message if gres is not None else ""),
@@ -242,9 +247,12 @@ def _say(progress: Progress | None, line: str) -> None:
 def _stage_line(name: str, r: EfficiencyResult, seconds: float) -> str:
     st = r.stats
     ver = r.verification
-    verified = ("verified on the fine grid" if r.success
-                else f"not verified ({r.status.value})" if ver is None or ver.passed
-                else f"fine-grid check failed ({', '.join(ver.failures)})")
+    if r.success:
+        verified = "verified on the fine grid"
+    elif st.get("converged", 0) and ver is not None and not ver.passed:
+        verified = f"fine-grid check failed ({', '.join(ver.failures)})"
+    else:
+        verified = f"not solved ({r.status.value})"
     return (f"efficiency {name}: {st.get('converged', 0)}/{st.get('starts', 0)} starts "
             f"converged, {st.get('refinements', 0)} refinement(s), {verified}, "
             f"{seconds:.1f} s")

@@ -32,7 +32,7 @@ from ._io import write_text
 from .classify.pipeline import ClassificationResult, classify_phi12
 from .config.core import Config
 from .gamma import GammaResult, solve_gamma
-from .job import JobResult, run_job
+from .job import JobResult, replace_solve, run_job
 from .model import build_arm_model
 from .variation.static_point import PAPER_P, PAPER_Q, StaticPointAnalysis, analyse_static_point
 from .witness import Gamma12Witness, gamma12_witness
@@ -174,6 +174,8 @@ def _cell(x: float | str | None, fmt: str = ".6g") -> str:
         return "-"
     if isinstance(x, str):
         return x
+    if float(x).is_integer() and abs(x) >= 1e4:
+        return f"{x:,.0f}"
     return f"{x:{fmt}}"
 
 
@@ -253,7 +255,8 @@ def reproduce(
     st = analyse_static_point(None, cfg.arm, with_extremals=True, model=model)
     say(f"second variation at q = ({st.q[0]:.6f}, {st.q[1]:.6f}): conjugate point "
         f"{'none' if st.conjugate_point is None else st.conjugate_point}")
-    job = run_job(cfg, starts=starts, model=model, progress=progress)
+    job_cfg = cfg if cfg.solve.gamma is not None else replace_solve(cfg, gamma=g.gamma_21)
+    job = run_job(job_cfg, starts=starts, model=model, progress=progress)
     say(f"efficiency optimum: eta = {job.with_ecd.eta:.6g} ({job.status.value})")
     return Reproduction(rows=_rows(cfg, cls, g, wit, st, job),
                         beyond=_beyond(cls, g, st, job), classification=cls, gamma=g,
@@ -306,7 +309,7 @@ def _rows(cfg: Config, cls: ClassificationResult, g: GammaResult, wit: Gamma12Wi
     rows.append(_row(
         "second variation", "conjugate point of t = 0 (Jacobi test)",
         "none (h = c sinh(t))",
-        "none on [0, {:g}] s (integrated)".format(st.jacobi.b)
+        f"none on [0, {st.jacobi.b:g}] s (integrated)"
         if st.conjugate_point is None else f"{st.conjugate_point:.6g} s",
         f"same verdict; h is not c sinh(t) but combines sinh(sqrt(lambda) t) with "
         f"lambda = eig(P^-1 Q) = {lam} 1/s^2"

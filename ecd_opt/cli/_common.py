@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 
 from .._io import dumps
 from ..config.core import Config, load_config
+from ..stored_result import read_json_file, stored_config
 
 
 def add_config_argument(parser: argparse.ArgumentParser) -> None:
-    """``--config FILE``."""
-    parser.add_argument("--config", metavar="FILE", help="TOML config (default: embedded)")
+    """``--config FILE`` (TOML, or a ``result.json`` for its stored config)."""
+    parser.add_argument("--config", metavar="FILE",
+                        help="TOML config, or a result.json of solve (its stored config); "
+                             "default: embedded")
 
 
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
@@ -20,8 +24,26 @@ def add_json_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def config_from(args: argparse.Namespace) -> Config:
-    """The config named by ``--config`` (or the default)."""
+    """The config named by ``--config`` (or the default).
+
+    A ``.json`` file is read as a ``result.json`` of ``ecd-opt solve``: its
+    stored config.
+    """
+    if args.config is not None and str(args.config).lower().endswith(".json"):
+        return stored_config(read_json_file(args.config, "config file"), args.config)
     return load_config(args.config)
+
+
+def progress_printer(args: argparse.Namespace) -> Callable[[str], None] | None:
+    """A callback printing one progress line on stderr, or ``None`` under ``-q``."""
+    if getattr(args, "quiet", False):
+        return None
+
+    def say(line: str) -> None:
+        sys.stderr.write(f"ecd-opt {args.command}: {line}\n")
+        sys.stderr.flush()
+
+    return say
 
 
 def emit(text: str) -> None:

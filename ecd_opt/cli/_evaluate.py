@@ -1,11 +1,24 @@
-"""``ecd-opt evaluate``: cycle averages of one trajectory file."""
+"""``ecd-opt evaluate``: cycle averages of one trajectory file.
+
+``--trajectory`` takes a trajectory JSON (``T`` and ``z``, or ``T``, ``a``
+and ``b``) or the ``result.json`` of ``ecd-opt solve`` (``--which`` picks
+the optimum; its stored config is used unless ``--config`` is given).
+"""
 
 from __future__ import annotations
 
 import argparse
 
+from ..errors import InputError
 from ..evaluate import Evaluator
-from ..trajectory_file import read_trajectory
+from ..stored_result import (
+    OPTIMA,
+    is_result_document,
+    read_json_file,
+    stored_config,
+    stored_trajectory,
+)
+from ..trajectory_file import parse_trajectory
 from ._common import add_config_argument, add_json_argument, config_from, emit, emit_json
 
 NAME = "evaluate"
@@ -16,14 +29,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``evaluate``."""
     add_config_argument(parser)
     parser.add_argument("--trajectory", metavar="FILE", required=True,
-                        help="JSON with T and z, or T, a and b")
+                        help="JSON with T and z, or T, a and b; or a result.json of solve")
+    parser.add_argument("--which", choices=OPTIMA, default=None,
+                        help="optimum of a result.json (default: with_ecd)")
     add_json_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     """Evaluate the trajectory file and print the result."""
-    ev = Evaluator.from_config(config_from(args))
-    traj = read_trajectory(args.trajectory, ev.averages.bmap, ev.qA, ev.qB)
+    data = read_json_file(args.trajectory, "trajectory file")
+    if is_result_document(data):
+        config = (config_from(args) if args.config is not None
+                  else stored_config(data, args.trajectory))
+        ev = Evaluator.from_config(config, fine_factor=config.solve.fine_factor)
+        traj = stored_trajectory(data, args.which or "with_ecd", args.trajectory)
+    else:
+        if args.which is not None:
+            raise InputError("--which applies only to a result.json of ecd-opt solve")
+        ev = Evaluator.from_config(config_from(args))
+        traj = parse_trajectory(data, ev.averages.bmap, ev.qA, ev.qB)
     res = ev.evaluate(traj)
     if args.json:
         emit_json(res.to_dict())

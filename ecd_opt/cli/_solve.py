@@ -18,7 +18,7 @@ from .. import _validate as v
 from .._io import dumps
 from ..errors import InputError
 from ..job import run_job, write_job_outputs
-from ._common import add_config_argument, add_json_argument, config_from, emit
+from ._common import add_config_argument, add_json_argument, config_from, emit, progress_printer
 
 NAME = "solve"
 HELP = "the most efficient cycle with and without the ECD constraints (the main job)"
@@ -43,8 +43,9 @@ def run(args: argparse.Namespace) -> int:
     config = config_from(args)
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise InputError(f"--out {args.out!r} exists and is not a folder")
-    result = run_job(config, starts=starts)
-    paths = write_job_outputs(result, args.out, plots=not args.no_plots)
+    progress = progress_printer(args)
+    result = run_job(config, starts=starts, progress=progress)
+    paths = write_job_outputs(result, args.out, plots=not args.no_plots, progress=progress)
     if args.json:
         emit(dumps(result))
     else:

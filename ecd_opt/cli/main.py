@@ -17,10 +17,12 @@ from collections.abc import Sequence
 from types import ModuleType
 from typing import NoReturn
 
+from .. import __version__
 from ..errors import EcdOptError, InputError
-from . import _classify, _evaluate, _gamma, _solve, _variation
+from . import _classify, _evaluate, _gamma, _reproduce, _solve, _variation
 
-COMMANDS: tuple[ModuleType, ...] = (_solve, _evaluate, _gamma, _variation, _classify)
+COMMANDS: tuple[ModuleType, ...] = (_solve, _evaluate, _gamma, _variation, _classify,
+                                    _reproduce)
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
 
@@ -33,15 +35,25 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_INPUT)
 
 
+def _add_verbosity(parser: argparse.ArgumentParser) -> None:
+    """``-v`` / ``-q``, accepted before and after the sub-command (no default: not reset)."""
+    parser.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                        help="more logging (-vv: debug)")
+    parser.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help="no progress lines on stderr")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every sub-command."""
     parser = _Parser(prog="ecd-opt", description=(
         "Energy cyclo-directionality analysis and efficiency optimisation of cyclic "
         "two-link arm motions."))
-    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    _add_verbosity(parser)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for mod in COMMANDS:
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
+        _add_verbosity(p)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
@@ -54,6 +66,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code) if isinstance(exc.code, int) else EXIT_INPUT
+    args.verbose = int(getattr(args, "verbose", 0) or 0)
+    args.quiet = bool(getattr(args, "quiet", False))
     logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
                         format="%(levelname)s %(name)s: %(message)s")
     try:

@@ -202,7 +202,7 @@ def _render_frames(fig: Figure, draw: Any, artists: list[Any], n: int, dpi: int
     return frames
 
 
-def save_gif(anim: FuncAnimation, path: str | os.PathLike[str], *, fps: float = 10,
+def save_gif(anim: FuncAnimation, path: str | os.PathLike[str], *, fps: int = 10,
              dpi: int = 60) -> Path:
     """Write the animation as a GIF atomically (temp file renamed into place).
 
@@ -212,7 +212,7 @@ def save_gif(anim: FuncAnimation, path: str | os.PathLike[str], *, fps: float = 
         The animation.
     path : path-like
         Target file.
-    fps : float
+    fps : int
         Frames per second.
     dpi : int
         Resolution [dots per inch].
@@ -279,7 +279,8 @@ class _FrameHTMLWriter(HTMLWriter):
     """matplotlib's jshtml page, fed with ready PNG frames."""
 
     def add_png(self, png: bytes) -> None:
-        self._saved_frames.append(base64.encodebytes(png).decode("ascii"))
+        frames: list[str] = self._saved_frames  # type: ignore[attr-defined]
+        frames.append(base64.encodebytes(png).decode("ascii"))
 
 
 def write_cycle_html(
@@ -318,7 +319,7 @@ def write_cycle_html(
     try:
         images = _render_frames(fig, draw, artists, n, dpi)
         with atomic_path(path, suffix=".html") as tmp:
-            writer = _FrameHTMLWriter(fps=1000.0 / delay, embed_frames=True,
+            writer = _FrameHTMLWriter(fps=1000 // delay, embed_frames=True,
                                       default_mode="loop", embed_limit=200.0)
             writer.setup(fig, tmp, dpi=dpi)
             for im in images:

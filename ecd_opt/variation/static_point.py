@@ -37,6 +37,8 @@ __all__ = ["StaticPointAnalysis", "analyse_static_point", "PAPER_P", "PAPER_Q",
 #: the paper's printed P and Q at q = (-pi/2, 0) (three decimals)
 PAPER_P: tuple[tuple[float, float], ...] = ((0.051, 0.040), (0.040, 0.033))
 PAPER_Q: tuple[tuple[float, float], ...] = ((0.298, 0.076), (0.076, 0.076))
+#: distance [rad] within which ``q`` counts as the paper's point ``(-pi/2, 0)``
+PAPER_POINT_ATOL = 1e-6
 #: default Jacobi horizon [s] (the upper period bound of SPEC.md section 2)
 DEFAULT_HORIZON = 10.0
 
@@ -64,6 +66,8 @@ class StaticPointAnalysis:
     extremals : tuple of StaticExtremal
         All static extremals in one turn of both joints (may be empty when
         not requested).
+    arm : ArmParams
+        The arm analysed.
     """
 
     q: NDArray[np.float64]
@@ -78,11 +82,18 @@ class StaticPointAnalysis:
     el_residual: NDArray[np.float64]
     jacobi: JacobiResult
     extremals: tuple[StaticExtremal, ...] = field(default=())
+    arm: ArmParams = field(default_factory=ArmParams)
 
     @property
     def conjugate_point(self) -> float | None:
         """First conjugate point in ``(0, horizon]`` [s], or ``None``."""
         return self.jacobi.conjugate_point
+
+    @property
+    def at_paper_point(self) -> bool:
+        """The paper's arm at its static point ``q = (-pi/2, 0)`` (where its table applies)."""
+        return bool(self.arm == ArmParams()
+                    and np.allclose(self.q, (-np.pi / 2, 0.0), rtol=0.0, atol=PAPER_POINT_ATOL))
 
     @property
     def verdict(self) -> str:
@@ -100,7 +111,8 @@ class StaticPointAnalysis:
             "el_residual": self.el_residual.tolist(),
             "conjugate_point": self.conjugate_point, "verdict": self.verdict,
             "horizon": self.jacobi.b, "jacobi": self.jacobi.to_dict(),
-            "paper_P": [list(r) for r in PAPER_P], "paper_Q": [list(r) for r in PAPER_Q],
+            "paper_P": [list(r) for r in PAPER_P] if self.at_paper_point else None,
+            "paper_Q": [list(r) for r in PAPER_Q] if self.at_paper_point else None,
             "extremals": [e.to_dict() for e in self.extremals],
         }
 
@@ -114,9 +126,9 @@ class StaticPointAnalysis:
             f"E2 = {self.E2:.6g} J, E1/E2 = {self.ratio:.9g}",
             f"P = {mat(self.P)}   eigenvalues {np.array2string(self.P_eigenvalues, precision=6)}",
             f"Q = {mat(self.Q)}   eigenvalues {np.array2string(self.Q_eigenvalues, precision=6)}",
-            f"paper's table (its arm at (-pi/2, 0)): P = {[list(r) for r in PAPER_P]}, "
-            f"Q = {[list(r) for r in PAPER_Q]}; its P12 = 0.040 is a rounding slip of "
-            f"1.2625 / (2 * 16.0884) = 0.0392",
+            *([f"paper's table (its arm at (-pi/2, 0)): P = {[list(r) for r in PAPER_P]}, "
+               f"Q = {[list(r) for r in PAPER_Q]}; its P12 = 0.040 is a rounding slip of "
+               f"1.2625 / (2 * 16.0884) = 0.0392"] if self.at_paper_point else []),
             f"eigenvalues of P^-1 Q: {_real_or_pairs(self.PinvQ_eigenvalues)}",
             f"Euler-Lagrange residual {np.array2string(self.el_residual, precision=3)}",
             self.jacobi.summary(),
@@ -191,5 +203,5 @@ def analyse_static_point(
         P_eigenvalues=np.asarray(np.linalg.eigvalsh(P), dtype=float),
         Q_eigenvalues=np.asarray(np.linalg.eigvalsh(Q), dtype=float),
         PinvQ_eigenvalues=np.linalg.eigvals(np.linalg.solve(P, Q)),
-        el_residual=d["el_residual"], jacobi=jac, extremals=extremals,
+        el_residual=d["el_residual"], jacobi=jac, extremals=extremals, arm=arm,
     )

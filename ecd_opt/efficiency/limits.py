@@ -1,0 +1,133 @@
+"""Why a torque or speed limit made the efficiency NLP fail: the peaks without it.
+
+Notation
+--------
+``tau_max`` [N m] and ``speed_max`` [rad/s] the per-joint limits of
+``[solve]``; ``peak_tau_i = max_t |tau_i(t)|`` and ``peak_dq_i = max_t
+|dq_i(t)|`` on the fine grid of the optimum solved without any limit.
+A limit below the matching peak is what the diagnosis names.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..config.core import Config
+from ..errors import ConvergenceWarning
+from .problem import EfficiencyProblem, EfficiencyResult
+
+__all__ = ["LimitDiagnosis", "diagnose_limits"]
+
+
+@dataclass(frozen=True)
+class LimitDiagnosis:
+    """Peaks of the optimum without limits against the configured limits.
+
+    Attributes
+    ----------
+    success : bool
+        The optimum without limits was verified.
+    peak_tau : ndarray (2,)
+        ``max |tau_i|`` of that optimum [N m].
+    peak_speed : ndarray (2,)
+        ``max |dq_i|`` of that optimum [rad/s].
+    tau_max, speed_max : tuple of float or None
+        The configured limits.
+    eta : float
+        Its efficiency [-].
+    """
+
+    success: bool
+    peak_tau: NDArray[np.float64]
+    peak_speed: NDArray[np.float64]
+    tau_max: tuple[float, ...] | None
+    speed_max: tuple[float, ...] | None
+    eta: float
+
+    def message(self) -> str:
+        """One line naming each limit below the unconstrained peak.
+
+        Returns
+        -------
+        str
+            E.g. ``solve.tau_max = [3, 3] N m is below the peak torque (50.6,
+            28.7) N m of the optimum without limits``.
+        """
+        if not self.success:
+            return ("the limits may be infeasible: the optimum without limits was not "
+                    "verified either, so no peak torque or speed is known")
+        parts = []
+        for name, lim, peak, unit, what in (
+                ("tau_max", self.tau_max, self.peak_tau, "N m", "torque"),
+                ("speed_max", self.speed_max, self.peak_speed, "rad/s", "speed")):
+            if lim is None:
+                continue
+            low = [i for i in range(2) if lim[i] < peak[i]]
+            if low:
+                joints = ", ".join(f"joint {i + 1}" for i in low)
+                parts.append(f"solve.{name} = [{lim[0]:g}, {lim[1]:g}] {unit} is below the peak "
+                             f"{what} ({peak[0]:.3g}, {peak[1]:.3g}) {unit} of the optimum "
+                             f"without limits ({joints})")
+        if not parts:
+            return ("the limits are above the peaks of the optimum without limits (torque "
+                    f"({self.peak_tau[0]:.3g}, {self.peak_tau[1]:.3g}) N m, speed "
+                    f"({self.peak_speed[0]:.3g}, {self.peak_speed[1]:.3g}) rad/s): the "
+                    "failure is not the limits'")
+        return "; ".join(parts)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Every field, arrays as lists.
+        """
+        return {"success": self.success, "peak_tau": self.peak_tau.tolist(),
+                "peak_speed": self.peak_speed.tolist(), "tau_max": self.tau_max,
+                "speed_max": self.speed_max, "eta": self.eta, "message": self.message()}
+
+
+def diagnose_limits(problem: EfficiencyProblem, config: Config, gamma: float, *,
+                    ecd: bool = True) -> LimitDiagnosis:
+    """Solve without the torque and speed limits and measure the peaks.
+
+    Parameters
+    ----------
+    problem : EfficiencyProblem
+        The built problem.
+    config : Config
+        The run whose ``[solve]`` limits are diagnosed.
+    gamma : float
+        Second-law weight [-].
+    ecd : bool
+        With the ECD constraints (as the failed solve).
+
+    Returns
+    -------
+    LimitDiagnosis
+        The peaks on the fine grid of the optimum without limits.
+    """
+    free_cfg = dataclasses.replace(config, solve=dataclasses.replace(
+        config.solve, tau_max=None, speed_max=None))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        res: EfficiencyResult = problem.solve(gamma, config=free_cfg, ecd=ecd, starts=1)
+    fine = problem.evaluator.fine
+    out = fine.nodes(res.c, res.T, np.asarray(config.task.force), config.arm.to_vector(),
+                     config.efficiency.to_vector())
+    series = dict(zip(fine.nodes.name_out(), out))
+    tau = np.abs(np.asarray(series["tau"], dtype=float)).max(axis=1)
+    dq = np.abs(np.asarray(series["dq"], dtype=float)).max(axis=1)
+    st = config.solve
+    return LimitDiagnosis(
+        success=bool(res.success), peak_tau=tau, peak_speed=dq,
+        tau_max=None if st.tau_max is None else tuple(float(x) for x in st.tau_max),
+        speed_max=None if st.speed_max is None else tuple(float(x) for x in st.speed_max),
+        eta=float(res.eta))

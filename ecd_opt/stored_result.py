@@ -1,0 +1,121 @@
+"""Reading back what ``ecd-opt solve`` wrote: the config and the optima of ``result.json``.
+
+Notation
+--------
+``result.json`` holds ``config`` (every table of the run) and the two
+optima ``with_ecd`` and ``without_ecd``, each with the period ``T`` [s],
+the free coefficients ``z`` and the full coefficients ``c`` [rad] (the
+layout of :attr:`ecd_opt.fourier.FourierTrajectory.c`). Evaluating an
+optimum with the stored config reproduces the solve's ``eta``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Literal
+
+from .config.core import Config
+from .errors import InputError
+from .fourier import FourierTrajectory
+
+__all__ = ["OPTIMA", "is_result_document", "read_json_file", "stored_config",
+           "stored_trajectory"]
+
+#: the optima stored in ``result.json``
+OPTIMA: tuple[str, ...] = ("with_ecd", "without_ecd")
+
+Which = Literal["with_ecd", "without_ecd"]
+
+
+def read_json_file(path: str | os.PathLike[str], what: str) -> Any:
+    """Parse a JSON file; a missing, unreadable or malformed file raises InputError.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    what : str
+        How to name it in the error (e.g. ``"trajectory file"``).
+
+    Returns
+    -------
+    object
+        The parsed document.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{what} {str(p)!r} cannot be read: {exc}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{what} {str(p)!r} is not valid JSON: {exc}") from None
+
+
+def is_result_document(data: Any) -> bool:
+    """Whether a parsed JSON object is a ``result.json`` of ``ecd-opt solve``.
+
+    Parameters
+    ----------
+    data : object
+        A parsed JSON document.
+
+    Returns
+    -------
+    bool
+        True when it holds ``config`` and both optima.
+    """
+    return isinstance(data, dict) and "config" in data and all(k in data for k in OPTIMA)
+
+
+def stored_config(data: Any, source: str = "result.json") -> Config:
+    """The config stored in a ``result.json`` document.
+
+    Parameters
+    ----------
+    data : object
+        The parsed ``result.json``.
+    source : str
+        File name for error messages.
+
+    Returns
+    -------
+    Config
+        The configuration of the run that wrote it.
+    """
+    if not isinstance(data, dict) or not isinstance(data.get("config"), dict):
+        raise InputError(f"{source}: no stored config (expected the 'config' table of an "
+                         "ecd-opt solve result.json)")
+    return Config.from_dict(data["config"])
+
+
+def stored_trajectory(data: Any, which: Which = "with_ecd",
+                      source: str = "result.json") -> FourierTrajectory:
+    """One optimum of a ``result.json`` document as a trajectory.
+
+    Parameters
+    ----------
+    data : object
+        The parsed ``result.json``.
+    which : {"with_ecd", "without_ecd"}
+        Which optimum.
+    source : str
+        File name for error messages.
+
+    Returns
+    -------
+    FourierTrajectory
+        From the stored full coefficients ``c`` and period ``T``.
+    """
+    if which not in OPTIMA:
+        raise InputError(f"--which must be one of {', '.join(OPTIMA)}, got {which!r}")
+    opt = data.get(which) if isinstance(data, dict) else None
+    if not isinstance(opt, dict) or "c" not in opt or "T" not in opt:
+        raise InputError(f"{source}: {which} has no stored trajectory (T and c)")
+    try:
+        return FourierTrajectory.from_coefficients(opt["c"], float(opt["T"]))
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{source}: {which}: {exc}") from None
