@@ -19,6 +19,7 @@ variation, the efficiency job) and returns a :class:`Reproduction`;
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Callable
@@ -38,7 +39,7 @@ from .variation.static_point import PAPER_P, PAPER_Q, StaticPointAnalysis, analy
 from .witness import Gamma12Witness, gamma12_witness
 
 __all__ = ["ReproductionRow", "Reproduction", "reproduce", "write_reproduction",
-           "PAPER_SAMPLES", "PAPER_EPS", "REPRODUCTION_FIGURES"]
+           "PAPER_SAMPLES", "PAPER_EPS", "REPRODUCTION_FIGURES", "COMPILE_MIN_SAMPLES"]
 
 logger = logging.getLogger(__name__)
 
@@ -46,6 +47,9 @@ logger = logging.getLogger(__name__)
 PAPER_SAMPLES = 2_000_000
 #: half width of the tolerance band in the paper's Fig. 2
 PAPER_EPS = 4.0
+#: below this many samples the classification skips compiling its batch kernel
+#: (building it takes longer than evaluating a small dataset without it)
+COMPILE_MIN_SAMPLES = 200_000
 #: figures written beside ``reproduction.md``
 REPRODUCTION_FIGURES: tuple[str, ...] = ("band.png", "coverage.png", "witness.png",
                                          "det_h.png", "path.png")
@@ -246,7 +250,11 @@ def reproduce(
     n = PAPER_SAMPLES if samples is None else samples
     eps = tuple(sorted(set(cfg.classify.eps) | {PAPER_EPS}))
     model = build_arm_model()
-    cls = classify_phi12(cfg, samples=n, eps=eps)
+    cls_cfg = cfg
+    if n < COMPILE_MIN_SAMPLES and cfg.classify.compile:  # the kernel build would dominate
+        cls_cfg = dataclasses.replace(cfg, classify=dataclasses.replace(cfg.classify,
+                                                                        compile=False))
+    cls = classify_phi12(cls_cfg, samples=n, eps=eps)
     say(f"classification: {cls.samples:,} samples, {cls.seconds:.1f} s")
     g = solve_gamma(cfg, model=model)
     say(f"gamma_21: {g.gamma_21:.9g} ({g.status.value})")

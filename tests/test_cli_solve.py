@@ -13,6 +13,7 @@ import json
 import pytest
 
 from ecd_opt.cli.main import main
+from ecd_opt.job import FIGURE_NAMES
 
 GAMMA_21 = 1.64 / 0.75
 
@@ -39,9 +40,8 @@ def test_solve_table_and_figures(tmp_path, capsys):
     cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\n")
     assert main(["solve", "--config", cfg, "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "with ECD" in text and "eta" in text and "wrote 8 files" in text
-    for name in ("joints.png", "torques.png", "powers.png", "energies.png", "path.png",
-                 "cycle.gif"):
+    assert "with ECD" in text and "eta" in text and "wrote 12 files" in text
+    for name in FIGURE_NAMES:
         assert (out / name).is_file()
 
 
@@ -61,6 +61,9 @@ def test_infeasible_torque_limit_exits_1_and_says_so(tmp_path, capsys):
     assert "price of the second law: not available" in text
     assert d["price_of_second_law"]["delta_eta"] is None
     assert not any("binds" in n for n in d["notes"])
+    # the failure names the limit and the peak torque of the optimum without limits
+    assert "solve.tau_max = [3, 3] N m is below the peak torque" in text
+    assert any("of the optimum without limits" in n for n in d["notes"])
 
 
 @pytest.mark.parametrize("toml, args, needle", [

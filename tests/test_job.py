@@ -97,8 +97,14 @@ def test_figures_and_gif(outdir):
     for name in FIGURE_NAMES:
         p = outdir / name
         assert p.is_file() and p.stat().st_size > 1000, name
-    with Image.open(outdir / "cycle.gif") as im:
-        assert im.n_frames == 40
+    with Image.open(outdir / "cycle.gif") as im:  # real-time playback, >= 480 px
+        assert min(im.size) >= 480
+        total = 0
+        for k in range(im.n_frames):
+            im.seek(k)
+            total += im.info["duration"]
+    data = np.load(outdir / "trajectory.npz")
+    assert total / 1000 == pytest.approx(float(data["T"]), rel=0.02)
 
 
 def test_given_gamma_skips_gamma_solve(model):

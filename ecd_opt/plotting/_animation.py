@@ -327,6 +327,10 @@ def write_cycle_html(
                 im.save(buf, format="PNG")
                 writer.add_png(buf.getvalue())
             writer.finish()
+            body = tmp.read_text(encoding="utf-8")
+            tmp.write_text("<!DOCTYPE html>\n<html>\n<head><meta charset=\"utf-8\">"
+                           "<title>ecd-opt: one cycle</title></head>\n<body>\n"
+                           f"{body}\n</body>\n</html>\n", encoding="utf-8")
     finally:
         plt.close(fig)
     return Path(path)

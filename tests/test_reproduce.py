@@ -1,0 +1,75 @@
+"""``ecd-opt reproduce``: every published number of the paper against ours.
+
+References: the paper (Fathizadeh & Richter, arXiv 2410.21185) prints
+``P = [[0.051, 0.040], [0.040, 0.033]]`` and ``Q = [[0.298, 0.076],
+[0.076, 0.076]]`` at ``q = (-pi/2, 0)`` (three decimals; its ``P12 = 0.040``
+is a rounding slip of ``1.2625 / (2 * 16.0884) = 0.0392``), and the static
+extremum whose energy ratio is ``gamma_21 = E1 / E2 = 1.64 / 0.75``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from ecd_opt.cli.main import main
+from ecd_opt.reproduce import REPRODUCTION_FIGURES
+
+PRINTED_DECIMALS = 3  # the paper's P and Q
+GAMMA_21 = 1.64 / 0.75
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro")
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        rc = main(["-q", "reproduce", "--samples", "20000", "--starts", "1", "--out", str(out),
+                   "--json"])
+    return rc, json.loads(buf.getvalue()), out
+
+
+@pytest.mark.slow
+def test_exit_and_every_row_filled(reproduced):
+    rc, doc, _ = reproduced
+    assert rc == 0
+    rows = doc["rows"]
+    assert len(rows) >= 20
+    for r in rows:
+        assert set(r) >= {"quantity", "paper", "ours", "abs_diff", "note"}
+        assert r["ours"] not in (None, ""), r["quantity"]
+        if isinstance(r["paper"], (int, float)) and isinstance(r["ours"], (int, float)):
+            assert r["abs_diff"] == pytest.approx(abs(r["ours"] - r["paper"]), abs=1e-15)
+        if r["paper"] is None:  # the paper gives no value: say so
+            assert r["note"]
+
+
+@pytest.mark.slow
+def test_gamma_P_Q_agree_to_printed_digits(reproduced):
+    rows = {r["quantity"]: r for r in reproduced[1]["rows"]}
+    g = rows["gamma_21 = sup avg(E1)/avg(E2)"]
+    assert g["ours"] == pytest.approx(GAMMA_21, rel=1e-6) and g["note"] == ""
+    for name in ("P11", "P22", "Q11", "Q12", "Q22"):
+        r = rows[f"{name} at (-pi/2, 0)"]
+        assert round(r["ours"], PRINTED_DECIMALS) == r["paper"], name
+        assert r["note"] == ""
+    p12 = rows["P12 at (-pi/2, 0)"]
+    assert round(p12["ours"], 4) == 0.0392 and p12["paper"] == 0.040
+    assert "rounding slip" in p12["note"]
+    assert rows["conjugate point of t = 0 (Jacobi test)"]["ours"].startswith("none")
+    assert "sinh" in rows["conjugate point of t = 0 (Jacobi test)"]["note"]
+
+
+@pytest.mark.slow
+def test_markdown_and_figures_written(reproduced):
+    _, doc, out = reproduced
+    text = (out / "reproduction.md").read_text()
+    assert "| P12 at (-pi/2, 0) | 0.04 |" in text
+    assert "## Beyond the paper" in text and len(doc["beyond"]) == 4
+    for name in REPRODUCTION_FIGURES:
+        assert (out / name).stat().st_size > 1000, name
+        assert f"]({name})" in text
