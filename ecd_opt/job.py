@@ -31,7 +31,7 @@ from ._io import write_json, write_npz
 from .config.core import Config
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .errors import ConvergenceWarning
-from .gamma import GammaResult, solve_gamma
+from .gamma import GammaProblem, GammaResult, solve_gamma
 from .model import ArmModel, build_arm_model
 from .status import SolveStatus
 
@@ -122,7 +122,7 @@ class JobResult:
 
         lines = [
             f"ecd-opt solve: {self.status.value} ({self.message}); "
-            f"{self.config.efficiency.model} drive, W_out = {a.W_out:.6g} J",
+            f"{self.config.drive.model} drive, W_out = {a.W_out:.6g} J",
             f"gamma = {self.gamma:.6g} ({src})",
             f"{'':22s}{'with ECD':>14s}{'without ECD':>14s}",
             f"{'eta':22s}" + cells("14.6g", lambda r: r.eta),
@@ -161,7 +161,12 @@ def run_job(
     *,
     starts: int | None = None,
     model: ArmModel | None = None,
+<<<<<<< HEAD
     progress: Progress | None = None,
+=======
+    problem: EfficiencyProblem | None = None,
+    gamma_problem: GammaProblem | None = None,
+>>>>>>> main
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -173,9 +178,17 @@ def run_job(
         Multi-start count of both efficiency solves (default ``solve.starts``).
     model : ArmModel, optional
         Reuse a built model.
+<<<<<<< HEAD
     progress : callable, optional
         Called with one line per finished stage (gamma, each efficiency
         solve with its starts, refinements and verification).
+=======
+    problem : EfficiencyProblem, optional
+        Reuse a built efficiency NLP (its harmonics, nodes and
+        ``tb_fraction`` must be those of ``config``), e.g. in a sweep.
+    gamma_problem : GammaProblem, optional
+        Reuse a built (free) gamma NLP for ``gamma_21``.
+>>>>>>> main
 
     Returns
     -------
@@ -192,7 +205,7 @@ def run_job(
         t = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            gres = solve_gamma(config, model=model)
+            gres = solve_gamma(config, model=model, problem=gamma_problem)
         stats["gamma_seconds"] = time.perf_counter() - t
         gamma, source = float(gres.gamma_21), "computed"
         _say(progress, f"gamma_21 = {gamma:.9g} ({gres.status.value}, "
@@ -200,16 +213,16 @@ def run_job(
     else:
         gamma, source = float(config.solve.gamma), "config"
     t = time.perf_counter()
-    prob = EfficiencyProblem.build(config, model=model)
+    prob = EfficiencyProblem.build(config, model=model) if problem is None else problem
     stats["build_seconds"] = time.perf_counter() - t
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         t = time.perf_counter()
-        res_ecd = prob.solve(gamma, ecd=True, starts=starts)
+        res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts)
         stats["with_ecd_seconds"] = time.perf_counter() - t
         _say(progress, _stage_line("with ECD", res_ecd, stats["with_ecd_seconds"]))
         t = time.perf_counter()
-        res_free = prob.solve(gamma, ecd=False, starts=starts,
+        res_free = prob.solve(gamma, config=config, ecd=False, starts=starts,
                               initial=[(res_ecd.z, res_ecd.T)])
         stats["without_ecd_seconds"] = time.perf_counter() - t
         _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"]))
@@ -288,7 +301,7 @@ def trajectory_series(prob: EfficiencyProblem, res: EfficiencyResult,
     """Fine-grid time series of an optimum (the arrays of ``trajectory.npz``)."""
     fine = prob.evaluator.fine
     out = fine.nodes(res.c, res.T, np.asarray(config.task.force), config.arm.to_vector(),
-                     config.efficiency.to_vector())
+                     config.drive.to_vector())
     names = fine.nodes.name_out()
     series = {k: np.asarray(x) for k, x in zip(names, out)}
     for k in ("t", "phi12", "E1", "E2", "P_ext"):

@@ -34,6 +34,7 @@ from ._cycle import (
     write_cycle_figures,
 )
 from ._files import save_and_close
+from ._sweep import plot_sweep_eta, plot_sweep_heatmap
 from ._variation import plot_det_h, plot_witness
 
 __all__: list[str] = []
@@ -45,3 +46,4 @@ __all__ += ["plot_band_metrics", "plot_decision_band"]
 __all__ += ["arm_points", "cumulative_input_energy", "legend_outside", "plot_arm_path",
             "plot_cumulative_energy", "plot_eta_vs_T", "plot_torque_speed", "realtime_frames",
             "write_cycle_html", "save_and_close"]
+__all__ += ["plot_sweep_eta", "plot_sweep_heatmap"]
