@@ -161,12 +161,9 @@ def run_job(
     *,
     starts: int | None = None,
     model: ArmModel | None = None,
-<<<<<<< HEAD
-    progress: Progress | None = None,
-=======
     problem: EfficiencyProblem | None = None,
     gamma_problem: GammaProblem | None = None,
->>>>>>> main
+    progress: Progress | None = None,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -178,17 +175,14 @@ def run_job(
         Multi-start count of both efficiency solves (default ``solve.starts``).
     model : ArmModel, optional
         Reuse a built model.
-<<<<<<< HEAD
-    progress : callable, optional
-        Called with one line per finished stage (gamma, each efficiency
-        solve with its starts, refinements and verification).
-=======
     problem : EfficiencyProblem, optional
         Reuse a built efficiency NLP (its harmonics, nodes and
         ``tb_fraction`` must be those of ``config``), e.g. in a sweep.
     gamma_problem : GammaProblem, optional
         Reuse a built (free) gamma NLP for ``gamma_21``.
->>>>>>> main
+    progress : callable, optional
+        Called with one line per finished stage (gamma, each efficiency
+        solve with its starts, refinements and verification).
 
     Returns
     -------
@@ -233,6 +227,7 @@ def run_job(
         from .efficiency.limits import diagnose_limits
 
         notes.append(diagnose_limits(prob, config, gamma).message())
+        _say(progress, notes[-1])
     parts = [(gres.success if gres is not None else True,
               gres.status if gres is not None else SolveStatus.SOLVED,
               gres.message if gres is not None else ""),
