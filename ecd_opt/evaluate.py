@@ -125,6 +125,19 @@ class Evaluator:
 
     Use :meth:`from_config`; then :meth:`evaluate` or :meth:`evaluate_free`
     as often as needed.
+
+    Attributes
+    ----------
+    config : Config
+        The configuration evaluated.
+    model : ArmModel
+        The arm's CasADi Functions.
+    averages, averages_2n, fine : CycleAverages
+        Cycle averages at ``N``, ``2N`` and ``fine_factor * N`` nodes.
+    qA, qB : ndarray (2,)
+        Joint angles [rad] at the task points.
+    fine_factor : int
+        Ratio of the fine grid to ``N``.
     """
 
     config: Config

@@ -117,6 +117,11 @@ def gamma12_witness(
         Trapezoid nodes per period (>= 3).
     model : ArmModel, optional
         Reuse a built model.
+
+    Returns
+    -------
+    Gamma12Witness
+        Ratios ``avg(E2)/avg(E1)`` per spin rate.
     """
     arm = ArmParams() if arm is None else arm
     w = np.atleast_1d(np.asarray(omegas, dtype=float))

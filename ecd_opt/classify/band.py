@@ -30,7 +30,21 @@ __all__ = ["BandMetrics", "band_metrics", "predict_band"]
 
 @dataclass(frozen=True)
 class BandMetrics:
-    """Metrics of the banded prediction at one ``eps`` (see the module docstring)."""
+    """Metrics of the banded prediction at one ``eps`` (see the module docstring).
+
+    Attributes
+    ----------
+    eps : float
+        Band half width (>= 0).
+    samples : int
+        Held-out samples scored.
+    coverage : float
+        Share of samples not abstained [-].
+    accuracy : float or None
+        Share correct among the covered ones [-]; ``None`` when none is covered.
+    true_pos, false_pos, true_neg, false_neg, abstained : int
+        Confusion counts (see the module docstring).
+    """
 
     eps: float
     samples: int
@@ -59,7 +73,20 @@ class BandMetrics:
 
 
 def predict_band(f: ArrayLike, eps: float = 0.0) -> NDArray[np.int8]:
-    """``+1`` where ``f > eps``, ``-1`` where ``f < -eps``, ``0`` otherwise."""
+    """``+1`` where ``f > eps``, ``-1`` where ``f < -eps``, ``0`` otherwise.
+
+    Parameters
+    ----------
+    f : array_like
+        Decision values.
+    eps : float
+        Band half width (>= 0).
+
+    Returns
+    -------
+    ndarray of int8
+        ``+1``, ``-1`` or ``0`` (abstain) per value.
+    """
     e = eps_list("eps", [eps])[0]
     fa = np.asarray(f, dtype=float)
     out = np.zeros(fa.shape, dtype=np.int8)
@@ -72,6 +99,20 @@ def band_metrics(
     f: ArrayLike, y: ArrayLike, eps: Sequence[float] = DEFAULT_EPS
 ) -> tuple[BandMetrics, ...]:
     """Coverage, accuracy and confusion counts of the banded prediction per ``eps``.
+
+    Parameters
+    ----------
+    f : array_like (n,)
+        Decision values of the samples.
+    y : array_like (n,)
+        True labels in ``{+1, -1}``.
+    eps : sequence of float
+        Band half widths, each finite and >= 0.
+
+    Returns
+    -------
+    tuple of BandMetrics
+        One per ``eps``, in the given order.
 
     Raises
     ------

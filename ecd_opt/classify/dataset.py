@@ -52,7 +52,20 @@ BLOCK_ROWS = 1 << 18
 
 
 def sample_features(settings: ClassifySettings, n_free: int) -> NDArray[np.float64]:
-    """``settings.samples`` uniform samples ``X = (z, T)``, shape ``(samples, n_free + 1)``."""
+    """``settings.samples`` uniform samples ``X = (z, T)``, shape ``(samples, n_free + 1)``.
+
+    Parameters
+    ----------
+    settings : ClassifySettings
+        ``samples``, ``seed``, ``z_range`` [rad] and ``T_range`` [s].
+    n_free : int
+        Number of free coefficients ``z``.
+
+    Returns
+    -------
+    ndarray (samples, n_free + 1)
+        Uniform samples, ``T`` [s] in the last column.
+    """
     n_free = v.integer("n_free", n_free, 1)
     rng = np.random.default_rng(settings.seed)
     X = rng.random((settings.samples, n_free + 1))
@@ -144,7 +157,18 @@ class PhiDataset:
 
 
 def load_dataset(path: str | os.PathLike[str]) -> PhiDataset:
-    """Read a file written by :meth:`PhiDataset.save`."""
+    """Read a file written by :meth:`PhiDataset.save`.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.npz`` file.
+
+    Returns
+    -------
+    PhiDataset
+        The features, averages and the config they were computed with.
+    """
     p = Path(path)
     try:
         with np.load(p, allow_pickle=False) as data:
@@ -181,6 +205,11 @@ def make_dataset(
         Evaluate in blocks of :data:`BLOCK_ROWS` rows on this executor
         (:func:`ecd_opt.parallel.open_executor`), merged in sample order;
         the result is bitwise the serial one.
+
+    Returns
+    -------
+    PhiDataset
+        Features ``X``, the averages and the labels' source ``phi12_avg``.
     """
     cfg = Config() if config is None else config
     changes: dict[str, Any] = {}

@@ -117,6 +117,11 @@ def fit_logistic(
         Projected-gradient tolerance of L-BFGS-B, > 0.
     strict : bool
         Raise :class:`SolverError` instead of warning when not converged.
+
+    Returns
+    -------
+    LogisticModel
+        The fitted model with its polynomial ``f`` and the optimiser's status.
     """
     Xa, ya = check_labels(X, y)
     m, n = Xa.shape

@@ -136,6 +136,27 @@ def fit_classifier(
     """Fit the quadratic ``model`` (``"qda"`` or ``"logistic"``) to ``X``, ``y``.
 
     ``max_samples`` caps the rows the logistic fit uses (the first ones).
+
+    Parameters
+    ----------
+    X : ndarray (m, n)
+        Training features.
+    y : ndarray of int8 (m,)
+        Labels in ``{+1, -1}``.
+    model : {"qda", "logistic"}
+        Which quadratic to fit.
+    feature_names : tuple of str, optional
+        Names of the features.
+    max_samples : int, optional
+        Row cap of the logistic fit.
+    strict : bool
+        Raise :class:`~ecd_opt.errors.SolverError` if the logistic fit does not
+        converge.
+
+    Returns
+    -------
+    QDAModel or LogisticModel
+        The fitted model (its ``polynomial`` is the paper's ``f(X)``).
     """
     if model not in CLASSIFIER_MODELS:
         raise InputError(f"classify.model must be one of {', '.join(CLASSIFIER_MODELS)}, "
@@ -177,6 +198,11 @@ def classify_phi12(
     executor : concurrent.futures.Executor, optional
         Evaluate the dataset in blocks on this executor
         (:func:`ecd_opt.parallel.open_executor`); bitwise the serial dataset.
+
+    Returns
+    -------
+    ClassificationResult
+        Polynomial, held-out metrics per ``eps``, the dataset and timings.
     """
     t0 = time.perf_counter()
     cfg = Config() if config is None else config

@@ -120,6 +120,20 @@ def fit_qda(
 ) -> QDAModel:
     """Fit Gaussian class densities to ``X`` (m, n) with labels ``y`` in ``{+1, -1}``.
 
+    Parameters
+    ----------
+    X : array_like (m, n)
+        Training features.
+    y : array_like (m,)
+        Labels in ``{+1, -1}``.
+    feature_names : tuple of str, optional
+        Names of the features (default ``x1 .. xn``).
+
+    Returns
+    -------
+    QDAModel
+        Class means, covariances, priors and the exported polynomial.
+
     Raises
     ------
     InputError

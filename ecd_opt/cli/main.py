@@ -60,7 +60,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``ecd-opt`` with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    """Run ``ecd-opt`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 success, 1 solver failure, 2 bad input.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

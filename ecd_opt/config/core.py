@@ -59,7 +59,13 @@ __all__ = ["DEFAULT_POINTS", "Config", "FourierSettings", "QuadratureSettings", 
 
 @dataclass(frozen=True)
 class FourierSettings:
-    """``[fourier]``: ``harmonics`` m of the joint Fourier series (2 to 64)."""
+    """``[fourier]``: ``harmonics`` m of the joint Fourier series (2 to 64).
+
+    Attributes
+    ----------
+    harmonics : int
+        Harmonics ``m`` per joint (2 to 64; the paper's 4).
+    """
 
     harmonics: int = 4
 
@@ -69,7 +75,13 @@ class FourierSettings:
 
 @dataclass(frozen=True)
 class QuadratureSettings:
-    """``[quadrature]``: ``points`` N of the periodic trapezoid rule (>= 4 m + 1)."""
+    """``[quadrature]``: ``points`` N of the periodic trapezoid rule (>= 4 m + 1).
+
+    Attributes
+    ----------
+    points : int
+        Trapezoid nodes ``N`` per period (>= 4 m + 1 and >= 8).
+    """
 
     points: int = DEFAULT_POINTS
 
@@ -82,6 +94,27 @@ class Config:
     """A whole run configuration; every table has its defaults (``docs/conventions.md``).
 
     ``efficiency`` is a read-only alias of ``drive`` (the table's old name).
+
+    Attributes
+    ----------
+    arm : ArmParams
+        ``[arm]``: masses, inertias, lengths, ``H``, ``g``.
+    task : Task
+        ``[task]``: points ``A``, ``B``, force, elbow branch, ``tb_fraction``.
+    fourier : FourierSettings
+        ``[fourier]``: harmonics.
+    quadrature : QuadratureSettings
+        ``[quadrature]``: nodes.
+    drive : DriveParams
+        ``[drive]``: the input-energy model.
+    solve : SolveSettings
+        ``[solve]``: the efficiency NLP.
+    gamma : GammaSettings
+        ``[gamma]``: the sup-ratio NLP.
+    classify : ClassifySettings
+        ``[classify]``: the sign classification.
+    sweep : SweepSettings
+        ``[sweep]``: the parameter sweep.
     """
 
     arm: ArmParams = field(default_factory=ArmParams)
@@ -168,6 +201,16 @@ def _table_type(cls: type, name: str) -> type:
 
 def load_config(path: str | os.PathLike[str] | None = None) -> Config:
     """Read a TOML config file; ``None`` gives the embedded default.
+
+    Parameters
+    ----------
+    path : path-like, optional
+        The TOML file; ``None`` for the embedded default.
+
+    Returns
+    -------
+    Config
+        The validated configuration.
 
     Raises
     ------

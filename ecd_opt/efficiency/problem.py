@@ -71,6 +71,27 @@ class StartOutcome:
     """One start of the multi-start: where it began and how Ipopt ended.
 
     ``eta_nodes`` [-] and ``T`` [s] are those of Ipopt's final iterate.
+
+    Attributes
+    ----------
+    index : int
+        Position in the start list.
+    T0 : float
+        Initial period [s].
+    success : bool
+        Ipopt converged.
+    status : SolveStatus
+        Ipopt's outcome.
+    message : str
+        Ipopt's ``return_status``.
+    eta_nodes : float
+        Efficiency at the final iterate on the nodes [-].
+    T : float
+        Final period [s].
+    iterations : int
+        Ipopt iterations.
+    seconds : float
+        Wall time [s].
     """
 
     index: int
@@ -208,7 +229,18 @@ class EfficiencyResult:
 
 
 def check_efficiency_task(config: Config) -> float:
-    """Return ``W_out`` [J] of the config's task, raising unless it is > 0."""
+    """Return ``W_out`` [J] of the config's task, raising unless it is > 0.
+
+    Parameters
+    ----------
+    config : Config
+        The run.
+
+    Returns
+    -------
+    float
+        ``W_out = -F_ext . (p_B - p_A)`` [J], > 0.
+    """
     w = config.task.W_out
     if not w > 0.0:
         raise InputError(
@@ -225,6 +257,17 @@ class EfficiencyProblem:
     Use :meth:`build`, then :meth:`solve` as often as needed (with another
     ``config`` for a sweep over the force, arm, drive or ``[solve]`` bounds;
     its harmonics, nodes and ``tb_fraction`` must match).
+
+    Attributes
+    ----------
+    config : Config
+        The build configuration.
+    model : ArmModel
+        The arm's CasADi Functions.
+    evaluator : Evaluator
+        Averages at ``N``, ``2N`` and the fine verification grid.
+    ipopt_options : dict
+        Ipopt options of every solve.
     """
 
     config: Config
@@ -532,6 +575,24 @@ def solve_efficiency(
 
     ``gamma`` defaults to ``config.solve.gamma``; one of them must be given
     (the CLI job computes ``gamma_21`` when neither is).
+
+    Parameters
+    ----------
+    config : Config, optional
+        The run (default: the embedded one).
+    gamma : float, optional
+        Second-law weight [-] (default ``config.solve.gamma``).
+    ecd : bool
+        Impose the ECD class and second-law constraints.
+    model : ArmModel, optional
+        Reuse a built model.
+    strict : bool
+        Raise :class:`~ecd_opt.errors.SolverError` on failure.
+
+    Returns
+    -------
+    EfficiencyResult
+        The verified optimum (check ``success``).
     """
     config = Config() if config is None else config
     g = config.solve.gamma if gamma is None else gamma

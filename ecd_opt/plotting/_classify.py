@@ -29,6 +29,22 @@ def plot_decision_band(f: ArrayLike, y: ArrayLike, eps: float, ax: Any = None) -
     Like the paper's Fig. 2: samples with ``phi12_avg > 0`` are drawn as
     upward triangles, the others as downward ones; points in the band are
     the abstentions, points on the wrong side of it the errors.
+
+    Parameters
+    ----------
+    f : array_like
+        Decision values of the samples.
+    y : array_like
+        True labels in ``{+1, -1}``.
+    eps : float
+        Band half width.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes.
     """
     if ax is None:
         ax = Figure(figsize=(7.0, 3.6)).subplots()
@@ -49,7 +65,20 @@ def plot_decision_band(f: ArrayLike, y: ArrayLike, eps: float, ax: Any = None) -
 
 
 def plot_band_metrics(metrics: Sequence[BandMetrics], ax: Any = None) -> Any:
-    """Coverage and accuracy on the covered share against ``eps``, values printed."""
+    """Coverage and accuracy on the covered share against ``eps``, values printed.
+
+    Parameters
+    ----------
+    metrics : sequence of BandMetrics
+        One per ``eps``.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes.
+    """
     if ax is None:
         ax = Figure(figsize=(5.0, 3.6)).subplots()
     eps = [m.eps for m in metrics]

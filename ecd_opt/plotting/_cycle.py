@@ -42,7 +42,20 @@ def _rows(series: Mapping[str, Any], key: str) -> np.ndarray:
 
 
 def plot_joint_angles(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
-    """Joint angles ``q_i(t)`` [rad] over one cycle."""
+    """Joint angles ``q_i(t)`` [rad] over one cycle.
+
+    Parameters
+    ----------
+    series : mapping
+        Fine-grid series over one period (see the module docstring).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes (labelled with units).
+    """
     ax = _ax(ax)
     t, q = np.asarray(series["t"]), _rows(series, "q")
     for i in range(q.shape[0]):
@@ -55,7 +68,20 @@ def plot_joint_angles(series: Mapping[str, Any], ax: Axes | None = None) -> Axes
 
 
 def plot_joint_speeds(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
-    """Joint speeds ``dq_i(t)`` [rad/s] over one cycle."""
+    """Joint speeds ``dq_i(t)`` [rad/s] over one cycle.
+
+    Parameters
+    ----------
+    series : mapping
+        Fine-grid series over one period (see the module docstring).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes (labelled with units).
+    """
     ax = _ax(ax)
     t, dq = np.asarray(series["t"]), _rows(series, "dq")
     for i in range(dq.shape[0]):
@@ -70,7 +96,22 @@ def plot_joint_speeds(series: Mapping[str, Any], ax: Axes | None = None) -> Axes
 
 def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
                  tau_max: Sequence[float] | None = None) -> Axes:
-    """Joint torques ``tau_i(t)`` [N m]; dashed limits when ``tau_max`` is given."""
+    """Joint torques ``tau_i(t)`` [N m]; dashed limits when ``tau_max`` is given.
+
+    Parameters
+    ----------
+    series : mapping
+        Fine-grid series over one period (see the module docstring).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
+    tau_max : pair of float, optional
+        Torque limits [N m], drawn dashed.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes (labelled with units).
+    """
     ax = _ax(ax)
     t, tau = np.asarray(series["t"]), _rows(series, "tau")
     for i in range(tau.shape[0]):
@@ -86,7 +127,20 @@ def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
 
 
 def plot_joint_powers(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
-    """Joint powers ``tau_i dq_i`` [W] with their positive parts ``[P]^+`` shaded."""
+    """Joint powers ``tau_i dq_i`` [W] with their positive parts ``[P]^+`` shaded.
+
+    Parameters
+    ----------
+    series : mapping
+        Fine-grid series over one period (see the module docstring).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes (labelled with units).
+    """
     ax = _ax(ax)
     t, P = np.asarray(series["t"]), _rows(series, "joint_power")
     for i in range(P.shape[0]):
@@ -102,7 +156,20 @@ def plot_joint_powers(series: Mapping[str, Any], ax: Axes | None = None) -> Axes
 
 
 def plot_energies(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
-    """Link energies ``E1, E2`` [J] and, on a twin axis, ``phi12(t)`` [W]."""
+    """Link energies ``E1, E2`` [J] and, on a twin axis, ``phi12(t)`` [W].
+
+    Parameters
+    ----------
+    series : mapping
+        Fine-grid series over one period (see the module docstring).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes (labelled with units).
+    """
     ax = _ax(ax)
     t = np.asarray(series["t"])
     ax.plot(t, np.ravel(series["E1"]), label="E1")
@@ -123,7 +190,22 @@ def plot_energies(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
 
 def plot_ee_path(series: Mapping[str, Any], A: Sequence[float], B: Sequence[float],
                  ax: Axes | None = None) -> Axes:
-    """End-effector path [m] over one cycle, with the task points A and B."""
+    """End-effector path [m] over one cycle, with the task points A and B.
+
+    Parameters
+    ----------
+    series : mapping
+        Fine-grid series over one period (see the module docstring).
+    A, B : pair of float
+        Task points [m].
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes, ``x [m]`` and ``y [m]``.
+    """
     ax = _ax(ax)
     ee = _rows(series, "ee")
     ax.plot(ee[0], ee[1], label="end effector")

@@ -54,6 +54,22 @@ def plot_sweep_eta(rows: Sequence[dict[str, Any]], key: str, keys: Sequence[str]
 
     Points that share the values of the other swept ``keys`` are joined by
     one line (labelled when there are at most six such groups).
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Sweep rows (one per point) with the swept keys, ``eta`` and ``eta_free``.
+    key : str
+        The swept key on the x axis.
+    keys : sequence of str, optional
+        All swept keys (groups of the others are joined by one line).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes.
     """
     if ax is None:
         ax = Figure(figsize=(6.0, 4.0)).subplots()
@@ -86,6 +102,22 @@ def plot_sweep_heatmap(rows: Sequence[dict[str, Any]], key_x: str, key_y: str,
     """Heat map of ``value`` over two swept keys (the best over any other keys).
 
     Cells without a verified optimum are blank; each cell prints its value.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Sweep rows (one per point).
+    key_x, key_y : str
+        The swept keys of the two axes.
+    value : str
+        The row field shown (default ``eta``).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes.
     """
     if ax is None:
         ax = Figure(figsize=(6.0, 4.6)).subplots()

@@ -93,6 +93,16 @@ def _check_efficiency(cfg: Config) -> None:
 def expand_grid(config: Config) -> list[SweepPoint]:
     """Every point of ``config.sweep``, each a validated config.
 
+    Parameters
+    ----------
+    config : Config
+        A config with a ``[sweep]`` table.
+
+    Returns
+    -------
+    list of SweepPoint
+        The grid points in order, each with its validated config.
+
     Raises
     ------
     InputError

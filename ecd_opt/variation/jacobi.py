@@ -173,7 +173,20 @@ def _eig_json(eig: NDArray[Any]) -> list[Any]:
 
 
 def closed_form_jacobi(P: ArrayLike, Q: ArrayLike, a: float = 0.0) -> ClosedFormJacobi:
-    """Conjugate point of ``-P h'' + Q h = 0`` for constant ``P``, ``Q``."""
+    """Conjugate point of ``-P h'' + Q h = 0`` for constant ``P``, ``Q``.
+
+    Parameters
+    ----------
+    P, Q : array_like (n, n)
+        Constant coefficients of the Jacobi system.
+    a : float
+        Start of the interval [s].
+
+    Returns
+    -------
+    ClosedFormJacobi
+        Eigenvalues of ``P^-1 Q`` and the first conjugate point (or ``None``).
+    """
     Pm, Qm = _square("P", P), _square("Q", Q)
     if Pm.shape != Qm.shape:
         raise InputError(f"P and Q must have the same shape, got {Pm.shape} and {Qm.shape}")

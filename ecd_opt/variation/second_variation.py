@@ -138,6 +138,11 @@ def build_second_variation(model: ArmModel | None = None) -> SecondVariation:
     ----------
     model : ArmModel, optional
         Reuse a built model.
+
+    Returns
+    -------
+    SecondVariation
+        CasADi Functions of ``F``, ``P``, ``Q`` and the Euler-Lagrange residual.
     """
     model = build_arm_model() if model is None else model
     q, dq, ddq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2), ca.SX.sym("ddq", 2)
@@ -251,6 +256,11 @@ def static_extremals(
         Model to build them from (ignored when ``variation`` is given).
     grid : int
         Starts per joint (>= 2).
+
+    Returns
+    -------
+    list of StaticExtremal
+        Sorted by ``E1/E2``, largest first, each classified.
     """
     arm = ArmParams() if arm is None else arm
     sv = build_second_variation(model) if variation is None else variation

@@ -179,6 +179,11 @@ def analyse_static_point(
         Reuse built Functions.
     model : ArmModel, optional
         Model to build them from (ignored when ``variation`` is given).
+
+    Returns
+    -------
+    StaticPointAnalysis
+        ``P``, ``Q``, their eigenvalues, the residual and the Jacobi verdict.
     """
     arm = ArmParams() if arm is None else arm
     horizon = v.positive("horizon", horizon)
