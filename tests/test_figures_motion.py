@@ -155,3 +155,39 @@ def test_html_animation(cycle, tmp_path):
     n, _ = realtime_frames(T)
     assert text.count("data:image/png;base64") == n
     assert "<html>" in text and "anim" in text
+
+
+def test_animation_axes_in_metres_with_power_panel(cycle):
+    from ecd_opt.plotting import animate_cycle
+
+    s, _ = cycle
+    anim = animate_cycle(s["t"], s["q"], 0.8, 1.0, (1.0, -0.8), (1.0, 0.4),
+                         power=s["joint_power"])
+    fig = anim._fig
+    arm_ax, power_ax = fig.axes
+    assert arm_ax.get_xlabel() == "x [m]" and arm_ax.get_ylabel() == "y [m]"
+    assert "[W]" in power_ax.get_ylabel()
+    w, h = fig.get_size_inches() * 100
+    assert min(w, h) >= 480
+    plt.close(fig)
+
+
+@pytest.mark.slow
+def test_eta_along_period_peaks_at_the_optimum(model):
+    """At the optimal T the fixed-T optimum is the free one; elsewhere it is not better."""
+    from ecd_opt.efficiency.fixed_period import default_periods, eta_along_period
+    from ecd_opt.efficiency.problem import EfficiencyProblem
+
+    gamma = 2.5
+    prob = EfficiencyProblem.build(model=model)
+    opt = prob.solve(gamma, starts=1)
+    assert opt.success
+    periods = np.sort(np.r_[opt.T, default_periods(opt, 0.5, 10.0, 3)])
+    valley = eta_along_period(prob, gamma, periods, initial=[(opt.z, opt.T)])
+    assert valley.success.all()
+    k = int(np.argmin(np.abs(valley.T - opt.T)))
+    assert valley.eta[k] == pytest.approx(opt.eta, rel=1e-6)
+    assert np.all(valley.eta <= opt.eta * (1 + 1e-3))
+    ax = valley.plot(optimum=opt)
+    labelled(ax)
+    plt.close(ax.figure)
