@@ -8,9 +8,13 @@ the second-law weight.
 
 Modules: :mod:`.problem` (the problem object, its multi-start and the
 facade), :mod:`._epigraph` (the exact epigraph NLP given to Ipopt),
-:mod:`.verification` (the fine-grid check of an answer).
+:mod:`.verification` (the fine-grid check of an answer), :mod:`.fixed_period`
+(``eta`` re-optimised at fixed periods), :mod:`.limits` (why a torque or
+speed limit failed).
 """
 
+from .fixed_period import EtaAlongPeriod, eta_along_period
+from .limits import LimitDiagnosis, diagnose_limits
 from .problem import (
     EfficiencyProblem,
     EfficiencyResult,
@@ -22,3 +26,4 @@ from .verification import VerificationReport, verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "VerificationReport",
            "check_efficiency_task", "solve_efficiency", "verify_solution"]
+__all__ += ["EtaAlongPeriod", "eta_along_period", "LimitDiagnosis", "diagnose_limits"]
