@@ -8,10 +8,15 @@ each optimum. The *price of the second law* is ``eta_without - eta_with``
 [-]: what the ECD class and the averaged second-law inequality cost.
 
 :func:`run_job` computes ``gamma_21`` (unless ``solve.gamma`` is set),
-solves the efficiency NLP with the ECD constraints, then without them (the
-ECD optimum is one of the starts, so the relaxed optimum is never worse),
-and returns a :class:`JobResult`. :func:`write_job_outputs` writes
-``result.json``, ``trajectory.npz`` and the figures.
+solves the efficiency NLP with the ECD constraints, then without them, and
+returns a :class:`JobResult`. Both solves are screened globally; they are
+*cross-seeded* so that the price of the second law compares global answers,
+not two basins: the relaxed solve starts from the ECD optimum (which is
+feasible for it), and whenever the relaxed optimum beats the ECD one the ECD
+solve is re-run from it (and the relaxed one again from a better ECD
+optimum, at most :data:`CROSS_ROUNDS` times). Writing ``result.json``,
+``trajectory.npz`` and the figures is :func:`ecd_opt.reports.write_job_outputs`;
+this module only orchestrates.
 """
 
 from __future__ import annotations
@@ -21,31 +26,24 @@ import logging
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
-import numpy as np
-
-from ._io import write_json, write_npz
 from .config.core import Config
+from .efficiency.landscape import merge
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
-from .errors import ConvergenceWarning
+from .errors import ConvergenceWarning, SolverError
 from .gamma import GammaProblem, GammaResult, solve_gamma
 from .model import ArmModel, build_arm_model
+from .result import ResultContract
 from .status import SolveStatus
 
-__all__ = ["JobResult", "run_job", "write_job_outputs", "price_of_second_law",
-           "FIGURE_NAMES"]
+__all__ = ["JobResult", "run_job", "price_of_second_law"]
 
 logger = logging.getLogger(__name__)
 
-#: figure files written by :func:`write_job_outputs`
-FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
-                                 "path.png", "torque_speed.png", "input_energy.png",
-                                 "eta_T.png", "cycle.gif", "cycle.html")
-#: fixed periods of ``eta_T.png`` (re-optimised over z at each)
-ETA_T_POINTS = 5
+#: rounds of cross-seeding between the two solves
+CROSS_ROUNDS = 3
 
 Progress = Callable[[str], None]
 
@@ -67,8 +65,8 @@ def price_of_second_law(with_ecd: EfficiencyResult,
             "relative": d_eta / without_ecd.eta if both and without_ecd.eta else float("nan")}
 
 
-@dataclass(frozen=True)
-class JobResult:
+@dataclass(frozen=True, repr=False)
+class JobResult(ResultContract):
     """Outcome of the main job.
 
     Attributes
@@ -90,8 +88,8 @@ class JobResult:
         The gamma solve, when computed.
     with_ecd, without_ecd : EfficiencyResult
         The two optima.
-    price : dict
-        :func:`price_of_second_law`.
+    price_of_second_law : dict
+        :func:`price_of_second_law` (also as ``price``).
     config : Config
         The configuration of the run.
     notes : tuple of str
@@ -107,10 +105,47 @@ class JobResult:
     gamma_result: GammaResult | None
     with_ecd: EfficiencyResult
     without_ecd: EfficiencyResult
-    price: dict[str, Any]
+    price_of_second_law: dict[str, Any]
     config: Config
     notes: tuple[str, ...] = ()
-    problem: EfficiencyProblem | None = field(default=None, repr=False, compare=False)
+
+    _headline: ClassVar[tuple[str, ...]] = ("gamma", "gamma_source", "eta_with_ecd",
+                                            "eta_without_ecd", "delta_eta")
+    _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21",)
+
+    @property
+    def price(self) -> dict[str, Any]:
+        """:attr:`price_of_second_law`."""
+        return self.price_of_second_law
+
+    @property
+    def gamma_21(self) -> float | None:
+        """``gamma_21`` when it was computed, else ``None``."""
+        return None if self.gamma_result is None else self.gamma_result.gamma_21
+
+    @property
+    def eta_with_ecd(self) -> float:
+        """``eta`` of the ECD optimum [-]."""
+        return self.with_ecd.eta
+
+    @property
+    def eta_without_ecd(self) -> float:
+        """``eta`` of the optimum without ECD [-]."""
+        return self.without_ecd.eta
+
+    @property
+    def delta_eta(self) -> float:
+        """The price of the second law, ``eta_without - eta_with`` (NaN unless both verified)."""
+        return float(self.price_of_second_law["delta_eta"])
+
+    def series(self, points: int | None = None) -> dict[str, Any]:
+        """Time series of both optima: ``{"with_ecd": ..., "without_ecd": ...}``."""
+        return {"with_ecd": self.with_ecd.series(points),
+                "without_ecd": self.without_ecd.series(points)}
+
+    def plot(self, ax: Any = None) -> Any:
+        """The standard figure set of the ECD optimum (:meth:`EfficiencyResult.plot`)."""
+        return self.with_ecd.plot(ax=ax)
 
     def summary(self) -> str:
         """The short table printed by ``ecd-opt solve``."""
@@ -138,22 +173,10 @@ class JobResult:
         else:
             lines.append("price of the second law: not available (an optimum is not verified; "
                          "result.json holds the solver's last iterates)")
+        lines += [f"local optima {what}: {r.landscape_line()}"
+                  for what, r in (("with ECD", a), ("without ECD", b))]
         lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
-
-    def to_dict(self) -> dict[str, Any]:
-        """``result.json``: every field of both optima, gamma, price, config."""
-        return {
-            "success": self.success, "status": self.status.value, "message": self.message,
-            "stats": self.stats, "gamma": self.gamma, "gamma_source": self.gamma_source,
-            "gamma_21": (self.gamma_result.gamma_21 if self.gamma_result is not None
-                         else None),
-            "gamma_result": (self.gamma_result.to_dict() if self.gamma_result is not None
-                             else None),
-            "with_ecd": self.with_ecd.to_dict(), "without_ecd": self.without_ecd.to_dict(),
-            "price_of_second_law": self.price, "notes": list(self.notes),
-            "config": self.config.to_dict(),
-        }
 
 
 def run_job(
@@ -163,6 +186,7 @@ def run_job(
     model: ArmModel | None = None,
     problem: EfficiencyProblem | None = None,
     gamma_problem: GammaProblem | None = None,
+    strict: bool = False,
     progress: Progress | None = None,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
@@ -180,6 +204,9 @@ def run_job(
         ``tb_fraction`` must be those of ``config``), e.g. in a sweep.
     gamma_problem : GammaProblem, optional
         Reuse a built (free) gamma NLP for ``gamma_21``.
+    strict : bool
+        Raise :class:`SolverError` when gamma or an optimum is not converged
+        and verified (default: return the result; check ``success``).
     progress : callable, optional
         Called with one line per finished stage (gamma, each efficiency
         solve with its starts, refinements and verification).
@@ -187,7 +214,7 @@ def run_job(
     Returns
     -------
     JobResult
-        Never raises on non-convergence; check ``success``.
+        Without ``strict``, never raises on non-convergence.
     """
     t0 = time.perf_counter()
     config = Config() if config is None else config
@@ -220,6 +247,10 @@ def run_job(
                               initial=[(res_ecd.z, res_ecd.T)])
         stats["without_ecd_seconds"] = time.perf_counter() - t
         _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"]))
+        t = time.perf_counter()
+        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free)
+        stats["cross_seed_seconds"] = time.perf_counter() - t
+        stats["cross_seed_rounds"] = rounds
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
@@ -238,11 +269,13 @@ def run_job(
                                                                    res_ecd.message)
     for w in notes:
         logger.info("%s", w)
+    if failed and strict:
+        raise SolverError(f"ecd-opt job: {status.value} ({message})")
     return JobResult(
         success=not failed, status=status, message=message, stats=stats, gamma=gamma,
         gamma_source=source, gamma_result=gres, with_ecd=res_ecd, without_ecd=res_free,
-        price=price_of_second_law(res_ecd, res_free), config=config, notes=tuple(notes),
-        problem=prob,
+        price_of_second_law=price_of_second_law(res_ecd, res_free), config=config,
+        notes=tuple(notes),
     )
 
 
@@ -264,6 +297,55 @@ def _stage_line(name: str, r: EfficiencyResult, seconds: float) -> str:
     return (f"efficiency {name}: {st.get('converged', 0)}/{st.get('starts', 0)} starts "
             f"converged, {st.get('refinements', 0)} refinement(s), {verified}, "
             f"{seconds:.1f} s")
+
+
+def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
+               free: EfficiencyResult, rounds: int = CROSS_ROUNDS
+               ) -> tuple[EfficiencyResult, EfficiencyResult, int]:
+    """Re-run each solve from the other's optimum while that helps; returns the re-solves made.
+
+    The ECD optimum is feasible without ECD, so ``eta_free >= eta_ecd``
+    must hold; a relaxed optimum above the ECD one may lie in a basin
+    the ECD solve missed. Each re-run starts only from the other optimum
+    (no screen, no local starts); it replaces the earlier answer only when
+    it is verified and better, and the landscapes are merged. If the
+    relaxed answer still ends below the ECD one, the ECD optimum itself,
+    re-verified without ECD (:meth:`EfficiencyProblem.relax`), is the
+    relaxed answer: ``eta_free >= eta_ecd`` by construction.
+    """
+    made = 0
+    for _ in range(rounds):
+        changed = False
+        if free.success and (not ecd.success or free.eta > ecd.eta):
+            again = prob.solve(gamma, ecd=True, starts=0, screen="none",
+                               initial=[(free.z, free.T)])
+            made += 1
+            if again.success and (not ecd.success or again.eta > ecd.eta):
+                ecd, changed = _adopt(ecd, again), True
+        if ecd.success and (not free.success or ecd.eta > free.eta):
+            again = prob.solve(gamma, ecd=False, starts=0, screen="none",
+                               initial=[(ecd.z, ecd.T)])
+            made += 1
+            if again.success and (not free.success or again.eta > free.eta):
+                free, changed = _adopt(free, again), True
+        if not changed:
+            break
+    if ecd.success and free.eta < ecd.eta:  # round-off or a worse basin: the ECD point wins
+        relaxed = prob.relax(ecd)
+        if relaxed.success:
+            free = dataclasses.replace(relaxed, starts=free.starts,
+                                       local_optima=merge(free.local_optima),
+                                       screen=free.screen)
+    return ecd, free, made
+
+
+def _adopt(old: EfficiencyResult, new: EfficiencyResult) -> EfficiencyResult:
+    """``new`` as the answer, keeping the landscape, starts and screen of ``old`` too."""
+    stats = dict(new.stats)
+    stats["cross_seeded"] = True
+    return dataclasses.replace(new, stats=stats, starts=old.starts + new.starts,
+                               local_optima=merge(old.local_optima, new.local_optima),
+                               screen=old.screen)
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
@@ -289,92 +371,3 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
         notes.append("the relaxed optimum is below the ECD one: a local optimum of the "
                      "relaxed problem")
     return notes
-
-
-def trajectory_series(prob: EfficiencyProblem, res: EfficiencyResult,
-                      config: Config) -> dict[str, np.ndarray]:
-    """Fine-grid time series of an optimum (the arrays of ``trajectory.npz``)."""
-    fine = prob.evaluator.fine
-    out = fine.nodes(res.c, res.T, np.asarray(config.task.force), config.arm.to_vector(),
-                     config.drive.to_vector())
-    names = fine.nodes.name_out()
-    series = {k: np.asarray(x) for k, x in zip(names, out)}
-    for k in ("t", "phi12", "E1", "E2", "P_ext"):
-        series[k] = series[k].ravel()
-    return series
-
-
-def write_job_outputs(result: JobResult, out_dir: str | Path, *,
-                      plots: bool = True, progress: Progress | None = None) -> list[Path]:
-    """Write ``result.json``, ``trajectory.npz`` and (optionally) the figures.
-
-    ``trajectory.npz`` holds the ECD optimum's fine-grid series (``t, q, dq,
-    ddq, tau, joint_power, electrical_power, phi12, E1, E2, ee``) and the
-    same series of the optimum without ECD with the prefix ``free_``.
-
-    Parameters
-    ----------
-    result : JobResult
-        From :func:`run_job`.
-    out_dir : str or Path
-        Output folder.
-    plots : bool
-        Also write :data:`FIGURE_NAMES` (``eta_T.png`` re-solves the ECD
-        problem at :data:`ETA_T_POINTS` fixed periods).
-    progress : callable, optional
-        Called with one line when the figures are written.
-
-    Returns
-    -------
-    list of Path
-        The written paths.
-    """
-    out = Path(out_dir)
-    cfg = result.config
-    prob = result.problem
-    if prob is None:
-        prob = EfficiencyProblem.build(cfg)
-    series = trajectory_series(prob, result.with_ecd, cfg)
-    free = trajectory_series(prob, result.without_ecd, cfg)
-    arrays: dict[str, Any] = dict(series)
-    arrays.update({f"free_{k}": x for k, x in free.items()})
-    arrays["T"] = np.array(result.with_ecd.T)
-    arrays["free_T"] = np.array(result.without_ecd.T)
-    paths = [write_json(out / "result.json", result),
-             write_npz(out / "trajectory.npz", **arrays)]
-    if plots:
-        t = time.perf_counter()
-        paths += _write_figures(out, series, free, result, prob)
-        _say(progress, f"figures: {len(paths) - 2} files in {time.perf_counter() - t:.1f} s")
-    return paths
-
-
-def _write_figures(out: Path, series: dict[str, np.ndarray], free: dict[str, np.ndarray],
-                   result: JobResult, prob: EfficiencyProblem) -> list[Path]:
-    from .efficiency.fixed_period import default_periods, eta_along_period
-    from .plotting import save_and_close, write_cycle_figures, write_cycle_gif, write_cycle_html
-
-    cfg = result.config
-    a = result.with_ecd
-    electrical = cfg.efficiency.model == "electrical"
-    arm = (cfg.arm.l1, cfg.arm.l2)
-    paths = write_cycle_figures(
-        out, series, cfg.task.A, cfg.task.B, tau_max=cfg.solve.tau_max, arm=arm,
-        force=cfg.task.force, free=free if result.without_ecd.success else None,
-        speed_max=cfg.solve.speed_max, W_out=a.W_out,
-        power_key="electrical_power" if electrical else "joint_power",
-        regen=cfg.efficiency.regen if electrical else 0.0)
-    periods = (default_periods(a, cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS)
-               if a.success else np.geomspace(cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS))
-    valley = eta_along_period(prob, result.gamma, periods, ecd=True,
-                              initial=[(a.z, a.T)] if a.success else ())
-    paths.append(save_and_close(valley.plot(optimum=a), out / "eta_T.png", dpi=90))
-    anim_args = (series["t"], series["q"], cfg.arm.l1, cfg.arm.l2, cfg.task.A, cfg.task.B)
-    paths.append(write_cycle_gif(out / "cycle.gif", *anim_args, power=series["joint_power"]))
-    paths.append(write_cycle_html(out / "cycle.html", *anim_args, power=series["joint_power"]))
-    return paths
-
-
-def replace_solve(config: Config, **changes: Any) -> Config:
-    """``config`` with some ``[solve]`` keys changed (a sweep helper)."""
-    return dataclasses.replace(config, solve=dataclasses.replace(config.solve, **changes))

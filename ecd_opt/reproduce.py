@@ -33,7 +33,7 @@ from ._io import write_text
 from .classify.pipeline import ClassificationResult, classify_phi12
 from .config.core import Config
 from .gamma import GammaResult, solve_gamma
-from .job import JobResult, replace_solve, run_job
+from .job import JobResult, run_job
 from .model import build_arm_model
 from .variation.static_point import PAPER_P, PAPER_Q, StaticPointAnalysis, analyse_static_point
 from .witness import Gamma12Witness, gamma12_witness
@@ -263,7 +263,8 @@ def reproduce(
     st = analyse_static_point(None, cfg.arm, with_extremals=True, model=model)
     say(f"second variation at q = ({st.q[0]:.6f}, {st.q[1]:.6f}): conjugate point "
         f"{'none' if st.conjugate_point is None else st.conjugate_point}")
-    job_cfg = cfg if cfg.solve.gamma is not None else replace_solve(cfg, gamma=g.gamma_21)
+    job_cfg = cfg if cfg.solve.gamma is not None else dataclasses.replace(
+        cfg, solve=dataclasses.replace(cfg.solve, gamma=g.gamma_21))
     job = run_job(job_cfg, starts=starts, model=model, progress=progress)
     say(f"efficiency optimum: eta = {job.with_ecd.eta:.6g} ({job.status.value})")
     return Reproduction(rows=_rows(cfg, cls, g, wit, st, job),
@@ -356,8 +357,8 @@ def write_reproduction(rep: Reproduction, out_dir: str | Path) -> list[Path]:
     list of Path
         The written files, ``reproduction.md`` first.
     """
-    from .job import trajectory_series
     from .plotting import plot_arm_path, save_and_close
+    from .series import trajectory_series
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -368,13 +369,12 @@ def write_reproduction(rep: Reproduction, out_dir: str | Path) -> list[Path]:
         "witness.png": rep.witness.plot(),
         "det_h.png": rep.static.plot(),
     }
-    prob = rep.job.problem
-    if prob is not None:
-        cfg = rep.config
-        series = trajectory_series(prob, rep.job.with_ecd, cfg)
-        free = trajectory_series(prob, rep.job.without_ecd, cfg)
-        axes["path.png"] = plot_arm_path(series, cfg.task.A, cfg.task.B, l1=cfg.arm.l1,
-                                         l2=cfg.arm.l2, force=cfg.task.force, free=free)
+    cfg = rep.job.config
+    series = trajectory_series(rep.job.with_ecd, config=cfg).as_dict()
+    free = trajectory_series(rep.job.without_ecd, config=cfg).as_dict()
+    axes["path.png"] = plot_arm_path(series, cfg.task.A, cfg.task.B, l1=cfg.arm.l1,
+                                     l2=cfg.arm.l2, force=cfg.task.force,
+                                     free=free if rep.job.without_ecd.success else None)
     for name, ax in axes.items():
         paths.append(save_and_close(ax, out / name, dpi=110, bbox_inches="tight"))
     return paths

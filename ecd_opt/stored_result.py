@@ -51,7 +51,7 @@ def read_json_file(path: str | os.PathLike[str], what: str) -> Any:
         raise InputError(f"{what} {str(p)!r} cannot be read: {exc}") from None
     try:
         return json.loads(text)
-    except json.JSONDecodeError as exc:
+    except ValueError as exc:  # JSONDecodeError, or an integer over Python's digit limit
         raise InputError(f"{what} {str(p)!r} is not valid JSON: {exc}") from None
 
 

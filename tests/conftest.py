@@ -25,3 +25,19 @@ def evaluator(model):
     from ecd_opt.evaluate import Evaluator
 
     return Evaluator.from_config(model=model)
+
+
+@pytest.fixture(scope="session")
+def default_job(model):
+    """The main job on the embedded default, 2 starts (shared by the job and contract tests)."""
+    from ecd_opt.config.core import Config
+    from ecd_opt.job import run_job
+
+    return run_job(Config(), starts=2, model=model)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _kernel_cache(tmp_path_factory):
+    """Compiled SIMD kernels go to a private folder, never the user's cache."""
+    os.environ["ECD_OPT_CACHE_DIR"] = str(tmp_path_factory.mktemp("kernel-cache"))
+    yield

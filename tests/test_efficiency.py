@@ -16,6 +16,7 @@ import warnings
 
 import numpy as np
 import pytest
+from references import GAMMA_21, W_OUT_DEFAULT
 
 from ecd_opt.config.core import Config
 from ecd_opt.config.drive import DriveParams
@@ -26,7 +27,6 @@ from ecd_opt.errors import ConvergenceWarning, InputError, SolverError
 from ecd_opt.status import SolveStatus
 from ecd_opt.task import Task
 
-GAMMA_21 = 2.1866666666666666  # SPEC.md section 4: 1.64 / 0.75
 BC_TOL = 1e-10  # boundary conditions [rad, rad/s]
 ETA_RTOL = 1e-3  # node vs fine eta and brute force vs NLP (the verification tolerance)
 DENSE_RTOL = 2e-5  # fine-grid eta vs the independent dense recomputation
@@ -92,7 +92,7 @@ def test_optimum_eta_matches_independent_recomputation(optimum, model):
     eta, work = dense_eta(model, optimum, Config())
     assert abs(optimum.eta - eta) / eta < DENSE_RTOL
     assert abs(optimum.eta_nodes - optimum.eta) / optimum.eta <= ETA_RTOL
-    assert optimum.W_out == pytest.approx(6.0, rel=1e-12)  # -F.(B - A) = 5 N * 1.2 m
+    assert optimum.W_out == pytest.approx(W_OUT_DEFAULT, rel=1e-12)  # -F.(B - A) = 5 N * 1.2 m
     assert optimum.E_in == pytest.approx(optimum.W_out / optimum.eta, rel=1e-12)
     # net joint work per cycle = oint -F . v_ee dt = 0
     assert abs(work) < WORK_RTOL * optimum.E_in
@@ -118,13 +118,15 @@ def test_ecd_optimum_never_better_than_unconstrained(optimum, optimum_free):
 
 
 def test_starts_are_kept_and_spread(optimum):
-    assert len(optimum.starts) == STARTS
-    T0 = [s.T0 for s in optimum.starts]
+    local = [s for s in optimum.starts if s.origin == "local"]
+    assert len(local) == STARTS  # next to the screen's candidates
+    assert {s.origin for s in optimum.starts} <= {"local", "screen"}
+    T0 = [s.T0 for s in local]
     assert all(0.5 < t < 10.0 for t in T0) and T0 == sorted(T0)
     np.testing.assert_allclose(np.diff(np.log(T0)), np.log(20.0) / STARTS, rtol=1e-12)
     assert optimum.stats["converged"] == sum(s.success for s in optimum.starts)
     d = optimum.to_dict()
-    assert d["status"] == optimum.status.value and len(d["starts"]) == STARTS
+    assert d["status"] == optimum.status.value and len(d["starts"]) == len(optimum.starts)
     assert "eta" in optimum.summary()
 
 
@@ -215,13 +217,14 @@ def test_torque_limit_below_holding_torque_is_infeasible(problem, model):
     hold = G - J.T @ np.asarray(cfg.task.force)
     limits = tuple(0.5 * np.abs(hold))
     bad = dataclasses.replace(cfg, solve=SolveSettings(tau_max=limits))
+    # the local start only: Ipopt's own verdict (screened starts: tests/test_global.py)
     with pytest.warns(ConvergenceWarning):
-        res = problem.solve(GAMMA_21, config=bad, starts=1)
+        res = problem.solve(GAMMA_21, config=bad, starts=1, screen="none")
     assert res.success is False
     assert res.status is SolveStatus.INFEASIBLE
     assert res.message == "Infeasible_Problem_Detected"
     with pytest.raises(SolverError):
-        problem.solve(GAMMA_21, config=bad, starts=1, strict=True)
+        problem.solve(GAMMA_21, config=bad, starts=1, strict=True, screen="none")
 
 
 def test_feasible_torque_limit_holds_on_fine_grid(problem, optimum):

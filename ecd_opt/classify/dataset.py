@@ -4,7 +4,7 @@ Notation
 --------
 ``X = (z, T)`` the paper's features (``n_free`` free Fourier coefficients
 [rad], then the period ``T`` [s]), sampled uniformly: every ``z_j`` in
-``classify.z_range``, ``T`` in ``classify.T_range`` (``SPEC.md`` section 3).
+``classify.z_range``, ``T`` in ``classify.T_range`` (``docs/conventions.md`` section 7).
 Each sample carries ``phi12_avg`` [W], ``E1_avg`` and ``E2_avg`` [J] from
 the batch evaluator (:mod:`ecd_opt.batch`) and the label ``y =
 sign(phi12_avg)`` (``+1`` where ``phi12_avg > 0``, else ``-1``). The last
@@ -237,14 +237,16 @@ def make_dataset(
 
 def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDataset:
     from .._worker import BlockTask, dataset_block
-    from ..parallel import run_tasks
+    from ..parallel import SerialExecutor, run_tasks
 
     settings = cfg.classify
     n = settings.samples
     names = (*BoundaryMap(FourierBasis(cfg.fourier.harmonics),
                           cfg.task.tb_fraction).free_names(), "T")
     d = cfg.to_dict()
-    tasks = [BlockTask(config=d, start=a, stop=min(a + BLOCK_ROWS, n))
+    # one thread per worker process; the serial backend's one process uses all cores
+    threads = None if isinstance(executor, SerialExecutor) else 1
+    tasks = [BlockTask(config=d, start=a, stop=min(a + BLOCK_ROWS, n), threads=threads)
              for a in range(0, n, BLOCK_ROWS)]
     t0 = time.perf_counter()
     X = sample_features(settings, len(names) - 1)
@@ -257,7 +259,7 @@ def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDat
     avg = np.concatenate(out) if out else np.empty((0, 3))
     t2 = time.perf_counter()
     stats = {"sample_seconds": t1 - t0, "evaluate_seconds": t2 - t1, "blocks": len(tasks),
-             "points": cfg.quadrature.points, "threads": 1, "compiled": None}
+             "points": cfg.quadrature.points, "threads": threads, "compiled": None}
     return PhiDataset(X=X, phi12_avg=np.ascontiguousarray(avg[:, 0]),
                       E1_avg=np.ascontiguousarray(avg[:, 1]),
                       E2_avg=np.ascontiguousarray(avg[:, 2]), feature_names=names,

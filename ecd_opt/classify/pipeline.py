@@ -5,7 +5,7 @@ Notation
 ``X = (z, T)`` the paper's features, ``y = sign(phi12_avg)`` the label
 (``+1``: ``phi12_avg > 0`` [W]), ``f(X)`` the fitted quadratic decision
 polynomial (a log-odds: QDA's log-posterior ratio or the logistic score),
-``eps`` the tolerance band half width (``SPEC.md`` section 3). The first
+``eps`` the tolerance band half width (``docs/conventions.md`` section 7). The first
 ``n_train`` samples fit the model; the held-out ``n_test`` give the metrics.
 
 :func:`classify_phi12` runs the whole pipeline; ``seconds`` in its result is
@@ -19,15 +19,17 @@ import time
 from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .._memory import check_fits
 from ..batch import BatchEvaluator
 from ..config.classify import CLASSIFIER_MODELS
 from ..config.core import Config
 from ..errors import InputError
+from ..result import ResultContract
 from ..status import SolveStatus
 from .band import BandMetrics, band_metrics
 from .dataset import PhiDataset, make_dataset
@@ -41,8 +43,8 @@ __all__ = ["ClassificationResult", "classify_phi12", "fit_classifier"]
 FIGURE_POINTS = 100
 
 
-@dataclass(frozen=True)
-class ClassificationResult:
+@dataclass(frozen=True, repr=False)
+class ClassificationResult(ResultContract):
     """Outcome of :func:`classify_phi12`.
 
     Attributes
@@ -89,6 +91,20 @@ class ClassificationResult:
     fitted: QDAModel | LogisticModel
     dataset: PhiDataset
 
+    _headline: ClassVar[tuple[str, ...]] = ("model", "samples", "n_train", "n_test",
+                                            "accuracy", "seconds")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("polynomial", "test_f", "test_y", "fitted",
+                                                "dataset")
+
+    @property
+    def accuracy(self) -> float | None:
+        """Held-out accuracy at the smallest ``eps`` (``None`` when nothing is covered)."""
+        return min(self.per_eps, key=lambda m: m.eps).accuracy if self.per_eps else None
+
+    def plot(self, ax: Any = None) -> Any:
+        """The paper-like decision-band figure (:meth:`plot_band`)."""
+        return self.plot_band(ax=ax)
+
     def summary(self) -> str:
         """A short readable report."""
         lines = [
@@ -104,15 +120,6 @@ class ClassificationResult:
                          f"{m.false_pos:<7d} {m.true_neg:<7d} {m.false_neg:<7d} {m.abstained}")
         return "\n".join(lines)
 
-    def to_dict(self) -> dict[str, Any]:
-        """The metrics as a JSON-ready dict (``samples``, ``seconds``, ``per_eps``...)."""
-        return {
-            "success": self.success, "status": self.status.value, "message": self.message,
-            "model": self.model, "samples": self.samples, "n_train": self.n_train,
-            "n_test": self.n_test, "seconds": self.seconds, "stats": dict(self.stats),
-            "per_eps": [m.to_dict() for m in self.per_eps],
-        }
-
     def plot_band(self, eps: float | None = None, ax: Any = None, points: int = FIGURE_POINTS
                   ) -> Any:
         """Paper-like figure of ``f(X)`` of the first ``points`` test samples (see plotting)."""
@@ -126,6 +133,38 @@ class ClassificationResult:
         from ..plotting import plot_band_metrics
 
         return plot_band_metrics(self.per_eps, ax=ax)
+
+
+#: float64 arrays of length ``samples`` (or wider) alive at once, per feature column: the
+#: features, their standardised copy and the outputs (E1, E2, phi12), labels and ``f``
+_COPIES = 3
+
+
+def check_sample_size(cfg: Config) -> None:
+    """Check ``classify.samples`` before any work: enough for the fit, not too many for memory.
+
+    The quadratic discriminant fits a covariance per class, which needs at
+    least ``n_features + 1`` training samples in each class; the whole
+    dataset (``samples x (n_features + 4)`` doubles, with copies) must fit in
+    the available memory.
+
+    Raises
+    ------
+    InputError
+        Naming ``classify.samples`` (``--samples``) and the bound.
+    """
+    st = cfg.classify
+    m = cfg.fourier.harmonics
+    n_features = 2 * (2 * m + 1) - 8 + 1
+    n_train = st.samples - st.n_test
+    if st.model == "qda" and n_train < 2 * (n_features + 1):
+        need = -(-2 * (n_features + 1) // (1 - st.test_fraction))
+        raise InputError(
+            f"classify.samples (--samples) = {st.samples} leaves {n_train} training samples; "
+            f"the qda fit needs at least n_features + 1 = {n_features + 1} in each class, "
+            f"so samples >= {int(need)} (many more for a useful fit)")
+    check_fits("classify.samples (--samples)", st.samples,
+               float(st.samples) * (n_features + 4) * 8 * _COPIES)
 
 
 def fit_classifier(
@@ -212,6 +251,7 @@ def classify_phi12(
             changes[key] = val
     settings = dataclasses.replace(cfg.classify, **changes) if changes else cfg.classify
     cfg = dataclasses.replace(cfg, classify=settings)
+    check_sample_size(cfg)
     ev = None
     if executor is None:
         ev = evaluator if evaluator is not None else BatchEvaluator.from_config(

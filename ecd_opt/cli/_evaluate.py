@@ -19,7 +19,14 @@ from ..stored_result import (
     stored_trajectory,
 )
 from ..trajectory_file import parse_trajectory
-from ._common import add_config_argument, add_json_argument, config_from, emit, emit_json
+from ._common import (
+    add_config_argument,
+    add_json_argument,
+    config_from,
+    emit,
+    emit_json,
+    require_finite,
+)
 
 NAME = "evaluate"
 HELP = "cycle averages, efficiency and checks of one trajectory"
@@ -49,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
         ev = Evaluator.from_config(config_from(args))
         traj = parse_trajectory(data, ev.averages.bmap, ev.qA, ev.qB)
     res = ev.evaluate(traj)
+    require_finite(res.to_dict())  # an overflowed quantity is never a result: exit 1
     if args.json:
         emit_json(res.to_dict())
     else:
