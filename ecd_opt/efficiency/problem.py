@@ -236,6 +236,16 @@ def check_efficiency_task(config: Config) -> float:
     Also raises when the joint-position limits (``solve.q_min``,
     ``solve.q_max``, ``solve.keep_elbow``) exclude ``A`` or ``B``: then no
     motion is feasible.
+
+    Parameters
+    ----------
+    config : Config
+        The run.
+
+    Returns
+    -------
+    float
+        ``W_out = -F_ext . (p_B - p_A)`` [J], > 0.
     """
     w = config.task.W_out
     if not w > 0.0:
@@ -827,6 +837,24 @@ def solve_efficiency(
     config: ``solve_efficiency().plot()`` and ``.series()`` need nothing else.
     ``strict=True`` raises :class:`SolverError` when gamma or the optimum is
     not converged and verified.
+
+    Parameters
+    ----------
+    config : Config, optional
+        The run (default: the embedded one).
+    gamma : float, optional
+        Second-law weight [-] (default ``config.solve.gamma``, else computed).
+    ecd : bool
+        Impose the ECD class and second-law constraints.
+    model : ArmModel, optional
+        Reuse a built model.
+    strict : bool
+        Raise :class:`SolverError` on failure.
+
+    Returns
+    -------
+    EfficiencyResult
+        The verified optimum (check ``success``).
     """
     config = Config() if config is None else config
     check_efficiency_task(config)

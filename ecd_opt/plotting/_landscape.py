@@ -28,7 +28,20 @@ __all__ = ["plot_landscape", "write_landscape_figure"]
 
 def plot_landscape(with_ecd: Sequence[LocalOptimum], without_ecd: Sequence[LocalOptimum] = (),
                    ax: Any = None) -> Any:
-    """``eta`` of each distinct local optimum against its ``T``, with and without ECD."""
+    """``eta`` of each distinct local optimum against its ``T``, with and without ECD.
+
+    Parameters
+    ----------
+    with_ecd, without_ecd : sequence of LocalOptimum
+        The distinct local optima of the two solves.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into (default: a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes.
+    """
     if ax is None:
         _, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
     for opts, label, color in ((with_ecd, "with ECD", "C0"),
@@ -60,7 +73,20 @@ def plot_landscape(with_ecd: Sequence[LocalOptimum], without_ecd: Sequence[Local
 
 def write_landscape_figure(path: str | Path, with_ecd: Sequence[LocalOptimum],
                            without_ecd: Sequence[LocalOptimum] = ()) -> Path:
-    """Draw :func:`plot_landscape` and save it to ``path`` (PNG, written atomically)."""
+    """Draw :func:`plot_landscape` and save it to ``path`` (PNG, written atomically).
+
+    Parameters
+    ----------
+    path : path-like
+        Target ``.png``.
+    with_ecd, without_ecd : sequence of LocalOptimum
+        The distinct local optima of the two solves.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
     try:
         plot_landscape(with_ecd, without_ecd, ax=ax)
