@@ -25,6 +25,7 @@ import dataclasses
 import logging
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -43,6 +44,8 @@ logger = logging.getLogger(__name__)
 
 #: rounds of cross-seeding between the two solves
 CROSS_ROUNDS = 3
+
+Progress = Callable[[str], None]
 
 
 def price_of_second_law(with_ecd: EfficiencyResult,
@@ -184,6 +187,7 @@ def run_job(
     problem: EfficiencyProblem | None = None,
     gamma_problem: GammaProblem | None = None,
     strict: bool = False,
+    progress: Progress | None = None,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -203,6 +207,9 @@ def run_job(
     strict : bool
         Raise :class:`SolverError` when gamma or an optimum is not converged
         and verified (default: return the result; check ``success``).
+    progress : callable, optional
+        Called with one line per finished stage (gamma, each efficiency
+        solve with its starts, refinements and verification).
 
     Returns
     -------
@@ -222,6 +229,8 @@ def run_job(
             gres = solve_gamma(config, model=model, problem=gamma_problem)
         stats["gamma_seconds"] = time.perf_counter() - t
         gamma, source = float(gres.gamma_21), "computed"
+        _say(progress, f"gamma_21 = {gamma:.9g} ({gres.status.value}, "
+                       f"{len(gres.starts)} starts, {stats['gamma_seconds']:.1f} s)")
     else:
         gamma, source = float(config.solve.gamma), "config"
     t = time.perf_counter()
@@ -232,16 +241,24 @@ def run_job(
         t = time.perf_counter()
         res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts)
         stats["with_ecd_seconds"] = time.perf_counter() - t
+        _say(progress, _stage_line("with ECD", res_ecd, stats["with_ecd_seconds"]))
         t = time.perf_counter()
         res_free = prob.solve(gamma, config=config, ecd=False, starts=starts,
                               initial=[(res_ecd.z, res_ecd.T)])
         stats["without_ecd_seconds"] = time.perf_counter() - t
+        _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"]))
         t = time.perf_counter()
         res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free)
         stats["cross_seed_seconds"] = time.perf_counter() - t
         stats["cross_seed_rounds"] = rounds
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
+    limited = config.solve.tau_max is not None or config.solve.speed_max is not None
+    if limited and not res_ecd.success:
+        from .efficiency.limits import diagnose_limits
+
+        notes.append(diagnose_limits(prob, config, gamma).message())
+        _say(progress, notes[-1])
     parts = [(gres.success if gres is not None else True,
               gres.status if gres is not None else SolveStatus.SOLVED,
               gres.message if gres is not None else ""),
@@ -260,6 +277,26 @@ def run_job(
         price_of_second_law=price_of_second_law(res_ecd, res_free), config=config,
         notes=tuple(notes),
     )
+
+
+def _say(progress: Progress | None, line: str) -> None:
+    logger.info("%s", line)
+    if progress is not None:
+        progress(line)
+
+
+def _stage_line(name: str, r: EfficiencyResult, seconds: float) -> str:
+    st = r.stats
+    ver = r.verification
+    if r.success:
+        verified = "verified on the fine grid"
+    elif st.get("converged", 0) and ver is not None and not ver.passed:
+        verified = f"fine-grid check failed ({', '.join(ver.failures)})"
+    else:
+        verified = f"not solved ({r.status.value})"
+    return (f"efficiency {name}: {st.get('converged', 0)}/{st.get('starts', 0)} starts "
+            f"converged, {st.get('refinements', 0)} refinement(s), {verified}, "
+            f"{seconds:.1f} s")
 
 
 def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
