@@ -77,6 +77,7 @@ def closed_form_averages(X: np.ndarray, cfg: Config, evaluator) -> np.ndarray:
     return np.column_stack([(dE1 - tau1 * d1).mean(1), E1.mean(1), E2.mean(1)])
 
 
+@pytest.mark.slow
 def test_compiler_is_used_when_present(compiled, vm):
     assert compiled.compiled == (find_compiler() is not None)
     assert not vm.compiled
@@ -111,6 +112,7 @@ def test_matches_closed_form_dynamics(compiled, evaluator):
     assert _rel(compiled.evaluate_array(X), ref) < TOL_CLOSED_FORM
 
 
+@pytest.mark.slow
 def test_random_subset_agrees_with_single_sample_evaluation(compiled, evaluator):
     X = _samples(5000, seed=4)
     res = compiled.evaluate(X)

@@ -22,6 +22,7 @@ def write(tmp_path, text: str) -> str:
     return str(p)
 
 
+@pytest.mark.slow
 def test_solve_default_json(tmp_path, capsys):
     out = tmp_path / "res"
     assert main(["solve", "--out", str(out), "--starts", "2", "--json", "--no-plots"]) == 0
@@ -33,6 +34,7 @@ def test_solve_default_json(tmp_path, capsys):
     assert not (out / "cycle.gif").exists()
 
 
+@pytest.mark.slow
 def test_solve_table_and_figures(tmp_path, capsys):
     out = tmp_path / "res"
     cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\n")
@@ -44,6 +46,7 @@ def test_solve_table_and_figures(tmp_path, capsys):
         assert (out / name).is_file()
 
 
+@pytest.mark.slow
 def test_infeasible_torque_limit_exits_1_and_says_so(tmp_path, capsys):
     out = tmp_path / "res"
     cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\ntau_max = [3.0, 3.0]\n")

@@ -38,6 +38,7 @@ def outdir(job, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_job_succeeds_with_computed_gamma(job):
     assert job.success, job.summary()
     assert job.gamma_source == "computed"
@@ -58,6 +59,7 @@ def test_price_of_second_law(job):
     assert "with ECD" in text and "without ECD" in text and "price" in text
 
 
+@pytest.mark.slow
 def test_result_json_has_every_field(outdir, job):
     d = json.loads((outdir / "result.json").read_text())
     assert d["success"] is True and d["gamma_21"] == pytest.approx(GAMMA_21, rel=GAMMA_RTOL)
@@ -103,6 +105,7 @@ def test_figures_and_gif(outdir):
         assert im.n_frames == 40
 
 
+@pytest.mark.slow
 def test_given_gamma_skips_gamma_solve(model):
     cfg = Config.from_dict({"solve": {"gamma": 3.0, "starts": 1}})
     res = run_job(cfg, model=model)

@@ -203,6 +203,7 @@ def test_strict_raises_instead_of_warning(model):
         assert jacobi_test(np.eye(2), np.eye(2), 1.0, strict=True).success
 
 
+@pytest.mark.slow
 def test_run_job_strict_raises_on_failure(model):
     from ecd_opt.job import run_job
 

@@ -533,7 +533,7 @@ def solve_efficiency(
     config = Config() if config is None else config
     check_efficiency_task(config)
     model = build_arm_model() if model is None else model
-    g = config.solve.gamma if gamma is None else gamma
+    g = config.solve.gamma if gamma is None else v.positive("gamma", gamma)
     if g is None:
         g = solve_gamma(config, model=model, strict=strict).gamma_21
     return EfficiencyProblem.build(config, model=model).solve(g, ecd=ecd, strict=strict)
