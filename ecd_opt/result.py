@@ -145,6 +145,11 @@ class StartRecord(ResultContract):
         ``avg(E1) / avg(E2)`` at the final iterate [-] (gamma starts; NaN if not finite).
     x : ndarray or None
         The final decision vector (gamma starts; not written by :meth:`to_dict`).
+    origin : str
+        Where an efficiency start came from: ``initial`` (given by the
+        caller), ``lower_harmonics`` (the lower-harmonic optimum, padded with
+        zeros), ``screen`` (the global phase) or ``local`` (near the straight
+        line between ``A`` and ``B``); ``local`` for gamma starts.
     """
 
     index: int
@@ -158,6 +163,7 @@ class StartRecord(ResultContract):
     eta_nodes: float | None = None
     ratio: float | None = None
     x: NDArray[np.float64] | None = field(default=None, compare=False)
+    origin: str = "local"
 
     _headline: ClassVar[tuple[str, ...]] = ("index", "T", "eta_nodes", "ratio", "iterations")
     _json_exclude: ClassVar[tuple[str, ...]] = ("x",)
