@@ -316,5 +316,5 @@ def test_epigraph_rows_layout(model):
     N = 24
     sizes = {k: s.stop - s.start for k, s in nlp.rows.items()}
     assert sizes == {"epigraph": 2 * N, "ecd_class": 1, "second_law": 1, "torque": 2 * N,
-                     "speed": 2 * N}
+                     "speed": 2 * N, "position": 2 * N}
     assert nlp.nx == avg.bmap.n_free + 1 + 2 * N
