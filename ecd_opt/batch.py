@@ -6,8 +6,8 @@ Notation
 coefficients [rad] and ``T`` the period [s]; a batch is a C-ordered array of
 shape ``(n, n_features)``, which CasADi sees (zero-copy) as an
 ``n_features x n`` matrix, one column per sample. Per sample the evaluator
-returns ``phi12_avg`` [W], ``E1_avg`` and ``E2_avg`` [J] (``SPEC.md``
-section 1), computed by the periodic trapezoid rule on ``N`` nodes.
+returns ``phi12_avg`` [W], ``E1_avg`` and ``E2_avg`` [J] (``docs/conventions.md``
+section 4), computed by the periodic trapezoid rule on ``N`` nodes.
 
 The per-sample CasADi Function is built from the foundation's graph with
 the task end points ``qAB``, the force ``F`` and the arm ``p`` fixed as
@@ -502,21 +502,23 @@ def _exact_sincos(x: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 def _jit(X: ca.SX, expr: ca.SX, compiler: str, flags: Sequence[str]) -> ca.Function | None:
     """Compile ``X -> expr`` to C in a private temporary folder (removed afterwards)."""
-    tmp = tempfile.mkdtemp(prefix="ecd_opt_jit_")
-    opts: dict[str, Any] = {
-        "jit": True, "compiler": "shell", "jit_name": "phi12_batch", "jit_temp_suffix": True,
-        "jit_cleanup": False,
-        "jit_options": {"compiler": compiler, "flags": list(flags), "directory": tmp + "/",
-                        "cleanup": False, "verbose": False},
-    }
+    tmp: str | None = None
     try:
+        tmp = tempfile.mkdtemp(prefix="ecd_opt_jit_")
+        opts: dict[str, Any] = {
+            "jit": True, "compiler": "shell", "jit_name": "phi12_batch",
+            "jit_temp_suffix": True, "jit_cleanup": False,
+            "jit_options": {"compiler": compiler, "flags": list(flags), "directory": tmp + "/",
+                            "cleanup": False, "verbose": False},
+        }
         return ca.Function("phi12_batch", [X], [expr], ["X"], ["averages"], opts)
-    except RuntimeError as exc:
+    except (RuntimeError, OSError) as exc:
         _log.warning("JIT compilation failed (%s): the batch evaluator runs on CasADi's "
                      "virtual machine", str(exc).splitlines()[0] if str(exc) else exc)
         return None
     finally:  # the loaded library stays mapped after its file is removed
-        shutil.rmtree(tmp, ignore_errors=True)
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _progress(it: range, n: int, chunk: int, show: bool) -> Iterator[int]:

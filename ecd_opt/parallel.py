@@ -45,6 +45,7 @@ import logging
 import multiprocessing
 import os
 import socket
+import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
@@ -57,8 +58,8 @@ import numpy as np
 from . import _validate as v
 from .errors import InputError
 
-__all__ = ["SCHEDULERS", "Backend", "SerialExecutor", "dask_available", "open_executor",
-           "run_tasks", "task_seeds"]
+__all__ = ["SCHEDULERS", "Backend", "SerialExecutor", "dask_available", "in_worker",
+           "open_executor", "run_tasks", "task_seeds"]
 
 logger = logging.getLogger(__name__)
 
@@ -67,6 +68,9 @@ SCHEDULERS: tuple[str, ...] = ("serial", "processes", "local")
 
 #: the start method of local worker processes (see the module docstring)
 START_METHOD = "spawn"
+
+#: set to "1" in the processes of the ``processes`` pool (see :func:`in_worker`)
+_WORKER_ENV = "ECD_OPT_WORKER"
 
 _T = TypeVar("_T")
 _R = TypeVar("_R")
@@ -102,6 +106,30 @@ class SerialExecutor(Executor):
         """Refuse further tasks (nothing runs in the background)."""
         with self._lock:
             self._shutdown = True
+
+
+def _mark_worker() -> None:
+    os.environ[_WORKER_ENV] = "1"
+
+
+def in_worker() -> bool:
+    """Whether this code runs inside a worker of a parallel backend.
+
+    True in a process of the ``processes`` pool and in a Dask worker. Code
+    that could itself fan out (e.g. the parallel starts of one solve) should
+    then stay serial: the backend already keeps every core busy.
+    """
+    if os.environ.get(_WORKER_ENV) == "1":
+        return True
+    if "distributed" in sys.modules:
+        try:
+            from distributed import get_worker
+
+            get_worker()
+        except (ImportError, ValueError):
+            return False
+        return True
+    return False
 
 
 def dask_available() -> bool:
@@ -228,7 +256,7 @@ def open_executor(backend: Backend | str = "serial", workers: int | None = None
     if be.kind == "processes":
         n = be.n_workers or 1
         logger.info("starting %d worker processes (%s)", n, START_METHOD)
-        pool = ProcessPoolExecutor(max_workers=n,
+        pool = ProcessPoolExecutor(max_workers=n, initializer=_mark_worker,
                                    mp_context=multiprocessing.get_context(START_METHOD))
         try:
             yield pool
@@ -249,13 +277,16 @@ def _dask_client(be: Backend) -> Iterator[Any]:
     if be.scheduler == "local":
         n = be.n_workers or 1
         logger.info("starting a Dask LocalCluster with %d workers", n)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.WARNING)
-        try:
-            with Client(cluster) as client:
-                yield client
-        finally:
-            cluster.close()
+        with _quiet_dask():
+            # no dashboard; its HTTP server on a free port (8787 may be taken)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", scheduler_kwargs={"dashboard": False},
+                                   silence_logs=logging.WARNING)
+            try:
+                with Client(cluster) as client:
+                    yield client
+            finally:
+                cluster.close()
         return
     be.check_reachable()
     try:
@@ -264,6 +295,19 @@ def _dask_client(be: Backend) -> Iterator[Any]:
         raise InputError(f"--scheduler {be.scheduler} is unreachable: {exc}") from None
     with client:
         yield client
+
+
+@contextlib.contextmanager
+def _quiet_dask() -> Iterator[None]:
+    """Dask's INFO chatter (scheduler start, each worker) only when this program logs INFO."""
+    log = logging.getLogger("distributed")
+    old = log.level
+    if logging.getLogger().getEffectiveLevel() > logging.INFO:
+        log.setLevel(max(old, logging.WARNING))
+    try:
+        yield
+    finally:
+        log.setLevel(old)
 
 
 def run_tasks(
@@ -293,8 +337,14 @@ def run_tasks(
         The first exception raised by a task (or by a lost worker); the
         remaining tasks are cancelled.
     """
-    futures = {executor.submit(fn, t): i for i, t in enumerate(tasks)}
     results: list[Any] = [None] * len(tasks)
+    if isinstance(executor, SerialExecutor):  # one by one, each reported as it finishes
+        for i, t in enumerate(tasks):
+            results[i] = executor.submit(fn, t).result()
+            if on_result is not None:
+                on_result(i, results[i])
+        return results
+    futures = {executor.submit(fn, t): i for i, t in enumerate(tasks)}
     try:
         for fut in as_completed(futures):
             i = futures[fut]

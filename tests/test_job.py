@@ -1,6 +1,6 @@
 """The main job: gamma, both optima, the price of the second law, the files.
 
-References: ``gamma_21 = 1.64 / 0.75`` (``SPEC.md`` section 4); the
+References: ``gamma_21 = 1.64 / 0.75`` (``docs/conventions.md`` section 6); the
 relaxation order ``eta_without >= eta_with``; ``trajectory.npz`` against an
 independent re-evaluation of the returned coefficients; the GIF's frame
 count read back with Pillow.
@@ -13,11 +13,12 @@ import json
 import numpy as np
 import pytest
 from PIL import Image
+from references import GAMMA_21
 
 from ecd_opt.config.core import Config
-from ecd_opt.job import FIGURE_NAMES, price_of_second_law, run_job, write_job_outputs
+from ecd_opt.job import price_of_second_law, run_job
+from ecd_opt.reports import FIGURE_NAMES, write_job_outputs
 
-GAMMA_21 = 1.64 / 0.75
 GAMMA_RTOL = 1e-6
 ETA_RTOL = 1e-3
 SERIES_RTOL = 1e-10
@@ -25,8 +26,9 @@ STARTS = 2
 
 
 @pytest.fixture(scope="module")
-def job(model):
-    return run_job(Config(), starts=STARTS, model=model)
+def job(default_job):
+    """``run_job(Config(), starts=2)`` (the session fixture of conftest)."""
+    return default_job
 
 
 @pytest.fixture(scope="module")
@@ -36,6 +38,7 @@ def outdir(job, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_job_succeeds_with_computed_gamma(job):
     assert job.success, job.summary()
     assert job.gamma_source == "computed"
@@ -56,6 +59,7 @@ def test_price_of_second_law(job):
     assert "with ECD" in text and "without ECD" in text and "price" in text
 
 
+@pytest.mark.slow
 def test_result_json_has_every_field(outdir, job):
     d = json.loads((outdir / "result.json").read_text())
     assert d["success"] is True and d["gamma_21"] == pytest.approx(GAMMA_21, rel=GAMMA_RTOL)
@@ -97,10 +101,17 @@ def test_figures_and_gif(outdir):
     for name in FIGURE_NAMES:
         p = outdir / name
         assert p.is_file() and p.stat().st_size > 1000, name
-    with Image.open(outdir / "cycle.gif") as im:
-        assert im.n_frames == 40
+    with Image.open(outdir / "cycle.gif") as im:  # real-time playback, >= 480 px
+        assert min(im.size) >= 480
+        total = 0
+        for k in range(im.n_frames):
+            im.seek(k)
+            total += im.info["duration"]
+    data = np.load(outdir / "trajectory.npz")
+    assert total / 1000 == pytest.approx(float(data["T"]), rel=0.02)
 
 
+@pytest.mark.slow
 def test_given_gamma_skips_gamma_solve(model):
     cfg = Config.from_dict({"solve": {"gamma": 3.0, "starts": 1}})
     res = run_job(cfg, model=model)

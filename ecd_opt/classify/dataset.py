@@ -4,7 +4,7 @@ Notation
 --------
 ``X = (z, T)`` the paper's features (``n_free`` free Fourier coefficients
 [rad], then the period ``T`` [s]), sampled uniformly: every ``z_j`` in
-``classify.z_range``, ``T`` in ``classify.T_range`` (``SPEC.md`` section 3).
+``classify.z_range``, ``T`` in ``classify.T_range`` (``docs/conventions.md`` section 7).
 Each sample carries ``phi12_avg`` [W], ``E1_avg`` and ``E2_avg`` [J] from
 the batch evaluator (:mod:`ecd_opt.batch`) and the label ``y =
 sign(phi12_avg)`` (``+1`` where ``phi12_avg > 0``, else ``-1``). The last
@@ -52,7 +52,20 @@ BLOCK_ROWS = 1 << 18
 
 
 def sample_features(settings: ClassifySettings, n_free: int) -> NDArray[np.float64]:
-    """``settings.samples`` uniform samples ``X = (z, T)``, shape ``(samples, n_free + 1)``."""
+    """``settings.samples`` uniform samples ``X = (z, T)``, shape ``(samples, n_free + 1)``.
+
+    Parameters
+    ----------
+    settings : ClassifySettings
+        ``samples``, ``seed``, ``z_range`` [rad] and ``T_range`` [s].
+    n_free : int
+        Number of free coefficients ``z``.
+
+    Returns
+    -------
+    ndarray (samples, n_free + 1)
+        Uniform samples, ``T`` [s] in the last column.
+    """
     n_free = v.integer("n_free", n_free, 1)
     rng = np.random.default_rng(settings.seed)
     X = rng.random((settings.samples, n_free + 1))
@@ -144,7 +157,18 @@ class PhiDataset:
 
 
 def load_dataset(path: str | os.PathLike[str]) -> PhiDataset:
-    """Read a file written by :meth:`PhiDataset.save`."""
+    """Read a file written by :meth:`PhiDataset.save`.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.npz`` file.
+
+    Returns
+    -------
+    PhiDataset
+        The features, averages and the config they were computed with.
+    """
     p = Path(path)
     try:
         with np.load(p, allow_pickle=False) as data:
@@ -181,6 +205,11 @@ def make_dataset(
         Evaluate in blocks of :data:`BLOCK_ROWS` rows on this executor
         (:func:`ecd_opt.parallel.open_executor`), merged in sample order;
         the result is bitwise the serial one.
+
+    Returns
+    -------
+    PhiDataset
+        Features ``X``, the averages and the labels' source ``phi12_avg``.
     """
     cfg = Config() if config is None else config
     changes: dict[str, Any] = {}
@@ -208,14 +237,16 @@ def make_dataset(
 
 def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDataset:
     from .._worker import BlockTask, dataset_block
-    from ..parallel import run_tasks
+    from ..parallel import SerialExecutor, run_tasks
 
     settings = cfg.classify
     n = settings.samples
     names = (*BoundaryMap(FourierBasis(cfg.fourier.harmonics),
                           cfg.task.tb_fraction).free_names(), "T")
     d = cfg.to_dict()
-    tasks = [BlockTask(config=d, start=a, stop=min(a + BLOCK_ROWS, n))
+    # one thread per worker process; the serial backend's one process uses all cores
+    threads = None if isinstance(executor, SerialExecutor) else 1
+    tasks = [BlockTask(config=d, start=a, stop=min(a + BLOCK_ROWS, n), threads=threads)
              for a in range(0, n, BLOCK_ROWS)]
     t0 = time.perf_counter()
     X = sample_features(settings, len(names) - 1)
@@ -228,7 +259,7 @@ def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDat
     avg = np.concatenate(out) if out else np.empty((0, 3))
     t2 = time.perf_counter()
     stats = {"sample_seconds": t1 - t0, "evaluate_seconds": t2 - t1, "blocks": len(tasks),
-             "points": cfg.quadrature.points, "threads": 1, "compiled": None}
+             "points": cfg.quadrature.points, "threads": threads, "compiled": None}
     return PhiDataset(X=X, phi12_avg=np.ascontiguousarray(avg[:, 0]),
                       E1_avg=np.ascontiguousarray(avg[:, 1]),
                       E2_avg=np.ascontiguousarray(avg[:, 2]), feature_names=names,

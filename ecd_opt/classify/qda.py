@@ -120,6 +120,20 @@ def fit_qda(
 ) -> QDAModel:
     """Fit Gaussian class densities to ``X`` (m, n) with labels ``y`` in ``{+1, -1}``.
 
+    Parameters
+    ----------
+    X : array_like (m, n)
+        Training features.
+    y : array_like (m,)
+        Labels in ``{+1, -1}``.
+    feature_names : tuple of str, optional
+        Names of the features (default ``x1 .. xn``).
+
+    Returns
+    -------
+    QDAModel
+        Class means, covariances, priors and the exported polynomial.
+
     Raises
     ------
     InputError
@@ -144,7 +158,8 @@ def fit_qda(
         if k < n + 1:
             raise InputError(
                 f"class phi12_avg {'>' if label > 0 else '<='} 0 has {k} samples; fitting its "
-                f"covariance needs at least n_features + 1 = {n + 1}"
+                f"covariance needs at least n_features + 1 = {n + 1}; raise classify.samples "
+                "(--samples)"
             )
         U = (Xa[mask] - mean) / scale
         mu = U.mean(axis=0)

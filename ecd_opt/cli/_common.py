@@ -3,15 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+from collections.abc import Callable, Iterator, Mapping
+from typing import Any
 
 from .._io import dumps
 from ..config.core import Config, load_config
+from ..errors import NonFiniteResultError
+from ..stored_result import read_json_file, stored_config
 
 
 def add_config_argument(parser: argparse.ArgumentParser) -> None:
-    """``--config FILE``."""
-    parser.add_argument("--config", metavar="FILE", help="TOML config (default: embedded)")
+    """``--config FILE`` (TOML, or a ``result.json`` for its stored config)."""
+    parser.add_argument("--config", metavar="FILE",
+                        help="TOML config, or a result.json of solve (its stored config); "
+                             "default: embedded")
 
 
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
@@ -20,8 +27,26 @@ def add_json_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def config_from(args: argparse.Namespace) -> Config:
-    """The config named by ``--config`` (or the default)."""
+    """The config named by ``--config`` (or the default).
+
+    A ``.json`` file is read as a ``result.json`` of ``ecd-opt solve``: its
+    stored config.
+    """
+    if args.config is not None and str(args.config).lower().endswith(".json"):
+        return stored_config(read_json_file(args.config, "config file"), args.config)
     return load_config(args.config)
+
+
+def progress_printer(args: argparse.Namespace) -> Callable[[str], None] | None:
+    """A callback printing one progress line on stderr, or ``None`` under ``-q``."""
+    if getattr(args, "quiet", False):
+        return None
+
+    def say(line: str) -> None:
+        sys.stderr.write(f"ecd-opt {args.command}: {line}\n")
+        sys.stderr.flush()
+
+    return say
 
 
 def emit(text: str) -> None:
@@ -32,3 +57,23 @@ def emit(text: str) -> None:
 def emit_json(obj: object) -> None:
     """Write ``obj`` as one JSON document to stdout."""
     emit(dumps(obj))
+
+
+def _nonfinite(obj: Any, name: str) -> Iterator[str]:
+    if isinstance(obj, Mapping):
+        for k, x in obj.items():
+            yield from _nonfinite(x, f"{name}.{k}" if name else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, x in enumerate(obj):
+            yield from _nonfinite(x, f"{name}[{i}]")
+    elif isinstance(obj, float) and not math.isfinite(obj):
+        yield name
+
+
+def require_finite(result: Mapping[str, Any]) -> None:
+    """Raise :class:`NonFiniteResultError` naming every inf/NaN number of ``result``."""
+    bad = list(_nonfinite(result, ""))
+    if bad:
+        raise NonFiniteResultError(
+            f"{', '.join(bad[:4])}{' ...' if len(bad) > 4 else ''} not finite (overflow); "
+            "the input is outside the range where the computation is accurate")

@@ -7,7 +7,7 @@ Notation
 power [W], whose sign is the class label ``y = +1`` (``phi12_avg > 0``) or
 ``y = -1``; ``f(X)`` the quadratic decision function, ``eps`` the half
 width of the tolerance band ``|f| <= eps`` in which the classifier
-abstains (``SPEC.md`` section 3).
+abstains (``docs/conventions.md`` section 7).
 
 This module imports nothing from :mod:`ecd_opt.config.core` so that the config
 can hold a :class:`ClassifySettings` table.
@@ -26,15 +26,17 @@ __all__ = ["ClassifySettings", "CLASSIFIER_MODELS", "DEFAULT_EPS"]
 CLASSIFIER_MODELS: tuple[str, ...] = ("qda", "logistic")
 #: default tolerance band half widths of the metrics
 DEFAULT_EPS: tuple[float, ...] = (0.0, 0.5, 1.0, 2.0, 4.0)
+#: largest band half width (a log-odds of 1e6 is beyond any fitted ``f``)
+EPS_MAX = 1e6
 
 
 def eps_list(name: str, value: Any) -> tuple[float, ...]:
     """Return ``value`` as a non-empty tuple of finite ``eps >= 0``."""
-    if isinstance(value, (int, float)):
+    if v.is_number(value) or isinstance(value, bool):
         value = (value,)
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) == 0:
         raise InputError(f"{name} must be a non-empty list of numbers >= 0, got {value!r}")
-    return tuple(v.nonnegative(f"{name}[{i}]", x) for i, x in enumerate(value))
+    return tuple(v.nonnegative(f"{name}[{i}]", x, EPS_MAX) for i, x in enumerate(value))
 
 
 @dataclass(frozen=True)
@@ -44,18 +46,25 @@ class ClassifySettings:
     Parameters
     ----------
     samples : int
-        Number of random samples ``X`` (>= 10), training plus test.
+        Number of random samples ``X`` (>= 10), training plus test. The
+        ``qda`` fit needs ``n_features + 1`` training samples in each class,
+        so at least ``2 (n_features + 1) / (1 - test_fraction)`` (30 for the
+        default 4 harmonics); the dataset must fit in memory (about
+        ``24 (n_features + 4)`` bytes per sample). Both are checked before
+        any work.
     seed : int
         Seed of the sampling (>= 0); the same seed gives the same bytes.
     z_range : pair of float
-        Interval ``[lo, hi]`` [rad] of every free coefficient, ``lo < hi``.
+        Interval ``[lo, hi]`` [rad] of every free coefficient, ``lo < hi``,
+        within ``[-1e3, 1e3]``.
     T_range : pair of float
-        Interval ``[lo, hi]`` [s] of the period, ``0 < lo < hi``.
+        Interval ``[lo, hi]`` [s] of the period, ``lo < hi``, within
+        ``[1e-3, 1e4]``.
     test_fraction : float
         Share of the samples held out for the metrics, in ``(0, 1)``.
     eps : list of float
-        Tolerance band half widths ``eps >= 0`` of the metrics [-] (units of
-        ``f``, a log-odds).
+        Tolerance band half widths ``0 <= eps <= 1e6`` of the metrics [-]
+        (units of ``f``, a log-odds).
     model : {"qda", "logistic"}
         Gaussian quadratic discriminant (the paper's) or logistic
         regression on the quadratic features.
@@ -85,9 +94,11 @@ class ClassifySettings:
         object.__setattr__(self, "samples", v.integer("classify.samples", self.samples, 10))
         object.__setattr__(self, "seed", v.integer("classify.seed", self.seed, 0))
         object.__setattr__(
-            self, "z_range", v.pair("classify.z_range", self.z_range, increasing=True))
+            self, "z_range", v.pair("classify.z_range", self.z_range, increasing=True,
+                           within=(-v.COEFFICIENT_MAX, v.COEFFICIENT_MAX)))
         object.__setattr__(
-            self, "T_range", v.pair("classify.T_range", self.T_range, above=0.0, increasing=True)
+            self, "T_range", v.pair("classify.T_range", self.T_range, above=0.0, increasing=True,
+                           within=(v.PERIOD_MIN, v.PERIOD_MAX))
         )
         object.__setattr__(
             self, "test_fraction", v.in_open("classify.test_fraction", self.test_fraction, 0, 1)

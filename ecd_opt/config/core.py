@@ -59,7 +59,13 @@ __all__ = ["DEFAULT_POINTS", "Config", "FourierSettings", "QuadratureSettings", 
 
 @dataclass(frozen=True)
 class FourierSettings:
-    """``[fourier]``: ``harmonics`` m of the joint Fourier series (2 to 64)."""
+    """``[fourier]``: ``harmonics`` m of the joint Fourier series (2 to 64).
+
+    Attributes
+    ----------
+    harmonics : int
+        Harmonics ``m`` per joint (2 to 64; the paper's 4).
+    """
 
     harmonics: int = 4
 
@@ -69,7 +75,13 @@ class FourierSettings:
 
 @dataclass(frozen=True)
 class QuadratureSettings:
-    """``[quadrature]``: ``points`` N of the periodic trapezoid rule (>= 4 m + 1)."""
+    """``[quadrature]``: ``points`` N of the periodic trapezoid rule (>= 4 m + 1).
+
+    Attributes
+    ----------
+    points : int
+        Trapezoid nodes ``N`` per period (>= 4 m + 1 and >= 8).
+    """
 
     points: int = DEFAULT_POINTS
 
@@ -82,6 +94,27 @@ class Config:
     """A whole run configuration; every table has its defaults (``docs/conventions.md``).
 
     ``efficiency`` is a read-only alias of ``drive`` (the table's old name).
+
+    Attributes
+    ----------
+    arm : ArmParams
+        ``[arm]``: masses, inertias, lengths, ``H``, ``g``.
+    task : Task
+        ``[task]``: points ``A``, ``B``, force, elbow branch, ``tb_fraction``.
+    fourier : FourierSettings
+        ``[fourier]``: harmonics.
+    quadrature : QuadratureSettings
+        ``[quadrature]``: nodes.
+    drive : DriveParams
+        ``[drive]``: the input-energy model.
+    solve : SolveSettings
+        ``[solve]``: the efficiency NLP.
+    gamma : GammaSettings
+        ``[gamma]``: the sup-ratio NLP.
+    classify : ClassifySettings
+        ``[classify]``: the sign classification.
+    sweep : SweepSettings
+        ``[sweep]``: the parameter sweep.
     """
 
     arm: ArmParams = field(default_factory=ArmParams)
@@ -101,6 +134,24 @@ class Config:
                 f"quadrature.points must be >= 4 * fourier.harmonics + 1 = {lo}, "
                 f"got {self.quadrature.points}"
             )
+
+    def updated(self, **tables: Mapping[str, Any]) -> Config:
+        """A copy with some keys of some tables changed (validated like a TOML file).
+
+        ``cfg.updated(solve={"phi_min": 2.0}, task={"force": (0.0, -8.0)})``.
+        """
+        kinds = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(tables) - kinds)
+        if unknown:
+            raise InputError(f"unknown config table(s): {', '.join(unknown)}; "
+                             f"allowed: {', '.join(sorted(kinds))}")
+        changes: dict[str, Any] = {}
+        for name, keys in tables.items():
+            try:
+                changes[name] = dataclasses.replace(getattr(self, name), **dict(keys))
+            except TypeError as exc:
+                raise InputError(f"[{name}]: {exc}") from None
+        return dataclasses.replace(self, **changes)
 
     @property
     def efficiency(self) -> DriveParams:
@@ -169,6 +220,16 @@ def _table_type(cls: type, name: str) -> type:
 def load_config(path: str | os.PathLike[str] | None = None) -> Config:
     """Read a TOML config file; ``None`` gives the embedded default.
 
+    Parameters
+    ----------
+    path : path-like, optional
+        The TOML file; ``None`` for the embedded default.
+
+    Returns
+    -------
+    Config
+        The validated configuration.
+
     Raises
     ------
     InputError
@@ -184,6 +245,6 @@ def load_config(path: str | os.PathLike[str] | None = None) -> Config:
         raise InputError(f"config file {str(p)!r} cannot be read: {exc.strerror or exc}") from None
     try:
         data = tomllib.loads(text.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+    except (ValueError, UnicodeDecodeError) as exc:  # also an integer over the digit limit
         raise InputError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
     return Config.from_dict(data)

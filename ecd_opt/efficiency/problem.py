@@ -10,7 +10,7 @@ z`` the full coefficients (:mod:`ecd_opt.fourier`); ``N`` quadrature nodes.
 average inter-link power; ``E1_avg``, ``E2_avg`` [J] average link energies;
 ``gamma`` [-] the second-law weight (default ``gamma_21``).
 
-Problem (``SPEC.md`` section 6)::
+Problem (``docs/conventions.md`` section 8)::
 
     max_{z, T} eta   s.t.  T_min <= T <= T_max,  |z_j| <= z_max,
                            phi12_avg >= phi_min                 (ECD class)
@@ -41,7 +41,7 @@ import warnings
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -55,7 +55,10 @@ from ..config.solve import SCREENS
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
 from ..fourier import BoundaryMap, FourierTrajectory
+from ..gamma import solve_gamma
 from ..model import ArmModel, build_arm_model
+from ..result import ResultContract, StartRecord
+from ..series import TrajectorySeries, trajectory_series
 from ..status import SolveStatus
 from ._epigraph import EpigraphNlp, build_epigraph_nlp
 from ._workers import Task, solve_starts
@@ -76,35 +79,12 @@ BASE_HARMONICS = 4
 _REFINE_CANDIDATES = 2
 
 
-@dataclass(frozen=True)
-class StartOutcome:
-    """One start of the multi-start: where it began and how Ipopt ended.
-
-    ``eta_nodes`` [-] and ``T`` [s] are those of Ipopt's final iterate.
-    ``origin`` says where the start came from: ``initial`` (given by the
-    caller), ``lower_harmonics`` (the lower-harmonic optimum, padded with
-    zeros), ``screen`` (the global phase) or ``local`` (near the straight
-    line between ``A`` and ``B``).
-    """
-
-    index: int
-    T0: float
-    success: bool
-    status: SolveStatus
-    message: str
-    eta_nodes: float
-    T: float
-    iterations: int
-    seconds: float
-    origin: str = "local"
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+#: the start record of the efficiency multi-start (one type for every multi-start)
+StartOutcome = StartRecord
 
 
-@dataclass(frozen=True)
-class EfficiencyResult:
+@dataclass(frozen=True, repr=False)
+class EfficiencyResult(ResultContract):
     """An efficiency optimum, verified on the fine grid (figures are fine-grid ones).
 
     Attributes
@@ -152,6 +132,9 @@ class EfficiencyResult:
         Every start's outcome (at the base node count).
     verification : VerificationReport or None
         The fine-grid check (``None`` only if no iterate exists).
+    config : Config or None
+        The configuration of the solve (so :meth:`series` and :meth:`plot`
+        need no problem object; not written by :meth:`to_dict`).
     local_optima : tuple of LocalOptimum
         The distinct local optima the starts reached, verified ones first,
         best first (:mod:`ecd_opt.efficiency.landscape`).
@@ -185,6 +168,27 @@ class EfficiencyResult:
     active: dict[str, bool] = field(default_factory=dict)
     starts: tuple[StartOutcome, ...] = ()
     verification: VerificationReport | None = None
+    config: Config | None = field(default=None, compare=False)
+
+    _headline: ClassVar[tuple[str, ...]] = (
+        "ecd", "eta", "E_in", "T", "phi12_avg", "energy_ratio", "gamma")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("config",)
+
+    def series(self, points: int | None = None) -> TrajectorySeries:
+        """Fine-grid time series of the optimum (the arrays of ``trajectory.npz``).
+
+        ``points`` nodes per cycle (default: the verification grid).
+        """
+        return trajectory_series(self, points=points)
+
+    def plot(self, ax: Any = None) -> Any:
+        """The standard figure set (joints, torques, powers, energies, path).
+
+        Returns a dict of figures by name; with ``ax`` only the end-effector
+        path is drawn into it (see :mod:`ecd_opt.plotting`).
+        """
+        return self.series().plot(ax=ax)
+
     local_optima: tuple[LocalOptimum, ...] = ()
     screen: ScreenReport | None = None
 
@@ -226,21 +230,6 @@ class EfficiencyResult:
         return (f"{n} distinct ({len(opts)} verified); second best eta {opts[1].eta:.6g} "
                 f"({gap:.2%} below the best)")
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict with the SPEC names."""
-        out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):
-            x = getattr(self, f.name)
-            if f.name in ("starts", "local_optima"):
-                x = [s.to_dict() for s in x]
-            elif f.name in ("verification", "screen"):
-                x = None if x is None else x.to_dict()
-            elif isinstance(x, np.ndarray):
-                x = x.tolist()
-            out[f.name] = x
-        out["status"] = self.status.value
-        return out
-
 
 def check_efficiency_task(config: Config) -> float:
     """Return ``W_out`` [J] of the config's task, raising unless it is > 0.
@@ -248,6 +237,16 @@ def check_efficiency_task(config: Config) -> float:
     Also raises when the joint-position limits (``solve.q_min``,
     ``solve.q_max``, ``solve.keep_elbow``) exclude ``A`` or ``B``: then no
     motion is feasible.
+
+    Parameters
+    ----------
+    config : Config
+        The run.
+
+    Returns
+    -------
+    float
+        ``W_out = -F_ext . (p_B - p_A)`` [J], > 0.
     """
     w = config.task.W_out
     if not w > 0.0:
@@ -849,7 +848,7 @@ class EfficiencyProblem:
             E1_avg=e.E1_avg, E2_avg=e.E2_avg, phi12_avg=e.phi12_avg,
             energy_ratio=e.E1_avg / e.E2_avg, second_law=rep.second_law,
             work_net=np.asarray(e.work_net, float), constraint_slacks=slacks,
-            multipliers=mult, active=active, starts=records, verification=rep,
+            multipliers=mult, active=active, starts=records, verification=rep, config=cfg,
             local_optima=optima, screen=scr,
         )
 
@@ -901,11 +900,35 @@ def solve_efficiency(
 ) -> EfficiencyResult:
     """Build the problem and solve it once (the common case in a few lines).
 
-    ``gamma`` defaults to ``config.solve.gamma``; one of them must be given
-    (the CLI job computes ``gamma_21`` when neither is).
+    ``gamma`` defaults to ``config.solve.gamma``; when neither is given,
+    ``gamma_21`` is computed with :func:`ecd_opt.gamma.solve_gamma` on the
+    same config, exactly as ``ecd-opt solve`` does. The result carries its
+    config: ``solve_efficiency().plot()`` and ``.series()`` need nothing else.
+    ``strict=True`` raises :class:`SolverError` when gamma or the optimum is
+    not converged and verified.
+
+    Parameters
+    ----------
+    config : Config, optional
+        The run (default: the embedded one).
+    gamma : float, optional
+        Second-law weight [-] (default ``config.solve.gamma``, else computed).
+    ecd : bool
+        Impose the ECD class and second-law constraints.
+    model : ArmModel, optional
+        Reuse a built model.
+    strict : bool
+        Raise :class:`SolverError` on failure.
+
+    Returns
+    -------
+    EfficiencyResult
+        The verified optimum (check ``success``).
     """
     config = Config() if config is None else config
-    g = config.solve.gamma if gamma is None else gamma
+    check_efficiency_task(config)
+    model = build_arm_model() if model is None else model
+    g = config.solve.gamma if gamma is None else v.positive("gamma", gamma)
     if g is None:
-        raise InputError("gamma: give gamma (or solve.gamma), e.g. gamma_21 from solve_gamma")
+        g = solve_gamma(config, model=model, strict=strict).gamma_21
     return EfficiencyProblem.build(config, model=model).solve(g, ecd=ecd, strict=strict)
