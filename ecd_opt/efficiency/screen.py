@@ -23,8 +23,13 @@ infeasible), then hands Ipopt the best candidates that are far apart
 (:func:`spread_best`), not copies of one basin:
 
 - ``de``: :func:`scipy.optimize.differential_evolution` (vectorised,
-  seeded, no polishing) with about ``budget`` evaluations; every evaluated
-  candidate is kept for the selection;
+  seeded, no polishing) with about half the ``budget``, and uniform random
+  candidates with the other half; half of the starts (rounded up) are the
+  best far-apart candidates DE evaluated, the rest the best far-apart random
+  ones. DE converges into one basin (on an electrical drive with ``regen =
+  0.5`` it stayed in the ``eta = 0.042`` basin even with 40,000
+  evaluations), while the best random candidates also sample the narrow
+  ones (the ``eta = 0.261`` elbow flip there);
 - ``random``: ``budget`` uniform candidates (seeded);
 - ``none``: no candidates.
 """
@@ -123,17 +128,22 @@ def merit(fig: NDArray[np.float64], b: ScreenBounds) -> NDArray[np.float64]:
 
 
 def spread_best(U: NDArray[np.float64], f: NDArray[np.float64], k: int,
-                min_separation: float = MIN_SEPARATION) -> list[int]:
+                min_separation: float = MIN_SEPARATION,
+                taken: NDArray[np.float64] | None = None) -> list[int]:
     """Indices of the ``k`` best rows of ``U`` (by ``f``) that are pairwise far apart.
 
     ``U`` holds candidates in the unit box; two rows closer than
-    ``min_separation`` in every coordinate count as one basin.
+    ``min_separation`` in every coordinate count as one basin. Rows near
+    one of ``taken`` (already chosen elsewhere) are skipped too.
     """
     chosen: list[int] = []
+    far = np.ones(U.shape[0], bool)
+    for t in (taken if taken is not None else []):
+        far &= np.max(np.abs(U - t), axis=1) >= min_separation
     for i in np.argsort(f, kind="stable"):
         if len(chosen) >= k:
             break
-        if all(np.max(np.abs(U[i] - U[j])) >= min_separation for j in chosen):
+        if far[i] and all(np.max(np.abs(U[i] - U[j])) >= min_separation for j in chosen):
             chosen.append(int(i))
     return chosen
 
@@ -187,20 +197,27 @@ def screen(
 
     rng = np.random.default_rng(seed)
     D = free.size
-    if method == "random":
-        objective(rng.uniform(0.0, 1.0, (budget, D)))
-    else:
+    n_de = 0
+    if method == "de":
         pop = 15
-        gens = max(budget // (pop * D) - 1, 1)
+        gens = max(budget // 2 // (pop * D) - 1, 1)
         differential_evolution(
             lambda u: objective(np.ascontiguousarray(np.atleast_2d(u.T))),
             [(0.0, 1.0)] * D, popsize=pop, maxiter=gens, tol=0.0, atol=0.0,
             polish=False, init="sobol" if _pow2(pop * D) else "latinhypercube",
             rng=rng, vectorized=True, updating="deferred", mutation=(0.5, 1.0),
             recombination=0.7)
+        n_de = sum(u.shape[0] for u in seen_U)
+    if budget > n_de:
+        objective(rng.uniform(0.0, 1.0, (budget - n_de, D)))
     U = np.vstack(seen_U)
     f = np.concatenate(seen_f)
-    idx = spread_best(U, f, count)
+    if n_de:
+        idx = spread_best(U[:n_de], f[:n_de], -(-count // 2))
+        idx += [n_de + i for i in spread_best(U[n_de:], f[n_de:], count - len(idx),
+                                              taken=U[idx])]
+    else:
+        idx = spread_best(U, f, count)
     X = to_X(U[idx])
     starts = [(x[:-1].copy(), float(x[-1])) for x in X]
     best = float(1.0 / f[idx[0]]) if idx and f[idx[0]] < 1e299 else float("nan")
