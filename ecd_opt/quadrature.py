@@ -66,11 +66,13 @@ def _bracketed_roots(
         c = np.where(denom != 0, (a * fb - b * fa) / np.where(denom != 0, denom, 1.0), b)
         c = np.clip(c, np.minimum(a, b), np.maximum(a, b))
         fc = np.asarray(f(c), dtype=np.float64)[rows, k]
+        tiny = 4e-16 * np.maximum(np.abs(c), 1.0)
+        stalled = np.abs(c - b) <= tiny  # the step rounds to nothing: b is as good as it gets
         flip = fc * fb < 0
         a = np.where(flip, b, a)
         fa = np.where(flip, fb, 0.5 * fa)
         b, fb = c, fc
-        if np.all((fb == 0) | (np.abs(b - a) <= 4e-16 * np.maximum(np.abs(b), 1.0))):
+        if np.all((fb == 0) | stalled | (np.abs(b - a) <= tiny)):
             break
     return b
 
@@ -114,7 +116,8 @@ def _sign_brackets(
         if rows.size == 0:
             break
         m = 0.5 * (a + b)
-        ym = np.asarray(f(m), dtype=np.float64)[rows, np.arange(rows.size)]
+        mu, inv = np.unique(m, return_inverse=True)  # rows share their midpoints
+        ym = np.asarray(f(mu), dtype=np.float64)[rows, inv]
         done = _parabola_safe(ya, ym, yb, margin) | (level == depth)
         for lo, hi, flo, fhi in ((a, m, ya, ym), (m, b, ym, yb)):
             hit = done & (flo * fhi < 0)
@@ -174,18 +177,32 @@ def cycle_positive_integral_exact(
     n_rows = y.shape[0]
     r_idx, lo, hi = _sign_brackets(f, t, y, depth, margin)
     roots = _bracketed_roots(f, r_idx, lo, hi, iterations) if r_idx.size else lo
-    piece_r, piece_a, piece_b = [], [], []
+    piece_r, piece_a, piece_b, piece_s = [], [], [], []
     for r in range(n_rows):  # pieces of row r: between consecutive grid points and zeros
-        knots = np.unique(np.concatenate([t, roots[r_idx == r]]))
-        piece_r.append(np.full(knots.size - 1, r))
-        piece_a.append(knots[:-1])
-        piece_b.append(knots[1:])
+        knots = np.concatenate([t, roots[r_idx == r]])
+        vals = np.concatenate([y[r], np.zeros(knots.size - t.size)])
+        order = np.argsort(knots, kind="stable")
+        knots, vals = knots[order], vals[order]
+        # each piece has one sign: that of a grid end with f != 0 (found below otherwise)
+        sign = np.where(vals[:-1] != 0, np.sign(vals[:-1]), np.sign(vals[1:]))
+        keep = knots[1:] > knots[:-1]
+        piece_r.append(np.full(int(keep.sum()), r))
+        piece_a.append(knots[:-1][keep])
+        piece_b.append(knots[1:][keep])
+        piece_s.append(sign[keep])
     rows = np.concatenate(piece_r)
-    a, b = np.concatenate(piece_a), np.concatenate(piece_b)
+    a, b, sign = np.concatenate(piece_a), np.concatenate(piece_b), np.concatenate(piece_s)
+    unknown = np.flatnonzero(sign == 0)  # between two zeros (or a zero and a zero node)
+    if unknown.size:
+        mid = 0.5 * (a[unknown] + b[unknown])
+        sign[unknown] = np.sign(np.asarray(f(mid), dtype=np.float64)[rows[unknown],
+                                                                     np.arange(unknown.size)])
+    positive = sign > 0
+    rows, a, b = rows[positive], a[positive], b[positive]
     xg, wg = np.polynomial.legendre.leggauss(gauss)
     half = 0.5 * (b - a)
     nodes = (0.5 * (a + b))[:, None] + half[:, None] * xg[None, :]
     vals = np.asarray(f(nodes.ravel()), dtype=np.float64)
     vals = vals[np.repeat(rows, gauss), np.arange(nodes.size)].reshape(nodes.shape)
-    piece = half * (vals @ wg)  # each piece has one sign: its positive part is max(., 0)
+    piece = half * (vals @ wg)
     return np.bincount(rows, weights=np.maximum(piece, 0.0), minlength=n_rows).astype(np.float64)

@@ -351,6 +351,37 @@ def test_two_roots_in_one_interval(frac):
     assert f(np.array([10 * h, 11 * h]))[0].max() < 0
 
 
+#: an efficiency optimum of the default config (before the node-builder refactor) whose
+#: joint powers have two sign excursions shorter than a fine-grid interval
+HIDDEN_EXCURSIONS = {
+    "z": [-0.07695692335913214, -0.019386350273606218, -0.017454772243547703,
+          5.335463538370817e-10, -4.221554838229147e-10, -0.06983718996883151,
+          -0.018804966367903308, -0.0010530611553693859, -1.3538232166316004e-08,
+          4.20463088973134e-09],
+    "T": 1.8735344689404045,
+}
+
+
+def test_e_in_counts_excursions_inside_one_interval(evaluator):
+    """The optimum of issue 10: a one-zero-per-interval rule lost 5.4e-7 J of E_in."""
+    from ecd_opt.quadrature import cycle_positive_integral_exact
+
+    traj = evaluator.trajectory(HIDDEN_EXCURSIONS["z"], HIDDEN_EXCURSIONS["T"])
+    n, T = evaluator.fine.points, traj.T
+
+    def powers(t):
+        return np.vstack(evaluator.powers(traj, t))[:2]
+
+    def sign_changes(samples):
+        y = powers(np.arange(samples + 1) * (T / samples))
+        return int(np.count_nonzero(y[:, :-1] * y[:, 1:] < 0))
+
+    assert sign_changes(8 * n) > sign_changes(n)  # zeros the grid of n intervals does not see
+    e_in = evaluator.evaluate(traj).E_in
+    ref = cycle_positive_integral_exact(powers, T, 8 * n).sum()  # every zero at a grid change
+    assert e_in == pytest.approx(ref, rel=TOL_EXACT)
+
+
 # ---- the SIMD kernel: cache and fall-back ------------------------------------------------
 
 def _toy():
