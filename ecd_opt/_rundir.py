@@ -34,7 +34,8 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["MANIFEST", "run_folder", "check_out_dir", "check_figure_path", "FIGURE_FORMATS"]
+__all__ = ["MANIFEST", "run_folder", "lock_folder", "check_out_dir", "check_figure_path",
+           "FIGURE_FORMATS"]
 
 MANIFEST = ".ecd-opt-run.json"
 _STAGE_PREFIX = ".ecd-opt-stage-"
@@ -238,6 +239,31 @@ def run_folder(path: str | os.PathLike[str], *, option: str = "--out",
             with contextlib.suppress(OSError):
                 folder.rmdir()
         raise
+
+
+@contextlib.contextmanager
+def lock_folder(path: str | os.PathLike[str], *, option: str = "--out") -> Iterator[Path]:
+    """Check ``path`` and hold its exclusive lock; yield it absolute (written in place).
+
+    For outputs that are appended to and resumed (a sweep's journal), which
+    cannot be swapped in as a whole: a second concurrent run into the same
+    folder still fails at once with :class:`InputError`.
+    """
+    out = check_out_dir(path, option)
+    _anc, missing = _existing_ancestor(out.parent, option)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{option} {str(path)!r}: cannot create {str(out.parent)!r} "
+                         f"({exc.strerror or exc})") from None
+    try:
+        with _lock(out, option):
+            yield out
+    finally:
+        if not out.exists():
+            for folder in reversed(missing):
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
 
 
 def _umask() -> int:
