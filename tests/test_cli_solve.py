@@ -14,6 +14,7 @@ import pytest
 from references import GAMMA_21
 
 from ecd_opt.cli.main import main
+from ecd_opt.reports import FIGURE_NAMES
 
 
 def write(tmp_path, text: str) -> str:
@@ -22,6 +23,7 @@ def write(tmp_path, text: str) -> str:
     return str(p)
 
 
+@pytest.mark.slow
 def test_solve_default_json(tmp_path, capsys):
     out = tmp_path / "res"
     assert main(["solve", "--out", str(out), "--starts", "2", "--json", "--no-plots"]) == 0
@@ -33,17 +35,18 @@ def test_solve_default_json(tmp_path, capsys):
     assert not (out / "cycle.gif").exists()
 
 
+@pytest.mark.slow
 def test_solve_table_and_figures(tmp_path, capsys):
     out = tmp_path / "res"
     cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\n")
     assert main(["solve", "--config", cfg, "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "with ECD" in text and "eta" in text and "wrote 9 files" in text
-    for name in ("joints.png", "torques.png", "powers.png", "energies.png", "path.png",
-                 "landscape.png", "cycle.gif"):
+    assert "with ECD" in text and "eta" in text and "wrote 13 files" in text
+    for name in FIGURE_NAMES:
         assert (out / name).is_file()
 
 
+@pytest.mark.slow
 def test_infeasible_torque_limit_exits_1_and_says_so(tmp_path, capsys):
     out = tmp_path / "res"
     # the local start only, so the status is Ipopt's own verdict (not a screened start that
@@ -63,6 +66,9 @@ def test_infeasible_torque_limit_exits_1_and_says_so(tmp_path, capsys):
     assert "price of the second law: not available" in text
     assert d["price_of_second_law"]["delta_eta"] is None
     assert not any("binds" in n for n in d["notes"])
+    # the failure names the limit and the peak torque of the optimum without limits
+    assert "solve.tau_max = [3, 3] N m is below the peak torque" in text
+    assert any("of the optimum without limits" in n for n in d["notes"])
 
 
 @pytest.mark.parametrize("toml, args, needle", [

@@ -236,6 +236,16 @@ def check_efficiency_task(config: Config) -> float:
     Also raises when the joint-position limits (``solve.q_min``,
     ``solve.q_max``, ``solve.keep_elbow``) exclude ``A`` or ``B``: then no
     motion is feasible.
+
+    Parameters
+    ----------
+    config : Config
+        The run.
+
+    Returns
+    -------
+    float
+        ``W_out = -F_ext . (p_B - p_A)`` [J], > 0.
     """
     w = config.task.W_out
     if not w > 0.0:
@@ -827,11 +837,29 @@ def solve_efficiency(
     config: ``solve_efficiency().plot()`` and ``.series()`` need nothing else.
     ``strict=True`` raises :class:`SolverError` when gamma or the optimum is
     not converged and verified.
+
+    Parameters
+    ----------
+    config : Config, optional
+        The run (default: the embedded one).
+    gamma : float, optional
+        Second-law weight [-] (default ``config.solve.gamma``, else computed).
+    ecd : bool
+        Impose the ECD class and second-law constraints.
+    model : ArmModel, optional
+        Reuse a built model.
+    strict : bool
+        Raise :class:`SolverError` on failure.
+
+    Returns
+    -------
+    EfficiencyResult
+        The verified optimum (check ``success``).
     """
     config = Config() if config is None else config
     check_efficiency_task(config)
     model = build_arm_model() if model is None else model
-    g = config.solve.gamma if gamma is None else gamma
+    g = config.solve.gamma if gamma is None else v.positive("gamma", gamma)
     if g is None:
         g = solve_gamma(config, model=model, strict=strict).gamma_21
     return EfficiencyProblem.build(config, model=model).solve(g, ecd=ecd, strict=strict)

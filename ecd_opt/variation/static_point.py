@@ -40,6 +40,8 @@ __all__ = ["StaticPointAnalysis", "analyse_static_point", "PAPER_P", "PAPER_Q",
 #: the paper's printed P and Q at q = (-pi/2, 0) (three decimals)
 PAPER_P: tuple[tuple[float, float], ...] = ((0.051, 0.040), (0.040, 0.033))
 PAPER_Q: tuple[tuple[float, float], ...] = ((0.298, 0.076), (0.076, 0.076))
+#: distance [rad] within which ``q`` counts as the paper's point ``(-pi/2, 0)``
+PAPER_POINT_ATOL = 1e-6
 _log = logging.getLogger(__name__)
 
 #: default Jacobi horizon [s] (the default upper period bound)
@@ -75,6 +77,8 @@ class StaticPointAnalysis(ResultContract):
     extremals : tuple of StaticExtremal
         All static extremals in one turn of both joints (may be empty when
         not requested).
+    arm : ArmParams
+        The arm analysed.
 
     ``success``, ``status``, ``message`` and ``stats`` are those of the
     Jacobi integration.
@@ -92,6 +96,7 @@ class StaticPointAnalysis(ResultContract):
     el_residual: NDArray[np.float64]
     jacobi: JacobiResult
     extremals: tuple[StaticExtremal, ...] = field(default=())
+    arm: ArmParams = field(default_factory=ArmParams)
 
     _headline: ClassVar[tuple[str, ...]] = ("q", "ratio", "P", "Q", "conjugate_point",
                                             "verdict")
@@ -124,19 +129,25 @@ class StaticPointAnalysis(ResultContract):
         return self.jacobi.b
 
     @property
-    def paper_P(self) -> list[list[float]]:
-        """The paper's printed ``P`` at ``(-pi/2, 0)``."""
-        return [list(r) for r in PAPER_P]
+    def paper_P(self) -> list[list[float]] | None:
+        """The paper's printed ``P`` at ``(-pi/2, 0)`` (``None`` elsewhere)."""
+        return [list(r) for r in PAPER_P] if self.at_paper_point else None
 
     @property
-    def paper_Q(self) -> list[list[float]]:
-        """The paper's printed ``Q`` at ``(-pi/2, 0)``."""
-        return [list(r) for r in PAPER_Q]
+    def paper_Q(self) -> list[list[float]] | None:
+        """The paper's printed ``Q`` at ``(-pi/2, 0)`` (``None`` elsewhere)."""
+        return [list(r) for r in PAPER_Q] if self.at_paper_point else None
 
     @property
     def conjugate_point(self) -> float | None:
         """First conjugate point in ``(0, horizon]`` [s], or ``None``."""
         return self.jacobi.conjugate_point
+
+    @property
+    def at_paper_point(self) -> bool:
+        """The paper's arm at its static point ``q = (-pi/2, 0)`` (where its table applies)."""
+        return bool(self.arm == ArmParams()
+                    and np.allclose(self.q, (-np.pi / 2, 0.0), rtol=0.0, atol=PAPER_POINT_ATOL))
 
     @property
     def verdict(self) -> str:
@@ -153,9 +164,9 @@ class StaticPointAnalysis(ResultContract):
             f"E2 = {self.E2:.6g} J, E1/E2 = {self.ratio:.9g}",
             f"P = {mat(self.P)}   eigenvalues {np.array2string(self.P_eigenvalues, precision=6)}",
             f"Q = {mat(self.Q)}   eigenvalues {np.array2string(self.Q_eigenvalues, precision=6)}",
-            f"paper's table (its arm at (-pi/2, 0)): P = {[list(r) for r in PAPER_P]}, "
-            f"Q = {[list(r) for r in PAPER_Q]}; its P12 = 0.040 is a rounding slip of "
-            f"1.2625 / (2 * 16.0884) = 0.0392",
+            *([f"paper's table (its arm at (-pi/2, 0)): P = {[list(r) for r in PAPER_P]}, "
+               f"Q = {[list(r) for r in PAPER_Q]}; its P12 = 0.040 is a rounding slip of "
+               f"1.2625 / (2 * 16.0884) = 0.0392"] if self.at_paper_point else []),
             f"eigenvalues of P^-1 Q: {_real_or_pairs(self.PinvQ_eigenvalues)}",
             f"Euler-Lagrange residual {np.array2string(self.el_residual, precision=3)}",
             self.jacobi.summary(),
@@ -212,6 +223,11 @@ def analyse_static_point(
         integration fails (default: warn).
     model : ArmModel, optional
         Model to build them from (ignored when ``variation`` is given).
+
+    Returns
+    -------
+    StaticPointAnalysis
+        ``P``, ``Q``, their eigenvalues, the residual and the Jacobi verdict.
     """
     arm = ArmParams() if arm is None else arm
     horizon = v.positive("horizon", horizon, HORIZON_MAX)
@@ -240,5 +256,5 @@ def analyse_static_point(
         P_eigenvalues=np.asarray(np.linalg.eigvalsh(P), dtype=float),
         Q_eigenvalues=np.asarray(np.linalg.eigvalsh(Q), dtype=float),
         PinvQ_eigenvalues=np.linalg.eigvals(np.linalg.solve(P, Q)),
-        el_residual=d["el_residual"], jacobi=jac, extremals=extremals,
+        el_residual=d["el_residual"], jacobi=jac, extremals=extremals, arm=arm,
     )
