@@ -16,7 +16,8 @@ same ``eta`` (sweep) or bytes (dataset) as the first.
 Run::
 
     python benchmarks/bench_parallel.py sweep --points 64            # the issue's sweep
-    python benchmarks/bench_parallel.py sweep --points 16 --starts 2 --warm  # reduced
+    python benchmarks/bench_parallel.py sweep --points 8 --starts 2 --screen random \
+        --screen-budget 500 --warm                                    # a reduced one
     python benchmarks/bench_parallel.py dataset --samples 10000000   # the 10M dataset
     python benchmarks/bench_parallel.py dataset --samples 2000000 --backends processes,local
 
@@ -69,17 +70,23 @@ def parallel_capacity(workers: int, n: int = 3_000_000) -> float:
     return one / many
 
 
-def sweep_config(points: int, starts: int) -> Config:
+def sweep_config(points: int, starts: int, screen: str | None = None,
+                 budget: int | None = None) -> Config:
     """A ``points``-point grid: ``arm.m2`` values times four downward forces."""
     forces = [[0.0, -f] for f in (2.0, 5.0, 8.0, 12.0)]
     n_m2 = max(1, points // len(forces))
     m2 = [round(0.5 + 0.1 * i, 3) for i in range(n_m2)]
-    return Config.from_dict({"solve": {"starts": starts},
+    solve: dict[str, Any] = {"starts": starts}
+    if screen is not None:
+        solve["screen"] = screen
+    if budget is not None:
+        solve["screen_budget"] = budget
+    return Config.from_dict({"solve": solve,
                              "sweep": {"arm.m2": m2, "task.force": forces[:points // n_m2]}})
 
 
 def bench_sweep(args: argparse.Namespace) -> dict[str, Any]:
-    cfg = sweep_config(args.points, args.starts)
+    cfg = sweep_config(args.points, args.starts, args.screen, args.screen_budget)
     out: dict[str, Any] = {"points": cfg.sweep.size, "starts": args.starts, "runs": {}}
     ref = None
     for name in args.backends.split(","):
@@ -132,6 +139,9 @@ def main() -> None:
     ap.add_argument("what", choices=("sweep", "dataset"))
     ap.add_argument("--points", type=int, default=64, help="sweep points (multiple of 4)")
     ap.add_argument("--starts", type=int, default=8, help="multi-start count per solve")
+    ap.add_argument("--screen", choices=("de", "random", "none"), default=None,
+                    help="sweep: solve.screen (default: the config default)")
+    ap.add_argument("--screen-budget", type=int, default=None, help="sweep: solve.screen_budget")
     ap.add_argument("--samples", type=int, default=10_000_000, help="dataset samples")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--backends", default=None,

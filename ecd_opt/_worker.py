@@ -5,7 +5,8 @@ Notation
 A *structural key* is the part of a config that decides what CasADi
 builds: the harmonics ``m``, the quadrature nodes ``N`` and ``t_b / T``
 (``tb_fraction``) for the NLPs (plus the build-time ``[solve]`` settings of
-the efficiency NLP), and for the batch evaluator also the arm, the task and
+the efficiency NLP: ``fine_factor``, ``max_refinements``, ``tol``,
+``max_iter``), and for the batch evaluator also the arm, the task and
 the force, which it bakes in as constants. Everything else (arm, force,
 drive, bounds, ``gamma``, seeds) enters a solve as NLP parameters or bounds.
 
@@ -31,6 +32,7 @@ module never reads it.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import socket
 import time
@@ -104,7 +106,7 @@ def efficiency_key(config: Config) -> tuple[Any, ...]:
     """Structural key of the efficiency NLP of ``config``."""
     st = config.solve
     return ("efficiency", config.fourier.harmonics, config.quadrature.points,
-            config.task.tb_fraction, st.fine_factor, st.tol, st.max_iter)
+            config.task.tb_fraction, st.fine_factor, st.max_refinements, st.tol, st.max_iter)
 
 
 def efficiency_problem(config: Config) -> EfficiencyProblem:
@@ -156,6 +158,9 @@ class PointTask:
 def solve_point(task: PointTask) -> dict[str, Any]:
     """Solve one sweep point with the package's main job; never raises.
 
+    The point's Ipopt starts run serially (``solve.workers = 1``): the
+    backend already runs one point per core.
+
     Returns the point's row (:func:`ecd_opt.sweep.table.point_row`); an
     exception becomes a row with ``status = "error"`` and its message.
     """
@@ -165,6 +170,8 @@ def solve_point(task: PointTask) -> dict[str, Any]:
     t0 = time.perf_counter()
     try:
         cfg = Config.from_dict(task.config)
+        # the backend runs points in parallel: each point's starts run in its own worker
+        cfg = dataclasses.replace(cfg, solve=dataclasses.replace(cfg.solve, workers=1))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             gp = gamma_problem(cfg) if cfg.solve.gamma is None else None

@@ -237,7 +237,7 @@ def run_job(
                               initial=[(res_ecd.z, res_ecd.T)])
         stats["without_ecd_seconds"] = time.perf_counter() - t
         t = time.perf_counter()
-        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free)
+        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free, config=config)
         stats["cross_seed_seconds"] = time.perf_counter() - t
         stats["cross_seed_rounds"] = rounds
     stats["seconds"] = time.perf_counter() - t0
@@ -263,7 +263,8 @@ def run_job(
 
 
 def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
-               free: EfficiencyResult, rounds: int = CROSS_ROUNDS
+               free: EfficiencyResult, rounds: int = CROSS_ROUNDS, *,
+               config: Config | None = None,
                ) -> tuple[EfficiencyResult, EfficiencyResult, int]:
     """Re-run each solve from the other's optimum while that helps; returns the re-solves made.
 
@@ -274,19 +275,20 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
     it is verified and better, and the landscapes are merged. If the
     relaxed answer still ends below the ECD one, the ECD optimum itself,
     re-verified without ECD (:meth:`EfficiencyProblem.relax`), is the
-    relaxed answer: ``eta_free >= eta_ecd`` by construction.
+    relaxed answer: ``eta_free >= eta_ecd`` by construction. ``config`` is
+    the config of both solves (default: the one ``prob`` was built with).
     """
     made = 0
     for _ in range(rounds):
         changed = False
         if free.success and (not ecd.success or free.eta > ecd.eta):
-            again = prob.solve(gamma, ecd=True, starts=0, screen="none",
+            again = prob.solve(gamma, config=config, ecd=True, starts=0, screen="none",
                                initial=[(free.z, free.T)])
             made += 1
             if again.success and (not ecd.success or again.eta > ecd.eta):
                 ecd, changed = _adopt(ecd, again), True
         if ecd.success and (not free.success or ecd.eta > free.eta):
-            again = prob.solve(gamma, ecd=False, starts=0, screen="none",
+            again = prob.solve(gamma, config=config, ecd=False, starts=0, screen="none",
                                initial=[(ecd.z, ecd.T)])
             made += 1
             if again.success and (not free.success or again.eta > free.eta):
@@ -294,7 +296,7 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
         if not changed:
             break
     if ecd.success and free.eta < ecd.eta:  # round-off or a worse basin: the ECD point wins
-        relaxed = prob.relax(ecd)
+        relaxed = prob.relax(ecd, config=config)
         if relaxed.success:
             free = dataclasses.replace(relaxed, starts=free.starts,
                                        local_optima=merge(free.local_optima),

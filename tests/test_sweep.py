@@ -20,7 +20,8 @@ from ecd_opt.sweep.grid import expand_grid
 from ecd_opt.sweep.runner import run_sweep
 from ecd_opt.sweep.table import JOURNAL_NAME
 
-#: a small efficiency problem that verifies without refinement (about 1 s a point)
+#: a small efficiency problem that verifies without refinement, with a small seeded
+#: random screen (a few seconds a point)
 SMALL = """
 [fourier]
 harmonics = 2
@@ -28,6 +29,9 @@ harmonics = 2
 points = 48
 [solve]
 starts = 1
+screen = "random"
+screen_budget = 200
+polish = 1
 fine_factor = 8
 max_refinements = 0
 eta_rtol = 0.01

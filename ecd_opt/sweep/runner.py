@@ -19,6 +19,7 @@ submitted grouped by that key.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from collections.abc import Callable
@@ -29,10 +30,10 @@ from typing import Any
 
 from .. import _worker
 from .._io import save_figure
+from .._rundir import _lock, check_out_dir
 from ..config.core import Config
-from ..errors import InputError
 from ..parallel import Backend, open_executor, run_tasks
-from .grid import expand_grid
+from .grid import SweepPoint, expand_grid
 from .table import JOURNAL_NAME, SweepJournal, fingerprint, write_tables
 
 __all__ = ["SweepProgress", "SweepResult", "run_sweep", "figure_names"]
@@ -168,24 +169,36 @@ def run_sweep(
     keys = config.sweep.keys
     base = config.to_dict()
     fp = fingerprint({k: d for k, d in base.items() if k != "sweep"}, keys)
-    out_dir = None if out is None else Path(out)
-    done: dict[str, dict[str, Any]] = {}
-    if out_dir is not None:
-        if out_dir.exists() and not out_dir.is_dir():
-            raise InputError(f"--out {str(out_dir)!r} exists and is not a folder")
-        by_key = {p.key: p for p in points}
-        for row in SweepJournal.read_rows(out_dir / JOURNAL_NAME, fp):
-            p = by_key.get(_row_key(row, keys))
-            if p is not None:
-                done[p.key] = {**row, "point": p.index}
-    todo = sorted((p for p in points if p.key not in done),
-                  key=lambda p: _worker.efficiency_key(p.config))
+    out_dir = None if out is None else check_out_dir(out)
+    with contextlib.ExitStack() as stack:
+        done: dict[str, dict[str, Any]] = {}
+        if out_dir is not None:
+            journal = out_dir / JOURNAL_NAME
+            if journal.exists():  # a journal of another sweep: refused before any change
+                SweepJournal.read_rows(journal, fp)
+            out_dir.mkdir(parents=True, exist_ok=True)
+            stack.enter_context(_lock(out_dir, "--out"))  # one sweep at a time per folder
+            by_key = {p.key: p for p in points}
+            for row in SweepJournal.read_rows(journal, fp):
+                p = by_key.get(_row_key(row, keys))
+                if p is not None:
+                    done[p.key] = {**row, "point": p.index}
+        todo = sorted((p for p in points if p.key not in done),
+                      key=lambda p: _worker.efficiency_key(p.config))
+        logger.info("sweep: %d points, %d done earlier, %d to solve on %s", len(points),
+                    len(done), len(todo), be.scheduler)
+        return _run(config, points, todo, done, be, keys, base, fp, out_dir, plots, on_point,
+                    executor, t0)
+
+
+def _run(config: Config, points: list[SweepPoint], todo: list[SweepPoint],
+         done: dict[str, dict[str, Any]], be: Backend, keys: tuple[str, ...],
+         base: dict[str, Any], fp: str, out_dir: Path | None, plots: bool,
+         on_point: Callable[[SweepProgress], None] | None, executor: Executor | None,
+         t0: float) -> SweepResult:
     reused = len(done)
-    logger.info("sweep: %d points, %d done earlier, %d to solve on %s", len(points), reused,
-                len(todo), be.scheduler)
     journal = None
     if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
         journal = SweepJournal(out_dir / JOURNAL_NAME, fp, keys)
         journal.open(sorted(done.values(), key=lambda r: r["point"]))
     rows = dict(done)
