@@ -182,6 +182,11 @@ def test_a_point_that_raises_is_an_error_row(tmp_path, monkeypatch):
     res = run_sweep(load_config(_config(tmp_path, SMALL + '[sweep]\n"arm.m2" = [1.0]\n')))
     assert not res.success and res.rows[0]["status"] == "error"
     assert "solver exploded" in res.rows[0]["message"]
+    # the package's result contract
+    assert len(repr(res).splitlines()) <= 10 and "FAILED" in repr(res).upper()
+    d = json.loads(json.dumps(res.to_dict(), allow_nan=False))
+    assert {"success", "status", "message", "stats", "keys", "rows", "failed"} <= set(d)
+    assert d["status"] == "failed" and d["failed"] == 1 and "1 of 1" in res.summary()
 
 
 # -- kill and rerun: only the missing points are solved -----------------------------------

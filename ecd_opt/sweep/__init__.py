@@ -12,6 +12,8 @@ rows and files) and :mod:`ecd_opt.sweep.runner` (:func:`run_sweep`).
 from __future__ import annotations
 
 from .grid import SweepPoint, expand_grid
+from .runner import SweepProgress, SweepResult, run_sweep
 from .table import RESULT_COLUMNS
 
-__all__ = ["RESULT_COLUMNS", "SweepPoint", "expand_grid"]
+__all__ = ["RESULT_COLUMNS", "SweepPoint", "SweepProgress", "SweepResult", "expand_grid",
+           "run_sweep"]

@@ -26,13 +26,15 @@ from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from .. import _worker
 from .._io import save_figure
 from .._rundir import _lock, check_out_dir
 from ..config.core import Config
 from ..parallel import Backend, open_executor, run_tasks
+from ..result import ResultContract
+from ..status import SolveStatus
 from .grid import SweepPoint, expand_grid
 from .table import JOURNAL_NAME, SweepJournal, fingerprint, write_tables
 
@@ -58,16 +60,16 @@ class SweepProgress:
     eta_seconds: float
 
 
-@dataclass(frozen=True)
-class SweepResult:
-    """Outcome of :func:`run_sweep`.
+@dataclass(frozen=True, repr=False)
+class SweepResult(ResultContract):
+    """Outcome of :func:`run_sweep` (the package's result contract).
 
     Attributes
     ----------
     success : bool
         Every point succeeded.
-    status : str
-        ``"solved"`` or ``"failed"`` (some point did not succeed).
+    status : SolveStatus
+        ``SOLVED``, or ``FAILED`` when some point did not succeed.
     message : str
         How many points failed, or ``"all points solved"``.
     stats : dict
@@ -78,21 +80,31 @@ class SweepResult:
     rows : tuple of dict
         One row per point, in point order (:mod:`ecd_opt.sweep.table`).
     files : tuple of Path
-        Files written (tables, figures).
+        Files written (tables, figures); not in :meth:`to_dict`.
     """
 
     success: bool
-    status: str
+    status: SolveStatus
     message: str
     stats: dict[str, Any]
     keys: tuple[str, ...]
     rows: tuple[dict[str, Any], ...]
     files: tuple[Path, ...] = field(default=())
 
+    _headline: ClassVar[tuple[str, ...]] = ("keys", "failed", "best_eta")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("files",)
+    _json_properties: ClassVar[tuple[str, ...]] = ("failed",)
+
     @property
     def failed(self) -> int:
         """Number of points that did not succeed."""
         return sum(1 for r in self.rows if not r.get("success"))
+
+    @property
+    def best_eta(self) -> float | None:
+        """The largest verified ``eta`` (with ECD) of the sweep, or ``None``."""
+        etas = [r["eta"] for r in self.rows if r.get("eta") is not None]
+        return max(etas) if etas else None
 
     def summary(self) -> str:
         """A few lines: counts, time, the best point."""
@@ -106,11 +118,6 @@ class SweepResult:
             where = ", ".join(f"{k} = {best[k]}" for k in self.keys)
             lines.append(f"best eta (with ECD) {best['eta']:.6g} at {where}")
         return "\n".join(lines)
-
-    def to_dict(self) -> dict[str, Any]:
-        """``sweep.json`` without the rows' file metadata."""
-        return {"success": self.success, "status": self.status, "message": self.message,
-                "stats": self.stats, "keys": list(self.keys), "rows": list(self.rows)}
 
 
 def figure_names(keys: tuple[str, ...]) -> tuple[str, ...]:
@@ -243,7 +250,8 @@ def _run(config: Config, points: list[SweepPoint], todo: list[SweepPoint],
         files += write_tables(out_dir, keys, ordered, meta)
         if plots:
             files += _write_figures(out_dir, keys, ordered)
-    return SweepResult(success=not failed, status="failed" if failed else "solved",
+    return SweepResult(success=not failed,
+                       status=SolveStatus.FAILED if failed else SolveStatus.SOLVED,
                        message=message, stats=stats, keys=keys, rows=ordered,
                        files=tuple(files))
 
