@@ -259,7 +259,7 @@ def test_two_concurrent_runs_one_fails_at_once(tmp_path):
 
 @pytest.mark.slow
 def test_interrupt_exits_130_and_leaves_no_run(tmp_path):
-    proc = _spawn(["solve", "--starts", "2", "--out", "D", "--no-plots"], tmp_path)
+    proc = _spawn(["solve", "-q", "--starts", "2", "--out", "D", "--no-plots"], tmp_path)
     t0 = time.monotonic()
     while not any(p.name.startswith(".ecd-opt-stage-") for p in tmp_path.iterdir()):
         assert proc.poll() is None and time.monotonic() - t0 < 60
@@ -290,6 +290,20 @@ def test_solver_failure_prints_no_casadi_or_numpy_warnings(tmp_path, capsys):
                  "--no-plots"]) == 1
     err = capsys.readouterr().err
     assert "CasADi" not in err and "Warning" not in err
+
+
+def test_casadi_warnings_go_to_the_log(capsys, caplog):
+    import casadi as ca
+
+    from ecd_opt._nlp import NlpSolver
+
+    x = ca.SX.sym("x", 2)
+    nlp = NlpSolver.build(x, ca.SX(0, 1), ca.log(x[0]) + x[1] ** 2, ca.SX(0, 1))
+    with caplog.at_level(logging.INFO, logger="ecd_opt._nlp"):
+        out = nlp.solve([-1.0, 1.0])
+    assert not out.success
+    assert capsys.readouterr().err == ""
+    assert "NaN detected" in caplog.text
 
 
 def test_ctrl_c_inside_ipopt_is_an_interrupt():

@@ -23,7 +23,7 @@ from ..config.core import Config
 from ..errors import InputError
 from ..job import run_job
 from ..reports import FIGURE_NAMES, write_job_outputs
-from ._common import add_config_argument, add_json_argument, config_from, emit
+from ._common import add_config_argument, add_json_argument, config_from, emit, progress_printer
 
 NAME = "solve"
 HELP = "the most efficient cycle with and without the ECD constraints (the main job)"
@@ -68,8 +68,9 @@ def run(args: argparse.Namespace) -> int:
     config = config_from(args)
     check_problem_size(config)
     with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage:
-        result = run_job(config, starts=starts)
-        paths = write_job_outputs(result, stage, plots=not args.no_plots)
+        progress = progress_printer(args)
+        result = run_job(config, starts=starts, progress=progress)
+        paths = write_job_outputs(result, stage, plots=not args.no_plots, progress=progress)
     if args.json:
         emit(dumps(result))
     else:
