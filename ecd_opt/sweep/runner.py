@@ -47,9 +47,18 @@ logger = logging.getLogger(__name__)
 class SweepProgress:
     """Handed to ``on_point`` after each finished point.
 
-    ``done`` of ``total`` points are done (``reused`` of them from an
-    earlier run); ``eta_seconds`` estimates the time left from the mean
-    time per point of this run [s].
+    Attributes
+    ----------
+    done, total : int
+        Points done (this run and earlier ones) of all points.
+    reused : int
+        Points done by an earlier run (from the journal).
+    row : dict
+        The row of the point that just finished.
+    elapsed : float
+        Wall time of this run so far [s].
+    eta_seconds : float
+        Estimated time left, from the mean time per point of this run [s].
     """
 
     done: int
