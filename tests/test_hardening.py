@@ -259,7 +259,7 @@ def test_two_concurrent_runs_one_fails_at_once(tmp_path):
 
 @pytest.mark.slow
 def test_interrupt_exits_130_and_leaves_no_run(tmp_path):
-    proc = _spawn(["solve", "--starts", "2", "--out", "D", "--no-plots"], tmp_path)
+    proc = _spawn(["solve", "-q", "--starts", "2", "--out", "D", "--no-plots"], tmp_path)
     t0 = time.monotonic()
     while not any(p.name.startswith(".ecd-opt-stage-") for p in tmp_path.iterdir()):
         assert proc.poll() is None and time.monotonic() - t0 < 60
