@@ -11,14 +11,21 @@ Outputs of :attr:`CycleAverages.of_coefficients` and ``of_free``
 (:data:`AVERAGE_NAMES`, units in brackets):
 
 ``E1_avg``, ``E2_avg`` [J] link energies; ``phi12_avg`` [W] inter-link power
-(equal to ``-avg(tau1 dq1)``); ``work_net`` [J] (2) net work of each joint motor
-per cycle (zero for a periodic motion against a constant force, summed with
-the force's work); ``work_pos`` [J] (2) positive work of each motor;
+(equal to ``-avg(tau1 dq1)``); ``work_net`` [J] (2) net work of each rigid-body
+joint torque per cycle (zero for a periodic motion against a constant force,
+summed with the force's work); ``work_pos`` [J] (2) positive work of each motor
+(motor torque ``tau_m`` of :mod:`ecd_opt.actuator`: rigid-body torque plus
+rotor inertia, friction and parallel spring);
 ``E_in_mechanical``, ``E_in_electrical`` [J] input energy per cycle under the
-two drive models of :mod:`ecd_opt.config.drive`; ``W_out`` [J] useful work
+two drive models of :mod:`ecd_opt.config.drive` (per-axis or shared bus);
+``W_out`` [J] useful work
 ``-F . (p_ee(t_b) - p_ee(0))``; ``eta_mechanical``, ``eta_electrical`` [-]
 ``W_out / E_in``; ``W_ext`` [J] ``oint F . v_ee dt`` (zero for a periodic
 motion).
+
+The ECD quantities (``E1``, ``E2``, ``phi12``) use the rigid-body torque
+``tau``; the drive terms only change ``motor_torque``, the powers and
+``E_in``.
 
 The Fourier basis at the nodes depends only on ``N``; it is precomputed as
 constants and the time derivatives are scaled by ``w = 2 pi / T``.
@@ -27,13 +34,15 @@ constants and the time derivatives are scaled by ``w = 2 pi / T``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
 
 from . import _validate as v
+from .actuator import build_actuator
 from .config.core import DEFAULT_POINTS
+from .config.drive import DRIVE_INDEX, DRIVE_SIZE
 from .errors import InputError
 from .fourier import BoundaryMap, FourierBasis
 from .model import ArmModel
@@ -48,7 +57,7 @@ AVERAGE_NAMES: tuple[str, ...] = (
 )
 NODE_NAMES: tuple[str, ...] = (
     "t", "q", "dq", "ddq", "tau", "joint_power", "electrical_power", "phi12", "E1", "E2",
-    "ee", "P_ext",
+    "ee", "P_ext", "motor_torque", "motor_power", "spring_torque",
 )
 INPUT_NAMES_C: tuple[str, ...] = ("c", "T", "F", "p", "drive")
 INPUT_NAMES_Z: tuple[str, ...] = ("z", "T", "qAB", "F", "p", "drive")
@@ -84,6 +93,8 @@ class CycleAverages:
     nodes : casadi.Function
         ``(c, T, F, p, drive) ->`` :data:`NODE_NAMES`: time series at the
         nodes, one column per node (``q`` is ``2 x N``...).
+    actuator : casadi.Function
+        :func:`ecd_opt.actuator.build_actuator`, for evaluation off the nodes.
     """
 
     basis: FourierBasis
@@ -94,6 +105,7 @@ class CycleAverages:
     of_coefficients: ca.Function
     of_free: ca.Function
     nodes: ca.Function
+    actuator: ca.Function
 
     def coefficients_expr(self, z: ca.SX, qAB: ca.SX) -> ca.SX:
         """Symbolic ``c = S qAB + N_s z`` for NLPs (SX; MX works the same)."""
@@ -101,7 +113,7 @@ class CycleAverages:
 
 
 def _node_expressions(
-    model: ArmModel, basis: FourierBasis, points: int, tb_fraction: float,
+    model: ArmModel, actuator: ca.Function, basis: FourierBasis, points: int,
     c: ca.SX, T: ca.SX, F: ca.SX, p: ca.SX, drive: ca.SX,
 ) -> dict[str, ca.SX]:
     nj = basis.n_joint
@@ -113,14 +125,24 @@ def _node_expressions(
     ddq = w**2 * ca.mtimes(ca.DM(B2), C).T
     pf = model.power_flow.map(points)
     tau, jp, phi12, _phi21, _dE1, _dE2, P_ext, E1, E2 = pf(q, dq, ddq, F, p)
-    R, k, n = drive[0:2], drive[2:4], drive[4:6]
-    current = tau / ca.repmat(n * k, 1, points)
-    P_el = jp + ca.repmat(R, 1, points) * current**2
+    tau_m, P_m, P_el, tau_s = actuator.map(points)(q, dq, ddq, tau, drive)
     ee = model.kinematics.map(points)(q, p)[1]
     t = T * ca.DM(np.arange(points) / points).T
     return {"t": t, "q": q, "dq": dq, "ddq": ddq, "tau": tau, "joint_power": jp,
             "electrical_power": P_el, "phi12": phi12, "E1": E1, "E2": E2, "ee": ee,
-            "P_ext": P_ext}
+            "P_ext": P_ext, "motor_torque": tau_m, "motor_power": P_m, "spring_torque": tau_s}
+
+
+def bus_input_energy(P: ca.SX, rho: ca.SX | float, drive: ca.SX, pos: Any, cyc: Any) -> ca.SX:
+    """``oint (1 - rho) [.]^+ + rho P dt`` per axis or on the shared bus.
+
+    ``P`` is ``2 x N``; ``beta = drive[bus]`` is 0 (per axis: rows ``P1``,
+    ``P2``) or 1 (shared: rows ``P1 + P2`` and 0), so
+    ``[P]^+ - rho [P]^- = (1 - rho) [P]^+ + rho P`` applies to each row.
+    """
+    beta = drive[DRIVE_INDEX["bus"]][0]
+    rows = ca.vertcat(P[0, :] + beta * P[1, :], (1 - beta) * P[1, :])
+    return ca.sum1(cyc((1 - rho) * pos(rows) + rho * P))
 
 
 def build_cycle_averages(
@@ -171,8 +193,9 @@ def build_cycle_averages(
     T = ca.SX.sym("T")
     F = ca.SX.sym("F", 2)
     p = ca.SX.sym("p", 10)
-    drive = ca.SX.sym("drive", 7)
-    nd = _node_expressions(model, basis, points, bmap.tb_fraction, c, T, F, p, drive)
+    drive = ca.SX.sym("drive", DRIVE_SIZE)
+    actuator = build_actuator()
+    nd = _node_expressions(model, actuator, basis, points, c, T, F, p, drive)
 
     def avg(row: ca.SX) -> ca.SX:
         return ca.sum2(row) / points
@@ -180,10 +203,10 @@ def build_cycle_averages(
     def cyc(row: ca.SX) -> ca.SX:  # oint row dt
         return T * ca.sum2(row) / points
 
-    jp, Pel = nd["joint_power"], nd["electrical_power"]
-    rho = drive[6]
-    E_in_mech = ca.sum1(cyc(pos(jp)))
-    E_in_el = ca.sum1(cyc(pos(Pel) - rho * pos(-Pel)))
+    jp, Pm, Pel = nd["joint_power"], nd["motor_power"], nd["electrical_power"]
+    rho = drive[DRIVE_INDEX["regen"]][0]
+    E_in_mech = bus_input_energy(Pm, 0.0, drive, pos, cyc)
+    E_in_el = bus_input_energy(Pel, rho, drive, pos, cyc)
     C = ca.reshape(c, basis.n_joint, 2)
     B0a, _, _ = basis.rows([0.0])
     B0b, _, _ = basis.rows([2 * np.pi * bmap.tb_fraction])
@@ -193,7 +216,7 @@ def build_cycle_averages(
     ee_b = model.kinematics(qb, p)[1]
     W_out = -ca.dot(F, ee_b - ee_a)
     outs = [
-        avg(nd["E1"]), avg(nd["E2"]), avg(nd["phi12"]), cyc(jp), cyc(pos(jp)),
+        avg(nd["E1"]), avg(nd["E2"]), avg(nd["phi12"]), cyc(jp), cyc(pos(Pm)),
         E_in_mech, E_in_el, W_out, W_out / E_in_mech, W_out / E_in_el, cyc(nd["P_ext"]),
     ]
     of_c = ca.Function("cycle_averages", [c, T, F, p, drive], outs,
@@ -206,4 +229,4 @@ def build_cycle_averages(
     of_z = ca.Function("cycle_averages_free", [z, T, qAB, F, p, drive],
                        list(of_c(cz, T, F, p, drive)), list(INPUT_NAMES_Z), list(AVERAGE_NAMES))
     return CycleAverages(basis=basis, bmap=bmap, points=points, positive_part=positive_part,
-                         smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes)
+                         smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes, actuator=actuator)

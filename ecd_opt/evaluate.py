@@ -158,9 +158,20 @@ class Evaluator:
         """``(qA1, qA2, qB1, qB2)`` [rad]."""
         return np.concatenate([self.qA, self.qB])
 
-    def _args(self, c: NDArray[np.float64], T: float) -> list[Any]:
+    def spring_vector(self, spring: ArrayLike | None = None) -> NDArray[np.float64]:
+        """``(ks1, ks2, kq1, kq2)`` of ``spring``, else of the config's fixed spring."""
+        if spring is not None:
+            return v.array("spring", spring, (4,))
+        return self.config.springs.fixed_vector()
+
+    def drive_vector(self, spring: ArrayLike | None = None) -> NDArray[np.float64]:
+        """The drive vector (:data:`ecd_opt.config.drive.DRIVE_VECTOR`) with ``spring``."""
+        return self.config.efficiency.to_vector(self.spring_vector(spring))
+
+    def _args(self, c: NDArray[np.float64], T: float,
+              spring: ArrayLike | None = None) -> list[Any]:
         cfg = self.config
-        return [c, T, np.asarray(cfg.task.force), cfg.arm.to_vector(), cfg.efficiency.to_vector()]
+        return [c, T, np.asarray(cfg.task.force), cfg.arm.to_vector(), self.drive_vector(spring)]
 
     def trajectory(self, z: ArrayLike, T: float) -> FourierTrajectory:
         """The trajectory of free coefficients ``z`` for the configured task."""
@@ -172,19 +183,25 @@ class Evaluator:
         """The built-in trajectory ``z = 0``, ``T = 2 s``: a cosine A -> B -> A."""
         return self.trajectory(np.zeros(self.averages.bmap.n_free), DEFAULT_TRAJECTORY_T)
 
-    def evaluate_free(self, z: ArrayLike, T: float) -> CycleEvaluation:
+    def evaluate_free(self, z: ArrayLike, T: float,
+                      spring: ArrayLike | None = None) -> CycleEvaluation:
         """Evaluate the trajectory of free coefficients ``z`` and period ``T`` [s]."""
-        return self.evaluate(self.trajectory(z, T))
+        return self.evaluate(self.trajectory(z, T), spring=spring)
 
-    def evaluate(self, traj: FourierTrajectory) -> CycleEvaluation:
-        """Evaluate a trajectory (its harmonics must match the config)."""
+    def evaluate(self, traj: FourierTrajectory,
+                 spring: ArrayLike | None = None) -> CycleEvaluation:
+        """Evaluate a trajectory (its harmonics must match the config).
+
+        ``spring = (ks1, ks2, kq1, kq2)`` [N m/rad, N m] overrides the config's
+        fixed parallel spring (:mod:`ecd_opt.config.springs`).
+        """
         m = self.averages.basis.harmonics
         if traj.harmonics != m:
             raise InputError(
                 f"trajectory has {traj.harmonics} harmonics but fourier.harmonics = {m}"
             )
         c, T = traj.c, traj.T
-        args = self._args(c, T)
+        args = self._args(c, T, spring)
         out = {k: np.asarray(x).ravel() for k, x in self.averages.of_coefficients.call(
             dict(zip(("c", "T", "F", "p", "drive"), args))).items()}
         out2 = {k: np.asarray(x).ravel() for k, x in self.averages_2n.of_coefficients.call(
@@ -196,16 +213,22 @@ class Evaluator:
 
         nodes = self.fine.nodes(*args)
         nd = dict(zip(self.fine.nodes.name_out(), (np.asarray(x) for x in nodes)))
-        rho = self.config.efficiency.regen
+        drive = self.config.efficiency
+        rho = drive.regen
         samples = self.fine.points
+        dvec = args[4]
 
         def powers(t: NDArray[np.float64]) -> NDArray[np.float64]:
-            return np.vstack(self.powers(traj, t))  # rows: tau_i dq_i, then P_i
+            Pm, Pel = self.powers(traj, t, drive_vector=dvec)  # motor, electrical powers
+            return np.vstack([Pm, Pel, Pm.sum(axis=0), Pel.sum(axis=0)])
 
         pos = cycle_positive_integral_exact(powers, T, samples)
         work_pos = pos[:2]
-        E_mech = float(work_pos.sum())
-        E_el = float(((1 - rho) * pos[2:] + rho * cycle_integral(nd["electrical_power"], T)).sum())
+        shared = drive.bus == "shared"
+        E_mech = float(pos[4] if shared else work_pos.sum())
+        E_el_pos = float(pos[5] if shared else pos[2:4].sum())
+        E_el = float((1 - rho) * E_el_pos
+                     + rho * cycle_integral(nd["electrical_power"], T).sum())
         W_out = float(out["W_out"][0])
         model = self.config.efficiency.model
         E_in = E_mech if model == "mechanical" else E_el
@@ -227,20 +250,34 @@ class Evaluator:
         )
 
     def powers(
-        self, traj: FourierTrajectory, t: ArrayLike
+        self, traj: FourierTrajectory, t: ArrayLike, *,
+        drive_vector: ArrayLike | None = None,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Joint powers ``tau_i dq_i`` and electrical powers ``P_i`` [W] at times ``t``.
+        """Motor powers ``tau_m,i dq_i`` and electrical powers ``P_i`` [W] at times ``t``.
 
-        Each is ``(2, len(t))``; evaluated from the trajectory directly (no nodes).
+        Each is ``(2, len(t))``; evaluated from the trajectory directly (no
+        nodes). ``tau_m`` is the motor torque of :mod:`ecd_opt.actuator`
+        (the rigid-body torque when every drive term and spring is zero);
+        ``drive_vector`` defaults to :meth:`drive_vector`.
         """
+        series = self.motor_series(traj, t, drive_vector=drive_vector)
+        return series["motor_power"], series["electrical_power"]
+
+    def motor_series(
+        self, traj: FourierTrajectory, t: ArrayLike, *,
+        drive_vector: ArrayLike | None = None,
+    ) -> dict[str, NDArray[np.float64]]:
+        """``q, dq, ddq``, rigid ``tau`` and the :data:`~ecd_opt.actuator.ACTUATOR_NAMES`
+        series at times ``t`` (each ``(2, len(t))``)."""
         cfg = self.config
+        d = self.drive_vector() if drive_vector is None else np.asarray(drive_vector, float)
         q, dq, ddq = traj.evaluate(t)
         tau = np.asarray(self.model.inverse_dynamics(q, dq, ddq, np.asarray(cfg.task.force),
                                                      cfg.arm.to_vector()))
-        jp = tau * dq
-        R, k, n = (np.asarray(x)[:, None] for x in (cfg.efficiency.R, cfg.efficiency.k,
-                                                     cfg.efficiency.gear))
-        return jp, jp + R * (tau / (n * k)) ** 2
+        outs = self.averages.actuator(q, dq, ddq, tau, d)
+        series = {"q": q, "dq": dq, "ddq": ddq, "tau": tau}
+        series.update({k: np.asarray(x) for k, x in zip(self.averages.actuator.name_out(), outs)})
+        return series
 
     def boundary_residual(self, traj: FourierTrajectory) -> float:
         """Max abs residual of the 8 boundary conditions in time units."""

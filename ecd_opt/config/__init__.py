@@ -13,7 +13,8 @@ from .core import DEFAULT_POINTS, Config, FourierSettings, QuadratureSettings, l
 from .drive import DRIVE_MODELS, DriveParams
 from .gamma import GammaSettings
 from .solve import SolveSettings
+from .springs import SpringSettings
 
 __all__ = ["CLASSIFIER_MODELS", "DEFAULT_EPS", "DEFAULT_POINTS", "DRIVE_MODELS",
            "ClassifySettings", "Config", "DriveParams", "FourierSettings", "GammaSettings",
-           "QuadratureSettings", "SolveSettings", "load_config"]
+           "QuadratureSettings", "SolveSettings", "SpringSettings", "load_config"]

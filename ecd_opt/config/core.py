@@ -7,8 +7,11 @@ Tables (every key optional; defaults of ``SPEC.md``):
   ``tb_fraction`` (:class:`~ecd_opt.task.Task`)
 - ``[fourier]``: ``harmonics`` (:class:`FourierSettings`)
 - ``[quadrature]``: ``points`` (:class:`QuadratureSettings`)
-- ``[efficiency]``: ``model``, ``R``, ``k``, ``gear``, ``regen``
+- ``[efficiency]``: ``model``, ``R``, ``k``, ``gear``, ``regen``,
+  ``rotor_inertia``, ``viscous``, ``coulomb``, ``v_s``, ``bus``
   (:class:`~ecd_opt.config.drive.DriveParams`)
+- ``[springs]``: ``stiffness``, ``rest`` or ``stiffness_max``, ``rest_range``
+  (:class:`~ecd_opt.config.springs.SpringSettings`)
 - ``[solve]``: bounds, constraints, multi-start and verification of the
   efficiency NLP (:class:`~ecd_opt.config.solve.SolveSettings`)
 - ``[gamma]``: ``starts``, ``seed``, ``T_min``, ``T_max``, ``amplitude``,
@@ -38,6 +41,7 @@ from .classify import ClassifySettings
 from .drive import DriveParams
 from .gamma import GammaSettings
 from .solve import SolveSettings
+from .springs import SpringSettings
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -82,6 +86,7 @@ class Config:
     solve: SolveSettings = field(default_factory=SolveSettings)
     gamma: GammaSettings = field(default_factory=GammaSettings)
     classify: ClassifySettings = field(default_factory=ClassifySettings)
+    springs: SpringSettings = field(default_factory=SpringSettings)
 
     def __post_init__(self) -> None:
         lo = 4 * self.fourier.harmonics + 1

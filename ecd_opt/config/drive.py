@@ -13,8 +13,27 @@ Notation
   ``E_in = oint sum_i ([P_i]^+ - rho [P_i]^-) dt`` with the regeneration
   efficiency ``rho`` in ``[0, 1]``.
 
-The drive vector used by the CasADi Functions is
-``(R1, R2, k1, k2, n1, n2, rho)`` (:meth:`DriveParams.to_vector`).
+Drive terms (each optional, per joint, all zero by default; they change
+only the motor torque and the input power, never the rigid-body torque
+``tau`` of the ECD quantities; ``docs/drives.md``):
+
+- ``rotor_inertia = [J1, J2]`` [kg m^2, motor side]: rotor ``i`` turns at
+  ``n_i dq_i`` relative to its stator. Motor 1 sits on the base; motor 2 sits
+  on link 1 at the elbow, so its rotor turns at ``dq1 + n2 dq2`` and adds
+  ``K_r = 1/2 J1 n1^2 dq1^2 + 1/2 J2 (dq1 + n2 dq2)^2``, i.e. the constant
+  mass matrix ``M_r = [[J1 n1^2 + J2, J2 n2], [J2 n2, J2 n2^2]]`` and the
+  motor torque ``M_r ddq`` (no Coriolis terms: ``M_r`` is constant).
+- ``viscous = [b1, b2]`` [N m s/rad] and ``coulomb = [c1, c2]`` [N m]:
+  joint friction ``b_i dq_i + c_i tanh(dq_i / v_s)``, smoothed with
+  ``v_s`` [rad/s] (default 0.05).
+- ``bus = "per_axis" | "shared"``: regeneration per motor as above, or one
+  DC bus, ``E_in = oint ([sum_i P_i]^+ - rho [sum_i P_i]^-) dt``.
+
+The drive vector used by the CasADi Functions (:data:`DRIVE_VECTOR`,
+:meth:`DriveParams.to_vector`) is ``(R1, R2, k1, k2, n1, n2, rho, J1, J2, b1,
+b2, c1, c2, v_s, bus, ks1, ks2, kq1, kq2)`` with ``bus = 0`` per axis, ``1``
+shared, and the parallel spring's stiffness ``ks_i`` [N m/rad] and
+``kq_i = ks_i q0_i`` [N m] (:mod:`ecd_opt.config.springs`).
 """
 
 from __future__ import annotations
@@ -28,9 +47,32 @@ from numpy.typing import NDArray
 from .. import _validate as v
 from ..errors import InputError
 
-__all__ = ["DriveParams", "DRIVE_MODELS"]
+__all__ = ["DriveParams", "DRIVE_MODELS", "BUS_KINDS", "DRIVE_VECTOR", "DRIVE_INDEX",
+           "DEFAULT_V_S", "DRIVE_SIZE"]
 
 DRIVE_MODELS: tuple[str, ...] = ("mechanical", "electrical")
+BUS_KINDS: tuple[str, ...] = ("per_axis", "shared")
+#: default smoothing speed ``v_s`` [rad/s] of the Coulomb friction ``c tanh(dq / v_s)``
+DEFAULT_V_S = 0.05
+#: layout of the drive vector: (name, length)
+DRIVE_VECTOR: tuple[tuple[str, int], ...] = (
+    ("R", 2), ("k", 2), ("gear", 2), ("regen", 1), ("rotor_inertia", 2), ("viscous", 2),
+    ("coulomb", 2), ("v_s", 1), ("bus", 1), ("spring_k", 2), ("spring_kq0", 2),
+)
+
+
+def _index() -> dict[str, slice]:
+    out, i = {}, 0
+    for name, n in DRIVE_VECTOR:
+        out[name] = slice(i, i + n)
+        i += n
+    return out
+
+
+#: name -> slice into the drive vector
+DRIVE_INDEX: dict[str, slice] = _index()
+#: length of the drive vector
+DRIVE_SIZE: int = sum(n for _, n in DRIVE_VECTOR)
 
 
 def _pair(name: str, value: Any) -> tuple[float, float]:
@@ -56,6 +98,16 @@ class DriveParams:
         Gear ratio per joint (motor turns per joint turn), > 0.
     regen : float
         Regeneration efficiency ``rho`` in ``[0, 1]``.
+    rotor_inertia : float or pair of float
+        Rotor inertia ``J_i`` per motor [kg m^2, motor side], >= 0.
+    viscous : float or pair of float
+        Viscous friction ``b_i`` [N m s/rad], >= 0.
+    coulomb : float or pair of float
+        Coulomb friction ``c_i`` [N m], >= 0.
+    v_s : float
+        Smoothing speed of the Coulomb term [rad/s], > 0.
+    bus : {"per_axis", "shared"}
+        Regeneration per motor or through one shared DC bus.
 
     Raises
     ------
@@ -70,6 +122,11 @@ class DriveParams:
     k: tuple[float, float] = (0.1, 0.1)
     gear: tuple[float, float] = (50.0, 50.0)
     regen: float = 0.0
+    rotor_inertia: tuple[float, float] = (0.0, 0.0)
+    viscous: tuple[float, float] = (0.0, 0.0)
+    coulomb: tuple[float, float] = (0.0, 0.0)
+    v_s: float = DEFAULT_V_S
+    bus: Literal["per_axis", "shared"] = "per_axis"
 
     def __post_init__(self) -> None:
         if self.model not in DRIVE_MODELS:
@@ -89,16 +146,43 @@ class DriveParams:
                 "efficiency: R = 0 with regen = 1 is degenerate (a conservative cycle costs "
                 "no energy); use R > 0 on both motors or regen < 1"
             )
+        if self.bus not in BUS_KINDS:
+            raise InputError(
+                f"efficiency.bus must be one of {', '.join(BUS_KINDS)}, got {self.bus!r}"
+            )
+        for name in ("rotor_inertia", "viscous", "coulomb"):
+            pair = _pair(f"efficiency.{name}", getattr(self, name))
+            for i in range(2):
+                v.nonnegative(f"efficiency.{name}[{i}]", pair[i])
+            object.__setattr__(self, name, pair)
+        object.__setattr__(self, "v_s", v.positive("efficiency.v_s", self.v_s))
         object.__setattr__(self, "R", R)
         object.__setattr__(self, "k", k)
         object.__setattr__(self, "gear", gear)
         object.__setattr__(self, "regen", rho)
 
-    def to_vector(self) -> NDArray[np.float64]:
-        """The drive vector ``(R1, R2, k1, k2, n1, n2, rho)``."""
-        return np.array([*self.R, *self.k, *self.gear, self.regen], dtype=float)
+    @property
+    def has_terms(self) -> bool:
+        """True when any drive term (rotor inertia, friction, shared bus) is on."""
+        return (any(self.rotor_inertia) or any(self.viscous) or any(self.coulomb)
+                or self.bus == "shared")
+
+    def to_vector(self, spring: Any = None) -> NDArray[np.float64]:
+        """The drive vector of :data:`DRIVE_VECTOR`.
+
+        ``spring`` is ``(ks1, ks2, kq1, kq2)`` [N m/rad, N m] of a parallel
+        spring (default none: zeros).
+        """
+        sp = np.zeros(4) if spring is None else np.asarray(spring, dtype=float).ravel()
+        if sp.shape != (4,):
+            raise InputError(f"spring must be (ks1, ks2, kq1, kq2), got shape {sp.shape}")
+        return np.array([*self.R, *self.k, *self.gear, self.regen, *self.rotor_inertia,
+                         *self.viscous, *self.coulomb, self.v_s,
+                         float(self.bus == "shared"), *sp], dtype=float)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict of the fields."""
         return {"model": self.model, "R": list(self.R), "k": list(self.k),
-                "gear": list(self.gear), "regen": self.regen}
+                "gear": list(self.gear), "regen": self.regen,
+                "rotor_inertia": list(self.rotor_inertia), "viscous": list(self.viscous),
+                "coulomb": list(self.coulomb), "v_s": self.v_s, "bus": self.bus}

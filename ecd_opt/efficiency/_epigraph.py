@@ -8,9 +8,19 @@ the mechanical joint power ``tau dq`` when ``R = 0``; ``rho`` the
 regeneration efficiency. ``s_ik`` slack variables with ``s >= 0`` and
 ``s >= P`` (the epigraph of ``[P]^+``).
 
+``P`` uses the motor torque of :mod:`ecd_opt.actuator` (rigid-body torque
+plus rotor inertia, friction and parallel spring). With the shared DC bus
+(``beta = 1`` in the drive vector) the first slack of each node bounds the
+summed power ``P_1k + P_2k`` and the second bounds 0; per axis (``beta = 0``)
+each bounds its own joint's power: rows ``s_1k - P_1k - beta P_2k >= 0`` and
+``s_2k - (1 - beta) P_2k >= 0``.
+
 Decision vector ``x = (z, T, s)`` with ``s`` stored joint-major per node
-(``s[2 k + i]``). Parameter vector (:data:`PARAM_LAYOUT`):
-``(qAB[4], F[2], p[10], drive[7], gamma, W_scale)``.
+(``s[2 k + i]``); with co-designed springs ``x = (z, T, s, sp)`` with
+``sp = (k1, k2, kq1, kq2)`` the stiffness [N m/rad] and ``k q0`` [N m] of the
+parallel springs (they replace the spring entries of the drive parameter).
+Parameter vector (:data:`PARAM_LAYOUT`):
+``(qAB[4], F[2], p[10], drive[19], gamma, W_scale, rest_lo[2], rest_hi[2])``.
 
 Objective: ``E_in / W_scale`` with
 ``E_in = (T / N) sum_ik ((1 - rho) s_ik + rho P_ik)``. At an optimum each
@@ -24,7 +34,9 @@ was found to stall Ipopt (``FIELD-NOTES.md``).
 Constraint rows (:data:`ROW_NAMES`, in this order): ``epigraph`` (``2N``
 rows ``s - P >= 0``), ``ecd_class`` (``phi12_avg``, bounded below by
 ``phi_min``), ``second_law`` (``phi12_avg (E1_avg - gamma E2_avg) <= 0``),
-``torque`` (``2N`` rows ``tau``), ``speed`` (``2N`` rows ``dq``). Switching
+``torque`` (``2N`` rows of the motor torque), ``speed`` (``2N`` rows ``dq``),
+and with springs ``spring_rest`` (4 rows ``kq_i - lo_i k_i >= 0``,
+``hi_i k_i - kq_i >= 0``: the rest angle in its range, linear in ``sp``). Switching
 a row family off is a matter of infinite bounds, so one solver covers the
 problem with and without ECD, with and without limits.
 """
@@ -41,13 +53,19 @@ from numpy.typing import NDArray
 
 from .._nlp import NlpSolver
 from ..averages import CycleAverages
+from ..config.drive import DRIVE_INDEX, DRIVE_SIZE
+from .springs import InnerSpringSolver, build_inner_spring_solver
 
-__all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES"]
+__all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES", "with_spring"]
 
 PARAM_LAYOUT: tuple[tuple[str, int], ...] = (
-    ("qAB", 4), ("F", 2), ("p", 10), ("drive", 7), ("gamma", 1), ("W_scale", 1),
+    ("qAB", 4), ("F", 2), ("p", 10), ("drive", DRIVE_SIZE), ("gamma", 1), ("W_scale", 1),
+    ("rest_lo", 2), ("rest_hi", 2),
 )
-ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "torque", "speed")
+ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "torque", "speed",
+                              "spring_rest")
+#: spring variables ``(k1, k2, kq1, kq2)`` appended to ``x`` when co-designed
+N_SPRING = 4
 
 
 @dataclass(frozen=True)
@@ -63,7 +81,15 @@ class EpigraphNlp:
     rows : dict
         Row family name -> ``slice`` into ``g``.
     node_powers : casadi.Function
-        ``(z, T, par) -> P`` (``2 x N``), to initialise the slacks.
+        ``(z, T, par) -> P`` (``2 x N``), to initialise the slacks (with the
+        spring of the drive parameter).
+    springs : bool
+        Whether ``x`` ends with the spring variables.
+    node_motion : casadi.Function
+        ``(z, T, par) -> (a, q, dq)``: motor torque without spring, angles
+        and speeds at the nodes (``2 x N`` each), for the inner spring solve.
+    inner : InnerSpringSolver or None
+        The exact best spring of a fixed motion (with springs only).
     averages : casadi.Function
         ``(x, par) -> (E_in, phi12_avg, E1_avg, E2_avg, second_law)`` at the
         nodes, for reporting and tests.
@@ -75,11 +101,23 @@ class EpigraphNlp:
     rows: dict[str, slice]
     node_powers: ca.Function
     averages: ca.Function
+    springs: bool = False
+    node_motion: ca.Function | None = None
+    inner: InnerSpringSolver | None = None
+
+    def spring_seed(self, z: NDArray[np.float64], T: float, par: NDArray[np.float64],
+                    k_max: Any, rest_range: Any) -> NDArray[np.float64]:
+        """The exact best spring ``(k, k q0)`` of the motion ``(z, T)`` at the nodes."""
+        if self.inner is None or self.node_motion is None:
+            return np.zeros(N_SPRING)
+        a, q, dq = (np.asarray(x) for x in self.node_motion(z, T, par))
+        d = par[_drive_offset():_drive_offset() + DRIVE_SIZE]
+        return self.inner.solve(a, q, dq, T, d, k_max, rest_range).spring
 
     @property
     def nx(self) -> int:
-        """Length of ``x = (z, T, s)``."""
-        return self.n_free + 1 + 2 * self.points
+        """Length of ``x = (z, T, s)`` (plus ``sp`` with springs)."""
+        return self.n_free + 1 + 2 * self.points + (N_SPRING if self.springs else 0)
 
     @property
     def ng(self) -> int:
@@ -90,19 +128,46 @@ class EpigraphNlp:
                     margin: float = 1e-3) -> NDArray[np.float64]:
         """Feasible slacks ``s = max(P, 0) + margin`` for a start ``(z, T)``."""
         P = np.asarray(self.node_powers(z, T, par))
-        return np.maximum(P, 0.0).T.ravel() + margin
+        beta = par[_drive_offset() + DRIVE_INDEX["bus"].start]
+        rows = np.vstack([P[0] + beta * P[1], (1 - beta) * P[1]])
+        return np.maximum(rows, 0.0).T.ravel() + margin
 
     def split(self, x: NDArray[np.float64]) -> tuple[NDArray[np.float64], float,
                                                       NDArray[np.float64]]:
         """``(z, T, s)`` of a decision vector."""
         nf = self.n_free
-        return x[:nf], float(x[nf]), x[nf + 1:]
+        return x[:nf], float(x[nf]), x[nf + 1:nf + 1 + 2 * self.points]
+
+    def spring_of(self, x: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """``(k1, k2, kq1, kq2)`` of a decision vector, ``None`` without springs."""
+        return np.asarray(x[-N_SPRING:], float) if self.springs else None
+
+
+def with_spring(par: NDArray[np.float64], spring: Any) -> NDArray[np.float64]:
+    """``par`` with the drive's spring entries set to ``spring = (k1, k2, kq1, kq2)``."""
+    out = np.array(par, dtype=float)
+    i = _drive_offset() + DRIVE_INDEX["spring_k"].start
+    out[i:i + N_SPRING] = np.asarray(spring, float)
+    return out
+
+
+def _drive_offset() -> int:
+    i0 = 0
+    for name, n in PARAM_LAYOUT:
+        if name == "drive":
+            return i0
+        i0 += n
+    raise AssertionError("PARAM_LAYOUT has no drive")  # pragma: no cover
 
 
 def build_epigraph_nlp(
-    averages: CycleAverages, *, ipopt_options: Mapping[str, Any] | None = None
+    averages: CycleAverages, *, ipopt_options: Mapping[str, Any] | None = None,
+    springs: bool = False,
 ) -> EpigraphNlp:
-    """Build the efficiency NLP on the nodes of ``averages`` (solver built once)."""
+    """Build the efficiency NLP on the nodes of ``averages`` (solver built once).
+
+    With ``springs`` the parallel springs ``(k, k q0)`` are decision variables.
+    """
     N = averages.points
     nf = averages.bmap.n_free
     z = ca.SX.sym("z", nf)
@@ -115,22 +180,31 @@ def build_epigraph_nlp(
         parts[name] = par[i0:i0 + n]
         i0 += n
     c = averages.coefficients_expr(z, parts["qAB"])
+    drive = parts["drive"]
+    sp = ca.SX.sym("sp", N_SPRING)
+    ks = DRIVE_INDEX["spring_k"].start
+    drive_x = ca.vertcat(drive[:ks], sp) if springs else drive
     nd = dict(zip(averages.nodes.name_out(),
-                  averages.nodes(c, T, parts["F"], parts["p"], parts["drive"])))
+                  averages.nodes(c, T, parts["F"], parts["p"], drive_x)))
     P = nd["electrical_power"]  # 2 x N
     P_flat = ca.reshape(P, 2 * N, 1)  # column-major: node-major, joint fastest
-    rho = parts["drive"][6]
+    beta = drive[DRIVE_INDEX["bus"]][0]
+    bus_rows = ca.vertcat(P[0, :] + beta * P[1, :], (1 - beta) * P[1, :])
+    rho = drive[DRIVE_INDEX["regen"]][0]
     E_in = T / N * ca.sum1((1 - rho) * s + rho * P_flat)
     phi12 = ca.sum2(nd["phi12"]) / N
     E1 = ca.sum2(nd["E1"]) / N
     E2 = ca.sum2(nd["E2"]) / N
     second = phi12 * (E1 - parts["gamma"] * E2)
     g_parts = {
-        "epigraph": s - P_flat,
+        "epigraph": s - ca.reshape(bus_rows, 2 * N, 1),
         "ecd_class": phi12,
         "second_law": second,
-        "torque": ca.reshape(nd["tau"], 2 * N, 1),
+        "torque": ca.reshape(nd["motor_torque"], 2 * N, 1),
         "speed": ca.reshape(nd["dq"], 2 * N, 1),
+        "spring_rest": (ca.vertcat(sp[2:4] - parts["rest_lo"] * sp[0:2],
+                                   parts["rest_hi"] * sp[0:2] - sp[2:4])
+                        if springs else ca.SX(0, 1)),
     }
     rows: dict[str, slice] = {}
     j0 = 0
@@ -138,12 +212,24 @@ def build_epigraph_nlp(
         n = int(g_parts[name].numel())
         rows[name] = slice(j0, j0 + n)
         j0 += n
-    x = ca.vertcat(z, T, s)
+    x = ca.vertcat(z, T, s, sp) if springs else ca.vertcat(z, T, s)
     g = ca.vertcat(*(g_parts[name] for name in ROW_NAMES))
     f = E_in / parts["W_scale"]
     solver = NlpSolver.build(x, par, f, g, ipopt_options=ipopt_options, name="efficiency")
-    node_powers = ca.Function("node_powers", [z, T, par], [P], ["z", "T", "par"], ["P"])
+    P_par = ca.substitute(P, sp, drive[ks:ks + N_SPRING]) if springs else P
+    node_powers = ca.Function("node_powers", [z, T, par], [P_par], ["z", "T", "par"], ["P"])
     avg = ca.Function("epigraph_averages", [x, par], [E_in, phi12, E1, E2, second],
                       ["x", "par"], ["E_in", "phi12_avg", "E1_avg", "E2_avg", "second_law"])
+    motion = None
+    inner = None
+    if springs:
+        d0 = ca.vertcat(drive[:ks], ca.DM.zeros(N_SPRING))
+        nd0 = dict(zip(averages.nodes.name_out(),
+                       averages.nodes(c, T, parts["F"], parts["p"], d0)))
+        motion = ca.Function("node_motion", [z, T, par],
+                             [nd0["motor_torque"], nd0["q"], nd0["dq"]],
+                             ["z", "T", "par"], ["a", "q", "dq"])
+        inner = build_inner_spring_solver(N)
     return EpigraphNlp(solver=solver, points=N, n_free=nf, rows=rows,
-                       node_powers=node_powers, averages=avg)
+                       node_powers=node_powers, averages=avg, springs=springs,
+                       node_motion=motion, inner=inner)

@@ -54,7 +54,8 @@ from ..evaluate import Evaluator
 from ..fourier import FourierTrajectory
 from ..model import ArmModel, build_arm_model
 from ..status import SolveStatus
-from ._epigraph import EpigraphNlp, build_epigraph_nlp
+from ._epigraph import EpigraphNlp, build_epigraph_nlp, with_spring
+from .springs import spring_bounds
 from .verification import VerificationReport, verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "solve_efficiency",
@@ -137,6 +138,9 @@ class EfficiencyResult:
         Every start's outcome (at the base node count).
     verification : VerificationReport or None
         The fine-grid check (``None`` only if no iterate exists).
+    spring : ndarray (4,)
+        Parallel springs ``(k1, k2, k1 q01, k2 q02)`` [N m/rad, N m] of the
+        optimum (co-designed or fixed; zeros for the rigid arm).
     """
 
     success: bool
@@ -165,6 +169,7 @@ class EfficiencyResult:
     active: dict[str, bool] = field(default_factory=dict)
     starts: tuple[StartOutcome, ...] = ()
     verification: VerificationReport | None = None
+    spring: NDArray[np.float64] = field(default_factory=lambda: np.zeros(4))
 
     @property
     def trajectory(self) -> FourierTrajectory:
@@ -264,13 +269,19 @@ class EfficiencyProblem:
                                 "mu_strategy": "adaptive"}
         opts.update(dict(ipopt_options or {}))
         prob = cls(config=config, model=model, evaluator=ev, ipopt_options=opts)
-        prob._levels[0] = build_epigraph_nlp(ev.averages, ipopt_options=opts)
+        prob._levels[0] = build_epigraph_nlp(ev.averages, ipopt_options=opts,
+                                             springs=prob.codesign)
         return prob
 
     @property
     def nlp(self) -> EpigraphNlp:
         """The NLP at the configured node count."""
         return self._levels[0]
+
+    @property
+    def codesign(self) -> bool:
+        """Whether the parallel springs are decision variables (``[springs]`` co-design)."""
+        return self.config.springs.mode == "codesign"
 
     def _level(self, level: int) -> EpigraphNlp:
         if level not in self._levels:
@@ -281,7 +292,8 @@ class EfficiencyProblem:
             opts.setdefault("mu_init", 1e-5)
             opts.setdefault("warm_start_init_point", "yes")
             logger.info("building the efficiency NLP at N = %d nodes", points)
-            self._levels[level] = build_epigraph_nlp(avg, ipopt_options=opts)
+            self._levels[level] = build_epigraph_nlp(avg, ipopt_options=opts,
+                                                     springs=self.codesign)
         return self._levels[level]
 
     def _config_for(self, config: Config | None) -> Config:
@@ -289,7 +301,8 @@ class EfficiencyProblem:
             return self.config
         base = self.config
         if (config.fourier != base.fourier or config.quadrature != base.quadrature
-                or config.task.tb_fraction != base.task.tb_fraction):
+                or config.task.tb_fraction != base.task.tb_fraction
+                or (config.springs.mode == "codesign") != self.codesign):
             raise InputError(
                 "config: fourier.harmonics, quadrature.points and task.tb_fraction must match "
                 "the ones the EfficiencyProblem was built with"
@@ -297,15 +310,16 @@ class EfficiencyProblem:
         return config
 
     def parameters(self, config: Config, gamma: float) -> NDArray[np.float64]:
-        """The NLP parameter vector ``(qAB, F, p, drive, gamma, W_scale)``."""
+        """The NLP parameter vector ``(qAB, F, p, drive, gamma, W_scale, rest_lo, rest_hi)``."""
         W_out = check_efficiency_task(config)
         qA, qB = config.task.joint_endpoints(config.arm)
-        drive = config.efficiency.to_vector()
+        drive = config.efficiency.to_vector(config.springs.fixed_vector())
         if config.efficiency.model == "mechanical":
             drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
             drive[6] = 0.0
+        rr = np.asarray(config.springs.rest_range or ((0.0, 0.0), (0.0, 0.0)), float)
         return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
-                               [gamma, W_out]])
+                               [gamma, W_out], rr[:, 0], rr[:, 1]])
 
     def solve(
         self,
@@ -381,7 +395,8 @@ class EfficiencyProblem:
                         ", ".join(report.failures), level)
             nlp_r = self._level(level)
             z_b, T_b, _ = nlp.split(best.x)
-            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b)
+            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b,
+                               sp0=nlp.spring_of(best.x))
             refine_seconds += o.seconds
             if not o.success:
                 best, nlp = o, nlp_r
@@ -444,12 +459,21 @@ class EfficiencyProblem:
 
     def _solve_at(self, nlp: EpigraphNlp, cfg: Config, par: NDArray[np.float64],
                   lo: NDArray[np.float64], hi: NDArray[np.float64], ecd: bool,
-                  z0: NDArray[np.float64], T0: float) -> Any:
+                  z0: NDArray[np.float64], T0: float,
+                  sp0: NDArray[np.float64] | None = None) -> Any:
         st = cfg.solve
         N = nlp.points
         x0 = np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
         lbx = np.concatenate([lo, np.zeros(2 * N)])
         ubx = np.concatenate([hi, np.full(2 * N, np.inf)])
+        if nlp.springs:  # co-design: (k, k q0) variables, seeded with the best spring
+            if sp0 is None:
+                sp0 = nlp.spring_seed(z0, T0, par, cfg.springs.stiffness_max,
+                                      cfg.springs.rest_range)
+            x0 = np.concatenate([x0[:nlp.n_free + 1],
+                                 nlp.slack_start(z0, T0, with_spring(par, sp0)), sp0])
+            sp_lo, sp_hi = spring_bounds(cfg)
+            lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
         lbg = np.full(nlp.ng, -np.inf)
         ubg = np.full(nlp.ng, np.inf)
         lbg[nlp.rows["epigraph"]] = 0.0
@@ -462,6 +486,7 @@ class EfficiencyProblem:
         if st.speed_max is not None:
             lim = np.tile(st.speed_max, N)
             lbg[nlp.rows["speed"]], ubg[nlp.rows["speed"]] = -lim, lim
+        lbg[nlp.rows["spring_rest"]] = 0.0
         return nlp.solver.solve(x0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
 
     def _verify(self, ev: Evaluator, nlp: EpigraphNlp, o: Any, cfg: Config, gamma: float,
@@ -471,7 +496,8 @@ class EfficiencyProblem:
         eta_nodes = 1.0 / o.f if o.f > 0 else float("nan")
         return verify_solution(ev, ev.trajectory(z, T), eta_nodes=eta_nodes, ecd=ecd,
                                phi_min=st.phi_min, gamma=gamma, tau_max=st.tau_max,
-                               speed_max=st.speed_max, eta_rtol=st.eta_rtol)
+                               speed_max=st.speed_max, eta_rtol=st.eta_rtol,
+                               spring=nlp.spring_of(o.x))
 
     def _result(self, o: Any, nlp: EpigraphNlp, rep: VerificationReport, ev: Evaluator,
                 gamma: float, ecd: bool, stats: dict[str, Any],
@@ -517,6 +543,7 @@ class EfficiencyProblem:
             energy_ratio=e.E1_avg / e.E2_avg, second_law=rep.second_law,
             work_net=np.asarray(e.work_net, float), constraint_slacks=slacks,
             multipliers=mult, active=active, starts=records, verification=rep,
+            spring=(nlp.spring_of(o.x) if nlp.springs else ev.spring_vector()),
         )
 
 

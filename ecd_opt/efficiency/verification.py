@@ -16,7 +16,7 @@ reported figure and constraint on the fine grid and passes only if
 - the 8 boundary conditions hold to ``boundary_tol`` (1e-10),
 - ``|eta_nodes - eta_fine| <= eta_rtol * eta_fine``,
 - the ECD class and second-law inequality hold to ``avg_atol`` (if imposed),
-- torque and speed limits hold on the fine grid up to a relative
+- motor-torque and speed limits hold on the fine grid up to a relative
   ``eta_rtol`` overshoot (they are imposed at the nodes only).
 """
 
@@ -140,6 +140,7 @@ def verify_solution(
     eta_rtol: float = 1e-3,
     boundary_tol: float = BOUNDARY_TOL,
     avg_atol: float = AVG_ATOL,
+    spring: Any = None,
 ) -> VerificationReport:
     """Recompute an optimum on the evaluator's fine grid and check it.
 
@@ -163,17 +164,20 @@ def verify_solution(
         overshoot of the limits between nodes.
     boundary_tol, avg_atol : float
         Tolerances of the boundary conditions and the averaged constraints.
+    spring : array (4,), optional
+        Parallel springs ``(k1, k2, kq1, kq2)`` of the optimum (default: the
+        config's fixed spring).
 
     Returns
     -------
     VerificationReport
     """
-    ev = evaluator.evaluate(traj)
+    ev = evaluator.evaluate(traj, spring=spring)
     cfg = evaluator.config
     nd = dict(zip(evaluator.fine.nodes.name_out(), evaluator.fine.nodes(
         traj.c, traj.T, np.asarray(cfg.task.force), cfg.arm.to_vector(),
-        cfg.efficiency.to_vector())))
-    tau, dq = np.asarray(nd["tau"]), np.asarray(nd["dq"])
+        evaluator.drive_vector(spring))))
+    tau, dq = np.asarray(nd["motor_torque"]), np.asarray(nd["dq"])
     max_tau = np.max(np.abs(tau), axis=1)
     max_dq = np.max(np.abs(dq), axis=1)
     eta_fine = float(ev.eta)
