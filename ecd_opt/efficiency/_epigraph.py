@@ -35,7 +35,7 @@ Constraint rows (:data:`ROW_NAMES`, in this order): ``epigraph`` (``2N``
 rows ``s - P >= 0``), ``ecd_class`` (``phi12_avg``, bounded below by
 ``phi_min``), ``second_law`` (``phi12_avg (E1_avg - gamma E2_avg) <= 0``),
 ``torque`` (``2N`` rows of the motor torque), ``speed`` (``2N`` rows ``dq``),
-and with springs ``spring_rest`` (4 rows ``kq_i - lo_i k_i >= 0``,
+and only with springs ``spring_rest`` (4 rows ``kq_i - lo_i k_i >= 0``,
 ``hi_i k_i - kq_i >= 0``: the rest angle in its range, linear in ``sp``). Switching
 a row family off is a matter of infinite bounds, so one solver covers the
 problem with and without ECD, with and without limits.
@@ -208,12 +208,13 @@ def build_epigraph_nlp(
     }
     rows: dict[str, slice] = {}
     j0 = 0
-    for name in ROW_NAMES:
+    names = ROW_NAMES if springs else ROW_NAMES[:-1]
+    for name in names:
         n = int(g_parts[name].numel())
         rows[name] = slice(j0, j0 + n)
         j0 += n
     x = ca.vertcat(z, T, s, sp) if springs else ca.vertcat(z, T, s)
-    g = ca.vertcat(*(g_parts[name] for name in ROW_NAMES))
+    g = ca.vertcat(*(g_parts[name] for name in names))
     f = E_in / parts["W_scale"]
     solver = NlpSolver.build(x, par, f, g, ipopt_options=ipopt_options, name="efficiency")
     P_par = ca.substitute(P, sp, drive[ks:ks + N_SPRING]) if springs else P

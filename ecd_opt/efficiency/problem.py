@@ -486,7 +486,8 @@ class EfficiencyProblem:
         if st.speed_max is not None:
             lim = np.tile(st.speed_max, N)
             lbg[nlp.rows["speed"]], ubg[nlp.rows["speed"]] = -lim, lim
-        lbg[nlp.rows["spring_rest"]] = 0.0
+        if nlp.springs:
+            lbg[nlp.rows["spring_rest"]] = 0.0
         return nlp.solver.solve(x0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
 
     def _verify(self, ev: Evaluator, nlp: EpigraphNlp, o: Any, cfg: Config, gamma: float,
