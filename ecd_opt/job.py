@@ -28,7 +28,9 @@ import numpy as np
 
 from ._io import write_json, write_npz
 from .config.core import Config
+from .config.springs import SpringSettings
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
+from .efficiency.springs import SpringReport, spring_report, spring_summary
 from .errors import ConvergenceWarning
 from .gamma import GammaResult, solve_gamma
 from .model import ArmModel, build_arm_model
@@ -90,6 +92,11 @@ class JobResult:
         The configuration of the run.
     notes : tuple of str
         Plain-language remarks (e.g. why the second-law row cannot bind).
+    rigid : EfficiencyResult or None
+        With ``[springs]`` on: the rigid arm's optimum (with ECD) on the same task.
+    springs : dict or None
+        With ``[springs]`` on: :func:`~ecd_opt.efficiency.springs.spring_summary`
+        of the ECD optimum (spring, its energy and torque, the saving).
     """
 
     success: bool
@@ -105,6 +112,9 @@ class JobResult:
     config: Config
     notes: tuple[str, ...] = ()
     problem: EfficiencyProblem | None = field(default=None, repr=False, compare=False)
+    rigid: EfficiencyResult | None = None
+    springs: dict[str, Any] | None = None
+    spring_report: SpringReport | None = field(default=None, repr=False, compare=False)
 
     def summary(self) -> str:
         """The short table printed by ``ecd-opt solve``."""
@@ -132,6 +142,7 @@ class JobResult:
         else:
             lines.append("price of the second law: not available (an optimum is not verified; "
                          "result.json holds the solver's last iterates)")
+        lines += _spring_lines(self.springs)
         lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -147,6 +158,8 @@ class JobResult:
             "with_ecd": self.with_ecd.to_dict(), "without_ecd": self.without_ecd.to_dict(),
             "price_of_second_law": self.price, "notes": list(self.notes),
             "config": self.config.to_dict(),
+            "springs": self.springs,
+            "rigid": self.rigid.to_dict() if self.rigid is not None else None,
         }
 
 
@@ -187,13 +200,24 @@ def run_job(
         gamma, source = float(gres.gamma_21), "computed"
     else:
         gamma, source = float(config.solve.gamma), "config"
+    rigid: EfficiencyResult | None = None
+    initial: list[tuple[Any, float]] = []
+    if config.springs.enabled:  # the rigid arm on the same task, also the first start
+        t = time.perf_counter()
+        rigid_cfg = dataclasses.replace(config, springs=SpringSettings())
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            rigid = EfficiencyProblem.build(rigid_cfg, model=model).solve(
+                gamma, ecd=True, starts=starts)
+        stats["rigid_seconds"] = time.perf_counter() - t
+        initial = [(rigid.z, rigid.T)] if rigid.success else []
     t = time.perf_counter()
     prob = EfficiencyProblem.build(config, model=model)
     stats["build_seconds"] = time.perf_counter() - t
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         t = time.perf_counter()
-        res_ecd = prob.solve(gamma, ecd=True, starts=starts)
+        res_ecd = prob.solve(gamma, ecd=True, starts=starts, initial=initial)
         stats["with_ecd_seconds"] = time.perf_counter() - t
         t = time.perf_counter()
         res_free = prob.solve(gamma, ecd=False, starts=starts,
@@ -211,12 +235,37 @@ def run_job(
                                                                    res_ecd.message)
     for w in notes:
         logger.info("%s", w)
+    report = summary = None
+    if config.springs.enabled:
+        report = spring_report(prob.evaluator, res_ecd.trajectory, res_ecd.spring)
+        summary = spring_summary(report, config.springs.mode, res_ecd, rigid)
     return JobResult(
         success=not failed, status=status, message=message, stats=stats, gamma=gamma,
         gamma_source=source, gamma_result=gres, with_ecd=res_ecd, without_ecd=res_free,
         price=price_of_second_law(res_ecd, res_free), config=config, notes=tuple(notes),
-        problem=prob,
+        problem=prob, rigid=rigid, springs=summary, spring_report=report,
     )
+
+
+def _spring_lines(s: dict[str, Any] | None) -> list[str]:
+    if s is None:
+        return []
+
+    def pair(x: list[float | None], fmt: str) -> str:
+        return ", ".join("-" if v is None else f"{v:{fmt}}" for v in x)
+
+    lines = [f"parallel springs ({s['mode']}): k = {pair(s['stiffness'], '.4g')} N m/rad, "
+             f"q0 = {pair(s['rest'], '.4g')} rad",
+             f"  peak stored energy {pair(s['energy_max'], '.4g')} J, peak spring torque "
+             f"{pair(s['torque_max'], '.4g')} N m"]
+    rig = s["rigid_optimum"]
+    if rig is not None and np.isfinite(s["saving"]):
+        lines.append(f"  rigid arm on the same task: eta = {rig['eta']:.6g}, E_in = "
+                     f"{rig['E_in']:.6g} J; with springs E_in = {s['E_in']:.6g} J: "
+                     f"saving {100 * s['saving']:.3g}% of the input energy")
+    else:
+        lines.append("  saving against the rigid arm: not available (an optimum is not verified)")
+    return lines
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
@@ -249,7 +298,7 @@ def trajectory_series(prob: EfficiencyProblem, res: EfficiencyResult,
     """Fine-grid time series of an optimum (the arrays of ``trajectory.npz``)."""
     fine = prob.evaluator.fine
     out = fine.nodes(res.c, res.T, np.asarray(config.task.force), config.arm.to_vector(),
-                     config.efficiency.to_vector())
+                     config.efficiency.to_vector(res.spring))
     names = fine.nodes.name_out()
     series = {k: np.asarray(x) for k, x in zip(names, out)}
     for k in ("t", "phi12", "E1", "E2", "P_ext"):
@@ -273,6 +322,9 @@ def write_job_outputs(result: JobResult, out_dir: str | Path, *,
         prob = EfficiencyProblem.build(cfg)
     series = trajectory_series(prob, result.with_ecd, cfg)
     free = trajectory_series(prob, result.without_ecd, cfg)
+    if result.spring_report is not None:
+        for k in ("spring_energy", "motor_torque_rigid"):  # same fine grid as the series
+            series[k] = result.spring_report.series[k]
     arrays: dict[str, Any] = dict(series)
     arrays.update({f"free_{k}": x for k, x in free.items()})
     arrays["T"] = np.array(result.with_ecd.T)
@@ -281,6 +333,10 @@ def write_job_outputs(result: JobResult, out_dir: str | Path, *,
              write_npz(out / "trajectory.npz", **arrays)]
     if plots:
         paths += _write_figures(out, series, cfg)
+        if result.spring_report is not None:
+            from .plotting import write_spring_figures
+
+            paths += write_spring_figures(out, result.spring_report.series)
     return paths
 
 

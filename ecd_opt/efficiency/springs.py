@@ -44,7 +44,8 @@ from ..fourier import FourierTrajectory
 from ..quadrature import cycle_integral
 
 __all__ = ["InnerSpringSolver", "InnerSpringResult", "build_inner_spring_solver",
-           "spring_bounds", "best_spring", "SpringReport", "spring_report", "rest_angles"]
+           "spring_bounds", "best_spring", "SpringReport", "spring_report", "rest_angles",
+           "spring_summary"]
 
 
 @dataclass(frozen=True)
@@ -263,3 +264,22 @@ def spring_report(evaluator: Evaluator, traj: FourierTrajectory,
                 "motor_torque": with_s["motor_torque"],
                 "motor_torque_rigid": rigid["motor_torque"]},
     )
+
+
+def spring_summary(report: SpringReport, mode: str, with_spring: Any,
+                   rigid: Any | None) -> dict[str, Any]:
+    """The spring, its energy and torque, and the saving against the rigid arm's optimum.
+
+    ``with_spring`` and ``rigid`` are :class:`~ecd_opt.efficiency.problem.EfficiencyResult`
+    of the same task with and without springs. ``saving = 1 - E_in / E_in_rigid``
+    [-] is NaN (``null`` in JSON) unless both optima are verified.
+    """
+    out = {"mode": mode, **report.to_dict()}
+    both = rigid is not None and bool(with_spring.success and rigid.success)
+    out["rigid_optimum"] = (None if rigid is None else
+                            {"success": rigid.success, "eta": rigid.eta, "E_in": rigid.E_in,
+                             "T": rigid.T})
+    out["eta"] = with_spring.eta
+    out["eta_rigid"] = rigid.eta if rigid is not None else float("nan")
+    out["saving"] = 1.0 - with_spring.E_in / rigid.E_in if both else float("nan")
+    return out

@@ -18,6 +18,12 @@ from ._cycle import (
     plot_torques,
     write_cycle_figures,
 )
+from ._springs import (
+    SPRING_FIGURE_NAMES,
+    plot_spring_energy,
+    plot_spring_torques,
+    write_spring_figures,
+)
 from ._variation import plot_det_h, plot_witness
 
 __all__: list[str] = []
@@ -26,3 +32,5 @@ __all__ += ["animate_cycle", "cycle_figures", "plot_ee_path", "plot_energies",
             "plot_joint_angles", "plot_joint_powers", "plot_joint_speeds", "plot_torques",
             "save_gif", "write_cycle_figures", "write_cycle_gif"]
 __all__ += ["plot_band_metrics", "plot_decision_band"]
+__all__ += ["SPRING_FIGURE_NAMES", "plot_spring_energy", "plot_spring_torques",
+            "write_spring_figures"]
