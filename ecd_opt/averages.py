@@ -229,4 +229,5 @@ def build_cycle_averages(
     of_z = ca.Function("cycle_averages_free", [z, T, qAB, F, p, drive],
                        list(of_c(cz, T, F, p, drive)), list(INPUT_NAMES_Z), list(AVERAGE_NAMES))
     return CycleAverages(basis=basis, bmap=bmap, points=points, positive_part=positive_part,
-                         smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes, actuator=actuator)
+                         smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes,
+                         actuator=actuator)

@@ -44,8 +44,9 @@ def random_traj(ev, seed):
     return ev.trajectory(rng.uniform(-0.2, 0.2, ev.averages.bmap.n_free), rng.uniform(1.0, 4.0))
 
 
-def hand_powers(ev, traj, t, drive: DriveParams, spring=np.zeros(4)):
+def hand_powers(ev, traj, t, drive: DriveParams, spring=None):
     """Electrical and motor powers with every drive term written out in numpy."""
+    spring = np.zeros(4) if spring is None else spring
     q, dq, ddq = traj.evaluate(t)
     tau = np.asarray(ev.model.inverse_dynamics(q, dq, ddq, np.asarray(ev.config.task.force),
                                                ev.config.arm.to_vector()))
@@ -60,7 +61,7 @@ def hand_powers(ev, traj, t, drive: DriveParams, spring=np.zeros(4)):
     return Pm, Pm + R * (tau_m / (n * kt)) ** 2
 
 
-def dense_E_in(ev, traj, drive, spring=np.zeros(4), M=200_000):
+def dense_E_in(ev, traj, drive, spring=None, M=200_000):
     t = np.arange(M) * traj.T / M
     Pm, Pel = hand_powers(ev, traj, t, drive, spring)
     P = Pm if drive.model == "mechanical" else Pel

@@ -544,8 +544,13 @@ class EfficiencyProblem:
             energy_ratio=e.E1_avg / e.E2_avg, second_law=rep.second_law,
             work_net=np.asarray(e.work_net, float), constraint_slacks=slacks,
             multipliers=mult, active=active, starts=records, verification=rep,
-            spring=(nlp.spring_of(o.x) if nlp.springs else ev.spring_vector()),
+            spring=_spring_or(nlp.spring_of(o.x), ev.spring_vector()),
         )
+
+
+def _spring_or(spring: NDArray[np.float64] | None,
+               fixed: NDArray[np.float64]) -> NDArray[np.float64]:
+    return fixed if spring is None else spring
 
 
 def solve_efficiency(

@@ -260,7 +260,8 @@ def spring_report(evaluator: Evaluator, traj: FourierTrajectory,
         net_work=cycle_integral(tau_s * with_s["dq"], traj.T),
         motor_torque_rms=rms, motor_torque_rms_rigid=rms0, E_in=float(E),
         E_in_rigid_motion=float(E0),
-        series={"t": t, "spring_torque": tau_s, "spring_energy": energy,
+        series={"t": np.asarray(t, dtype=np.float64), "spring_torque": tau_s,
+                "spring_energy": energy,
                 "motor_torque": with_s["motor_torque"],
                 "motor_torque_rigid": rigid["motor_torque"]},
     )
@@ -281,5 +282,6 @@ def spring_summary(report: SpringReport, mode: str, with_spring: Any,
                              "T": rigid.T})
     out["eta"] = with_spring.eta
     out["eta_rigid"] = rigid.eta if rigid is not None else float("nan")
-    out["saving"] = 1.0 - with_spring.E_in / rigid.E_in if both else float("nan")
+    out["saving"] = (1.0 - with_spring.E_in / rigid.E_in if both and rigid is not None
+                     else float("nan"))
     return out
