@@ -166,7 +166,7 @@ class Evaluator:
 
     def drive_vector(self, spring: ArrayLike | None = None) -> NDArray[np.float64]:
         """The drive vector (:data:`ecd_opt.config.drive.DRIVE_VECTOR`) with ``spring``."""
-        return self.config.efficiency.to_vector(self.spring_vector(spring))
+        return self.config.drive.to_vector(self.spring_vector(spring))
 
     def _args(self, c: NDArray[np.float64], T: float,
               spring: ArrayLike | None = None) -> list[Any]:
@@ -213,7 +213,7 @@ class Evaluator:
 
         nodes = self.fine.nodes(*args)
         nd = dict(zip(self.fine.nodes.name_out(), (np.asarray(x) for x in nodes)))
-        drive = self.config.efficiency
+        drive = self.config.drive
         rho = drive.regen
         samples = self.fine.points
         dvec = args[4]
@@ -230,7 +230,7 @@ class Evaluator:
         E_el = float((1 - rho) * E_el_pos
                      + rho * cycle_integral(nd["electrical_power"], T).sum())
         W_out = float(out["W_out"][0])
-        model = self.config.efficiency.model
+        model = self.config.drive.model
         E_in = E_mech if model == "mechanical" else E_el
         E_nodes = float(out[f"E_in_{model}"][0])
         with np.errstate(divide="ignore", invalid="ignore"):

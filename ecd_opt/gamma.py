@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from . import _validate as v
 from ._nlp import NlpSolver
+from ._nodes import node_states
 from .config.core import Config
 from .config.gamma import GammaSettings, t_bounds
 from .errors import ConvergenceWarning, InputError, SolverError
@@ -209,15 +210,12 @@ def energy_average_function(model: ArmModel, basis: FourierBasis, points: int) -
     A slim Function built from ``model.energies`` and the Fourier basis at
     the nodes (precomputed constants, derivatives scaled by ``w = 2 pi / T``).
     """
-    _, B0, B1, _ = basis.nodes(points)
     c = ca.SX.sym("c", basis.n_coeffs)
     T = ca.SX.sym("T")
     p = ca.SX.sym("p", 10)
-    C = ca.reshape(c, basis.n_joint, 2)
-    q = ca.mtimes(ca.DM(B0), C).T
-    dq = (2 * np.pi / T) * ca.mtimes(ca.DM(B1), C).T
-    out = model.energies.map(points)(q, dq, p)
-    E1, E2 = out[4], out[5]
+    q, dq, _ = node_states(basis, points, c, T)
+    out = model.energies.map(points).call({"q": q, "dq": dq, "p": p})
+    E1, E2 = out["E1"], out["E2"]
     return ca.Function("energy_averages", [c, T, p],
                        [ca.sum2(E1) / points, ca.sum2(E2) / points],
                        ["c", "T", "p"], ["E1_avg", "E2_avg"])
@@ -404,6 +402,7 @@ def solve_gamma(
     model: ArmModel | None = None,
     T_bounds: tuple[float, float] | None = None,
     strict: bool = False,
+    problem: GammaProblem | None = None,
 ) -> GammaResult:
     """``gamma_21`` for a config: build the NLP and run a seeded multi-start.
 
@@ -425,6 +424,9 @@ def solve_gamma(
         ``(T_min, T_max)`` [s], ``0 < T_min < T_max``.
     strict : bool
         Raise :class:`SolverError` when no start converges.
+    problem : GammaProblem, optional
+        Reuse a built NLP of the same harmonics, nodes, ``tb_fraction`` and
+        ``task_constrained`` (e.g. in a sweep).
 
     Returns
     -------
@@ -437,10 +439,16 @@ def solve_gamma(
     settings = GammaSettings(starts=base.starts if starts is None else starts,
                              seed=base.seed if seed is None else seed, T_min=lo, T_max=hi,
                              amplitude=base.amplitude, coefficient_bound=base.coefficient_bound)
-    problem = GammaProblem.build(harmonics=config.fourier.harmonics,
-                                 points=config.quadrature.points,
-                                 task_constrained=task_constrained,
-                                 tb_fraction=config.task.tb_fraction, model=model)
+    if problem is None:
+        problem = GammaProblem.build(harmonics=config.fourier.harmonics,
+                                     points=config.quadrature.points,
+                                     task_constrained=task_constrained,
+                                     tb_fraction=config.task.tb_fraction, model=model)
+    elif (problem.basis.harmonics, problem.points, problem.bmap.tb_fraction,
+          problem.task_constrained) != (config.fourier.harmonics, config.quadrature.points,
+                                        config.task.tb_fraction, bool(task_constrained)):
+        raise InputError("problem: a GammaProblem built for other harmonics, nodes, "
+                         "tb_fraction or task_constrained than the config's")
     qAB = None
     if task_constrained:
         qA, qB = config.task.joint_endpoints(config.arm)

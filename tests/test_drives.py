@@ -35,7 +35,7 @@ TERMS = dict(model="electrical", regen=0.4, rotor_inertia=(2e-5, 1e-5), viscous=
 
 
 def with_drive(ev, spring=None, **kw):
-    cfg = dataclasses.replace(ev.config, efficiency=DriveParams(**kw))
+    cfg = dataclasses.replace(ev.config, drive=DriveParams(**kw))
     return dataclasses.replace(ev, config=cfg)
 
 
@@ -91,7 +91,7 @@ def test_ecd_invariant_and_E_in_matches_dense_grid(evaluator, bus):
         assert getattr(e, k) == getattr(base, k)
     assert np.array_equal(e.work_net, base.work_net)
     assert abs(e.E_in - base.E_in_electrical) > 1e-3 * base.E_in_electrical
-    ref = dense_E_in(ev, traj, ev.config.efficiency, spring)
+    ref = dense_E_in(ev, traj, ev.config.drive, spring)
     assert e.E_in == pytest.approx(ref, rel=DENSE_REL)
 
 
@@ -100,7 +100,7 @@ def test_friction_alone_matches_dense_grid_mechanical(evaluator):
     ev = with_drive(evaluator, model="mechanical", viscous=0.1, coulomb=0.3, v_s=0.02)
     e = ev.evaluate(traj)
     assert e.E_in > evaluator.evaluate(traj).E_in  # friction only dissipates
-    assert e.E_in == pytest.approx(dense_E_in(ev, traj, ev.config.efficiency), rel=DENSE_REL)
+    assert e.E_in == pytest.approx(dense_E_in(ev, traj, ev.config.drive), rel=DENSE_REL)
 
 
 @settings(max_examples=12, deadline=None)
@@ -153,9 +153,9 @@ def test_rotor_torque_is_derivative_of_rotor_energy(evaluator):
 
 
 @pytest.mark.parametrize("kw, field", [
-    ({"viscous": -0.1}, "efficiency.viscous"), ({"coulomb": [0.1, -1]}, "efficiency.coulomb"),
-    ({"rotor_inertia": -1e-5}, "efficiency.rotor_inertia"), ({"v_s": 0.0}, "efficiency.v_s"),
-    ({"v_s": -1.0}, "efficiency.v_s"), ({"bus": "common"}, "efficiency.bus"),
+    ({"viscous": -0.1}, "drive.viscous"), ({"coulomb": [0.1, -1]}, "drive.coulomb"),
+    ({"rotor_inertia": -1e-5}, "drive.rotor_inertia"), ({"v_s": 0.0}, "drive.v_s"),
+    ({"v_s": -1.0}, "drive.v_s"), ({"bus": "common"}, "drive.bus"),
 ])
 def test_bad_drive_terms(kw, field):
     with pytest.raises(InputError, match=field.replace(".", r"\.")):
@@ -163,10 +163,10 @@ def test_bad_drive_terms(kw, field):
 
 
 @pytest.mark.parametrize("text, field", [
-    ("[efficiency]\nviscous = -1.0\n", "efficiency.viscous"),
-    ("[efficiency]\ncoulomb = [0.1, -0.2]\n", "efficiency.coulomb"),
-    ("[efficiency]\nv_s = 0.0\n", "efficiency.v_s"),
-    ('[efficiency]\nbus = "dc"\n', "efficiency.bus"),
+    ("[drive]\nviscous = -1.0\n", "drive.viscous"),
+    ("[drive]\ncoulomb = [0.1, -0.2]\n", "drive.coulomb"),
+    ("[drive]\nv_s = 0.0\n", "drive.v_s"),
+    ('[drive]\nbus = "dc"\n', "drive.bus"),
     ("[springs]\nstiffness = [-1.0, 0.0]\n", "springs.stiffness"),
     ("[springs]\nstiffness_max = [10.0, 10.0]\nrest_range = [[1.0, -1.0], [0.0, 1.0]]\n",
      "springs.rest_range"),
@@ -186,8 +186,8 @@ def test_cli_bad_input_exit_2_nothing_written(tmp_path, capsys, text, field):
 
 
 def test_drive_config_round_trip():
-    cfg = Config.from_dict({"efficiency": {"model": "electrical", "bus": "shared",
+    cfg = Config.from_dict({"drive": {"model": "electrical", "bus": "shared",
                                            "viscous": [0.1, 0.2], "v_s": 0.1},
                             "springs": {"stiffness_max": [5.0, 0.0]}})
     assert Config.from_dict(cfg.to_dict()) == cfg
-    assert cfg.efficiency.to_vector()[14] == 1.0
+    assert cfg.drive.to_vector()[14] == 1.0

@@ -35,7 +35,7 @@ DRIVE = DriveParams(model="electrical", regen=0.3, viscous=(0.05, 0.05), coulomb
 
 
 def config(springs: SpringSettings, bus: str = "per_axis") -> Config:
-    return dataclasses.replace(Config(), efficiency=dataclasses.replace(DRIVE, bus=bus),
+    return dataclasses.replace(Config(), drive=dataclasses.replace(DRIVE, bus=bus),
                                springs=springs)
 
 
@@ -58,7 +58,7 @@ def node_energy(ev, traj, sp):
     sp = np.asarray(sp, float)[..., None, :]
     k, kq = np.moveaxis(sp[..., 0:2], -1, -2), np.moveaxis(sp[..., 2:4], -1, -2)
     tau = a + k * q - kq
-    dr = cfg.efficiency
+    dr = cfg.drive
     R, kt, n = (np.asarray(x)[:, None] for x in (dr.R, dr.k, dr.gear))
     P = tau * dq + R * (tau / (n * kt)) ** 2
     rho = dr.regen

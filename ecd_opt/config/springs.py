@@ -37,9 +37,7 @@ _DEFAULT_RANGE = ((-math.pi, math.pi), (-math.pi, math.pi))
 
 
 def _pair(name: str, value: Any) -> tuple[float, float]:
-    if np.isscalar(value):
-        value = (value, value)
-    a, b = v.vector(name, value, 2)
+    a, b = v.pair(name, value, broadcast=True)
     return v.nonnegative(f"{name}[0]", a), v.nonnegative(f"{name}[1]", b)
 
 

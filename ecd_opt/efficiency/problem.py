@@ -313,8 +313,8 @@ class EfficiencyProblem:
         """The NLP parameter vector ``(qAB, F, p, drive, gamma, W_scale, rest_lo, rest_hi)``."""
         W_out = check_efficiency_task(config)
         qA, qB = config.task.joint_endpoints(config.arm)
-        drive = config.efficiency.to_vector(config.springs.fixed_vector())
-        if config.efficiency.model == "mechanical":
+        drive = config.drive.to_vector(config.springs.fixed_vector())
+        if config.drive.model == "mechanical":
             drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
             drive[6] = 0.0
         rr = np.asarray(config.springs.rest_range or ((0.0, 0.0), (0.0, 0.0)), float)

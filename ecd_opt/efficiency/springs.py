@@ -172,7 +172,7 @@ def best_spring(evaluator: Evaluator, traj: FourierTrajectory,
     N = evaluator.averages.points
     inner = build_inner_spring_solver(N) if inner is None else inner
     d = evaluator.drive_vector(np.zeros(4))
-    if cfg.efficiency.model == "mechanical":
+    if cfg.drive.model == "mechanical":
         d[DRIVE_INDEX["R"]] = 0.0
         d[DRIVE_INDEX["regen"]] = 0.0
     nd = dict(zip(evaluator.averages.nodes.name_out(), evaluator.averages.nodes(

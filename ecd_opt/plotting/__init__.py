@@ -24,6 +24,7 @@ from ._springs import (
     plot_spring_torques,
     write_spring_figures,
 )
+from ._sweep import plot_sweep_eta, plot_sweep_heatmap
 from ._variation import plot_det_h, plot_witness
 
 __all__: list[str] = []
@@ -34,3 +35,4 @@ __all__ += ["animate_cycle", "cycle_figures", "plot_ee_path", "plot_energies",
 __all__ += ["plot_band_metrics", "plot_decision_band"]
 __all__ += ["SPRING_FIGURE_NAMES", "plot_spring_energy", "plot_spring_torques",
             "write_spring_figures"]
+__all__ += ["plot_sweep_eta", "plot_sweep_heatmap"]
