@@ -185,3 +185,25 @@ def test_springs_modes_and_round_trip():
     cfg = Config.from_dict({"springs": {"stiffness": [3.0, 0.0], "rest": [0.1, 0.2]}})
     assert Config.from_dict(cfg.to_dict()) == cfg
     np.testing.assert_allclose(cfg.springs.fixed_vector(), [3.0, 0.0, 0.3, 0.0])
+
+
+@pytest.mark.slow
+def test_cli_solve_prints_spring_and_saving(tmp_path, capsys):
+    import json
+
+    from ecd_opt.cli.main import main
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[drive]\nmodel = "electrical"\nviscous = [0.05, 0.05]\ncoulomb = [0.1, 0.1]\n'
+                   "[springs]\nstiffness_max = [40.0, 40.0]\n[solve]\ngamma = 2.2\n")
+    out = tmp_path / "res"
+    assert main(["solve", "--config", str(cfg), "--out", str(out), "--starts", "1",
+                 "--no-plots"]) == 0
+    text = capsys.readouterr().out
+    assert "parallel springs (codesign): k = " in text and "saving" in text
+    d = json.loads((out / "result.json").read_text())
+    s = d["springs"]
+    assert s["mode"] == "codesign" and 0.0 < s["saving"] < 1.0
+    assert d["rigid"]["success"] and s["eta"] >= s["eta_rigid"]
+    assert s["E_in"] == pytest.approx(d["with_ecd"]["E_in"], rel=1e-12)
+    assert max(abs(w) for w in s["net_work"]) < 1e-6
