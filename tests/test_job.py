@@ -1,6 +1,6 @@
 """The main job: gamma, both optima, the price of the second law, the files.
 
-References: ``gamma_21 = 1.64 / 0.75`` (``SPEC.md`` section 4); the
+References: ``gamma_21 = 1.64 / 0.75`` (``docs/conventions.md`` section 6); the
 relaxation order ``eta_without >= eta_with``; ``trajectory.npz`` against an
 independent re-evaluation of the returned coefficients; the GIF's frame
 count read back with Pillow.
@@ -13,11 +13,12 @@ import json
 import numpy as np
 import pytest
 from PIL import Image
+from references import GAMMA_21
 
 from ecd_opt.config.core import Config
-from ecd_opt.job import FIGURE_NAMES, price_of_second_law, run_job, write_job_outputs
+from ecd_opt.job import price_of_second_law, run_job
+from ecd_opt.reports import FIGURE_NAMES, write_job_outputs
 
-GAMMA_21 = 1.64 / 0.75
 GAMMA_RTOL = 1e-6
 ETA_RTOL = 1e-3
 SERIES_RTOL = 1e-10
@@ -25,8 +26,9 @@ STARTS = 2
 
 
 @pytest.fixture(scope="module")
-def job(model):
-    return run_job(Config(), starts=STARTS, model=model)
+def job(default_job):
+    """``run_job(Config(), starts=2)`` (the session fixture of conftest)."""
+    return default_job
 
 
 @pytest.fixture(scope="module")

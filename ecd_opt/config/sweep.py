@@ -3,7 +3,7 @@
 Notation
 --------
 A *dotted key* ``"table.key"`` names one config value (``"arm.m2"``,
-``"task.force"``, ``"efficiency.R"``, ``"fourier.harmonics"``); its *grid*
+``"task.force"``, ``"drive.R"``, ``"fourier.harmonics"``); its *grid*
 is the list of values it takes. The sweep solves the full product of the
 grids (the last key varies fastest), each point a whole config.
 

@@ -10,7 +10,7 @@ z`` the full coefficients (:mod:`ecd_opt.fourier`); ``N`` quadrature nodes.
 average inter-link power; ``E1_avg``, ``E2_avg`` [J] average link energies;
 ``gamma`` [-] the second-law weight (default ``gamma_21``).
 
-Problem (``SPEC.md`` section 6)::
+Problem (``docs/conventions.md`` section 8)::
 
     max_{z, T} eta   s.t.  T_min <= T <= T_max,  |z_j| <= z_max,
                            phi12_avg >= phi_min                 (ECD class)
@@ -41,7 +41,7 @@ import warnings
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -52,7 +52,10 @@ from ..config.core import Config
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
 from ..fourier import FourierTrajectory
+from ..gamma import solve_gamma
 from ..model import ArmModel, build_arm_model
+from ..result import ResultContract, StartRecord
+from ..series import TrajectorySeries, trajectory_series
 from ..status import SolveStatus
 from ._epigraph import EpigraphNlp, build_epigraph_nlp, with_spring
 from .springs import spring_bounds
@@ -67,30 +70,12 @@ _Z_START_SCALE = 0.1  # rad, spread of the random z starts
 _ACTIVE_TOL = 1e-5  # distance [W, -, s] within which a constraint counts as binding
 
 
-@dataclass(frozen=True)
-class StartOutcome:
-    """One start of the multi-start: where it began and how Ipopt ended.
-
-    ``eta_nodes`` [-] and ``T`` [s] are those of Ipopt's final iterate.
-    """
-
-    index: int
-    T0: float
-    success: bool
-    status: SolveStatus
-    message: str
-    eta_nodes: float
-    T: float
-    iterations: int
-    seconds: float
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+#: the start record of the efficiency multi-start (one type for every multi-start)
+StartOutcome = StartRecord
 
 
-@dataclass(frozen=True)
-class EfficiencyResult:
+@dataclass(frozen=True, repr=False)
+class EfficiencyResult(ResultContract):
     """An efficiency optimum, verified on the fine grid (figures are fine-grid ones).
 
     Attributes
@@ -141,6 +126,9 @@ class EfficiencyResult:
     spring : ndarray (4,)
         Parallel springs ``(k1, k2, k1 q01, k2 q02)`` [N m/rad, N m] of the
         optimum (co-designed or fixed; zeros for the rigid arm).
+    config : Config or None
+        The configuration of the solve (so :meth:`series` and :meth:`plot`
+        need no problem object; not written by :meth:`to_dict`).
     """
 
     success: bool
@@ -170,6 +158,26 @@ class EfficiencyResult:
     starts: tuple[StartOutcome, ...] = ()
     verification: VerificationReport | None = None
     spring: NDArray[np.float64] = field(default_factory=lambda: np.zeros(4))
+    config: Config | None = field(default=None, compare=False)
+
+    _headline: ClassVar[tuple[str, ...]] = (
+        "ecd", "eta", "E_in", "T", "phi12_avg", "energy_ratio", "gamma")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("config",)
+
+    def series(self, points: int | None = None) -> TrajectorySeries:
+        """Fine-grid time series of the optimum (the arrays of ``trajectory.npz``).
+
+        ``points`` nodes per cycle (default: the verification grid).
+        """
+        return trajectory_series(self, points=points)
+
+    def plot(self, ax: Any = None) -> Any:
+        """The standard figure set (joints, torques, powers, energies, path).
+
+        Returns a dict of figures by name; with ``ax`` only the end-effector
+        path is drawn into it (see :mod:`ecd_opt.plotting`).
+        """
+        return self.series().plot(ax=ax)
 
     @property
     def trajectory(self) -> FourierTrajectory:
@@ -195,21 +203,6 @@ class EfficiencyResult:
             fails = ", ".join(ver.failures) or "none"
             lines.append(f"fine grid ({ver.fine_points} nodes): failed checks {fails}")
         return "\n".join(lines)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict with the SPEC names."""
-        out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):
-            x = getattr(self, f.name)
-            if f.name == "starts":
-                x = [s.to_dict() for s in x]
-            elif f.name == "verification":
-                x = None if x is None else x.to_dict()
-            elif isinstance(x, np.ndarray):
-                x = x.tolist()
-            out[f.name] = x
-        out["status"] = self.status.value
-        return out
 
 
 def check_efficiency_task(config: Config) -> float:
@@ -545,6 +538,7 @@ class EfficiencyProblem:
             work_net=np.asarray(e.work_net, float), constraint_slacks=slacks,
             multipliers=mult, active=active, starts=records, verification=rep,
             spring=_spring_or(nlp.spring_of(o.x), ev.spring_vector()),
+            config=cfg,
         )
 
 
@@ -563,11 +557,17 @@ def solve_efficiency(
 ) -> EfficiencyResult:
     """Build the problem and solve it once (the common case in a few lines).
 
-    ``gamma`` defaults to ``config.solve.gamma``; one of them must be given
-    (the CLI job computes ``gamma_21`` when neither is).
+    ``gamma`` defaults to ``config.solve.gamma``; when neither is given,
+    ``gamma_21`` is computed with :func:`ecd_opt.gamma.solve_gamma` on the
+    same config, exactly as ``ecd-opt solve`` does. The result carries its
+    config: ``solve_efficiency().plot()`` and ``.series()`` need nothing else.
+    ``strict=True`` raises :class:`SolverError` when gamma or the optimum is
+    not converged and verified.
     """
     config = Config() if config is None else config
+    check_efficiency_task(config)
+    model = build_arm_model() if model is None else model
     g = config.solve.gamma if gamma is None else gamma
     if g is None:
-        raise InputError("gamma: give gamma (or solve.gamma), e.g. gamma_21 from solve_gamma")
+        g = solve_gamma(config, model=model, strict=strict).gamma_21
     return EfficiencyProblem.build(config, model=model).solve(g, ecd=ecd, strict=strict)
