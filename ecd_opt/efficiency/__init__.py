@@ -8,7 +8,8 @@ the second-law weight.
 
 Modules: :mod:`.problem` (the problem object, its multi-start and the
 facade), :mod:`._epigraph` (the exact epigraph NLP given to Ipopt),
-:mod:`.verification` (the fine-grid check of an answer).
+:mod:`.verification` (the fine-grid check of an answer), :mod:`.springs`
+(the exact best parallel spring of a motion and the spring report).
 """
 
 from .problem import (
@@ -18,7 +19,9 @@ from .problem import (
     check_efficiency_task,
     solve_efficiency,
 )
+from .springs import InnerSpringResult, SpringReport, best_spring, spring_report
 from .verification import VerificationReport, verify_solution
 
-__all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "VerificationReport",
-           "check_efficiency_task", "solve_efficiency", "verify_solution"]
+__all__ = ["EfficiencyProblem", "EfficiencyResult", "InnerSpringResult", "SpringReport",
+           "StartOutcome", "VerificationReport", "best_spring", "check_efficiency_task",
+           "solve_efficiency", "spring_report", "verify_solution"]
