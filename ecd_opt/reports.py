@@ -32,7 +32,7 @@ __all__ = ["write_job_outputs", "FIGURE_NAMES"]
 
 #: figure files written by :func:`write_job_outputs`
 FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
-                                 "path.png", "cycle.gif")
+                                 "path.png", "landscape.png", "cycle.gif")
 
 
 def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
@@ -71,11 +71,20 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
              write_npz(out / "trajectory.npz", **arrays)]
     if plots:
         paths += write_cycle_files(out, series)
+        paths.append(write_landscape_file(out / "landscape.png", result))
         if report is not None:
             from .plotting import write_spring_figures
 
             paths += write_spring_figures(out, report.series)
     return paths
+
+
+def write_landscape_file(path: str | os.PathLike[str], result: JobResult) -> Path:
+    """The figure of the distinct local optima (eta against T, with and without ECD)."""
+    from .plotting import write_landscape_figure
+
+    return write_landscape_figure(Path(path), result.with_ecd.local_optima,
+                                  result.without_ecd.local_optima)
 
 
 def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries) -> list[Path]:

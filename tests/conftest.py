@@ -34,3 +34,10 @@ def default_job(model):
     from ecd_opt.job import run_job
 
     return run_job(Config(), starts=2, model=model)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _kernel_cache(tmp_path_factory):
+    """Compiled SIMD kernels go to a private folder, never the user's cache."""
+    os.environ["ECD_OPT_CACHE_DIR"] = str(tmp_path_factory.mktemp("kernel-cache"))
+    yield

@@ -20,7 +20,8 @@ Decision vector ``x = (z, T, s)`` with ``s`` stored joint-major per node
 ``sp = (k1, k2, kq1, kq2)`` the stiffness [N m/rad] and ``k q0`` [N m] of the
 parallel springs (they replace the spring entries of the drive parameter).
 Parameter vector (:data:`PARAM_LAYOUT`):
-``(qAB[4], F[2], p[10], drive[19], gamma, W_scale, rest_lo[2], rest_hi[2])``.
+``(qAB[4], F[2], p[10], drive[19], rest_lo[2], rest_hi[2], gamma, W_scale)``
+(``W_scale``, the useful work, is last).
 
 Objective: ``E_in / W_scale`` with
 ``E_in = (T / N) sum_ik ((1 - rho) s_ik + rho P_ik)``. At an optimum each
@@ -35,7 +36,8 @@ Constraint rows (:data:`ROW_NAMES`, in this order): ``epigraph`` (``2N``
 rows ``s - P >= 0``), ``ecd_class`` (``phi12_avg``, bounded below by
 ``phi_min``), ``second_law`` (``phi12_avg (E1_avg - gamma E2_avg) <= 0``),
 ``torque`` (``2N`` rows of the motor torque), ``speed`` (``2N`` rows ``dq``),
-and only with springs ``spring_rest`` (4 rows ``kq_i - lo_i k_i >= 0``,
+``position`` (``2N`` rows ``q``, for joint-position limits and the elbow
+branch), and only with springs ``spring_rest`` (4 rows ``kq_i - lo_i k_i >= 0``,
 ``hi_i k_i - kq_i >= 0``: the rest angle in its range, linear in ``sp``). Switching
 a row family off is a matter of infinite bounds, so one solver covers the
 problem with and without ECD, with and without limits.
@@ -54,16 +56,16 @@ from numpy.typing import NDArray
 from .._nlp import NlpSolver
 from ..averages import CycleAverages
 from ..config.drive import DRIVE_INDEX, DRIVE_SIZE
-from .springs import InnerSpringSolver, build_inner_spring_solver
+from .springs import InnerSpringResult, InnerSpringSolver, build_inner_spring_solver
 
 __all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES", "with_spring"]
 
 PARAM_LAYOUT: tuple[tuple[str, int], ...] = (
-    ("qAB", 4), ("F", 2), ("p", 10), ("drive", DRIVE_SIZE), ("gamma", 1), ("W_scale", 1),
-    ("rest_lo", 2), ("rest_hi", 2),
+    ("qAB", 4), ("F", 2), ("p", 10), ("drive", DRIVE_SIZE), ("rest_lo", 2), ("rest_hi", 2),
+    ("gamma", 1), ("W_scale", 1),
 )
 ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "torque", "speed",
-                              "spring_rest")
+                              "position", "spring_rest")
 #: spring variables ``(k1, k2, kq1, kq2)`` appended to ``x`` when co-designed
 N_SPRING = 4
 
@@ -105,14 +107,21 @@ class EpigraphNlp:
     node_motion: ca.Function | None = None
     inner: InnerSpringSolver | None = None
 
+    def best_spring(self, z: NDArray[np.float64], T: float, par: NDArray[np.float64],
+                    k_max: Any, rest_range: Any) -> InnerSpringResult | None:
+        """The exact best spring of the motion ``(z, T)`` at the nodes (``None`` without
+        springs)."""
+        if self.inner is None or self.node_motion is None:
+            return None
+        a, q, dq = (np.asarray(x) for x in self.node_motion(z, T, par))
+        d = par[_drive_offset():_drive_offset() + DRIVE_SIZE]
+        return self.inner.solve(a, q, dq, T, d, k_max, rest_range)
+
     def spring_seed(self, z: NDArray[np.float64], T: float, par: NDArray[np.float64],
                     k_max: Any, rest_range: Any) -> NDArray[np.float64]:
         """The exact best spring ``(k, k q0)`` of the motion ``(z, T)`` at the nodes."""
-        if self.inner is None or self.node_motion is None:
-            return np.zeros(N_SPRING)
-        a, q, dq = (np.asarray(x) for x in self.node_motion(z, T, par))
-        d = par[_drive_offset():_drive_offset() + DRIVE_SIZE]
-        return self.inner.solve(a, q, dq, T, d, k_max, rest_range).spring
+        res = self.best_spring(z, T, par, k_max, rest_range)
+        return np.zeros(N_SPRING) if res is None else res.spring
 
     @property
     def nx(self) -> int:
@@ -202,6 +211,7 @@ def build_epigraph_nlp(
         "second_law": second,
         "torque": ca.reshape(nd["motor_torque"], 2 * N, 1),
         "speed": ca.reshape(nd["dq"], 2 * N, 1),
+        "position": ca.reshape(nd["q"], 2 * N, 1),
         "spring_rest": (ca.vertcat(sp[2:4] - parts["rest_lo"] * sp[0:2],
                                    parts["rest_hi"] * sp[0:2] - sp[2:4])
                         if springs else ca.SX(0, 1)),

@@ -18,6 +18,7 @@ from ._cycle import (
     plot_torques,
     write_cycle_figures,
 )
+from ._landscape import plot_landscape, write_landscape_figure
 from ._springs import (
     SPRING_FIGURE_NAMES,
     plot_spring_energy,
@@ -35,4 +36,5 @@ __all__ += ["animate_cycle", "cycle_figures", "plot_ee_path", "plot_energies",
 __all__ += ["plot_band_metrics", "plot_decision_band"]
 __all__ += ["SPRING_FIGURE_NAMES", "plot_spring_energy", "plot_spring_torques",
             "write_spring_figures"]
+__all__ += ["plot_landscape", "write_landscape_figure"]
 __all__ += ["plot_sweep_eta", "plot_sweep_heatmap"]
