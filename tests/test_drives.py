@@ -191,3 +191,28 @@ def test_drive_config_round_trip():
                             "springs": {"stiffness_max": [5.0, 0.0]}})
     assert Config.from_dict(cfg.to_dict()) == cfg
     assert cfg.drive.to_vector()[14] == 1.0
+
+
+def test_screen_ranks_with_the_same_drive_model(evaluator):
+    """The global screen's node E_in and torque peaks are those of the drive model."""
+    from ecd_opt.batch import ScreenEvaluator
+
+    for bus in ("per_axis", "shared"):
+        ev = with_drive(evaluator, bus=bus, **TERMS)
+        scr = ScreenEvaluator.from_averages(ev.averages, chunk=8, threads=1)
+        par = np.concatenate([ev.qAB, ev.config.task.force, ev.config.arm.to_vector(),
+                              ev.drive_vector()])  # (qAB, F, p, drive)
+        rng = np.random.default_rng(11)
+        X = np.column_stack([rng.uniform(-0.2, 0.2, (5, ev.averages.bmap.n_free)),
+                             rng.uniform(1.0, 4.0, 5)])
+        fig = scr.evaluate(X, par)
+        for row, x in zip(fig, X):
+            out = ev.averages.of_free(x[:-1], x[-1], ev.qAB, np.asarray(ev.config.task.force),
+                                      ev.config.arm.to_vector(), ev.drive_vector())
+            E_nodes = float(dict(zip(ev.averages.of_free.name_out(), out))["E_in_electrical"])
+            assert row[0] == pytest.approx(E_nodes, rel=1e-12)
+            nd = dict(zip(ev.averages.nodes.name_out(), ev.averages.nodes(
+                ev.averages.bmap.coefficients(x[:-1], ev.qA, ev.qB), x[-1],
+                np.asarray(ev.config.task.force), ev.config.arm.to_vector(), ev.drive_vector())))
+            peaks = np.abs(np.asarray(nd["motor_torque"])).max(axis=1)
+            np.testing.assert_allclose(row[4:6], peaks, rtol=1e-12)

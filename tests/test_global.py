@@ -21,7 +21,7 @@ import pytest
 from ecd_opt.batch import SCREEN_OUTPUTS
 from ecd_opt.cli.main import main
 from ecd_opt.config.core import Config, FourierSettings
-from ecd_opt.config.drive import DriveParams
+from ecd_opt.config.drive import DRIVE_SIZE, DriveParams
 from ecd_opt.config.solve import SolveSettings
 from ecd_opt.efficiency.landscape import cluster
 from ecd_opt.efficiency.problem import (
@@ -86,7 +86,7 @@ def test_screen_evaluator_matches_the_nlp_nodes(el_problem):
         np.testing.assert_allclose(row[:4], [E_in, phi, E1, E2], rtol=SCREEN_RTOL)
         c = prob.evaluator.averages.bmap.coefficients(z, par[0:2], par[2:4])
         nd = dict(zip(prob.evaluator.averages.nodes.name_out(), prob.evaluator.averages.nodes(
-            c, T, par[4:6], par[6:16], par[16:23])))
+            c, T, par[4:6], par[6:16], par[16:16 + DRIVE_SIZE])))
         tau, dq, q = (np.asarray(nd[k]) for k in ("tau", "dq", "q"))
         want = [*np.abs(tau).max(1), *np.abs(dq).max(1), q[0].min(), q[0].max(), q[1].min(),
                 q[1].max()]

@@ -207,3 +207,23 @@ def test_cli_solve_prints_spring_and_saving(tmp_path, capsys):
     assert d["rigid"]["success"] and s["eta"] >= s["eta_rigid"]
     assert s["E_in"] == pytest.approx(d["with_ecd"]["E_in"], rel=1e-12)
     assert max(abs(w) for w in s["net_work"]) < 1e-6
+
+
+@pytest.mark.slow
+def test_screen_short_list_ranked_with_best_springs(model):
+    from ecd_opt.efficiency.screen import ScreenBounds
+
+    prob = EfficiencyProblem.build(config(SpringSettings(stiffness_max=(40.0, 40.0))),
+                                   model=model)
+    par = prob.parameters(prob.config, GAMMA_21)
+    rng = np.random.default_rng(4)
+    nf = prob.evaluator.averages.bmap.n_free
+    cands = [(rng.uniform(-0.2, 0.2, nf), float(T)) for T in rng.uniform(1.0, 4.0, 5)]
+    inf2 = np.full(2, np.inf)
+    bounds = ScreenBounds(W_out=float(par[-1]), ecd=False, phi_min=0.0, gamma=GAMMA_21,
+                          tau_max=inf2, speed_max=inf2, q_lo=-inf2, q_hi=inf2)
+    ranked = prob._rank_with_springs(cands, prob.config, par, bounds)
+    assert sorted(T for _, T in ranked) == sorted(T for _, T in cands)
+    E = [best_spring(prob.evaluator, prob.evaluator.trajectory(z, T)).E_in_nodes
+         for z, T in ranked]
+    assert E == sorted(E)
