@@ -54,6 +54,8 @@ DRIVE_MODELS: tuple[str, ...] = ("mechanical", "electrical")
 BUS_KINDS: tuple[str, ...] = ("per_axis", "shared")
 #: default smoothing speed ``v_s`` [rad/s] of the Coulomb friction ``c tanh(dq / v_s)``
 DEFAULT_V_S = 0.05
+#: upper ends of the allowed ranges of the drive terms (lower ends: 0, v_s > 0)
+TERM_MAX: dict[str, float] = {"rotor_inertia": 1e3, "viscous": 1e6, "coulomb": 1e6, "v_s": 1e3}
 #: layout of the drive vector: (name, length)
 DRIVE_VECTOR: tuple[tuple[str, int], ...] = (
     ("R", 2), ("k", 2), ("gear", 2), ("regen", 1), ("rotor_inertia", 2), ("viscous", 2),
@@ -93,13 +95,13 @@ class DriveParams:
     regen : float
         Regeneration efficiency ``rho`` in ``[0, 1]``.
     rotor_inertia : float or pair of float
-        Rotor inertia ``J_i`` per motor [kg m^2, motor side], >= 0.
+        Rotor inertia ``J_i`` per motor [kg m^2, motor side], in ``[0, 1e3]``.
     viscous : float or pair of float
-        Viscous friction ``b_i`` [N m s/rad], >= 0.
+        Viscous friction ``b_i`` [N m s/rad], in ``[0, 1e6]``.
     coulomb : float or pair of float
-        Coulomb friction ``c_i`` [N m], >= 0.
+        Coulomb friction ``c_i`` [N m], in ``[0, 1e6]``.
     v_s : float
-        Smoothing speed of the Coulomb term [rad/s], > 0.
+        Smoothing speed of the Coulomb term [rad/s], in ``(0, 1e3]``.
     bus : {"per_axis", "shared"}
         Regeneration per motor or through one shared DC bus.
 
@@ -144,12 +146,13 @@ class DriveParams:
             raise InputError(
                 f"drive.bus must be one of {', '.join(BUS_KINDS)}, got {self.bus!r}"
             )
-        for name in ("rotor_inertia", "viscous", "coulomb"):
+        for name, hi in (("rotor_inertia", TERM_MAX["rotor_inertia"]),
+                         ("viscous", TERM_MAX["viscous"]), ("coulomb", TERM_MAX["coulomb"])):
             pair = v.pair(f"drive.{name}", getattr(self, name), broadcast=True)
             for i in range(2):
-                v.nonnegative(f"drive.{name}[{i}]", pair[i])
+                v.nonnegative(f"drive.{name}[{i}]", pair[i], hi)
             object.__setattr__(self, name, pair)
-        object.__setattr__(self, "v_s", v.positive("drive.v_s", self.v_s))
+        object.__setattr__(self, "v_s", v.positive("drive.v_s", self.v_s, TERM_MAX["v_s"]))
         object.__setattr__(self, "R", R)
         object.__setattr__(self, "k", k)
         object.__setattr__(self, "gear", gear)

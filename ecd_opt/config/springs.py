@@ -36,9 +36,14 @@ SPRING_MODES: tuple[str, ...] = ("off", "fixed", "codesign")
 _DEFAULT_RANGE = ((-math.pi, math.pi), (-math.pi, math.pi))
 
 
+#: largest stiffness [N m/rad] and largest magnitude of a rest angle [rad]
+STIFFNESS_MAX, ANGLE_MAX = 1e6, 1e3
+
+
 def _pair(name: str, value: Any) -> tuple[float, float]:
     a, b = v.pair(name, value, broadcast=True)
-    return v.nonnegative(f"{name}[0]", a), v.nonnegative(f"{name}[1]", b)
+    return (v.nonnegative(f"{name}[0]", a, STIFFNESS_MAX),
+            v.nonnegative(f"{name}[1]", b, STIFFNESS_MAX))
 
 
 def _ranges(value: Any) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -50,7 +55,7 @@ def _ranges(value: Any) -> tuple[tuple[float, float], tuple[float, float]]:
     for i, r in enumerate(value):
         if isinstance(r, (Sequence, np.ndarray)) and len(r) == 0:
             raise InputError(f"{name}[{i}] is empty; give [lo, hi] with lo < hi [rad]")
-        lo, hi = v.vector(f"{name}[{i}]", r, 2)
+        lo, hi = v.vector(f"{name}[{i}]", r, 2, -ANGLE_MAX, ANGLE_MAX)
         if not lo < hi:
             raise InputError(f"{name}[{i}] = [{lo}, {hi}] is empty or inverted; "
                              "need lo < hi [rad]")
@@ -97,7 +102,8 @@ class SpringSettings:
             raise InputError("springs.rest_range needs springs.stiffness_max")
         if self.stiffness is not None:
             object.__setattr__(self, "stiffness", _pair("springs.stiffness", self.stiffness))
-            rest = (0.0, 0.0) if self.rest is None else v.vector("springs.rest", self.rest, 2)
+            rest = ((0.0, 0.0) if self.rest is None
+                    else v.vector("springs.rest", self.rest, 2, -ANGLE_MAX, ANGLE_MAX))
             object.__setattr__(self, "rest", tuple(rest))
         if self.stiffness_max is not None:
             object.__setattr__(self, "stiffness_max",
