@@ -18,6 +18,8 @@ imported only when figures are written.
 from __future__ import annotations
 
 import os
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -32,11 +34,15 @@ __all__ = ["write_job_outputs", "FIGURE_NAMES"]
 
 #: figure files written by :func:`write_job_outputs`
 FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
-                                 "path.png", "landscape.png", "cycle.gif")
+                                 "path.png", "torque_speed.png", "input_energy.png",
+                                 "eta_T.png", "landscape.png", "cycle.gif", "cycle.html")
+#: fixed periods of ``eta_T.png`` (re-optimised over z at each)
+ETA_T_POINTS = 5
 
 
 def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
-                      plots: bool = True, model: ArmModel | None = None) -> list[Path]:
+                      plots: bool = True, model: ArmModel | None = None,
+                      progress: Callable[[str], None] | None = None) -> list[Path]:
     """Write ``result.json``, ``trajectory.npz`` and (optionally) the figures.
 
     Parameters
@@ -49,6 +55,8 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         Also write :data:`FIGURE_NAMES`.
     model : ArmModel, optional
         Reuse a built arm model for the series.
+    progress : callable, optional
+        Called with one line when the figures are written.
 
     Returns
     -------
@@ -70,13 +78,47 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
     paths = [write_json(out / "result.json", result),
              write_npz(out / "trajectory.npz", **arrays)]
     if plots:
-        paths += write_cycle_files(out, series)
+        t = time.perf_counter()
+        paths += write_cycle_files(out, series, free=free if result.without_ecd.success
+                                   else None, W_out=result.with_ecd.W_out)
+        paths.append(write_eta_period_file(out / "eta_T.png", result))
         paths.append(write_landscape_file(out / "landscape.png", result))
         if report is not None:
             from .plotting import write_spring_figures
 
             paths += write_spring_figures(out, report.series)
+        if progress is not None:
+            progress(f"figures: {len(paths) - 2} files in {time.perf_counter() - t:.1f} s")
     return paths
+
+
+def write_eta_period_file(path: str | os.PathLike[str], result: JobResult) -> Path:
+    """``eta`` against ``T`` along the ECD optimum, re-optimised over ``z`` at fixed periods.
+
+    Parameters
+    ----------
+    path : path-like
+        Target ``.png``.
+    result : JobResult
+        The job (the problem is rebuilt from its config).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    from .efficiency.fixed_period import default_periods, eta_along_period
+    from .efficiency.problem import EfficiencyProblem
+    from .plotting import save_and_close
+
+    cfg = result.config
+    a = result.with_ecd
+    prob = EfficiencyProblem.build(cfg)
+    periods = (default_periods(a, cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS)
+               if a.success else np.geomspace(cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS))
+    valley = eta_along_period(prob, result.gamma, periods, ecd=True,
+                              initial=[(a.z, a.T)] if a.success else ())
+    return save_and_close(valley.plot(optimum=a), path, dpi=90)
 
 
 def write_landscape_file(path: str | os.PathLike[str], result: JobResult) -> Path:
@@ -87,13 +129,40 @@ def write_landscape_file(path: str | os.PathLike[str], result: JobResult) -> Pat
                                   result.without_ecd.local_optima)
 
 
-def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries) -> list[Path]:
-    """The figures of one cycle as ``<name>.png`` and the animated ``cycle.gif`` in ``out``."""
-    from .plotting import write_cycle_figures, write_cycle_gif
+def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,
+                      free: TrajectorySeries | None = None,
+                      W_out: float | None = None) -> list[Path]:
+    """The figures of one cycle as ``<name>.png``, ``cycle.gif`` and ``cycle.html`` in ``out``.
+
+    Parameters
+    ----------
+    out : path-like
+        Output folder.
+    series : TrajectorySeries
+        The optimum drawn.
+    free : TrajectorySeries, optional
+        The optimum without ECD, overlaid on the path, torque-speed and
+        energy figures.
+    W_out : float, optional
+        Useful work per cycle [J], a level on the input-energy figure.
+
+    Returns
+    -------
+    list of Path
+        The written files.
+    """
+    from .plotting import write_cycle_figures, write_cycle_gif, write_cycle_html
 
     cfg = series.config
-    paths = write_cycle_figures(out, series.as_dict(), cfg.task.A, cfg.task.B,
-                                tau_max=cfg.solve.tau_max)
-    paths.append(write_cycle_gif(Path(out) / "cycle.gif", series.t, series.q, cfg.arm.l1,
-                                 cfg.arm.l2, cfg.task.A, cfg.task.B, frames=40, dpi=60))
+    electrical = cfg.drive.model == "electrical"
+    paths = write_cycle_figures(
+        out, series.as_dict(), cfg.task.A, cfg.task.B, tau_max=cfg.solve.tau_max,
+        arm=(cfg.arm.l1, cfg.arm.l2), force=cfg.task.force,
+        free=None if free is None else free.as_dict(), speed_max=cfg.solve.speed_max,
+        W_out=W_out, power_key="electrical_power" if electrical else "joint_power",
+        regen=cfg.drive.regen if electrical else 0.0)
+    power = series.as_dict()["joint_power"]
+    args = (series.t, series.q, cfg.arm.l1, cfg.arm.l2, cfg.task.A, cfg.task.B)
+    paths.append(write_cycle_gif(Path(out) / "cycle.gif", *args, power=power))
+    paths.append(write_cycle_html(Path(out) / "cycle.html", *args, power=power))
     return paths

@@ -38,6 +38,7 @@ def outdir(job, tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_job_succeeds_with_computed_gamma(job):
     assert job.success, job.summary()
     assert job.gamma_source == "computed"
@@ -58,6 +59,7 @@ def test_price_of_second_law(job):
     assert "with ECD" in text and "without ECD" in text and "price" in text
 
 
+@pytest.mark.slow
 def test_result_json_has_every_field(outdir, job):
     d = json.loads((outdir / "result.json").read_text())
     assert d["success"] is True and d["gamma_21"] == pytest.approx(GAMMA_21, rel=GAMMA_RTOL)
@@ -99,10 +101,17 @@ def test_figures_and_gif(outdir):
     for name in FIGURE_NAMES:
         p = outdir / name
         assert p.is_file() and p.stat().st_size > 1000, name
-    with Image.open(outdir / "cycle.gif") as im:
-        assert im.n_frames == 40
+    with Image.open(outdir / "cycle.gif") as im:  # real-time playback, >= 480 px
+        assert min(im.size) >= 480
+        total = 0
+        for k in range(im.n_frames):
+            im.seek(k)
+            total += im.info["duration"]
+    data = np.load(outdir / "trajectory.npz")
+    assert total / 1000 == pytest.approx(float(data["T"]), rel=0.02)
 
 
+@pytest.mark.slow
 def test_given_gamma_skips_gamma_solve(model):
     cfg = Config.from_dict({"solve": {"gamma": 3.0, "starts": 1}})
     res = run_job(cfg, model=model)

@@ -8,10 +8,14 @@ the second-law weight.
 
 Modules: :mod:`.problem` (the problem object, its multi-start and the
 facade), :mod:`._epigraph` (the exact epigraph NLP given to Ipopt),
-:mod:`.verification` (the fine-grid check of an answer), :mod:`.springs`
-(the exact best parallel spring of a motion and the spring report).
+:mod:`.verification` (the fine-grid check of an answer), :mod:`.fixed_period`
+(``eta`` re-optimised at fixed periods), :mod:`.limits` (why a torque or
+speed limit failed), :mod:`.springs` (the exact best parallel spring of a
+motion and the spring report).
 """
 
+from .fixed_period import EtaAlongPeriod, eta_along_period
+from .limits import LimitDiagnosis, diagnose_limits
 from .problem import (
     EfficiencyProblem,
     EfficiencyResult,
@@ -22,6 +26,7 @@ from .problem import (
 from .springs import InnerSpringResult, SpringReport, best_spring, spring_report
 from .verification import VerificationReport, verify_solution
 
-__all__ = ["EfficiencyProblem", "EfficiencyResult", "InnerSpringResult", "SpringReport",
-           "StartOutcome", "VerificationReport", "best_spring", "check_efficiency_task",
-           "solve_efficiency", "spring_report", "verify_solution"]
+__all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "VerificationReport",
+           "check_efficiency_task", "solve_efficiency", "verify_solution"]
+__all__ += ["EtaAlongPeriod", "eta_along_period", "LimitDiagnosis", "diagnose_limits"]
+__all__ += ["InnerSpringResult", "SpringReport", "best_spring", "spring_report"]
