@@ -6,7 +6,10 @@ Notation
 (:data:`ecd_opt.series.SERIES_NAMES`: ``t``, ``q``, ``dq``, ``ddq``,
 ``tau``, ``joint_power``, ``electrical_power``, ``phi12``, ``E1``, ``E2``,
 ``ee``, ``P_ext``, and ``T``) and the same arrays of the optimum without
-ECD with the prefix ``free_``. ``result.json`` is
+ECD with the prefix ``free_``; with ``[springs]`` on, also
+``springs_spring_torque``, ``springs_spring_energy``, ``springs_motor_torque``
+and ``springs_motor_torque_rigid`` (:class:`~ecd_opt.efficiency.springs.SpringReport`)
+and the figures ``spring_torques.png``, ``spring_energy.png``. ``result.json`` is
 :meth:`ecd_opt.job.JobResult.to_dict`. Every file is written atomically
 (:mod:`ecd_opt._io`); the figures come from :mod:`ecd_opt.plotting`,
 imported only when figures are written.
@@ -68,6 +71,10 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
     arrays.update({f"free_{k}": x for k, x in free.as_dict().items()})
     arrays["T"] = np.array(result.with_ecd.T)
     arrays["free_T"] = np.array(result.without_ecd.T)
+    report = result.spring_report
+    if report is not None:  # the spring's figures' series, on the same fine grid
+        for k in ("spring_torque", "spring_energy", "motor_torque", "motor_torque_rigid"):
+            arrays[f"springs_{k}"] = report.series[k]
     paths = [write_json(out / "result.json", result),
              write_npz(out / "trajectory.npz", **arrays)]
     if plots:
@@ -76,6 +83,10 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
                                    else None, W_out=result.with_ecd.W_out)
         paths.append(write_eta_period_file(out / "eta_T.png", result))
         paths.append(write_landscape_file(out / "landscape.png", result))
+        if report is not None:
+            from .plotting import write_spring_figures
+
+            paths += write_spring_figures(out, report.series)
         if progress is not None:
             progress(f"figures: {len(paths) - 2} files in {time.perf_counter() - t:.1f} s")
     return paths
