@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from ._io import write_json, write_npz
+from .efficiency.problem import EfficiencyProblem
 from .job import JobResult
 from .model import ArmModel, build_arm_model
 from .series import TrajectorySeries, trajectory_series
@@ -42,6 +43,7 @@ ETA_T_POINTS = 5
 
 def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
                       plots: bool = True, model: ArmModel | None = None,
+                      problem: EfficiencyProblem | None = None,
                       progress: Callable[[str], None] | None = None) -> list[Path]:
     """Write ``result.json``, ``trajectory.npz`` and (optionally) the figures.
 
@@ -55,6 +57,9 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         Also write :data:`FIGURE_NAMES`.
     model : ArmModel, optional
         Reuse a built arm model for the series.
+    problem : EfficiencyProblem, optional
+        The job's built efficiency NLP, reused for ``eta_T.png`` (built from
+        the config when absent).
     progress : callable, optional
         Called with one line when the figures are written.
 
@@ -81,7 +86,7 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         t = time.perf_counter()
         paths += write_cycle_files(out, series, free=free if result.without_ecd.success
                                    else None, W_out=result.with_ecd.W_out)
-        paths.append(write_eta_period_file(out / "eta_T.png", result))
+        paths.append(write_eta_period_file(out / "eta_T.png", result, problem=problem))
         paths.append(write_landscape_file(out / "landscape.png", result))
         if report is not None:
             from .plotting import write_spring_figures
@@ -92,15 +97,22 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
     return paths
 
 
-def write_eta_period_file(path: str | os.PathLike[str], result: JobResult) -> Path:
+def write_eta_period_file(path: str | os.PathLike[str], result: JobResult, *,
+                          problem: EfficiencyProblem | None = None) -> Path:
     """``eta`` against ``T`` along the ECD optimum, re-optimised over ``z`` at fixed periods.
+
+    Each period is solved from the optimum and from its neighbour's answer
+    (a continuation in ``T``, see
+    :func:`~ecd_opt.efficiency.fixed_period.eta_along_period`).
 
     Parameters
     ----------
     path : path-like
         Target ``.png``.
     result : JobResult
-        The job (the problem is rebuilt from its config).
+        The job.
+    problem : EfficiencyProblem, optional
+        The job's built problem (rebuilt from the job's config when absent).
 
     Returns
     -------
@@ -108,12 +120,11 @@ def write_eta_period_file(path: str | os.PathLike[str], result: JobResult) -> Pa
         ``path``.
     """
     from .efficiency.fixed_period import default_periods, eta_along_period
-    from .efficiency.problem import EfficiencyProblem
     from .plotting import save_and_close
 
     cfg = result.config
     a = result.with_ecd
-    prob = EfficiencyProblem.build(cfg)
+    prob = EfficiencyProblem.build(cfg) if problem is None else problem
     periods = (default_periods(a, cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS)
                if a.success else np.geomspace(cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS))
     valley = eta_along_period(prob, result.gamma, periods, ecd=True,

@@ -20,8 +20,10 @@ from .. import _validate as v
 from .._io import dumps
 from .._rundir import run_folder
 from ..config.core import Config
+from ..efficiency.problem import EfficiencyProblem
 from ..errors import InputError
 from ..job import run_job
+from ..model import build_arm_model
 from ..reports import FIGURE_NAMES, write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit, progress_printer
 
@@ -69,8 +71,11 @@ def run(args: argparse.Namespace) -> int:
     check_problem_size(config)
     with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage:
         progress = progress_printer(args)
-        result = run_job(config, starts=starts, progress=progress)
-        paths = write_job_outputs(result, stage, plots=not args.no_plots, progress=progress)
+        model = build_arm_model()
+        problem = EfficiencyProblem.build(config, model=model)  # built once: job and figures
+        result = run_job(config, starts=starts, model=model, problem=problem, progress=progress)
+        paths = write_job_outputs(result, stage, plots=not args.no_plots, model=model,
+                                  problem=problem, progress=progress)
     if args.json:
         emit(dumps(result))
     else:

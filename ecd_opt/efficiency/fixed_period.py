@@ -111,9 +111,17 @@ def eta_along_period(
     *,
     ecd: bool = True,
     initial: Sequence[tuple[ArrayLike, float]] = (),
-    starts: int = 1,
+    starts: int = 0,
+    screen: str = "none",
 ) -> EtaAlongPeriod:
     """Re-optimise over ``z`` at each fixed period (``T`` bounds equal).
+
+    By default this follows the optimum: the periods are visited outward
+    from the first ``initial`` period, and each solve starts from the given
+    ``initial`` points and from the optimum of its neighbour already solved
+    (a continuation in ``T``), without a global screen. Ask for ``starts`` and
+    ``screen = "de"`` for the global ``eta*(T)`` at each period (much
+    slower: one global solve per period).
 
     Parameters
     ----------
@@ -129,7 +137,9 @@ def eta_along_period(
         Extra starts (e.g. the full optimum: its ``z`` warm-starts every
         period).
     starts : int
-        Own multi-starts per period (>= 1).
+        Own multi-starts per period (>= 0; 0 needs ``initial``).
+    screen : {"none", "random", "de"}
+        Global phase of each period's solve.
 
     Returns
     -------
@@ -139,12 +149,28 @@ def eta_along_period(
     Ts = np.sort(np.atleast_1d(np.asarray(periods, dtype=float)))
     eta = np.full(Ts.size, np.nan)
     ok = np.zeros(Ts.size, dtype=bool)
-    for k, T in enumerate(Ts):
+    given = [np.asarray(z, dtype=float) for z, _ in initial]
+    if not given and starts == 0:
+        starts = 1
+    T_ref = float(initial[0][1]) if len(initial) else float(Ts[Ts.size // 2])
+    z_at: dict[int, NDArray[np.float64]] = {}
+    for k in _outward(Ts, T_ref):
+        seeds = list(given)
+        for j in (k - 1, k + 1):  # the neighbours already solved
+            if j in z_at:
+                seeds.append(z_at[j])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            res = problem.solve(gamma, ecd=ecd, starts=starts, fixed={"T": float(T)},
-                                initial=[(z, float(T)) for z, _ in initial])
+            res = problem.solve(gamma, ecd=ecd, starts=starts, screen=screen,
+                                fixed={"T": float(Ts[k])},
+                                initial=[(z, float(Ts[k])) for z in seeds])
         ok[k] = res.success
         if res.success:
             eta[k] = res.eta
+            z_at[k] = np.asarray(res.z, dtype=float)
     return EtaAlongPeriod(T=Ts, eta=eta, success=ok, ecd=ecd)
+
+
+def _outward(Ts: NDArray[np.float64], T_ref: float) -> list[int]:
+    """Indices of ``Ts`` ordered by distance (in ``log T``) from ``T_ref``."""
+    return sorted(range(Ts.size), key=lambda k: abs(np.log(Ts[k] / T_ref)))
