@@ -106,7 +106,8 @@ def efficiency_key(config: Config) -> tuple[Any, ...]:
     """Structural key of the efficiency NLP of ``config``."""
     st = config.solve
     return ("efficiency", config.fourier.harmonics, config.quadrature.points,
-            config.task.tb_fraction, st.fine_factor, st.max_refinements, st.tol, st.max_iter)
+            config.task.tb_fraction, st.fine_factor, st.max_refinements, st.tol, st.max_iter,
+            config.springs.mode == "codesign")
 
 
 def efficiency_problem(config: Config) -> EfficiencyProblem:

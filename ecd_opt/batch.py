@@ -54,8 +54,9 @@ from numpy.typing import ArrayLike, NDArray
 from . import _validate as v
 from ._nodes import node_states
 from ._simd import SimdKernel, poly_sincos
-from .averages import CycleAverages, build_cycle_averages
+from .averages import CycleAverages, build_cycle_averages, bus_input_energy
 from .config.core import Config
+from .config.drive import DRIVE_INDEX, DRIVE_SIZE
 from .errors import InputError
 from .model import ArmModel, build_arm_model
 
@@ -77,7 +78,7 @@ SCREEN_OUTPUTS: tuple[str, ...] = (
     "q1_min", "q1_max", "q2_min", "q2_max",
 )
 #: length of the parameter vector of :class:`ScreenEvaluator`: ``(qAB, F, p, drive)``
-SCREEN_PARAMS = 4 + 2 + 10 + 7
+SCREEN_PARAMS = 4 + 2 + 10 + DRIVE_SIZE
 #: flags of the JIT compiler: reassociation of the node sums is allowed (about 25% faster,
 #: results within 1e-13 of the virtual machine); not -ffast-math, which also assumes finite
 #: math and, with some GCC versions, links start-up code that switches the whole process to
@@ -314,8 +315,10 @@ class ScreenEvaluator:
     whole screen), mapped over ``chunk`` columns on ``threads`` threads.
 
     ``E_in = (T / N) sum_ik ((1 - rho) [P_ik]^+ + rho P_ik)`` with ``P`` the
-    electrical power (the mechanical power for ``R = 0``), exactly the
-    efficiency NLP's node value at its optimal slacks.
+    electrical power (the mechanical power for ``R = 0``) of the motor torque
+    (rotor inertia, friction and the drive vector's spring included; with the
+    shared bus ``[P_1k + P_2k]^+``), exactly the efficiency NLP's node value
+    at its optimal slacks; the torque peaks are those of the motor torque.
 
     Attributes
     ----------
@@ -343,11 +346,13 @@ class ScreenEvaluator:
         par = ca.SX.sym("par", SCREEN_PARAMS)
         z, T = X[:nf], X[nf]
         c = av.coefficients_expr(z, par[0:4])
-        nd = dict(zip(av.nodes.name_out(), av.nodes(c, T, par[4:6], par[6:16], par[16:23])))
-        P, rho = nd["electrical_power"], par[22]
-        E_in = T / N * ca.sum2(ca.sum1((1 - rho) * ca.fmax(P, 0) + rho * P))
+        drive = par[16:16 + DRIVE_SIZE]
+        nd = dict(zip(av.nodes.name_out(), av.nodes(c, T, par[4:6], par[6:16], drive)))
+        P, rho = nd["electrical_power"], drive[DRIVE_INDEX["regen"]][0]
+        E_in = bus_input_energy(P, rho, drive, lambda x: ca.fmax(x, 0),
+                                lambda row: T * ca.sum2(row) / N)
         outs = [E_in, ca.sum2(nd["phi12"]) / N, ca.sum2(nd["E1"]) / N, ca.sum2(nd["E2"]) / N]
-        outs += [ca.mmax(ca.fabs(nd[k][i, :])) for k in ("tau", "dq") for i in range(2)]
+        outs += [ca.mmax(ca.fabs(nd[k][i, :])) for k in ("motor_torque", "dq") for i in range(2)]
         for i in range(2):
             outs += [ca.mmin(nd["q"][i, :]), ca.mmax(nd["q"][i, :])]
         f = ca.Function("screen", [X, par], [ca.cse(ca.vertcat(*outs))], ["X", "par"],

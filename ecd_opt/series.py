@@ -178,7 +178,8 @@ def trajectory_series(
                                points=max(M, 4 * cfg.fourier.harmonics + 1),
                                tb_fraction=cfg.task.tb_fraction)
     out = avg.nodes.call({"c": result.c, "T": result.T, "F": np.asarray(cfg.task.force),
-                          "p": cfg.arm.to_vector(), "drive": cfg.drive.to_vector()})
+                          "p": cfg.arm.to_vector(),
+                          "drive": cfg.drive.to_vector(result.spring)})
     arrays: dict[str, Any] = {}
     for k in SERIES_NAMES:
         x = np.asarray(out[k], dtype=float)

@@ -13,8 +13,10 @@ from .core import DEFAULT_POINTS, Config, FourierSettings, QuadratureSettings, l
 from .drive import DRIVE_MODELS, DriveParams
 from .gamma import GammaSettings
 from .solve import SolveSettings
+from .springs import SpringSettings
 from .sweep import SweepSettings
 
 __all__ = ["CLASSIFIER_MODELS", "DEFAULT_EPS", "DEFAULT_POINTS", "DRIVE_MODELS",
            "ClassifySettings", "Config", "DriveParams", "FourierSettings", "GammaSettings",
-           "QuadratureSettings", "SolveSettings", "SweepSettings", "load_config"]
+           "QuadratureSettings", "SolveSettings", "SpringSettings", "SweepSettings",
+           "load_config"]
