@@ -431,3 +431,16 @@ def test_no_writable_temp_dir_falls_back(tmp_path, monkeypatch, caplog):
         X = ca.SX.sym("X", 2)
         assert batch._jit(X, X * 2, "gcc", ["-O1"]) is None
     assert "could not be built" in caplog.text and "JIT compilation failed" in caplog.text
+
+
+def test_folder_lock_is_exclusive_and_leaves_nothing(tmp_path, capsys):
+    from ecd_opt._rundir import lock_folder, run_folder
+    from ecd_opt.errors import InputError
+
+    out = tmp_path / "sub" / "D"
+    with lock_folder(out):
+        with pytest.raises(InputError, match="in use by another"), run_folder(out):
+            pass
+        assert main(["sweep", "--out", str(out)]) == 2  # the sweep's folder is locked too
+        assert "in use by another" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # no lock file, no stage, no created parent
