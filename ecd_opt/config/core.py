@@ -8,9 +8,12 @@ task of ``docs/conventions.md``):
   ``tb_fraction`` (:class:`~ecd_opt.task.Task`)
 - ``[fourier]``: ``harmonics`` (:class:`FourierSettings`)
 - ``[quadrature]``: ``points`` (:class:`QuadratureSettings`)
-- ``[drive]``: ``model``, ``R``, ``k``, ``gear``, ``regen`` of the drive that
-  defines the input energy (:class:`~ecd_opt.config.drive.DriveParams`);
+- ``[drive]``: ``model``, ``R``, ``k``, ``gear``, ``regen``, ``rotor_inertia``,
+  ``viscous``, ``coulomb``, ``v_s``, ``bus`` of the drive that defines the
+  input energy (:class:`~ecd_opt.config.drive.DriveParams`);
   ``[efficiency]`` is accepted as the old name of this table (not both)
+- ``[springs]``: ``stiffness``, ``rest`` or ``stiffness_max``, ``rest_range``
+  (:class:`~ecd_opt.config.springs.SpringSettings`)
 - ``[solve]``: bounds, constraints, multi-start and verification of the
   efficiency NLP (:class:`~ecd_opt.config.solve.SolveSettings`)
 - ``[gamma]``: ``starts``, ``seed``, ``T_min``, ``T_max``, ``amplitude``,
@@ -42,6 +45,7 @@ from .classify import ClassifySettings
 from .drive import DriveParams
 from .gamma import GammaSettings
 from .solve import SolveSettings
+from .springs import SpringSettings
 from .sweep import SweepSettings
 
 if sys.version_info >= (3, 11):
@@ -126,6 +130,7 @@ class Config:
     gamma: GammaSettings = field(default_factory=GammaSettings)
     classify: ClassifySettings = field(default_factory=ClassifySettings)
     sweep: SweepSettings = field(default_factory=SweepSettings)
+    springs: SpringSettings = field(default_factory=SpringSettings)
 
     def __post_init__(self) -> None:
         lo = 4 * self.fourier.harmonics + 1

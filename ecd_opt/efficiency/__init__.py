@@ -10,7 +10,8 @@ Modules: :mod:`.problem` (the problem object, its multi-start and the
 facade), :mod:`._epigraph` (the exact epigraph NLP given to Ipopt),
 :mod:`.verification` (the fine-grid check of an answer), :mod:`.fixed_period`
 (``eta`` re-optimised at fixed periods), :mod:`.limits` (why a torque or
-speed limit failed).
+speed limit failed), :mod:`.springs` (the exact best parallel spring of a
+motion and the spring report).
 """
 
 from .fixed_period import EtaAlongPeriod, eta_along_period
@@ -22,8 +23,10 @@ from .problem import (
     check_efficiency_task,
     solve_efficiency,
 )
+from .springs import InnerSpringResult, SpringReport, best_spring, spring_report
 from .verification import VerificationReport, verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "VerificationReport",
            "check_efficiency_task", "solve_efficiency", "verify_solution"]
 __all__ += ["EtaAlongPeriod", "eta_along_period", "LimitDiagnosis", "diagnose_limits"]
+__all__ += ["InnerSpringResult", "SpringReport", "best_spring", "spring_report"]

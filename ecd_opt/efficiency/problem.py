@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
+from .._nlp import NlpOutcome
 from ..averages import build_cycle_averages
 from ..batch import ScreenEvaluator
 from ..config.core import Config, FourierSettings
@@ -59,10 +60,11 @@ from ..model import ArmModel, build_arm_model
 from ..result import ResultContract, StartRecord
 from ..series import TrajectorySeries, trajectory_series
 from ..status import SolveStatus
-from ._epigraph import EpigraphNlp, build_epigraph_nlp
+from ._epigraph import EpigraphNlp, build_epigraph_nlp, with_spring
 from ._workers import Task, solve_starts
 from .landscape import LocalOptimum, cluster, sort_key
-from .screen import ScreenBounds, ScreenReport, screen
+from .screen import ScreenBounds, ScreenReport, merit, screen
+from .springs import spring_bounds
 from .verification import VerificationReport, verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "solve_efficiency",
@@ -72,6 +74,9 @@ logger = logging.getLogger(__name__)
 
 _Z_START_SCALE = 0.1  # rad, spread of the random z starts
 _ACTIVE_TOL = 1e-5  # distance [W, -, s] within which a constraint counts as binding
+#: with co-designed springs the screen short-lists this many times ``polish`` candidates,
+#: which are re-ranked with their exact best springs
+_SPRING_SHORTLIST = 3
 #: harmonics of the lower problem whose optimum, padded, seeds a problem with more harmonics
 BASE_HARMONICS = 4
 #: distinct unverified optima (best node eta first) re-solved on refined nodes
@@ -131,6 +136,9 @@ class EfficiencyResult(ResultContract):
         Every start's outcome (at the base node count).
     verification : VerificationReport or None
         The fine-grid check (``None`` only if no iterate exists).
+    spring : ndarray (4,)
+        Parallel springs ``(k1, k2, k1 q01, k2 q02)`` [N m/rad, N m] of the
+        optimum (co-designed or fixed; zeros for the rigid arm).
     config : Config or None
         The configuration of the solve (so :meth:`series` and :meth:`plot`
         need no problem object; not written by :meth:`to_dict`).
@@ -167,6 +175,7 @@ class EfficiencyResult(ResultContract):
     active: dict[str, bool] = field(default_factory=dict)
     starts: tuple[StartOutcome, ...] = ()
     verification: VerificationReport | None = None
+    spring: NDArray[np.float64] = field(default_factory=lambda: np.zeros(4))
     config: Config | None = field(default=None, compare=False)
 
     _headline: ClassVar[tuple[str, ...]] = (
@@ -342,7 +351,8 @@ class EfficiencyProblem:
         opts: dict[str, Any] = {"tol": st.tol, "max_iter": st.max_iter,
                                 "mu_strategy": "adaptive"}
         opts.update(dict(ipopt_options or {}))
-        levels = [build_epigraph_nlp(ev.averages, ipopt_options=opts)]
+        codesign = config.springs.mode == "codesign"
+        levels = [build_epigraph_nlp(ev.averages, ipopt_options=opts, springs=codesign)]
         refine_opts = dict(opts)
         refine_opts.setdefault("mu_init", 1e-5)
         refine_opts.setdefault("warm_start_init_point", "yes")
@@ -351,7 +361,7 @@ class EfficiencyProblem:
             logger.info("building the efficiency NLP at N = %d nodes", points)
             avg = build_cycle_averages(model, harmonics=config.fourier.harmonics,
                                        points=points, tb_fraction=config.task.tb_fraction)
-            levels.append(build_epigraph_nlp(avg, ipopt_options=refine_opts))
+            levels.append(build_epigraph_nlp(avg, ipopt_options=refine_opts, springs=codesign))
         lower = None
         if config.fourier.harmonics > BASE_HARMONICS:
             lower = cls.build(_lower_config(config), model=model, ipopt_options=ipopt_options)
@@ -364,15 +374,21 @@ class EfficiencyProblem:
         """The NLP at the configured node count."""
         return self.levels[0]
 
+    @property
+    def codesign(self) -> bool:
+        """Whether the parallel springs are decision variables (``[springs]`` co-design)."""
+        return self.config.springs.mode == "codesign"
+
     def _config_for(self, config: Config | None) -> Config:
         if config is None:
             return self.config
         base = self.config
         if (config.fourier != base.fourier or config.quadrature != base.quadrature
-                or config.task.tb_fraction != base.task.tb_fraction):
+                or config.task.tb_fraction != base.task.tb_fraction
+                or (config.springs.mode == "codesign") != self.codesign):
             raise InputError(
-                "config: fourier.harmonics, quadrature.points and task.tb_fraction must match "
-                "the ones the EfficiencyProblem was built with"
+                "config: fourier.harmonics, quadrature.points, task.tb_fraction and whether "
+                "springs are co-designed must match the ones the EfficiencyProblem was built with"
             )
         if config.solve.max_refinements > len(self.levels) - 1:
             raise InputError(
@@ -382,15 +398,16 @@ class EfficiencyProblem:
         return config
 
     def parameters(self, config: Config, gamma: float) -> NDArray[np.float64]:
-        """The NLP parameter vector ``(qAB, F, p, drive, gamma, W_scale)``."""
+        """The NLP parameter vector ``(qAB, F, p, drive, rest_lo, rest_hi, gamma, W_scale)``."""
         W_out = check_efficiency_task(config)
         qA, qB = config.task.joint_endpoints(config.arm)
-        drive = config.efficiency.to_vector()
-        if config.efficiency.model == "mechanical":
+        drive = config.drive.to_vector(config.springs.fixed_vector())
+        if config.drive.model == "mechanical":
             drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
             drive[6] = 0.0
+        rr = np.asarray(config.springs.rest_range or ((0.0, 0.0), (0.0, 0.0)), float)
         return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
-                               [gamma, W_out]])
+                               rr[:, 0], rr[:, 1], [gamma, W_out]])
 
     def solve(
         self,
@@ -455,7 +472,7 @@ class EfficiencyProblem:
         par = self.parameters(cfg, gamma)
         ev = dataclasses.replace(self.evaluator, config=cfg, qA=par[0:2], qB=par[2:4])
         lo, hi = self._box(cfg, fixed)
-        x_starts, origins, scr = self._gather_starts(
+        x_starts, origins, scr, low = self._gather_starts(
             cfg, gamma, ecd, par, lo, hi, n_starts, seed, initial, fixed, method, n_workers)
         if not x_starts:
             raise InputError("starts: 0 starts and no initial point: nothing to solve from")
@@ -473,6 +490,10 @@ class EfficiencyProblem:
             k, _, opt = entries[j]
             z_r, T_r, _ = nlp_r.split(o_r.x)
             entries[j] = (k, rep_r, _optimum(rep_r, z_r, T_r, opt.starts))
+        if low is not None and low.success:
+            best, nlp, report, level, secs = self._from_lower(
+                ev, low, (best, nlp, report, level), cfg, par, lo, hi, gamma, ecd)
+            refine_seconds += secs
         seconds = [r.seconds for r in records]
         stats = {"iterations": best.iterations, "seconds": float(sum(seconds)),
                  "median_start_seconds": float(np.median(seconds)), "starts": len(records),
@@ -508,7 +529,7 @@ class EfficiencyProblem:
         rep = verify_solution(ev, result.trajectory, eta_nodes=result.eta_nodes, ecd=False,
                               phi_min=st.phi_min, gamma=result.gamma, tau_max=st.tau_max,
                               speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
-                              eta_rtol=st.eta_rtol)
+                              eta_rtol=st.eta_rtol, spring=result.spring)
         dropped = ("ecd_class", "second_law")
         slacks = {k: (None if k in dropped else x) for k, x in result.constraint_slacks.items()}
         active = {k: (False if k in dropped else x) for k, x in result.active.items()}
@@ -527,8 +548,12 @@ class EfficiencyProblem:
         lo: NDArray[np.float64], hi: NDArray[np.float64], n_starts: int, seed: int,
         initial: Sequence[tuple[ArrayLike, float]], fixed: Mapping[str, float] | None,
         method: str, n_workers: int,
-    ) -> tuple[list[tuple[NDArray[np.float64], float]], list[str], ScreenReport | None]:
-        """Starts in order: given, padded lower-harmonic optimum, screened, local."""
+    ) -> tuple[list[tuple[NDArray[np.float64], float]], list[str], ScreenReport | None,
+               EfficiencyResult | None]:
+        """Starts in order: given, padded lower-harmonic optimum, screened, local.
+
+        Also returns the lower-harmonic optimum (or ``None``).
+        """
         nf = lo.size - 1
         out: list[tuple[NDArray[np.float64], float]] = []
         origins: list[str] = []
@@ -540,6 +565,7 @@ class EfficiencyProblem:
 
         for i, (z, T) in enumerate(initial):
             add(v.array(f"initial[{i}].z", z, (nf,)), T, "initial")
+        low = None
         if self.lower is not None and not fixed and (n_starts or method != "none"):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ConvergenceWarning)
@@ -563,8 +589,11 @@ class EfficiencyProblem:
             s_hi = hi.copy()
             s_lo[:nf] = np.where(lo[:nf] < hi[:nf], np.maximum(lo[:nf], -st.screen_z), lo[:nf])
             s_hi[:nf] = np.where(lo[:nf] < hi[:nf], np.minimum(hi[:nf], st.screen_z), hi[:nf])
+            count = st.polish * (_SPRING_SHORTLIST if self.codesign else 1)
             cands, scr = screen(self.screener, par, s_lo, s_hi, bounds, method=method,
-                                budget=st.screen_budget, count=st.polish, seed=seed)
+                                budget=st.screen_budget, count=count, seed=seed)
+            if self.codesign:
+                cands = self._rank_with_springs(cands, cfg, par, bounds)[:st.polish]
             for z, T in cands:
                 add(z, T, "screen")
         rng = np.random.default_rng(seed)
@@ -573,7 +602,29 @@ class EfficiencyProblem:
         for k in range(n_starts):
             z0 = np.zeros(nf) if k == 0 else rng.uniform(-_Z_START_SCALE, _Z_START_SCALE, nf)
             add(z0, T0s[k], "local")
-        return out, origins, scr
+        return out, origins, scr, low
+
+    def _rank_with_springs(self, cands: list[tuple[NDArray[np.float64], float]], cfg: Config,
+                           par: NDArray[np.float64], bounds: ScreenBounds
+                           ) -> list[tuple[NDArray[np.float64], float]]:
+        """Screened candidates re-ranked by their merit with each one's exact best spring.
+
+        The screen ranks motions of the rigid arm; the spring changes only the
+        input energy (the ECD rows do not depend on it), so each candidate's
+        ``E_in`` is replaced by that of its best spring (the inner convex
+        solve) and the merit recomputed.
+        """
+        if not cands:
+            return cands
+        X = np.array([np.concatenate([z, [T]]) for z, T in cands])
+        fig = self.screener.evaluate(X, par)
+        for i, (z, T) in enumerate(cands):
+            res = self.nlp.best_spring(z, T, par, cfg.springs.stiffness_max,
+                                       cfg.springs.rest_range)
+            if res is not None:
+                fig[i, 0] = res.E_in_nodes
+        order = np.argsort(merit(fig, bounds), kind="stable")
+        return [cands[i] for i in order]
 
     def _solve_many(self, nlp: EpigraphNlp, cfg: Config, par: NDArray[np.float64],
                     lo: NDArray[np.float64], hi: NDArray[np.float64], ecd: bool,
@@ -581,9 +632,8 @@ class EfficiencyProblem:
                     workers: int) -> list[Any]:
         """Ipopt from every start (in order), serially or in worker processes."""
         lbx, ubx, lbg, ubg = self._bounds(nlp, cfg, lo, hi, ecd)
-        tasks: list[Task] = [
-            (np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)]), lbx, ubx, lbg, ubg)
-            for z0, T0 in x_starts]
+        tasks: list[Task] = [(self._x0(nlp, cfg, par, z0, T0), lbx, ubx, lbg, ubg)
+                             for z0, T0 in x_starts]
         return solve_starts(nlp.solver, par, tasks, workers)
 
     def _landscape(self, ev: Evaluator, outcomes: Sequence[Any], cfg: Config, gamma: float,
@@ -652,12 +702,73 @@ class EfficiencyProblem:
             chosen = (o, nlp0, self._verify(ev, nlp0, o, cfg, gamma, ecd), 0)
         return (*chosen, seconds, refined)
 
+    def _from_lower(self, ev: Evaluator, low: EfficiencyResult,
+                    chosen: tuple[Any, EpigraphNlp, VerificationReport, int], cfg: Config,
+                    par: NDArray[np.float64], lo: NDArray[np.float64],
+                    hi: NDArray[np.float64], gamma: float, ecd: bool
+                    ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
+        """More harmonics never lose: re-solve from the padded lower optimum at its own nodes.
+
+        The verified lower-harmonic optimum, padded, is a feasible motion of
+        this problem; solved on the node count where it was verified (not the
+        base nodes, where it may slide into a basin that cheats between
+        nodes), it gives a local optimum at least as good. Failing that, the
+        padded optimum itself (:meth:`_padded_outcome`) is the answer. Either
+        replaces ``chosen`` when it verifies better.
+        """
+        level = min(int(low.stats.get("refinements", 0)), cfg.solve.max_refinements)
+        nlp = self.levels[level]
+        z0 = pad_harmonics(low.c, self.evaluator.averages.bmap, par[0:2], par[2:4])
+        o = self._solve_at(nlp, cfg, par, lo, hi, ecd, z0, low.T)
+        rep = self._verify(ev, nlp, o, cfg, gamma, ecd)
+        secs = o.seconds
+        o, nlp, rep, level_r, more = self._refine_from(ev, o, nlp, level, rep, cfg, par, lo, hi,
+                                                      gamma, ecd)
+        secs += more
+        for cand in ((o, nlp, rep, level_r),
+                     self._padded_outcome(ev, low, z0, level, cfg, par, gamma, ecd)):
+            c_o, _, c_rep, _ = cand
+            best_o, _, best_rep, _ = chosen
+            if c_o.success and c_rep.passed and (not (best_o.success and best_rep.passed)
+                                                 or c_rep.eta_fine > best_rep.eta_fine):
+                chosen = cand
+        return (*chosen, secs)
+
+    def _padded_outcome(self, ev: Evaluator, low: EfficiencyResult, z0: NDArray[np.float64],
+                        level: int, cfg: Config, par: NDArray[np.float64], gamma: float,
+                        ecd: bool) -> tuple[NlpOutcome, EpigraphNlp, VerificationReport, int]:
+        """The padded lower optimum itself as an outcome at ``level`` (its own multipliers).
+
+        The same motion as the verified lower optimum, so it verifies the
+        same: the guarantee when no Ipopt solve of this problem does better.
+        """
+        nlp = self.levels[level]
+        x = np.concatenate([z0, [low.T], np.maximum(
+            np.asarray(nlp.node_powers(z0, low.T, par)), 0.0).T.ravel()])
+        E_in = float(nlp.averages(x, par)[0])
+        lam_x, lam_g = np.zeros(nlp.nx), np.zeros(nlp.ng)
+        lam_x[nlp.n_free] = low.multipliers.get("T", 0.0)
+        for row in ("ecd_class", "second_law"):
+            lam_g[nlp.rows[row]] = low.multipliers.get(row, 0.0)
+        o = NlpOutcome(success=True, status=low.status,
+                       message=f"{low.message} (lower-harmonic optimum, padded)", x=x,
+                       f=E_in / float(par[-1]), g=np.zeros(nlp.ng), lam_x=lam_x, lam_g=lam_g,
+                       iterations=0, seconds=0.0, stats={"iter_count": 0})
+        return o, nlp, self._verify(ev, nlp, o, cfg, gamma, ecd), level
+
     def _refine(self, ev: Evaluator, o: Any, rep: VerificationReport, cfg: Config,
                 par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
                 gamma: float, ecd: bool
                 ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
         """Re-solve on doubled nodes from ``o`` until the fine-grid check passes."""
-        nlp, level, seconds = self.nlp, 0, 0.0
+        return self._refine_from(ev, o, self.nlp, 0, rep, cfg, par, lo, hi, gamma, ecd)
+
+    def _refine_from(self, ev: Evaluator, o: Any, nlp: EpigraphNlp, level: int,
+                     rep: VerificationReport, cfg: Config, par: NDArray[np.float64],
+                     lo: NDArray[np.float64], hi: NDArray[np.float64], gamma: float, ecd: bool
+                     ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
+        """:meth:`_refine` from ``o`` solved at ``level``."""
+        seconds = 0.0
         while (o.success and not rep.passed and rep.needs_refinement
                and level < cfg.solve.max_refinements):
             level += 1
@@ -665,7 +776,7 @@ class EfficiencyProblem:
                         ", ".join(rep.failures), level)
             nlp_r = self.levels[level]
             z_b, T_b, _ = nlp.split(o.x)
-            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b)
+            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b, sp0=nlp.spring_of(o.x))
             seconds += o.seconds
             nlp = nlp_r
             rep = self._verify(ev, nlp, o, cfg, gamma, ecd)
@@ -699,6 +810,9 @@ class EfficiencyProblem:
         N = nlp.points
         lbx = np.concatenate([lo, np.zeros(2 * N)])
         ubx = np.concatenate([hi, np.full(2 * N, np.inf)])
+        if nlp.springs:  # co-design: (k, k q0) within their bounds
+            sp_lo, sp_hi = spring_bounds(cfg)
+            lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
         lbg = np.full(nlp.ng, -np.inf)
         ubg = np.full(nlp.ng, np.inf)
         lbg[nlp.rows["epigraph"]] = 0.0
@@ -713,13 +827,26 @@ class EfficiencyProblem:
             lbg[nlp.rows["speed"]], ubg[nlp.rows["speed"]] = -lim, lim
         q_lo, q_hi = position_bounds(cfg)
         lbg[nlp.rows["position"]], ubg[nlp.rows["position"]] = np.tile(q_lo, N), np.tile(q_hi, N)
+        if nlp.springs:
+            lbg[nlp.rows["spring_rest"]] = 0.0
         return lbx, ubx, lbg, ubg
+
+    def _x0(self, nlp: EpigraphNlp, cfg: Config, par: NDArray[np.float64],
+            z0: NDArray[np.float64], T0: float,
+            sp0: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """Start vector; with co-design the spring is the exact best spring of ``(z0, T0)``."""
+        if not nlp.springs:
+            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
+        if sp0 is None:
+            sp0 = nlp.spring_seed(z0, T0, par, cfg.springs.stiffness_max, cfg.springs.rest_range)
+        return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, with_spring(par, sp0)), sp0])
 
     def _solve_at(self, nlp: EpigraphNlp, cfg: Config, par: NDArray[np.float64],
                   lo: NDArray[np.float64], hi: NDArray[np.float64], ecd: bool,
-                  z0: NDArray[np.float64], T0: float) -> Any:
+                  z0: NDArray[np.float64], T0: float,
+                  sp0: NDArray[np.float64] | None = None) -> Any:
         lbx, ubx, lbg, ubg = self._bounds(nlp, cfg, lo, hi, ecd)
-        x0 = np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
+        x0 = self._x0(nlp, cfg, par, z0, T0, sp0)
         return nlp.solver.solve(x0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
 
     def _verify(self, ev: Evaluator, nlp: EpigraphNlp, o: Any, cfg: Config, gamma: float,
@@ -731,7 +858,7 @@ class EfficiencyProblem:
         return verify_solution(ev, ev.trajectory(z, T), eta_nodes=eta_nodes, ecd=ecd,
                                phi_min=st.phi_min, gamma=gamma, tau_max=st.tau_max,
                                speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
-                               eta_rtol=st.eta_rtol)
+                               eta_rtol=st.eta_rtol, spring=nlp.spring_of(o.x))
 
     def _result(self, o: Any, nlp: EpigraphNlp, rep: VerificationReport, ev: Evaluator,
                 gamma: float, ecd: bool, stats: dict[str, Any],
@@ -779,7 +906,13 @@ class EfficiencyProblem:
             work_net=np.asarray(e.work_net, float), constraint_slacks=slacks,
             multipliers=mult, active=active, starts=records, verification=rep, config=cfg,
             local_optima=optima, screen=scr,
+            spring=_spring_or(nlp.spring_of(o.x), ev.spring_vector()),
         )
+
+
+def _spring_or(spring: NDArray[np.float64] | None,
+               fixed: NDArray[np.float64]) -> NDArray[np.float64]:
+    return fixed if spring is None else spring
 
 
 def _optimum(rep: VerificationReport, z: NDArray[np.float64], T: float,
@@ -794,10 +927,8 @@ def _optimum(rep: VerificationReport, z: NDArray[np.float64], T: float,
 
 
 def _lower_config(config: Config) -> Config:
-    """``config`` with :data:`BASE_HARMONICS` harmonics and no refinement (the seed problem)."""
-    return dataclasses.replace(
-        config, fourier=FourierSettings(BASE_HARMONICS),
-        solve=dataclasses.replace(config.solve, max_refinements=0))
+    """``config`` with :data:`BASE_HARMONICS` harmonics (the seed problem)."""
+    return dataclasses.replace(config, fourier=FourierSettings(BASE_HARMONICS))
 
 
 def pad_harmonics(c: ArrayLike, bmap: BoundaryMap, qA: ArrayLike, qB: ArrayLike
