@@ -35,7 +35,7 @@ from ecd_opt.errors import ConvergenceWarning, InputError
 from ecd_opt.fourier import BoundaryMap, FourierBasis, FourierTrajectory
 from ecd_opt.job import run_job
 
-GAMMA_21 = 1.64 / 0.75  # SPEC.md section 4
+GAMMA_21 = 1.64 / 0.75  # docs/conventions.md: E1/E2 at the hanging point
 ELECTRICAL_ETA = 0.2385  # issue 9: verified wide-search optimum 0.23856
 HARMONICS_RTOL = 1e-6  # more harmonics never lose, up to solver tolerance
 PAD_ATOL = 1e-12  # padded motion equals the original [rad]
