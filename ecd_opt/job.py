@@ -26,12 +26,16 @@ import logging
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+import numpy as np
+
 from .config.core import Config
+from .config.springs import SpringSettings
 from .efficiency.landscape import merge
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
+from .efficiency.springs import SpringReport, spring_report, spring_summary
 from .errors import ConvergenceWarning, SolverError
 from .gamma import GammaProblem, GammaResult, solve_gamma
 from .model import ArmModel, build_arm_model
@@ -94,6 +98,11 @@ class JobResult(ResultContract):
         The configuration of the run.
     notes : tuple of str
         Plain-language remarks (e.g. why the second-law row cannot bind).
+    rigid : EfficiencyResult or None
+        With ``[springs]`` on: the rigid arm's optimum (with ECD) on the same task.
+    springs : dict or None
+        With ``[springs]`` on: :func:`~ecd_opt.efficiency.springs.spring_summary`
+        of the ECD optimum (spring, its energy and torque, the saving).
     """
 
     success: bool
@@ -108,10 +117,14 @@ class JobResult(ResultContract):
     price_of_second_law: dict[str, Any]
     config: Config
     notes: tuple[str, ...] = ()
+    rigid: EfficiencyResult | None = None
+    springs: dict[str, Any] | None = None
+    spring_report: SpringReport | None = field(default=None, compare=False)
 
     _headline: ClassVar[tuple[str, ...]] = ("gamma", "gamma_source", "eta_with_ecd",
                                             "eta_without_ecd", "delta_eta")
     _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21",)
+    _json_exclude: ClassVar[tuple[str, ...]] = ("spring_report",)
 
     @property
     def price(self) -> dict[str, Any]:
@@ -173,6 +186,7 @@ class JobResult(ResultContract):
         else:
             lines.append("price of the second law: not available (an optimum is not verified; "
                          "result.json holds the solver's last iterates)")
+        lines += _spring_lines(self.springs)
         lines += [f"local optima {what}: {r.landscape_line()}"
                   for what, r in (("with ECD", a), ("without ECD", b))]
         lines += [f"note: {n}" for n in self.notes]
@@ -233,13 +247,24 @@ def run_job(
                        f"{len(gres.starts)} starts, {stats['gamma_seconds']:.1f} s)")
     else:
         gamma, source = float(config.solve.gamma), "config"
+    rigid: EfficiencyResult | None = None
+    initial: list[tuple[Any, float]] = []
+    if config.springs.enabled:  # the rigid arm on the same task, also the first start
+        t = time.perf_counter()
+        rigid_cfg = dataclasses.replace(config, springs=SpringSettings())
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            rigid = EfficiencyProblem.build(rigid_cfg, model=model).solve(
+                gamma, ecd=True, starts=starts)
+        stats["rigid_seconds"] = time.perf_counter() - t
+        initial = [(rigid.z, rigid.T)] if rigid.success else []
     t = time.perf_counter()
     prob = EfficiencyProblem.build(config, model=model) if problem is None else problem
     stats["build_seconds"] = time.perf_counter() - t
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         t = time.perf_counter()
-        res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts)
+        res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts, initial=initial)
         stats["with_ecd_seconds"] = time.perf_counter() - t
         _say(progress, _stage_line("with ECD", res_ecd, stats["with_ecd_seconds"]))
         t = time.perf_counter()
@@ -248,7 +273,7 @@ def run_job(
         stats["without_ecd_seconds"] = time.perf_counter() - t
         _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"]))
         t = time.perf_counter()
-        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free)
+        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free, config=config)
         stats["cross_seed_seconds"] = time.perf_counter() - t
         stats["cross_seed_rounds"] = rounds
     stats["seconds"] = time.perf_counter() - t0
@@ -269,14 +294,41 @@ def run_job(
                                                                    res_ecd.message)
     for w in notes:
         logger.info("%s", w)
+    report = summary = None
+    if config.springs.enabled:
+        qA, qB = config.task.joint_endpoints(config.arm)
+        ev = dataclasses.replace(prob.evaluator, config=config, qA=qA, qB=qB)
+        report = spring_report(ev, res_ecd.trajectory, res_ecd.spring)
+        summary = spring_summary(report, config.springs.mode, res_ecd, rigid)
     if failed and strict:
         raise SolverError(f"ecd-opt job: {status.value} ({message})")
     return JobResult(
         success=not failed, status=status, message=message, stats=stats, gamma=gamma,
         gamma_source=source, gamma_result=gres, with_ecd=res_ecd, without_ecd=res_free,
         price_of_second_law=price_of_second_law(res_ecd, res_free), config=config,
-        notes=tuple(notes),
+        notes=tuple(notes), rigid=rigid, springs=summary, spring_report=report,
     )
+
+
+def _spring_lines(s: dict[str, Any] | None) -> list[str]:
+    if s is None:
+        return []
+
+    def pair(x: list[float | None], fmt: str) -> str:
+        return ", ".join("-" if v is None else f"{v:{fmt}}" for v in x)
+
+    lines = [f"parallel springs ({s['mode']}): k = {pair(s['stiffness'], '.4g')} N m/rad, "
+             f"q0 = {pair(s['rest'], '.4g')} rad",
+             f"  peak stored energy {pair(s['energy_max'], '.4g')} J, peak spring torque "
+             f"{pair(s['torque_max'], '.4g')} N m"]
+    rig = s["rigid_optimum"]
+    if rig is not None and np.isfinite(s["saving"]):
+        lines.append(f"  rigid arm on the same task: eta = {rig['eta']:.6g}, E_in = "
+                     f"{rig['E_in']:.6g} J; with springs E_in = {s['E_in']:.6g} J: "
+                     f"saving {100 * s['saving']:.3g}% of the input energy")
+    else:
+        lines.append("  saving against the rigid arm: not available (an optimum is not verified)")
+    return lines
 
 
 def _say(progress: Progress | None, line: str) -> None:
@@ -300,7 +352,8 @@ def _stage_line(name: str, r: EfficiencyResult, seconds: float) -> str:
 
 
 def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
-               free: EfficiencyResult, rounds: int = CROSS_ROUNDS
+               free: EfficiencyResult, rounds: int = CROSS_ROUNDS, *,
+               config: Config | None = None,
                ) -> tuple[EfficiencyResult, EfficiencyResult, int]:
     """Re-run each solve from the other's optimum while that helps; returns the re-solves made.
 
@@ -311,19 +364,20 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
     it is verified and better, and the landscapes are merged. If the
     relaxed answer still ends below the ECD one, the ECD optimum itself,
     re-verified without ECD (:meth:`EfficiencyProblem.relax`), is the
-    relaxed answer: ``eta_free >= eta_ecd`` by construction.
+    relaxed answer: ``eta_free >= eta_ecd`` by construction. ``config`` is
+    the config of both solves (default: the one ``prob`` was built with).
     """
     made = 0
     for _ in range(rounds):
         changed = False
         if free.success and (not ecd.success or free.eta > ecd.eta):
-            again = prob.solve(gamma, ecd=True, starts=0, screen="none",
+            again = prob.solve(gamma, config=config, ecd=True, starts=0, screen="none",
                                initial=[(free.z, free.T)])
             made += 1
             if again.success and (not ecd.success or again.eta > ecd.eta):
                 ecd, changed = _adopt(ecd, again), True
         if ecd.success and (not free.success or ecd.eta > free.eta):
-            again = prob.solve(gamma, ecd=False, starts=0, screen="none",
+            again = prob.solve(gamma, config=config, ecd=False, starts=0, screen="none",
                                initial=[(ecd.z, ecd.T)])
             made += 1
             if again.success and (not free.success or again.eta > free.eta):
@@ -331,7 +385,7 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
         if not changed:
             break
     if ecd.success and free.eta < ecd.eta:  # round-off or a worse basin: the ECD point wins
-        relaxed = prob.relax(ecd)
+        relaxed = prob.relax(ecd, config=config)
         if relaxed.success:
             free = dataclasses.replace(relaxed, starts=free.starts,
                                        local_optima=merge(free.local_optima),

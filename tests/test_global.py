@@ -21,7 +21,7 @@ import pytest
 from ecd_opt.batch import SCREEN_OUTPUTS
 from ecd_opt.cli.main import main
 from ecd_opt.config.core import Config, FourierSettings
-from ecd_opt.config.drive import DriveParams
+from ecd_opt.config.drive import DRIVE_SIZE, DriveParams
 from ecd_opt.config.solve import SolveSettings
 from ecd_opt.efficiency.landscape import cluster
 from ecd_opt.efficiency.problem import (
@@ -35,7 +35,7 @@ from ecd_opt.errors import ConvergenceWarning, InputError
 from ecd_opt.fourier import BoundaryMap, FourierBasis, FourierTrajectory
 from ecd_opt.job import run_job
 
-GAMMA_21 = 1.64 / 0.75  # SPEC.md section 4
+GAMMA_21 = 1.64 / 0.75  # docs/conventions.md: E1/E2 at the hanging point
 ELECTRICAL_ETA = 0.2385  # issue 9: verified wide-search optimum 0.23856
 HARMONICS_RTOL = 1e-6  # more harmonics never lose, up to solver tolerance
 PAD_ATOL = 1e-12  # padded motion equals the original [rad]
@@ -86,7 +86,7 @@ def test_screen_evaluator_matches_the_nlp_nodes(el_problem):
         np.testing.assert_allclose(row[:4], [E_in, phi, E1, E2], rtol=SCREEN_RTOL)
         c = prob.evaluator.averages.bmap.coefficients(z, par[0:2], par[2:4])
         nd = dict(zip(prob.evaluator.averages.nodes.name_out(), prob.evaluator.averages.nodes(
-            c, T, par[4:6], par[6:16], par[16:23])))
+            c, T, par[4:6], par[6:16], par[16:16 + DRIVE_SIZE])))
         tau, dq, q = (np.asarray(nd[k]) for k in ("tau", "dq", "q"))
         want = [*np.abs(tau).max(1), *np.abs(dq).max(1), q[0].min(), q[0].max(), q[1].min(),
                 q[1].max()]

@@ -20,7 +20,8 @@ from ecd_opt.sweep.grid import expand_grid
 from ecd_opt.sweep.runner import run_sweep
 from ecd_opt.sweep.table import JOURNAL_NAME
 
-#: a small efficiency problem that verifies without refinement (about 1 s a point)
+#: a small efficiency problem that verifies without refinement, with a small seeded
+#: random screen (a few seconds a point)
 SMALL = """
 [fourier]
 harmonics = 2
@@ -28,6 +29,9 @@ harmonics = 2
 points = 48
 [solve]
 starts = 1
+screen = "random"
+screen_budget = 200
+polish = 1
 fine_factor = 8
 max_refinements = 0
 eta_rtol = 0.01
@@ -178,6 +182,11 @@ def test_a_point_that_raises_is_an_error_row(tmp_path, monkeypatch):
     res = run_sweep(load_config(_config(tmp_path, SMALL + '[sweep]\n"arm.m2" = [1.0]\n')))
     assert not res.success and res.rows[0]["status"] == "error"
     assert "solver exploded" in res.rows[0]["message"]
+    # the package's result contract
+    assert len(repr(res).splitlines()) <= 10 and "FAILED" in repr(res).upper()
+    d = json.loads(json.dumps(res.to_dict(), allow_nan=False))
+    assert {"success", "status", "message", "stats", "keys", "rows", "failed"} <= set(d)
+    assert d["status"] == "failed" and d["failed"] == 1 and "1 of 1" in res.summary()
 
 
 # -- kill and rerun: only the missing points are solved -----------------------------------

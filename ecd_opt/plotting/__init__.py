@@ -35,6 +35,12 @@ from ._cycle import (
 )
 from ._files import save_and_close
 from ._landscape import plot_landscape, write_landscape_figure
+from ._springs import (
+    SPRING_FIGURE_NAMES,
+    plot_spring_energy,
+    plot_spring_torques,
+    write_spring_figures,
+)
 from ._sweep import plot_sweep_eta, plot_sweep_heatmap
 from ._variation import plot_det_h, plot_gamma_starts, plot_witness
 
@@ -47,5 +53,7 @@ __all__ += ["plot_band_metrics", "plot_decision_band"]
 __all__ += ["arm_points", "cumulative_input_energy", "legend_outside", "plot_arm_path",
             "plot_cumulative_energy", "plot_eta_vs_T", "plot_torque_speed", "realtime_frames",
             "write_cycle_html", "save_and_close"]
+__all__ += ["SPRING_FIGURE_NAMES", "plot_spring_energy", "plot_spring_torques",
+            "write_spring_figures"]
 __all__ += ["plot_landscape", "write_landscape_figure"]
 __all__ += ["plot_sweep_eta", "plot_sweep_heatmap"]

@@ -19,20 +19,23 @@ submitted grouped by that key.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from .. import _worker
 from .._io import save_figure
+from .._rundir import _lock, check_out_dir
 from ..config.core import Config
-from ..errors import InputError
 from ..parallel import Backend, open_executor, run_tasks
-from .grid import expand_grid
+from ..result import ResultContract
+from ..status import SolveStatus
+from .grid import SweepPoint, expand_grid
 from .table import JOURNAL_NAME, SweepJournal, fingerprint, write_tables
 
 __all__ = ["SweepProgress", "SweepResult", "run_sweep", "figure_names"]
@@ -44,9 +47,18 @@ logger = logging.getLogger(__name__)
 class SweepProgress:
     """Handed to ``on_point`` after each finished point.
 
-    ``done`` of ``total`` points are done (``reused`` of them from an
-    earlier run); ``eta_seconds`` estimates the time left from the mean
-    time per point of this run [s].
+    Attributes
+    ----------
+    done, total : int
+        Points done (this run and earlier ones) of all points.
+    reused : int
+        Points done by an earlier run (from the journal).
+    row : dict
+        The row of the point that just finished.
+    elapsed : float
+        Wall time of this run so far [s].
+    eta_seconds : float
+        Estimated time left, from the mean time per point of this run [s].
     """
 
     done: int
@@ -57,16 +69,16 @@ class SweepProgress:
     eta_seconds: float
 
 
-@dataclass(frozen=True)
-class SweepResult:
-    """Outcome of :func:`run_sweep`.
+@dataclass(frozen=True, repr=False)
+class SweepResult(ResultContract):
+    """Outcome of :func:`run_sweep` (the package's result contract).
 
     Attributes
     ----------
     success : bool
         Every point succeeded.
-    status : str
-        ``"solved"`` or ``"failed"`` (some point did not succeed).
+    status : SolveStatus
+        ``SOLVED``, or ``FAILED`` when some point did not succeed.
     message : str
         How many points failed, or ``"all points solved"``.
     stats : dict
@@ -77,21 +89,31 @@ class SweepResult:
     rows : tuple of dict
         One row per point, in point order (:mod:`ecd_opt.sweep.table`).
     files : tuple of Path
-        Files written (tables, figures).
+        Files written (tables, figures); not in :meth:`to_dict`.
     """
 
     success: bool
-    status: str
+    status: SolveStatus
     message: str
     stats: dict[str, Any]
     keys: tuple[str, ...]
     rows: tuple[dict[str, Any], ...]
     files: tuple[Path, ...] = field(default=())
 
+    _headline: ClassVar[tuple[str, ...]] = ("keys", "failed", "best_eta")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("files",)
+    _json_properties: ClassVar[tuple[str, ...]] = ("failed",)
+
     @property
     def failed(self) -> int:
         """Number of points that did not succeed."""
         return sum(1 for r in self.rows if not r.get("success"))
+
+    @property
+    def best_eta(self) -> float | None:
+        """The largest verified ``eta`` (with ECD) of the sweep, or ``None``."""
+        etas = [r["eta"] for r in self.rows if r.get("eta") is not None]
+        return max(etas) if etas else None
 
     def summary(self) -> str:
         """A few lines: counts, time, the best point."""
@@ -105,11 +127,6 @@ class SweepResult:
             where = ", ".join(f"{k} = {best[k]}" for k in self.keys)
             lines.append(f"best eta (with ECD) {best['eta']:.6g} at {where}")
         return "\n".join(lines)
-
-    def to_dict(self) -> dict[str, Any]:
-        """``sweep.json`` without the rows' file metadata."""
-        return {"success": self.success, "status": self.status, "message": self.message,
-                "stats": self.stats, "keys": list(self.keys), "rows": list(self.rows)}
 
 
 def figure_names(keys: tuple[str, ...]) -> tuple[str, ...]:
@@ -168,24 +185,36 @@ def run_sweep(
     keys = config.sweep.keys
     base = config.to_dict()
     fp = fingerprint({k: d for k, d in base.items() if k != "sweep"}, keys)
-    out_dir = None if out is None else Path(out)
-    done: dict[str, dict[str, Any]] = {}
-    if out_dir is not None:
-        if out_dir.exists() and not out_dir.is_dir():
-            raise InputError(f"--out {str(out_dir)!r} exists and is not a folder")
-        by_key = {p.key: p for p in points}
-        for row in SweepJournal.read_rows(out_dir / JOURNAL_NAME, fp):
-            p = by_key.get(_row_key(row, keys))
-            if p is not None:
-                done[p.key] = {**row, "point": p.index}
-    todo = sorted((p for p in points if p.key not in done),
-                  key=lambda p: _worker.efficiency_key(p.config))
+    out_dir = None if out is None else check_out_dir(out)
+    with contextlib.ExitStack() as stack:
+        done: dict[str, dict[str, Any]] = {}
+        if out_dir is not None:
+            journal = out_dir / JOURNAL_NAME
+            if journal.exists():  # a journal of another sweep: refused before any change
+                SweepJournal.read_rows(journal, fp)
+            out_dir.mkdir(parents=True, exist_ok=True)
+            stack.enter_context(_lock(out_dir, "--out"))  # one sweep at a time per folder
+            by_key = {p.key: p for p in points}
+            for row in SweepJournal.read_rows(journal, fp):
+                p = by_key.get(_row_key(row, keys))
+                if p is not None:
+                    done[p.key] = {**row, "point": p.index}
+        todo = sorted((p for p in points if p.key not in done),
+                      key=lambda p: _worker.efficiency_key(p.config))
+        logger.info("sweep: %d points, %d done earlier, %d to solve on %s", len(points),
+                    len(done), len(todo), be.scheduler)
+        return _run(config, points, todo, done, be, keys, base, fp, out_dir, plots, on_point,
+                    executor, t0)
+
+
+def _run(config: Config, points: list[SweepPoint], todo: list[SweepPoint],
+         done: dict[str, dict[str, Any]], be: Backend, keys: tuple[str, ...],
+         base: dict[str, Any], fp: str, out_dir: Path | None, plots: bool,
+         on_point: Callable[[SweepProgress], None] | None, executor: Executor | None,
+         t0: float) -> SweepResult:
     reused = len(done)
-    logger.info("sweep: %d points, %d done earlier, %d to solve on %s", len(points), reused,
-                len(todo), be.scheduler)
     journal = None
     if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
         journal = SweepJournal(out_dir / JOURNAL_NAME, fp, keys)
         journal.open(sorted(done.values(), key=lambda r: r["point"]))
     rows = dict(done)
@@ -230,7 +259,8 @@ def run_sweep(
         files += write_tables(out_dir, keys, ordered, meta)
         if plots:
             files += _write_figures(out_dir, keys, ordered)
-    return SweepResult(success=not failed, status="failed" if failed else "solved",
+    return SweepResult(success=not failed,
+                       status=SolveStatus.FAILED if failed else SolveStatus.SOLVED,
                        message=message, stats=stats, keys=keys, rows=ordered,
                        files=tuple(files))
 
