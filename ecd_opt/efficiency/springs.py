@@ -52,8 +52,14 @@ __all__ = ["InnerSpringSolver", "InnerSpringResult", "build_inner_spring_solver"
 class InnerSpringResult:
     """The best spring of one motion at its nodes.
 
-    ``spring = (k1, k2, kq1, kq2)`` [N m/rad, N m]; ``E_in_nodes`` [J] the
-    node input energy with it, ``E_in_rigid_nodes`` [J] without it.
+    Attributes
+    ----------
+    success, message
+        Ipopt's verdict and ``return_status`` of the convex solve.
+    spring : ndarray (4,)
+        ``(k1, k2, kq1, kq2)`` [N m/rad, N m] (zeros if the solve failed).
+    E_in_nodes, E_in_rigid_nodes : float
+        Node input energy per cycle with and without the spring [J].
     """
 
     success: bool
@@ -166,7 +172,19 @@ def best_spring(evaluator: Evaluator, traj: FourierTrajectory,
                 inner: InnerSpringSolver | None = None) -> InnerSpringResult:
     """The best spring (within the config's ``[springs]`` co-design bounds) of a motion.
 
-    Solved at the evaluator's ``N`` nodes; ``inner`` reuses a built solver.
+    Parameters
+    ----------
+    evaluator : Evaluator
+        Its config gives task, arm, drive and the ``[springs]`` bounds; the
+        program is solved at its ``N`` nodes.
+    traj : FourierTrajectory
+        The fixed motion.
+    inner : InnerSpringSolver, optional
+        A built solver for ``N`` nodes (built when absent).
+
+    Returns
+    -------
+    InnerSpringResult
     """
     cfg = evaluator.config
     N = evaluator.averages.points
@@ -240,7 +258,21 @@ class SpringReport:
 
 def spring_report(evaluator: Evaluator, traj: FourierTrajectory,
                   spring: ArrayLike) -> SpringReport:
-    """Spring torque, stored energy and motor torque with and without it (fine grid)."""
+    """Spring torque, stored energy and motor torque with and without it (fine grid).
+
+    Parameters
+    ----------
+    evaluator : Evaluator
+        Gives the drive, task and fine grid.
+    traj : FourierTrajectory
+        The motion.
+    spring : array (4,)
+        ``(k1, k2, kq1, kq2)`` [N m/rad, N m].
+
+    Returns
+    -------
+    SpringReport
+    """
     sp = np.asarray(spring, float)
     M = evaluator.fine.points
     t = np.arange(M) * (traj.T / M)

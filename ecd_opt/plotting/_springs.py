@@ -35,7 +35,19 @@ def _ax(ax: Axes | None) -> Axes:
 
 
 def plot_spring_torques(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
-    """Motor torque of each joint with the spring (solid) and without it (dashed) [N m]."""
+    """Motor torque of each joint with the spring (solid) and without it (dashed) [N m].
+
+    Parameters
+    ----------
+    series : mapping
+        ``t``, ``motor_torque``, ``motor_torque_rigid`` (module docstring).
+    ax : matplotlib Axes, optional
+        Target axes (a new figure when absent).
+
+    Returns
+    -------
+    matplotlib Axes
+    """
     ax = _ax(ax)
     t = np.asarray(series["t"])
     tm = np.atleast_2d(series["motor_torque"])
@@ -52,7 +64,19 @@ def plot_spring_torques(series: Mapping[str, Any], ax: Axes | None = None) -> Ax
 
 
 def plot_spring_energy(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
-    """Energy stored in each spring ``1/2 k_i (q_i - q0_i)^2`` [J] over the cycle."""
+    """Energy stored in each spring ``1/2 k_i (q_i - q0_i)^2`` [J] over the cycle.
+
+    Parameters
+    ----------
+    series : mapping
+        ``t``, ``spring_energy`` (module docstring).
+    ax : matplotlib Axes, optional
+        Target axes (a new figure when absent).
+
+    Returns
+    -------
+    matplotlib Axes
+    """
     ax = _ax(ax)
     t = np.asarray(series["t"])
     e = np.atleast_2d(series["spring_energy"])
@@ -68,7 +92,22 @@ def plot_spring_energy(series: Mapping[str, Any], ax: Axes | None = None) -> Axe
 
 def write_spring_figures(out_dir: str | os.PathLike[str], series: Mapping[str, Any], *,
                          dpi: int = 90) -> list[Path]:
-    """Save both spring figures as :data:`SPRING_FIGURE_NAMES` (atomically) and close them."""
+    """Save both spring figures as :data:`SPRING_FIGURE_NAMES` (atomically) and close them.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Target folder.
+    series : mapping
+        :attr:`~ecd_opt.efficiency.springs.SpringReport.series`.
+    dpi : int
+        Resolution of the PNG files.
+
+    Returns
+    -------
+    list of Path
+        The written files.
+    """
     paths = []
     for name, draw in zip(SPRING_FIGURE_NAMES, (plot_spring_torques, plot_spring_energy)):
         fig, ax = plt.subplots(figsize=(6, 3.6))
