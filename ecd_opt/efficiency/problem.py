@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
+from .._nlp import NlpOutcome
 from ..averages import build_cycle_averages
 from ..batch import ScreenEvaluator
 from ..config.core import Config, FourierSettings
@@ -471,7 +472,7 @@ class EfficiencyProblem:
         par = self.parameters(cfg, gamma)
         ev = dataclasses.replace(self.evaluator, config=cfg, qA=par[0:2], qB=par[2:4])
         lo, hi = self._box(cfg, fixed)
-        x_starts, origins, scr = self._gather_starts(
+        x_starts, origins, scr, low = self._gather_starts(
             cfg, gamma, ecd, par, lo, hi, n_starts, seed, initial, fixed, method, n_workers)
         if not x_starts:
             raise InputError("starts: 0 starts and no initial point: nothing to solve from")
@@ -489,6 +490,10 @@ class EfficiencyProblem:
             k, _, opt = entries[j]
             z_r, T_r, _ = nlp_r.split(o_r.x)
             entries[j] = (k, rep_r, _optimum(rep_r, z_r, T_r, opt.starts))
+        if low is not None and low.success:
+            best, nlp, report, level, secs = self._from_lower(
+                ev, low, (best, nlp, report, level), cfg, par, lo, hi, gamma, ecd)
+            refine_seconds += secs
         seconds = [r.seconds for r in records]
         stats = {"iterations": best.iterations, "seconds": float(sum(seconds)),
                  "median_start_seconds": float(np.median(seconds)), "starts": len(records),
@@ -543,8 +548,12 @@ class EfficiencyProblem:
         lo: NDArray[np.float64], hi: NDArray[np.float64], n_starts: int, seed: int,
         initial: Sequence[tuple[ArrayLike, float]], fixed: Mapping[str, float] | None,
         method: str, n_workers: int,
-    ) -> tuple[list[tuple[NDArray[np.float64], float]], list[str], ScreenReport | None]:
-        """Starts in order: given, padded lower-harmonic optimum, screened, local."""
+    ) -> tuple[list[tuple[NDArray[np.float64], float]], list[str], ScreenReport | None,
+               EfficiencyResult | None]:
+        """Starts in order: given, padded lower-harmonic optimum, screened, local.
+
+        Also returns the lower-harmonic optimum (or ``None``).
+        """
         nf = lo.size - 1
         out: list[tuple[NDArray[np.float64], float]] = []
         origins: list[str] = []
@@ -556,6 +565,7 @@ class EfficiencyProblem:
 
         for i, (z, T) in enumerate(initial):
             add(v.array(f"initial[{i}].z", z, (nf,)), T, "initial")
+        low = None
         if self.lower is not None and not fixed and (n_starts or method != "none"):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ConvergenceWarning)
@@ -592,7 +602,7 @@ class EfficiencyProblem:
         for k in range(n_starts):
             z0 = np.zeros(nf) if k == 0 else rng.uniform(-_Z_START_SCALE, _Z_START_SCALE, nf)
             add(z0, T0s[k], "local")
-        return out, origins, scr
+        return out, origins, scr, low
 
     def _rank_with_springs(self, cands: list[tuple[NDArray[np.float64], float]], cfg: Config,
                            par: NDArray[np.float64], bounds: ScreenBounds
@@ -692,12 +702,73 @@ class EfficiencyProblem:
             chosen = (o, nlp0, self._verify(ev, nlp0, o, cfg, gamma, ecd), 0)
         return (*chosen, seconds, refined)
 
+    def _from_lower(self, ev: Evaluator, low: EfficiencyResult,
+                    chosen: tuple[Any, EpigraphNlp, VerificationReport, int], cfg: Config,
+                    par: NDArray[np.float64], lo: NDArray[np.float64],
+                    hi: NDArray[np.float64], gamma: float, ecd: bool
+                    ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
+        """More harmonics never lose: re-solve from the padded lower optimum at its own nodes.
+
+        The verified lower-harmonic optimum, padded, is a feasible motion of
+        this problem; solved on the node count where it was verified (not the
+        base nodes, where it may slide into a basin that cheats between
+        nodes), it gives a local optimum at least as good. Failing that, the
+        padded optimum itself (:meth:`_padded_outcome`) is the answer. Either
+        replaces ``chosen`` when it verifies better.
+        """
+        level = min(int(low.stats.get("refinements", 0)), cfg.solve.max_refinements)
+        nlp = self.levels[level]
+        z0 = pad_harmonics(low.c, self.evaluator.averages.bmap, par[0:2], par[2:4])
+        o = self._solve_at(nlp, cfg, par, lo, hi, ecd, z0, low.T)
+        rep = self._verify(ev, nlp, o, cfg, gamma, ecd)
+        secs = o.seconds
+        o, nlp, rep, level_r, more = self._refine_from(ev, o, nlp, level, rep, cfg, par, lo, hi,
+                                                      gamma, ecd)
+        secs += more
+        for cand in ((o, nlp, rep, level_r),
+                     self._padded_outcome(ev, low, z0, level, cfg, par, gamma, ecd)):
+            c_o, _, c_rep, _ = cand
+            best_o, _, best_rep, _ = chosen
+            if c_o.success and c_rep.passed and (not (best_o.success and best_rep.passed)
+                                                 or c_rep.eta_fine > best_rep.eta_fine):
+                chosen = cand
+        return (*chosen, secs)
+
+    def _padded_outcome(self, ev: Evaluator, low: EfficiencyResult, z0: NDArray[np.float64],
+                        level: int, cfg: Config, par: NDArray[np.float64], gamma: float,
+                        ecd: bool) -> tuple[NlpOutcome, EpigraphNlp, VerificationReport, int]:
+        """The padded lower optimum itself as an outcome at ``level`` (its own multipliers).
+
+        The same motion as the verified lower optimum, so it verifies the
+        same: the guarantee when no Ipopt solve of this problem does better.
+        """
+        nlp = self.levels[level]
+        x = np.concatenate([z0, [low.T], np.maximum(
+            np.asarray(nlp.node_powers(z0, low.T, par)), 0.0).T.ravel()])
+        E_in = float(nlp.averages(x, par)[0])
+        lam_x, lam_g = np.zeros(nlp.nx), np.zeros(nlp.ng)
+        lam_x[nlp.n_free] = low.multipliers.get("T", 0.0)
+        for row in ("ecd_class", "second_law"):
+            lam_g[nlp.rows[row]] = low.multipliers.get(row, 0.0)
+        o = NlpOutcome(success=True, status=low.status,
+                       message=f"{low.message} (lower-harmonic optimum, padded)", x=x,
+                       f=E_in / float(par[-1]), g=np.zeros(nlp.ng), lam_x=lam_x, lam_g=lam_g,
+                       iterations=0, seconds=0.0, stats={"iter_count": 0})
+        return o, nlp, self._verify(ev, nlp, o, cfg, gamma, ecd), level
+
     def _refine(self, ev: Evaluator, o: Any, rep: VerificationReport, cfg: Config,
                 par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
                 gamma: float, ecd: bool
                 ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
         """Re-solve on doubled nodes from ``o`` until the fine-grid check passes."""
-        nlp, level, seconds = self.nlp, 0, 0.0
+        return self._refine_from(ev, o, self.nlp, 0, rep, cfg, par, lo, hi, gamma, ecd)
+
+    def _refine_from(self, ev: Evaluator, o: Any, nlp: EpigraphNlp, level: int,
+                     rep: VerificationReport, cfg: Config, par: NDArray[np.float64],
+                     lo: NDArray[np.float64], hi: NDArray[np.float64], gamma: float, ecd: bool
+                     ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
+        """:meth:`_refine` from ``o`` solved at ``level``."""
+        seconds = 0.0
         while (o.success and not rep.passed and rep.needs_refinement
                and level < cfg.solve.max_refinements):
             level += 1
@@ -856,10 +927,8 @@ def _optimum(rep: VerificationReport, z: NDArray[np.float64], T: float,
 
 
 def _lower_config(config: Config) -> Config:
-    """``config`` with :data:`BASE_HARMONICS` harmonics and no refinement (the seed problem)."""
-    return dataclasses.replace(
-        config, fourier=FourierSettings(BASE_HARMONICS),
-        solve=dataclasses.replace(config.solve, max_refinements=0))
+    """``config`` with :data:`BASE_HARMONICS` harmonics (the seed problem)."""
+    return dataclasses.replace(config, fourier=FourierSettings(BASE_HARMONICS))
 
 
 def pad_harmonics(c: ArrayLike, bmap: BoundaryMap, qA: ArrayLike, qB: ArrayLike
