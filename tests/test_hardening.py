@@ -306,27 +306,53 @@ def test_casadi_warnings_go_to_the_log(capsys, caplog):
     assert "NaN detected" in caplog.text
 
 
+_CTRL_C_CHILD = """
+import os, signal, threading, traceback
+import casadi as ca
+import numpy as np
+from ecd_opt._nlp import NlpSolver
+
+n = 1500
+x = ca.SX.sym("x", n)
+f = ca.sumsqr(ca.sin(x) * ca.cos(x[::-1])) + ca.sum1((x - 1) ** 4)
+g = ca.vertcat(*[x[i] * x[i + 1] - 0.3 for i in range(n - 1)])
+nlp = NlpSolver.build(x, ca.SX(0, 1), f, g,
+                      ipopt_options={"max_iter": 100000, "tol": 1e-300, "acceptable_iter": 0})
+done = threading.Event()
+
+
+def ctrl_c():  # like a user pressing Ctrl-C until the program reacts
+    while not done.wait(0.02):
+        os.kill(os.getpid(), signal.SIGINT)
+
+
+threading.Thread(target=ctrl_c, daemon=True).start()
+try:
+    nlp.solve(np.linspace(0.1, 1, n), lbg=0.0)
+except KeyboardInterrupt as exc:
+    done.set()
+    where = traceback.extract_tb(exc.__traceback__)[-1]
+    print("interrupted" if where.line == "raise KeyboardInterrupt" else f"elsewhere {where}",
+          flush=True)
+    os._exit(0)
+done.set()
+print("not interrupted", flush=True)
+os._exit(1)
+"""
+
+
 def test_ctrl_c_inside_ipopt_is_an_interrupt():
-    """CasADi turns SIGINT inside Ipopt into a status; the wrapper raises it again."""
-    import threading
+    """CasADi turns SIGINT inside Ipopt into a status; the wrapper raises it again.
 
-    import casadi as ca
-
-    from ecd_opt._nlp import NlpSolver
-
-    n = 1500
-    x = ca.SX.sym("x", n)
-    f = ca.sumsqr(ca.sin(x) * ca.cos(x[::-1])) + ca.sum1((x - 1) ** 4)
-    g = ca.vertcat(*[x[i] * x[i + 1] - 0.3 for i in range(n - 1)])
-    nlp = NlpSolver.build(x, ca.SX(0, 1), f, g,
-                          ipopt_options={"max_iter": 100000, "tol": 1e-300, "acceptable_iter": 0})
-    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    t0 = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        nlp.solve(np.linspace(0.1, 1, n), lbg=0.0)
-    timer.join()
-    assert time.monotonic() - t0 < 30
+    Run in a child process: the signal goes to that process only, so a late or
+    repeated delivery can never interrupt the test session itself. The child
+    presses Ctrl-C every 20 ms until the solve returns, so a fast solve cannot
+    finish before the first signal; the interrupt must come from the wrapper's
+    re-raise, not from Python code around the solve.
+    """
+    proc = subprocess.run([sys.executable, "-c", _CTRL_C_CHILD], capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0 and proc.stdout.strip() == "interrupted", proc.stderr
 
 
 # ---- the exact positive part -----------------------------------------------------------
