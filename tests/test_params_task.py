@@ -96,7 +96,11 @@ def test_bad_task_fields():
 def test_drive_validation():
     assert DriveParams().model == "mechanical"
     d = DriveParams(model="electrical", R=2.0, regen=0.5)
-    assert d.R == (2.0, 2.0) and d.to_vector().shape == (7,)
+    vec = d.to_vector()
+    assert d.R == (2.0, 2.0) and vec.shape == (19,)  # the layout of DRIVE_VECTOR
+    # R, k, gear, regen first; the drive terms and the spring after them, zero by default
+    assert vec[:7].tolist() == [2.0, 2.0, 0.1, 0.1, 50.0, 50.0, 0.5]
+    assert vec[7:13].tolist() == [0.0] * 6 and vec[15:].tolist() == [0.0] * 4
     with pytest.raises(InputError, match="drive.model"):
         DriveParams(model="hydraulic")  # type: ignore[arg-type]
     with pytest.raises(InputError, match="degenerate"):

@@ -15,7 +15,6 @@ import argparse
 import sys
 from typing import Any
 
-from .._rundir import lock_folder
 from ..sweep.runner import SweepProgress, run_sweep
 from ._common import add_config_argument, add_json_argument, config_from, emit, emit_json
 from ._scheduler import add_scheduler_arguments, backend_from
@@ -68,9 +67,9 @@ def run(args: argparse.Namespace) -> int:
     be = backend_from(args)
     progress = _Progress()
     try:
-        with lock_folder(args.out):  # checked before the work; a concurrent sweep fails at once
-            res = run_sweep(config, backend=be, out=args.out, plots=not args.no_plots,
-                            on_point=progress)
+        # run_sweep checks --out and takes its lock before any point is solved
+        res = run_sweep(config, backend=be, out=args.out, plots=not args.no_plots,
+                        on_point=progress)
     finally:
         progress.close()
     if args.json:
