@@ -459,7 +459,7 @@ def test_no_writable_temp_dir_falls_back(tmp_path, monkeypatch, caplog):
     assert "could not be built" in caplog.text and "JIT compilation failed" in caplog.text
 
 
-def test_folder_lock_is_exclusive_and_leaves_nothing(tmp_path, capsys):
+def test_folder_lock_is_exclusive_and_leaves_nothing(tmp_path, tmp_path_factory, capsys):
     from ecd_opt._rundir import lock_folder, run_folder
     from ecd_opt.errors import InputError
 
@@ -467,6 +467,8 @@ def test_folder_lock_is_exclusive_and_leaves_nothing(tmp_path, capsys):
     with lock_folder(out):
         with pytest.raises(InputError, match="in use by another"), run_folder(out):
             pass
-        assert main(["sweep", "--out", str(out)]) == 2  # the sweep's folder is locked too
+        cfg = tmp_path_factory.mktemp("cfg") / "sweep.toml"  # valid: only the lock refuses it
+        cfg.write_text('[sweep]\n"arm.m2" = [1.0]\n')
+        assert main(["sweep", "--config", str(cfg), "--out", str(out)]) == 2  # locked too
         assert "in use by another" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []  # no lock file, no stage, no created parent

@@ -30,7 +30,7 @@ from typing import Any, ClassVar
 
 from .. import _worker
 from .._io import save_figure
-from .._rundir import _lock, check_out_dir
+from .._rundir import check_out_dir, lock_folder
 from ..config.core import Config
 from ..parallel import Backend, open_executor, run_tasks
 from ..result import ResultContract
@@ -192,8 +192,9 @@ def run_sweep(
             journal = out_dir / JOURNAL_NAME
             if journal.exists():  # a journal of another sweep: refused before any change
                 SweepJournal.read_rows(journal, fp)
-            out_dir.mkdir(parents=True, exist_ok=True)
-            stack.enter_context(_lock(out_dir, "--out"))  # one sweep at a time per folder
+            # one sweep at a time per folder; a refused run leaves no folder behind
+            stack.enter_context(lock_folder(out_dir))
+            out_dir.mkdir(exist_ok=True)
             by_key = {p.key: p for p in points}
             for row in SweepJournal.read_rows(journal, fp):
                 p = by_key.get(_row_key(row, keys))
