@@ -4,7 +4,7 @@ Notation
 --------
 ``D`` the output folder of a run (``--out D``); its *parent* the folder
 that holds it. A run writes into a fresh *staging* folder
-``parent/.ecd-opt-stage-XXXX`` and, when every file is written, the stage
+``parent/.ecd-opt-stage-<random>`` and, when every file is written, the stage
 replaces ``D`` in one rename: ``D`` holds either the previous run or the
 new one, never a mix, and never a half-written run. The file
 ``.ecd-opt-run.json`` (the manifest, written last into the stage) lists the
