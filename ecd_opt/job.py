@@ -48,6 +48,10 @@ logger = logging.getLogger(__name__)
 
 #: rounds of cross-seeding between the two solves
 CROSS_ROUNDS = 3
+#: a solve is re-run from the other's optimum only when that optimum is better by more than
+#: this relative margin (far below the fine-grid accuracy ``solve.eta_rtol``; a tie is no
+#: other basin)
+CROSS_RTOL = 1e-6
 
 Progress = Callable[[str], None]
 
@@ -358,9 +362,10 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
     """Re-run each solve from the other's optimum while that helps; returns the re-solves made.
 
     The ECD optimum is feasible without ECD, so ``eta_free >= eta_ecd``
-    must hold; a relaxed optimum above the ECD one may lie in a basin
-    the ECD solve missed. Each re-run starts only from the other optimum
-    (no screen, no local starts); it replaces the earlier answer only when
+    must hold; a relaxed optimum above the ECD one (by more than
+    :data:`CROSS_RTOL`) may lie in a basin the ECD solve missed. Each
+    re-run starts only from the other optimum, on the nodes where it was
+    verified (no screen, no local starts); it replaces the earlier answer only when
     it is verified and better, and the landscapes are merged. If the
     relaxed answer still ends below the ECD one, the ECD optimum itself,
     re-verified without ECD (:meth:`EfficiencyProblem.relax`), is the
@@ -370,15 +375,15 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
     made = 0
     for _ in range(rounds):
         changed = False
-        if free.success and (not ecd.success or free.eta > ecd.eta):
+        if free.success and (not ecd.success or free.eta > ecd.eta * (1 + CROSS_RTOL)):
             again = prob.solve(gamma, config=config, ecd=True, starts=0, screen="none",
-                               initial=[(free.z, free.T)])
+                               initial=[(free.z, free.T)], level=_level(free, config, prob))
             made += 1
             if again.success and (not ecd.success or again.eta > ecd.eta):
                 ecd, changed = _adopt(ecd, again), True
-        if ecd.success and (not free.success or ecd.eta > free.eta):
+        if ecd.success and (not free.success or ecd.eta > free.eta * (1 + CROSS_RTOL)):
             again = prob.solve(gamma, config=config, ecd=False, starts=0, screen="none",
-                               initial=[(ecd.z, ecd.T)])
+                               initial=[(ecd.z, ecd.T)], level=_level(ecd, config, prob))
             made += 1
             if again.success and (not free.success or again.eta > free.eta):
                 free, changed = _adopt(free, again), True
@@ -391,6 +396,12 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
                                        local_optima=merge(free.local_optima),
                                        screen=free.screen)
     return ecd, free, made
+
+
+def _level(r: EfficiencyResult, config: Config | None, prob: EfficiencyProblem) -> int:
+    """The refinement level ``r`` was verified at (where a re-run from it starts)."""
+    cfg = prob.config if config is None else config
+    return min(int(r.stats.get("refinements", 0)), cfg.solve.max_refinements)
 
 
 def _adopt(old: EfficiencyResult, new: EfficiencyResult) -> EfficiencyResult:

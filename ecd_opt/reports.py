@@ -17,9 +17,13 @@ imported only when figures are written.
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import multiprocessing
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +33,7 @@ from ._io import write_json, write_npz
 from .efficiency.problem import EfficiencyProblem
 from .job import JobResult
 from .model import ArmModel, build_arm_model
+from .parallel import START_METHOD
 from .series import TrajectorySeries, trajectory_series
 
 __all__ = ["write_job_outputs", "FIGURE_NAMES"]
@@ -84,10 +89,17 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
              write_npz(out / "trajectory.npz", **arrays)]
     if plots:
         t = time.perf_counter()
-        paths += write_cycle_files(out, series, free=free if result.without_ecd.success
-                                   else None, W_out=result.with_ecd.W_out)
-        paths.append(write_eta_period_file(out / "eta_T.png", result, problem=problem))
-        paths.append(write_landscape_file(out / "landscape.png", result))
+        draw = functools.partial(write_cycle_files, out, series,
+                                 free=free if result.without_ecd.success else None,
+                                 W_out=result.with_ecd.W_out)
+        with _side_process() as side:  # the cycle figures beside the eta_T solves
+            pending = None if side is None else side.submit(draw)
+            cycle = [] if pending is not None else draw()
+            eta_t = write_eta_period_file(out / "eta_T.png", result, problem=problem)
+            landscape = write_landscape_file(out / "landscape.png", result)
+            if pending is not None:
+                cycle = pending.result()
+        paths += [*cycle, eta_t, landscape]
         if report is not None:
             from .plotting import write_spring_figures
 
@@ -97,12 +109,35 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
     return paths
 
 
+@contextlib.contextmanager
+def _side_process() -> Iterator[ProcessPoolExecutor | None]:
+    """One worker process for the cycle figures, or ``None`` on a single CPU.
+
+    Drawing the cycle figures and animations (matplotlib, Pillow) takes
+    seconds and needs only the series; the ``eta_T`` figure needs seconds of
+    Ipopt solves in this process. On two or more CPUs they run side by side.
+    """
+    if (os.cpu_count() or 1) < 2:
+        yield None
+        return
+    ctx = multiprocessing.get_context(START_METHOD)
+    with ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_agg) as pool:
+        yield pool
+
+
+def _agg() -> None:
+    """Files only: the side process draws with Agg, whatever ``MPLBACKEND`` says."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
 def write_eta_period_file(path: str | os.PathLike[str], result: JobResult, *,
                           problem: EfficiencyProblem | None = None) -> Path:
     """``eta`` against ``T`` along the ECD optimum, re-optimised over ``z`` at fixed periods.
 
-    Each period is solved from the optimum and from its neighbour's answer
-    (a continuation in ``T``, see
+    Each period is solved from the optimum and from its neighbour's answer,
+    on the nodes where the optimum was verified (a continuation in ``T``, see
     :func:`~ecd_opt.efficiency.fixed_period.eta_along_period`).
 
     Parameters
@@ -127,8 +162,10 @@ def write_eta_period_file(path: str | os.PathLike[str], result: JobResult, *,
     prob = EfficiencyProblem.build(cfg) if problem is None else problem
     periods = (default_periods(a, cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS)
                if a.success else np.geomspace(cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS))
-    valley = eta_along_period(prob, result.gamma, periods, ecd=True,
-                              initial=[(a.z, a.T)] if a.success else ())
+    level = min(int(a.stats.get("refinements", 0)), cfg.solve.max_refinements) if a.success else 0
+    valley = eta_along_period(prob, result.gamma, periods, ecd=True, level=level,
+                              initial=[(a.z, a.T)] if a.success else (),
+                              follow=a if a.success else None)
     return save_and_close(valley.plot(optimum=a), path, dpi=90)
 
 

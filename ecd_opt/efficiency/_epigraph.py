@@ -37,15 +37,16 @@ rows ``s - P >= 0``), ``ecd_class`` (``phi12_avg``, bounded below by
 ``phi_min``), ``second_law`` (``phi12_avg (E1_avg - gamma E2_avg) <= 0``),
 ``torque`` (``2N`` rows of the motor torque), ``speed`` (``2N`` rows ``dq``),
 ``position`` (``2N`` rows ``q``, for joint-position limits and the elbow
-branch), and only with springs ``spring_rest`` (4 rows ``kq_i - lo_i k_i >= 0``,
-``hi_i k_i - kq_i >= 0``: the rest angle in its range, linear in ``sp``). Switching
-a row family off is a matter of infinite bounds, so one solver covers the
-problem with and without ECD, with and without limits.
+branch; these three only when asked for, :data:`LIMIT_ROWS`), and only with
+springs ``spring_rest`` (4 rows ``kq_i - lo_i k_i >= 0``, ``hi_i k_i - kq_i >= 0``:
+the rest angle in its range, linear in ``sp``). Switching
+the ECD rows off is a matter of infinite bounds, so one solver covers the
+problem with and without ECD.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -58,7 +59,8 @@ from ..averages import CycleAverages
 from ..config.drive import DRIVE_INDEX, DRIVE_SIZE
 from .springs import InnerSpringResult, InnerSpringSolver, build_inner_spring_solver
 
-__all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES", "with_spring"]
+__all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES", "LIMIT_ROWS",
+           "with_spring"]
 
 PARAM_LAYOUT: tuple[tuple[str, int], ...] = (
     ("qAB", 4), ("F", 2), ("p", 10), ("drive", DRIVE_SIZE), ("rest_lo", 2), ("rest_hi", 2),
@@ -66,6 +68,8 @@ PARAM_LAYOUT: tuple[tuple[str, int], ...] = (
 )
 ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "torque", "speed",
                               "position", "spring_rest")
+#: the row families only limits need (built only when asked for)
+LIMIT_ROWS: tuple[str, ...] = ("torque", "speed", "position")
 #: spring variables ``(k1, k2, kq1, kq2)`` appended to ``x`` when co-designed
 N_SPRING = 4
 
@@ -147,6 +151,39 @@ class EpigraphNlp:
         nf = self.n_free
         return x[:nf], float(x[nf]), x[nf + 1:nf + 1 + 2 * self.points]
 
+    def lifted_multipliers(self, coarse: EpigraphNlp, lam_x: NDArray[np.float64],
+                           lam_g: NDArray[np.float64]
+                           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Multipliers of a solve of ``coarse``, carried over to this (finer) NLP.
+
+        A warm start of a refinement: each node takes the multipliers of the
+        nearest coarse node, divided by the ratio of the node counts (the
+        node rows' weights ``T / N`` shrink with ``N``); the scalar rows and
+        the bounds of ``z``, ``T`` and the spring keep theirs. With them a
+        refined solve from the coarse optimum takes about a fifth of the
+        iterations of one from zero multipliers.
+        """
+        N, Nc = self.points, coarse.points
+        r = N / Nc
+        near = np.rint(np.arange(N) / r).astype(int) % Nc  # nearest coarse node
+
+        def per_node(v: NDArray[np.float64]) -> NDArray[np.float64]:
+            return (np.asarray(v, float).reshape(Nc, 2)[near] / r).ravel()
+
+        out_g = np.zeros(self.ng)
+        for name, sl in self.rows.items():
+            if name not in coarse.rows:
+                continue
+            src = lam_g[coarse.rows[name]]
+            out_g[sl] = per_node(src) if src.size == 2 * Nc else src
+        nf = self.n_free + 1
+        out_x = np.zeros(self.nx)
+        out_x[:nf] = lam_x[:nf]
+        out_x[nf:nf + 2 * N] = per_node(lam_x[nf:nf + 2 * Nc])
+        if self.springs:
+            out_x[-N_SPRING:] = lam_x[-N_SPRING:]
+        return out_x, out_g
+
     def spring_of(self, x: NDArray[np.float64]) -> NDArray[np.float64] | None:
         """``(k1, k2, kq1, kq2)`` of a decision vector, ``None`` without springs."""
         return np.asarray(x[-N_SPRING:], float) if self.springs else None
@@ -171,12 +208,18 @@ def _drive_offset() -> int:
 
 def build_epigraph_nlp(
     averages: CycleAverages, *, ipopt_options: Mapping[str, Any] | None = None,
-    springs: bool = False,
+    springs: bool = False, families: Collection[str] | None = None,
 ) -> EpigraphNlp:
     """Build the efficiency NLP on the nodes of ``averages`` (solver built once).
 
     With ``springs`` the parallel springs ``(k, k q0)`` are decision variables.
+    ``families`` names the optional row families (:data:`LIMIT_ROWS`) to
+    include (default: all); ``epigraph``, ``ecd_class`` and ``second_law``
+    (and ``spring_rest`` with springs) are always there.
     """
+    wanted = set(LIMIT_ROWS if families is None else families)
+    if not wanted <= set(LIMIT_ROWS):
+        raise ValueError(f"families: unknown {sorted(wanted - set(LIMIT_ROWS))}")
     N = averages.points
     nf = averages.bmap.n_free
     z = ca.SX.sym("z", nf)
@@ -218,7 +261,8 @@ def build_epigraph_nlp(
     }
     rows: dict[str, slice] = {}
     j0 = 0
-    names = ROW_NAMES if springs else ROW_NAMES[:-1]
+    names = tuple(n for n in ROW_NAMES if (n not in LIMIT_ROWS or n in wanted)
+                  and (springs or n != "spring_rest"))
     for name in names:
         n = int(g_parts[name].numel())
         rows[name] = slice(j0, j0 + n)

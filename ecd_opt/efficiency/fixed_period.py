@@ -12,6 +12,7 @@ efficiency.
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -20,8 +21,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..config.core import Config
 from ..errors import ConvergenceWarning
-from .problem import EfficiencyProblem, EfficiencyResult
+from .problem import EfficiencyProblem, EfficiencyResult, WarmStart
 
 __all__ = ["EtaAlongPeriod", "eta_along_period", "default_periods"]
 
@@ -113,6 +115,8 @@ def eta_along_period(
     initial: Sequence[tuple[ArrayLike, float]] = (),
     starts: int = 0,
     screen: str = "none",
+    level: int = 0,
+    follow: EfficiencyResult | None = None,
 ) -> EtaAlongPeriod:
     """Re-optimise over ``z`` at each fixed period (``T`` bounds equal).
 
@@ -140,6 +144,19 @@ def eta_along_period(
         Own multi-starts per period (>= 0; 0 needs ``initial``).
     screen : {"none", "random", "de"}
         Global phase of each period's solve.
+    level : int
+        Refinement level the solves start on (see
+        :meth:`EfficiencyProblem.solve`): the level where the ``initial``
+        optimum was verified, so that following it costs one solve per
+        period instead of one per level.
+    follow : EfficiencyResult, optional
+        An optimum of ``problem`` with its :attr:`~EfficiencyResult.warm_start`
+        (the default continuation only: ``starts = 0``, ``screen = "none"``):
+        each period is then solved once, on the optimum's nodes, from the
+        point and multipliers of the neighbour already solved (the optimum's
+        own for the first), refined if its fine-grid check asks for it; a
+        period where that fails is solved as without ``follow``. At the
+        optimum's own period its verified answer is taken as it is.
 
     Returns
     -------
@@ -153,15 +170,31 @@ def eta_along_period(
     if not given and starts == 0:
         starts = 1
     T_ref = float(initial[0][1]) if len(initial) else float(Ts[Ts.size // 2])
+    if follow is not None and follow.warm_start is not None:
+        T_ref = follow.T
     z_at: dict[int, NDArray[np.float64]] = {}
+    warm_at: dict[int, WarmStart] = {}
     for k in _outward(Ts, T_ref):
+        if follow is not None and follow.warm_start is not None and starts == 0 \
+                and screen == "none":
+            if follow.success and abs(Ts[k] - follow.T) <= 1e-12 * follow.T:
+                eta[k], ok[k], warm_at[k] = follow.eta, True, follow.warm_start
+                z_at[k] = np.asarray(follow.z, dtype=float)
+                continue  # the optimum's own period: its answer is the optimum
+            src = next((warm_at[j] for j in (k - 1, k + 1) if j in warm_at), follow.warm_start)
+            got = _continue(problem, follow.config or problem.config, gamma, float(Ts[k]),
+                            src, ecd)
+            if got is not None:
+                eta[k], ok[k], warm_at[k] = got[0], True, got[1]
+                z_at[k] = got[2]
+                continue
         seeds = list(given)
         for j in (k - 1, k + 1):  # the neighbours already solved
             if j in z_at:
                 seeds.append(z_at[j])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            res = problem.solve(gamma, ecd=ecd, starts=starts, screen=screen,
+            res = problem.solve(gamma, ecd=ecd, starts=starts, screen=screen, level=level,
                                 fixed={"T": float(Ts[k])},
                                 initial=[(z, float(Ts[k])) for z in seeds])
         ok[k] = res.success
@@ -169,6 +202,30 @@ def eta_along_period(
             eta[k] = res.eta
             z_at[k] = np.asarray(res.z, dtype=float)
     return EtaAlongPeriod(T=Ts, eta=eta, success=ok, ecd=ecd)
+
+
+def _continue(problem: EfficiencyProblem, cfg: Config, gamma: float, T: float,
+              src: WarmStart, ecd: bool) -> tuple[float, WarmStart, NDArray[np.float64]] | None:
+    """One warm-started solve at fixed ``T`` from ``src``; ``(eta, warm, z)`` if verified."""
+    nlp = problem.nlp_at(src.level, cfg)
+    if src.x.size != nlp.nx or src.lam_g.size != nlp.ng:
+        return None
+    par = problem.parameters(cfg, gamma)
+    ev = dataclasses.replace(problem.evaluator, config=cfg, qA=par[0:2], qB=par[2:4])
+    lo, hi = problem._box(cfg, {"T": T})
+    z0, _, _ = nlp.split(src.x)
+    o = problem._solve_at(nlp, cfg, par, lo, hi, ecd, z0, T, sp0=nlp.spring_of(src.x),
+                          lam=(src.lam_x, src.lam_g))
+    if not o.success:
+        return None
+    rep = problem._verify(ev, nlp, o, cfg, gamma, ecd)
+    o, nlp, rep, level, _ = problem._refine_from(ev, o, nlp, src.level, rep, cfg, par, lo, hi,
+                                                gamma, ecd)
+    if not (o.success and rep.passed):
+        return None
+    warm = WarmStart(level=level, x=np.asarray(o.x, float), lam_x=np.asarray(o.lam_x, float),
+                     lam_g=np.asarray(o.lam_g, float))
+    return rep.eta_fine, warm, nlp.split(o.x)[0]
 
 
 def _outward(Ts: NDArray[np.float64], T_ref: float) -> list[int]:

@@ -67,8 +67,9 @@ from .screen import ScreenBounds, ScreenReport, merit, screen
 from .springs import spring_bounds
 from .verification import VerificationReport, verify_solution
 
-__all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "solve_efficiency",
-           "check_efficiency_task", "position_bounds", "pad_harmonics", "BASE_HARMONICS"]
+__all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "WarmStart", "solve_efficiency",
+           "check_efficiency_task", "position_bounds", "limit_rows", "pad_harmonics",
+           "BASE_HARMONICS"]
 
 logger = logging.getLogger(__name__)
 
@@ -85,6 +86,24 @@ _REFINE_CANDIDATES = 2
 
 #: the start record of the efficiency multi-start (one type for every multi-start)
 StartOutcome = StartRecord
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """Ipopt's final point and multipliers of an optimum, to warm-start a related solve.
+
+    Attributes
+    ----------
+    level : int
+        Refinement level of the NLP solved (``N 2^level`` nodes).
+    x, lam_x, lam_g : ndarray
+        Decision vector, bound and constraint multipliers of that NLP.
+    """
+
+    level: int
+    x: NDArray[np.float64]
+    lam_x: NDArray[np.float64]
+    lam_g: NDArray[np.float64]
 
 
 @dataclass(frozen=True, repr=False)
@@ -147,6 +166,10 @@ class EfficiencyResult(ResultContract):
         best first (:mod:`ecd_opt.efficiency.landscape`).
     screen : ScreenReport or None
         What the global phase did.
+    warm_start : WarmStart or None
+        Ipopt's last point and multipliers (not written by :meth:`to_dict`),
+        to follow the optimum into a related problem (e.g. other periods,
+        :func:`~ecd_opt.efficiency.fixed_period.eta_along_period`).
     """
 
     success: bool
@@ -180,7 +203,7 @@ class EfficiencyResult(ResultContract):
 
     _headline: ClassVar[tuple[str, ...]] = (
         "ecd", "eta", "E_in", "T", "phi12_avg", "energy_ratio", "gamma")
-    _json_exclude: ClassVar[tuple[str, ...]] = ("config",)
+    _json_exclude: ClassVar[tuple[str, ...]] = ("config", "warm_start")
 
     def series(self, points: int | None = None) -> TrajectorySeries:
         """Fine-grid time series of the optimum (the arrays of ``trajectory.npz``).
@@ -199,6 +222,7 @@ class EfficiencyResult(ResultContract):
 
     local_optima: tuple[LocalOptimum, ...] = ()
     screen: ScreenReport | None = None
+    warm_start: WarmStart | None = field(default=None, compare=False)
 
     @property
     def trajectory(self) -> FourierTrajectory:
@@ -291,6 +315,23 @@ def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.flo
     return lo, hi
 
 
+def limit_rows(config: Config) -> frozenset[str]:
+    """The optional NLP row families the limits of ``config`` need.
+
+    ``"torque"`` with ``solve.tau_max``, ``"speed"`` with ``solve.speed_max``,
+    ``"position"`` with ``solve.q_min``, ``q_max`` or ``keep_elbow``.
+    """
+    st = config.solve
+    rows = set()
+    if st.tau_max is not None:
+        rows.add("torque")
+    if st.speed_max is not None:
+        rows.add("speed")
+    if st.q_min is not None or st.q_max is not None or st.keep_elbow:
+        rows.add("position")
+    return frozenset(rows)
+
+
 @dataclass(frozen=True)
 class EfficiencyProblem:
     """The efficiency NLP built once for one config's Fourier basis and nodes.
@@ -299,11 +340,16 @@ class EfficiencyProblem:
     ``config`` for a sweep over the force, arm, drive or ``[solve]`` bounds;
     its harmonics, nodes and ``tb_fraction`` must match).
 
+    The NLP at ``N 2^level`` nodes (:meth:`nlp_at`) carries only the
+    constraint rows the config needs (torque, speed and position rows only
+    with ``tau_max``, ``speed_max``, ``q_min``/``q_max``/``keep_elbow``):
+    unused rows with infinite bounds would still cost Ipopt a third of its
+    time per iteration. The base level is built by :meth:`build`, the
+    refined levels and other row sets when a solve first needs them, and
+    kept for every later solve.
+
     Attributes
     ----------
-    levels : tuple of EpigraphNlp
-        The NLP at ``N``, ``2 N``, ... ``2^max_refinements N`` nodes, all
-        built by :meth:`build`.
     screener : ScreenEvaluator
         Node-level figures of many candidates, for the global phase.
     lower : EfficiencyProblem or None
@@ -316,9 +362,10 @@ class EfficiencyProblem:
     model: ArmModel
     evaluator: Evaluator
     ipopt_options: dict[str, Any]
-    levels: tuple[EpigraphNlp, ...] = field(repr=False)
     screener: ScreenEvaluator = field(repr=False)
     lower: EfficiencyProblem | None = field(default=None, repr=False)
+    _nlps: dict[tuple[int, frozenset[str]], EpigraphNlp] = field(
+        default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def build(
@@ -328,7 +375,7 @@ class EfficiencyProblem:
         model: ArmModel | None = None,
         ipopt_options: Mapping[str, Any] | None = None,
     ) -> EfficiencyProblem:
-        """Build the arm model (unless given), the evaluators and the NLP at every level.
+        """Build the arm model (unless given), the evaluators and the NLP on the base nodes.
 
         Raises
         ------
@@ -351,28 +398,63 @@ class EfficiencyProblem:
         opts: dict[str, Any] = {"tol": st.tol, "max_iter": st.max_iter,
                                 "mu_strategy": "adaptive"}
         opts.update(dict(ipopt_options or {}))
-        codesign = config.springs.mode == "codesign"
-        levels = [build_epigraph_nlp(ev.averages, ipopt_options=opts, springs=codesign)]
-        refine_opts = dict(opts)
-        refine_opts.setdefault("mu_init", 1e-5)
-        refine_opts.setdefault("warm_start_init_point", "yes")
-        for level in range(1, st.max_refinements + 1):
-            points = ev.averages.points * 2**level
-            logger.info("building the efficiency NLP at N = %d nodes", points)
-            avg = build_cycle_averages(model, harmonics=config.fourier.harmonics,
-                                       points=points, tb_fraction=config.task.tb_fraction)
-            levels.append(build_epigraph_nlp(avg, ipopt_options=refine_opts, springs=codesign))
         lower = None
         if config.fourier.harmonics > BASE_HARMONICS:
             lower = cls.build(_lower_config(config), model=model, ipopt_options=ipopt_options)
-        return cls(config=config, model=model, evaluator=ev, ipopt_options=opts,
-                   levels=tuple(levels), screener=ScreenEvaluator.from_averages(ev.averages),
-                   lower=lower)
+        prob = cls(config=config, model=model, evaluator=ev, ipopt_options=opts,
+                   screener=ScreenEvaluator.from_averages(ev.averages), lower=lower)
+        prob.nlp_at(0)
+        return prob
 
     @property
     def nlp(self) -> EpigraphNlp:
-        """The NLP at the configured node count."""
-        return self.levels[0]
+        """The NLP at the configured node count (rows of the build config)."""
+        return self.nlp_at(0)
+
+    @property
+    def levels(self) -> tuple[EpigraphNlp, ...]:
+        """The NLP at every level ``0 .. solve.max_refinements`` (rows of the build config)."""
+        return tuple(self.nlp_at(k) for k in range(self.config.solve.max_refinements + 1))
+
+    def nlp_at(self, level: int, config: Config | None = None) -> EpigraphNlp:
+        """The NLP on ``N 2^level`` nodes with the rows ``config`` needs (built once).
+
+        Parameters
+        ----------
+        level : int
+            Refinement level, ``0 .. solve.max_refinements`` of the build config.
+        config : Config, optional
+            Whose limits decide the optional rows (default: the build config).
+
+        Returns
+        -------
+        EpigraphNlp
+            Levels above 0 use Ipopt's warm-start options (``mu_init = 1e-5``):
+            they are solved from a coarser optimum and its multipliers.
+        """
+        cfg = self.config if config is None else config
+        key = (int(level), limit_rows(cfg))
+        nlp = self._nlps.get(key)
+        if nlp is not None:
+            return nlp
+        opts = dict(self.ipopt_options)
+        if level == 0:
+            avg = self.evaluator.averages
+        else:
+            opts.setdefault("mu_init", 1e-5)
+            opts.setdefault("warm_start_init_point", "yes")
+            points = self.evaluator.averages.points * 2**level
+            logger.info("building the efficiency NLP at N = %d nodes", points)
+            avg = build_cycle_averages(self.model, harmonics=self.config.fourier.harmonics,
+                                       points=points, tb_fraction=self.config.task.tb_fraction)
+        nlp = build_epigraph_nlp(avg, ipopt_options=opts, springs=self.codesign,
+                                 families=key[1])
+        self._nlps[key] = nlp
+        return nlp
+
+    def level_of(self, nlp: EpigraphNlp) -> int:
+        """Refinement level of one of this problem's NLPs (from its node count)."""
+        return int(round(np.log2(nlp.points / self.evaluator.averages.points)))
 
     @property
     def codesign(self) -> bool:
@@ -390,9 +472,10 @@ class EfficiencyProblem:
                 "config: fourier.harmonics, quadrature.points, task.tb_fraction and whether "
                 "springs are co-designed must match the ones the EfficiencyProblem was built with"
             )
-        if config.solve.max_refinements > len(self.levels) - 1:
+        top = base.solve.max_refinements
+        if config.solve.max_refinements > top:
             raise InputError(
-                f"config: solve.max_refinements must be <= {len(self.levels) - 1}, the levels "
+                f"config: solve.max_refinements must be <= {top}, the levels "
                 f"the EfficiencyProblem was built with, got {config.solve.max_refinements}")
         check_efficiency_task(config)
         return config
@@ -422,6 +505,7 @@ class EfficiencyProblem:
         strict: bool = False,
         screen: str | None = None,
         workers: int | None = None,
+        level: int = 0,
     ) -> EfficiencyResult:
         """Screen, multi-start, cluster the optima, verify the best, refine if needed.
 
@@ -455,6 +539,13 @@ class EfficiencyProblem:
             Override ``solve.screen``.
         workers : int, optional
             Override ``solve.workers``.
+        level : int
+            Refinement level the starts are solved on (``N 2^level`` nodes,
+            0 to ``solve.max_refinements``); refinement goes on from there.
+            A start that is the optimum of a related problem (another
+            period, another drive) verified at some level is best solved
+            on that level: on fewer nodes it may slide into a basin that
+            cheats between them.
 
         Returns
         -------
@@ -469,6 +560,7 @@ class EfficiencyProblem:
         if method not in SCREENS:
             raise InputError(f"screen must be one of {', '.join(SCREENS)}, got {method!r}")
         n_workers = st.n_workers if workers is None else v.integer("workers", workers, 1, 256)
+        base = v.integer("level", level, 0, st.max_refinements)
         par = self.parameters(cfg, gamma)
         ev = dataclasses.replace(self.evaluator, config=cfg, qA=par[0:2], qB=par[2:4])
         lo, hi = self._box(cfg, fixed)
@@ -476,16 +568,16 @@ class EfficiencyProblem:
             cfg, gamma, ecd, par, lo, hi, n_starts, seed, initial, fixed, method, n_workers)
         if not x_starts:
             raise InputError("starts: 0 starts and no initial point: nothing to solve from")
-        nlp0 = self.nlp
+        nlp0 = self.nlp_at(base, cfg)
         outcomes = self._solve_many(nlp0, cfg, par, lo, hi, ecd, x_starts, n_workers)
         records = tuple(StartOutcome(
             index=k, T0=float(T0), success=bool(o.success), status=o.status, message=o.message,
             eta_nodes=float(1.0 / o.f) if o.f > 0 else float("nan"),
             T=float(o.x[nlp0.n_free]), iterations=o.iterations, seconds=o.seconds,
             origin=origins[k]) for k, (o, (_, T0)) in enumerate(zip(outcomes, x_starts)))
-        entries = self._landscape(ev, outcomes, cfg, gamma, ecd)
+        entries = self._landscape(ev, outcomes, cfg, gamma, ecd, base)
         best, nlp, report, level, refine_seconds, refined = self._select(
-            ev, outcomes, entries, cfg, par, lo, hi, gamma, ecd)
+            ev, outcomes, entries, cfg, par, lo, hi, gamma, ecd, base)
         for j, (o_r, nlp_r, rep_r) in refined.items():
             k, _, opt = entries[j]
             z_r, T_r, _ = nlp_r.split(o_r.x)
@@ -637,9 +729,10 @@ class EfficiencyProblem:
         return solve_starts(nlp.solver, par, tasks, workers)
 
     def _landscape(self, ev: Evaluator, outcomes: Sequence[Any], cfg: Config, gamma: float,
-                   ecd: bool) -> list[tuple[int, VerificationReport, LocalOptimum]]:
+                   ecd: bool, base: int = 0
+                   ) -> list[tuple[int, VerificationReport, LocalOptimum]]:
         """Distinct optima of the converged starts (best node ``eta`` first), each verified."""
-        nlp = self.nlp
+        nlp = self.nlp_at(base, cfg)
         good = [k for k, o in enumerate(outcomes) if o.success]
         zs = [nlp.split(outcomes[k].x)[0] for k in good]
         cs = [ev.averages.bmap.coefficients(z, ev.qA, ev.qB) for z in zs]
@@ -656,7 +749,7 @@ class EfficiencyProblem:
     def _select(self, ev: Evaluator, outcomes: Sequence[Any],
                 entries: Sequence[tuple[int, VerificationReport, LocalOptimum]], cfg: Config,
                 par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
-                gamma: float, ecd: bool
+                gamma: float, ecd: bool, base: int = 0
                 ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float,
                            dict[int, tuple[Any, EpigraphNlp, VerificationReport]]]:
         """The best verified optimum, after refining the promising unverified ones.
@@ -664,12 +757,12 @@ class EfficiencyProblem:
         Also returns the refined solves by entry index (their figures replace
         the base-node ones in the landscape).
         """
-        nlp0 = self.nlp
+        nlp0 = self.nlp_at(base, cfg)
         chosen: tuple[Any, EpigraphNlp, VerificationReport, int] | None = None
         best_eta = -np.inf
         for k, rep, _ in entries:
             if rep.passed and rep.eta_fine > best_eta:
-                chosen, best_eta = (outcomes[k], nlp0, rep, 0), rep.eta_fine
+                chosen, best_eta = (outcomes[k], nlp0, rep, base), rep.eta_fine
         refined: dict[int, tuple[Any, EpigraphNlp, VerificationReport]] = {}
         fallback: tuple[Any, EpigraphNlp, VerificationReport, int] | None = None
         seconds, tried = 0.0, 0
@@ -679,8 +772,8 @@ class EfficiencyProblem:
             if rep.passed or not rep.needs_refinement or not rep.eta_nodes > best_eta:
                 continue
             tried += 1
-            o, nlp, rep_r, level, secs = self._refine(ev, outcomes[k], rep, cfg, par, lo, hi,
-                                                     gamma, ecd)
+            o, nlp, rep_r, level, secs = self._refine_from(ev, outcomes[k], nlp0, base, rep,
+                                                          cfg, par, lo, hi, gamma, ecd)
             seconds += secs
             if o.success:
                 refined[j] = (o, nlp, rep_r)
@@ -699,7 +792,7 @@ class EfficiencyProblem:
                 common = counts.most_common(1)[0][0]
                 best_k = next(k for k, o in enumerate(outcomes) if o.status == common)
             o = outcomes[best_k]
-            chosen = (o, nlp0, self._verify(ev, nlp0, o, cfg, gamma, ecd), 0)
+            chosen = (o, nlp0, self._verify(ev, nlp0, o, cfg, gamma, ecd), base)
         return (*chosen, seconds, refined)
 
     def _from_lower(self, ev: Evaluator, low: EfficiencyResult,
@@ -717,7 +810,7 @@ class EfficiencyProblem:
         replaces ``chosen`` when it verifies better.
         """
         level = min(int(low.stats.get("refinements", 0)), cfg.solve.max_refinements)
-        nlp = self.levels[level]
+        nlp = self.nlp_at(level, cfg)
         z0 = pad_harmonics(low.c, self.evaluator.averages.bmap, par[0:2], par[2:4])
         o = self._solve_at(nlp, cfg, par, lo, hi, ecd, z0, low.T)
         rep = self._verify(ev, nlp, o, cfg, gamma, ecd)
@@ -742,7 +835,7 @@ class EfficiencyProblem:
         The same motion as the verified lower optimum, so it verifies the
         same: the guarantee when no Ipopt solve of this problem does better.
         """
-        nlp = self.levels[level]
+        nlp = self.nlp_at(level, cfg)
         x = np.concatenate([z0, [low.T], np.maximum(
             np.asarray(nlp.node_powers(z0, low.T, par)), 0.0).T.ravel()])
         E_in = float(nlp.averages(x, par)[0])
@@ -756,27 +849,24 @@ class EfficiencyProblem:
                        iterations=0, seconds=0.0, stats={"iter_count": 0})
         return o, nlp, self._verify(ev, nlp, o, cfg, gamma, ecd), level
 
-    def _refine(self, ev: Evaluator, o: Any, rep: VerificationReport, cfg: Config,
-                par: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
-                gamma: float, ecd: bool
-                ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
-        """Re-solve on doubled nodes from ``o`` until the fine-grid check passes."""
-        return self._refine_from(ev, o, self.nlp, 0, rep, cfg, par, lo, hi, gamma, ecd)
-
     def _refine_from(self, ev: Evaluator, o: Any, nlp: EpigraphNlp, level: int,
                      rep: VerificationReport, cfg: Config, par: NDArray[np.float64],
                      lo: NDArray[np.float64], hi: NDArray[np.float64], gamma: float, ecd: bool
                      ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
-        """:meth:`_refine` from ``o`` solved at ``level``."""
+        """Re-solve on doubled nodes from ``o`` (solved at ``level``) until the fine-grid
+        check passes; each refined solve starts from the coarser one's point and
+        multipliers."""
         seconds = 0.0
         while (o.success and not rep.passed and rep.needs_refinement
                and level < cfg.solve.max_refinements):
             level += 1
             logger.info("fine-grid check failed (%s): refining to level %d",
                         ", ".join(rep.failures), level)
-            nlp_r = self.levels[level]
+            nlp_r = self.nlp_at(level, cfg)
             z_b, T_b, _ = nlp.split(o.x)
-            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b, sp0=nlp.spring_of(o.x))
+            lam = nlp_r.lifted_multipliers(nlp, o.lam_x, o.lam_g)
+            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b, sp0=nlp.spring_of(o.x),
+                               lam=lam)
             seconds += o.seconds
             nlp = nlp_r
             rep = self._verify(ev, nlp, o, cfg, gamma, ecd)
@@ -819,14 +909,19 @@ class EfficiencyProblem:
         if ecd:
             lbg[nlp.rows["ecd_class"]] = st.phi_min
             ubg[nlp.rows["second_law"]] = 0.0
+        missing = limit_rows(cfg) - set(nlp.rows)
+        if missing:
+            raise AssertionError(f"NLP built without the rows {sorted(missing)}")
         if st.tau_max is not None:
             lim = np.tile(st.tau_max, N)
             lbg[nlp.rows["torque"]], ubg[nlp.rows["torque"]] = -lim, lim
         if st.speed_max is not None:
             lim = np.tile(st.speed_max, N)
             lbg[nlp.rows["speed"]], ubg[nlp.rows["speed"]] = -lim, lim
-        q_lo, q_hi = position_bounds(cfg)
-        lbg[nlp.rows["position"]], ubg[nlp.rows["position"]] = np.tile(q_lo, N), np.tile(q_hi, N)
+        if "position" in nlp.rows:
+            q_lo, q_hi = position_bounds(cfg)
+            lbg[nlp.rows["position"]], ubg[nlp.rows["position"]] = (np.tile(q_lo, N),
+                                                                     np.tile(q_hi, N))
         if nlp.springs:
             lbg[nlp.rows["spring_rest"]] = 0.0
         return lbx, ubx, lbg, ubg
@@ -844,10 +939,14 @@ class EfficiencyProblem:
     def _solve_at(self, nlp: EpigraphNlp, cfg: Config, par: NDArray[np.float64],
                   lo: NDArray[np.float64], hi: NDArray[np.float64], ecd: bool,
                   z0: NDArray[np.float64], T0: float,
-                  sp0: NDArray[np.float64] | None = None) -> Any:
+                  sp0: NDArray[np.float64] | None = None,
+                  lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> Any:
+        """One Ipopt solve of ``nlp`` from ``(z0, T0)`` (optionally warm multipliers)."""
         lbx, ubx, lbg, ubg = self._bounds(nlp, cfg, lo, hi, ecd)
         x0 = self._x0(nlp, cfg, par, z0, T0, sp0)
-        return nlp.solver.solve(x0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        lam_x0, lam_g0 = (None, None) if lam is None else lam
+        return nlp.solver.solve(x0, p=par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+                                lam_x0=lam_x0, lam_g0=lam_g0)
 
     def _verify(self, ev: Evaluator, nlp: EpigraphNlp, o: Any, cfg: Config, gamma: float,
                 ecd: bool) -> VerificationReport:
@@ -907,6 +1006,9 @@ class EfficiencyProblem:
             multipliers=mult, active=active, starts=records, verification=rep, config=cfg,
             local_optima=optima, screen=scr,
             spring=_spring_or(nlp.spring_of(o.x), ev.spring_vector()),
+            warm_start=WarmStart(level=self.level_of(nlp), x=np.asarray(o.x, float),
+                                 lam_x=np.asarray(o.lam_x, float),
+                                 lam_g=np.asarray(o.lam_g, float)),
         )
 
 

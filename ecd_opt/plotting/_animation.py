@@ -202,6 +202,25 @@ def _render_frames(fig: Figure, draw: Any, artists: list[Any], n: int, dpi: int
     return frames
 
 
+def _paletted(frames: list[Any]) -> list[Any]:
+    """The frames mapped to one shared 255-colour palette (no dithering).
+
+    The palette comes from a strip of the first, middle and last frames
+    (the background is common to all, only the arm and the bars move);
+    mapping each frame to a fixed palette is about 50 times faster than
+    Pillow's per-frame adaptive quantisation and gives a smaller GIF.
+    """
+    from PIL import Image
+
+    pick = sorted({0, len(frames) // 2, len(frames) - 1})
+    w, h = frames[0].size
+    strip = Image.new("RGB", (w, h * len(pick)))
+    for j, k in enumerate(pick):
+        strip.paste(frames[k], (0, h * j))
+    pal = strip.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    return [im.quantize(palette=pal, dither=Image.Dither.NONE) for im in frames]
+
+
 def save_gif(anim: FuncAnimation, path: str | os.PathLike[str], *, fps: int = 10,
              dpi: int = 60) -> Path:
     """Write the animation as a GIF atomically (temp file renamed into place).
@@ -266,7 +285,7 @@ def write_cycle_gif(
     fig, draw, artists, _ = _scene(tt, np.asarray(q, dtype=float), l1, l2, A, B, power, n,
                                    None, None)
     try:
-        images = _render_frames(fig, draw, artists, n, dpi)
+        images = _paletted(_render_frames(fig, draw, artists, n, dpi))
     finally:
         plt.close(fig)
     with atomic_path(path, suffix=".gif") as tmp:
@@ -317,7 +336,7 @@ def write_cycle_html(
     fig, draw, artists, _ = _scene(tt, np.asarray(q, dtype=float), l1, l2, A, B, power, n,
                                    None, None)
     try:
-        images = _render_frames(fig, draw, artists, n, dpi)
+        images = _paletted(_render_frames(fig, draw, artists, n, dpi))
         with atomic_path(path, suffix=".html") as tmp:
             writer = _FrameHTMLWriter(fps=1000 // delay, embed_frames=True,
                                       default_mode="loop", embed_limit=200.0)
