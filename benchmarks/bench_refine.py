@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/bench_refine.py [--starts K]
+    python benchmarks/bench_refine.py [--starts K] [--tau-max X]
 
 On the default problem (gamma = gamma_21), from the default solve's own
 starts (screen and local), this measures in one run:
@@ -12,9 +12,9 @@ starts (screen and local), this measures in one run:
    iterations over all starts.
 2. The refinement chain ``N -> 2N -> 4N`` from each base optimum, each
    refined solve started from the coarser point with its multipliers
-   carried over (:meth:`EpigraphNlp.lifted_multipliers`) against zero
-   multipliers: iterations and seconds, and the fine-grid ``eta`` both
-   reach.
+   carried over (:func:`lifted_multipliers` below) against zero
+   multipliers (what the package does): iterations and seconds, and the
+   fine-grid ``eta`` both reach.
 
 Ratios are within the run; absolute times depend on the machine's load.
 """
@@ -24,6 +24,8 @@ from __future__ import annotations
 import argparse
 import time
 
+import numpy as np
+
 from ecd_opt.config.core import Config
 from ecd_opt.efficiency._epigraph import LIMIT_ROWS, build_epigraph_nlp
 from ecd_opt.efficiency.problem import EfficiencyProblem
@@ -31,11 +33,40 @@ from ecd_opt.gamma import solve_gamma
 from ecd_opt.model import build_arm_model
 
 
+def lifted_multipliers(fine, coarse, lam_x, lam_g):
+    """Multipliers of a solve of ``coarse`` spread to the finer NLP ``fine``.
+
+    Each fine node takes those of the nearest coarse node divided by the
+    ratio of node counts (the node rows' weights ``T / N`` shrink with
+    ``N``); scalar rows and the bounds of ``z``, ``T``, the spring keep theirs.
+    """
+    N, Nc = fine.points, coarse.points
+    r = N / Nc
+    near = np.rint(np.arange(N) / r).astype(int) % Nc
+
+    def per_node(v):
+        return (np.asarray(v, float).reshape(Nc, 2)[near] / r).ravel()
+
+    out_g = np.zeros(fine.ng)
+    for name, sl in fine.rows.items():
+        src = lam_g[coarse.rows[name]]
+        out_g[sl] = per_node(src) if src.size == 2 * Nc else src
+    nf = fine.n_free + 1
+    out_x = np.zeros(fine.nx)
+    out_x[:nf] = lam_x[:nf]
+    out_x[nf:nf + 2 * N] = per_node(lam_x[nf:nf + 2 * Nc])
+    return out_x, out_g
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--starts", type=int, default=None, help="local starts (default: config)")
+    ap.add_argument("--tau-max", type=float, default=None,
+                    help="torque limit [N m] on both joints (adds the torque rows)")
     args = ap.parse_args()
     cfg = Config()
+    if args.tau_max is not None:
+        cfg = cfg.updated(solve={"tau_max": [args.tau_max, args.tau_max]})
     model = build_arm_model()
     gamma = solve_gamma(cfg, model=model).gamma_21
     prob = EfficiencyProblem.build(cfg, model=model)
@@ -75,7 +106,7 @@ def main() -> None:
             for level in range(1, cfg.solve.max_refinements + 1):
                 nlp = prob.nlp_at(level)
                 z, T, _ = prev.split(cur.x)
-                lam = (nlp.lifted_multipliers(prev, cur.lam_x, cur.lam_g) if mode == "lifted"
+                lam = (lifted_multipliers(nlp, prev, cur.lam_x, cur.lam_g) if mode == "lifted"
                        else None)
                 cur = prob._solve_at(nlp, cfg, par, lo, hi, True, z, T, lam=lam)
                 secs += cur.seconds

@@ -151,39 +151,6 @@ class EpigraphNlp:
         nf = self.n_free
         return x[:nf], float(x[nf]), x[nf + 1:nf + 1 + 2 * self.points]
 
-    def lifted_multipliers(self, coarse: EpigraphNlp, lam_x: NDArray[np.float64],
-                           lam_g: NDArray[np.float64]
-                           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Multipliers of a solve of ``coarse``, carried over to this (finer) NLP.
-
-        A warm start of a refinement: each node takes the multipliers of the
-        nearest coarse node, divided by the ratio of the node counts (the
-        node rows' weights ``T / N`` shrink with ``N``); the scalar rows and
-        the bounds of ``z``, ``T`` and the spring keep theirs. With them a
-        refined solve from the coarse optimum takes about a fifth of the
-        iterations of one from zero multipliers.
-        """
-        N, Nc = self.points, coarse.points
-        r = N / Nc
-        near = np.rint(np.arange(N) / r).astype(int) % Nc  # nearest coarse node
-
-        def per_node(v: NDArray[np.float64]) -> NDArray[np.float64]:
-            return (np.asarray(v, float).reshape(Nc, 2)[near] / r).ravel()
-
-        out_g = np.zeros(self.ng)
-        for name, sl in self.rows.items():
-            if name not in coarse.rows:
-                continue
-            src = lam_g[coarse.rows[name]]
-            out_g[sl] = per_node(src) if src.size == 2 * Nc else src
-        nf = self.n_free + 1
-        out_x = np.zeros(self.nx)
-        out_x[:nf] = lam_x[:nf]
-        out_x[nf:nf + 2 * N] = per_node(lam_x[nf:nf + 2 * Nc])
-        if self.springs:
-            out_x[-N_SPRING:] = lam_x[-N_SPRING:]
-        return out_x, out_g
-
     def spring_of(self, x: NDArray[np.float64]) -> NDArray[np.float64] | None:
         """``(k1, k2, kq1, kq2)`` of a decision vector, ``None`` without springs."""
         return np.asarray(x[-N_SPRING:], float) if self.springs else None

@@ -854,8 +854,12 @@ class EfficiencyProblem:
                      lo: NDArray[np.float64], hi: NDArray[np.float64], gamma: float, ecd: bool
                      ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
         """Re-solve on doubled nodes from ``o`` (solved at ``level``) until the fine-grid
-        check passes; each refined solve starts from the coarser one's point and
-        multipliers."""
+        check passes; each refined solve starts from the coarser one's point.
+
+        Its multipliers are not carried over: spread to the finer nodes they
+        cost 0.97x to 2.6x the iterations of zero multipliers
+        (``benchmarks/bench_refine.py``).
+        """
         seconds = 0.0
         while (o.success and not rep.passed and rep.needs_refinement
                and level < cfg.solve.max_refinements):
@@ -864,9 +868,7 @@ class EfficiencyProblem:
                         ", ".join(rep.failures), level)
             nlp_r = self.nlp_at(level, cfg)
             z_b, T_b, _ = nlp.split(o.x)
-            lam = nlp_r.lifted_multipliers(nlp, o.lam_x, o.lam_g)
-            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b, sp0=nlp.spring_of(o.x),
-                               lam=lam)
+            o = self._solve_at(nlp_r, cfg, par, lo, hi, ecd, z_b, T_b, sp0=nlp.spring_of(o.x))
             seconds += o.seconds
             nlp = nlp_r
             rep = self._verify(ev, nlp, o, cfg, gamma, ecd)
