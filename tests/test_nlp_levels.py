@@ -1,0 +1,114 @@
+"""The NLP built per level and row set, warm starts, and the shortcuts of the main job.
+
+Each shortcut must give the answer of the long way: the NLP without unused
+limit rows, the refined levels built on first use, the ``eta_T``
+continuation on the optimum's nodes, cross-seeding that skips ties.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ecd_opt import _nlp
+from ecd_opt.config.core import Config
+from ecd_opt.efficiency._epigraph import LIMIT_ROWS, build_epigraph_nlp
+from ecd_opt.efficiency.problem import EfficiencyProblem, limit_rows
+from ecd_opt.job import CROSS_RTOL
+
+
+@pytest.fixture(scope="module")
+def problem(model):
+    return EfficiencyProblem.build(Config(), model=model)
+
+
+def test_rows_follow_the_limits(problem):
+    """Limit rows only when the config sets a limit; one NLP per (level, rows), kept."""
+    assert not set(LIMIT_ROWS) & set(problem.nlp.rows)
+    lim = Config().updated(solve={"tau_max": [50.0, 50.0], "q_max": [4.0, 4.0]})
+    assert limit_rows(lim) == frozenset({"torque", "position"})
+    assert limit_rows(Config().updated(solve={"speed_max": [9.0, 9.0]})) == {"speed"}
+    assert limit_rows(Config().updated(solve={"keep_elbow": True})) == {"position"}
+    nlp = problem.nlp_at(0, lim)
+    assert {"torque", "position"} <= set(nlp.rows) and "speed" not in nlp.rows
+    assert problem.nlp_at(0, lim) is nlp
+    assert problem.nlp is problem.nlp_at(0) is problem.nlp_at(0, Config())
+    N = problem.nlp.points
+    assert nlp.ng == problem.nlp.ng + 4 * N
+    assert problem.level_of(nlp) == 0
+    with pytest.raises(ValueError, match="families"):
+        build_epigraph_nlp(problem.evaluator.averages, families=("torques",))
+
+
+def test_limit_rows_do_not_change_the_node_problem(problem):
+    """The same start gives the same optimum with and without unused (infinite) limit rows."""
+    cfg = Config()
+    gamma = 2.5
+    full = build_epigraph_nlp(problem.evaluator.averages, ipopt_options=problem.ipopt_options,
+                              families=LIMIT_ROWS)
+    par = problem.parameters(cfg, gamma)
+    lo, hi = problem._box(cfg, None)
+    z0 = np.zeros(problem.nlp.n_free)
+    outs = []
+    for nlp in (problem.nlp, full):
+        lbx, ubx, lbg, ubg = problem._bounds(nlp, cfg, lo, hi, True)
+        outs.append(nlp.solver.solve(problem._x0(nlp, cfg, par, z0, 2.0), p=par, lbx=lbx,
+                                     ubx=ubx, lbg=lbg, ubg=ubg))
+    assert outs[0].success and outs[1].success
+    assert outs[0].f == pytest.approx(outs[1].f, rel=1e-7)
+    np.testing.assert_allclose(outs[0].x, outs[1].x, rtol=1e-5, atol=1e-6)
+
+
+def test_warm_start_is_the_reported_solve(default_job):
+    """``warm_start`` is Ipopt's point of the reported optimum, on its level; not in JSON."""
+    for r in (default_job.with_ecd, default_job.without_ecd):
+        w = r.warm_start
+        assert w is not None and "warm_start" not in r.to_dict()
+        assert w.level == r.stats["refinements"]
+        nf = r.z.size
+        np.testing.assert_allclose(w.x[:nf], r.z, rtol=0, atol=0)
+        assert w.x[nf] == r.T
+        assert w.lam_x.size == w.x.size
+
+
+def test_cross_seeding_skips_ties(default_job):
+    """Two optima within CROSS_RTOL are a tie: no re-solve; eta_free >= eta_ecd still."""
+    a, b = default_job.with_ecd, default_job.without_ecd
+    assert b.eta >= a.eta
+    if abs(b.eta - a.eta) <= CROSS_RTOL * a.eta:
+        assert default_job.stats["cross_seed_rounds"] == 0
+
+
+@pytest.mark.slow
+def test_eta_along_period_follow_matches_and_is_cheaper(model, monkeypatch):
+    """Following the optimum on its nodes: every period verified, the optimum's own period
+    is the optimum, no period above it (beyond the check tolerance), fewer Ipopt solves
+    than the default continuation, and each answer within the fine-grid tolerance of it
+    (or better)."""
+    from ecd_opt.efficiency.fixed_period import default_periods, eta_along_period
+
+    gamma = 2.5
+    prob = EfficiencyProblem.build(model=model)
+    opt = prob.solve(gamma, starts=1)
+    assert opt.success and opt.warm_start is not None
+    periods = default_periods(opt, 0.5, 10.0, 5)
+    assert np.any(np.abs(periods - opt.T) <= 1e-12 * opt.T)
+    counts = {"n": 0}
+    solve = _nlp.NlpSolver.solve
+
+    def counted(self, *a, **k):
+        counts["n"] += 1
+        return solve(self, *a, **k)
+
+    monkeypatch.setattr(_nlp.NlpSolver, "solve", counted)
+    slow = eta_along_period(prob, gamma, periods, initial=[(opt.z, opt.T)])
+    n_slow, counts["n"] = counts["n"], 0
+    fast = eta_along_period(prob, gamma, periods, initial=[(opt.z, opt.T)],
+                            level=opt.warm_start.level, follow=opt)
+    n_fast = counts["n"]
+    assert fast.success.all() and slow.success.all()
+    k = int(np.argmin(np.abs(fast.T - opt.T)))
+    assert fast.eta[k] == opt.eta
+    assert np.all(fast.eta <= opt.eta * (1 + opt.config.solve.eta_rtol))
+    assert np.all(fast.eta >= slow.eta * (1 - opt.config.solve.eta_rtol))
+    assert n_fast < n_slow
