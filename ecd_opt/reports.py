@@ -49,7 +49,8 @@ ETA_T_POINTS = 5
 def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
                       plots: bool = True, model: ArmModel | None = None,
                       problem: EfficiencyProblem | None = None,
-                      progress: Callable[[str], None] | None = None) -> list[Path]:
+                      progress: Callable[[str], None] | None = None,
+                      side_process: bool = False) -> list[Path]:
     """Write ``result.json``, ``trajectory.npz`` and (optionally) the figures.
 
     Parameters
@@ -67,6 +68,12 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         the config when absent).
     progress : callable, optional
         Called with one line when the figures are written.
+    side_process : bool
+        Draw the cycle figures and animations in a second process while this
+        one solves ``eta_T`` (on two or more CPUs; ``ecd-opt solve`` does).
+        The process is started with ``spawn``, which re-imports the calling
+        script: a script that asks for it must guard its entry point with
+        ``if __name__ == "__main__":``.
 
     Returns
     -------
@@ -92,7 +99,7 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         draw = functools.partial(write_cycle_files, out, series,
                                  free=free if result.without_ecd.success else None,
                                  W_out=result.with_ecd.W_out)
-        with _side_process() as side:  # the cycle figures beside the eta_T solves
+        with _side_process(side_process) as side:  # the cycle figures beside eta_T
             pending = None if side is None else side.submit(draw)
             cycle = [] if pending is not None else draw()
             eta_t = write_eta_period_file(out / "eta_T.png", result, problem=problem)
@@ -110,14 +117,14 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
 
 
 @contextlib.contextmanager
-def _side_process() -> Iterator[ProcessPoolExecutor | None]:
-    """One worker process for the cycle figures, or ``None`` on a single CPU.
+def _side_process(wanted: bool) -> Iterator[ProcessPoolExecutor | None]:
+    """One worker process for the cycle figures, or ``None`` (not wanted, or one CPU).
 
     Drawing the cycle figures and animations (matplotlib, Pillow) takes
     seconds and needs only the series; the ``eta_T`` figure needs seconds of
     Ipopt solves in this process. On two or more CPUs they run side by side.
     """
-    if (os.cpu_count() or 1) < 2:
+    if not wanted or (os.cpu_count() or 1) < 2:
         yield None
         return
     ctx = multiprocessing.get_context(START_METHOD)

@@ -9,6 +9,7 @@ count read back with Pillow.
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -109,6 +110,19 @@ def test_figures_and_gif(outdir):
             total += im.info["duration"]
     data = np.load(outdir / "trajectory.npz")
     assert total / 1000 == pytest.approx(float(data["T"]), rel=0.02)
+
+
+@pytest.mark.slow
+def test_side_process_writes_the_same_figures(outdir, job, tmp_path):
+    """The cycle figures drawn in a second process are the serial ones, byte for byte."""
+    out = tmp_path / "side"
+    paths = write_job_outputs(job, out, side_process=True)
+    assert sorted(p.name for p in paths) == sorted(p.name for p in outdir.iterdir())
+    for name in ("joints.png", "torques.png", "cycle.gif", "eta_T.png"):
+        assert (out / name).read_bytes() == (outdir / name).read_bytes(), name
+    uid = re.compile(rb"[0-9a-f]{32}")  # the jshtml player's random element id
+    assert uid.sub(b"", (out / "cycle.html").read_bytes()) == uid.sub(
+        b"", (outdir / "cycle.html").read_bytes())
 
 
 @pytest.mark.slow

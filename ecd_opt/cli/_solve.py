@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
         problem = EfficiencyProblem.build(config, model=model)  # built once: job and figures
         result = run_job(config, starts=starts, model=model, problem=problem, progress=progress)
         paths = write_job_outputs(result, stage, plots=not args.no_plots, model=model,
-                                  problem=problem, progress=progress)
+                                  problem=problem, progress=progress, side_process=True)
     if args.json:
         emit(dumps(result))
     else:

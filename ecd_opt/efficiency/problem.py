@@ -68,7 +68,8 @@ from .springs import spring_bounds
 from .verification import VerificationReport, verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "WarmStart", "solve_efficiency",
-           "check_efficiency_task", "position_bounds", "limit_rows", "pad_harmonics",
+           "check_efficiency_task", "position_bounds", "limit_rows", "next_level",
+           "pad_harmonics",
            "BASE_HARMONICS"]
 
 logger = logging.getLogger(__name__)
@@ -330,6 +331,24 @@ def limit_rows(config: Config) -> frozenset[str]:
     if st.q_min is not None or st.q_max is not None or st.keep_elbow:
         rows.add("position")
     return frozenset(rows)
+
+
+def next_level(rep: VerificationReport, level: int, top: int, rtol: float) -> int:
+    """The refinement level to solve next after the fine-grid check ``rep`` failed at ``level``.
+
+    The node rule's error in ``E_in`` comes from the kinks of ``[P]^+`` and
+    falls as ``N^-2``: on the default task the gap ``|eta_nodes - eta_fine|
+    / eta_fine`` is 6.4e-3, 1.3e-3 and 3.4e-4 at 64, 128 and 256 nodes.
+    When the efficiency check is the only failure, the answer is the first
+    level whose predicted gap ``gap 4^-(k - level)`` is at most ``rtol / 2``
+    (at least ``level + 1``, at most ``top``), so a level that would only
+    fail again is skipped; otherwise (a limit between nodes) ``level + 1``.
+    """
+    nxt = level + 1
+    if set(rep.failures) == {"eta_nodes_vs_fine"} and np.isfinite(rep.eta_rel_diff):
+        steps = np.log(max(rep.eta_rel_diff, 1e-300) / (0.5 * rtol)) / np.log(4.0)
+        nxt = level + max(1, int(np.ceil(steps)))
+    return min(nxt, top)
 
 
 @dataclass(frozen=True)
@@ -853,17 +872,19 @@ class EfficiencyProblem:
                      rep: VerificationReport, cfg: Config, par: NDArray[np.float64],
                      lo: NDArray[np.float64], hi: NDArray[np.float64], gamma: float, ecd: bool
                      ) -> tuple[Any, EpigraphNlp, VerificationReport, int, float]:
-        """Re-solve on doubled nodes from ``o`` (solved at ``level``) until the fine-grid
+        """Re-solve on more nodes from ``o`` (solved at ``level``) until the fine-grid
         check passes; each refined solve starts from the coarser one's point.
 
-        Its multipliers are not carried over: spread to the finer nodes they
-        cost 0.97x to 2.6x the iterations of zero multipliers
-        (``benchmarks/bench_refine.py``).
+        The next level is :func:`next_level`: when only the efficiency check
+        failed, the first level where the gap is predicted below half the
+        tolerance (it may skip a level), else the next one. Multipliers are
+        not carried over: spread to the finer nodes they cost 0.97x to 2.6x
+        the iterations of zero multipliers (``benchmarks/bench_refine.py``).
         """
         seconds = 0.0
         while (o.success and not rep.passed and rep.needs_refinement
                and level < cfg.solve.max_refinements):
-            level += 1
+            level = next_level(rep, level, cfg.solve.max_refinements, cfg.solve.eta_rtol)
             logger.info("fine-grid check failed (%s): refining to level %d",
                         ", ".join(rep.failures), level)
             nlp_r = self.nlp_at(level, cfg)
