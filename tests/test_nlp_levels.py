@@ -112,3 +112,20 @@ def test_eta_along_period_follow_matches_and_is_cheaper(model, monkeypatch):
     assert np.all(fast.eta <= opt.eta * (1 + opt.config.solve.eta_rtol))
     assert np.all(fast.eta >= slow.eta * (1 - opt.config.solve.eta_rtol))
     assert n_fast < n_slow
+
+
+def test_next_level_skips_levels_that_would_fail_again():
+    """The N^-2 prediction: 6.4e-3 at level 0 -> level 2; 1.3e-3 -> next; limits -> next."""
+    from types import SimpleNamespace
+
+    from ecd_opt.efficiency.problem import next_level
+
+    def rep(gap, failures=("eta_nodes_vs_fine",)):
+        return SimpleNamespace(eta_rel_diff=gap, failures=failures)
+
+    assert next_level(rep(6.4e-3), 0, 2, 1e-3) == 2  # 6.4e-3 / 4 = 1.6e-3 would fail again
+    assert next_level(rep(1.3e-3), 1, 2, 1e-3) == 2
+    assert next_level(rep(1.5e-3), 0, 2, 1e-3) == 1  # 1.5e-3 / 4 < 5e-4
+    assert next_level(rep(1.0), 0, 2, 1e-3) == 2  # capped at the top level
+    assert next_level(rep(6.4e-3, ("eta_nodes_vs_fine", "torque_1")), 0, 2, 1e-3) == 1
+    assert next_level(rep(float("nan")), 0, 3, 1e-3) == 1
