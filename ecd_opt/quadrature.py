@@ -202,7 +202,9 @@ def cycle_positive_integral_exact(
     xg, wg = np.polynomial.legendre.leggauss(gauss)
     half = 0.5 * (b - a)
     nodes = (0.5 * (a + b))[:, None] + half[:, None] * xg[None, :]
-    vals = np.asarray(f(nodes.ravel()), dtype=np.float64)
-    vals = vals[np.repeat(rows, gauss), np.arange(nodes.size)].reshape(nodes.shape)
+    # rows share most pieces (grid intervals without a zero): evaluate each time once
+    tu, inv = np.unique(nodes.ravel(), return_inverse=True)
+    vals = np.asarray(f(tu), dtype=np.float64)
+    vals = vals[np.repeat(rows, gauss), inv].reshape(nodes.shape)
     piece = half * (vals @ wg)
     return np.bincount(rows, weights=np.maximum(piece, 0.0), minlength=n_rows).astype(np.float64)
