@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _interrupt
 from .errors import InputError
 from .status import SolveStatus, status_from_ipopt
 
@@ -137,6 +138,7 @@ class NlpSolver:
         message = str(st.get("return_status", "unknown"))
         if message == "NonIpopt_Exception_Thrown" and "KeyboardInterrupt" in text:
             raise KeyboardInterrupt
+        _interrupt.check()  # a Ctrl-C that CasADi turned into another failure
         status = status_from_ipopt(message)
         f = float(sol["f"])
         success = bool(st.get("success", False)) and np.isfinite(f)

@@ -32,6 +32,7 @@ import uuid
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+from . import _interrupt
 from .errors import InputError
 
 __all__ = ["MANIFEST", "run_folder", "lock_folder", "check_out_dir", "check_figure_path",
@@ -225,6 +226,7 @@ def run_folder(path: str | os.PathLike[str], *, option: str = "--out",
         with _lock(out, option):
             stage = Path(tempfile.mkdtemp(prefix=_STAGE_PREFIX, dir=out.parent))
             yield stage
+            _interrupt.check()  # a Ctrl-C that a CasADi call swallowed: commit nothing
             if out.is_dir() and not _is_replaceable(out, known):  # changed while we worked
                 raise InputError(f"{option} {str(path)!r} now holds files that are not an "
                                  "ecd-opt run; the results were not written")

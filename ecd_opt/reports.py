@@ -82,8 +82,11 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
     """
     out = Path(out_dir)
     model = build_arm_model() if model is None else model
-    series = trajectory_series(result.with_ecd, config=result.config, model=model)
-    free = trajectory_series(result.without_ecd, config=result.config, model=model)
+    fine = None if problem is None else problem.evaluator.fine  # built: reuse its nodes
+    series = trajectory_series(result.with_ecd, config=result.config, model=model,
+                               averages=fine)
+    free = trajectory_series(result.without_ecd, config=result.config, model=model,
+                             averages=fine)
     arrays: dict[str, Any] = dict(series.as_dict())
     arrays.update({f"free_{k}": x for k, x in free.as_dict().items()})
     arrays["T"] = np.array(result.with_ecd.T)

@@ -34,6 +34,7 @@ from ._io import write_text
 from .errors import InputError
 
 if TYPE_CHECKING:
+    from .averages import CycleAverages
     from .config.core import Config
     from .efficiency.problem import EfficiencyResult
     from .model import ArmModel
@@ -150,6 +151,7 @@ def trajectory_series(
     points: int | None = None,
     config: Config | None = None,
     model: ArmModel | None = None,
+    averages: CycleAverages | None = None,
 ) -> TrajectorySeries:
     """Fine-grid time series of an efficiency optimum.
 
@@ -164,6 +166,10 @@ def trajectory_series(
         Needed only for a result built without one.
     model : ArmModel, optional
         Reuse a built arm model.
+    averages : CycleAverages, optional
+        Reuse built node Functions with ``points`` nodes and the config's
+        harmonics and ``tb_fraction`` (e.g. the fine grid of an
+        :class:`~ecd_opt.evaluate.Evaluator`); built when absent or different.
     """
     from .averages import build_cycle_averages
     from .model import build_arm_model
@@ -173,10 +179,13 @@ def trajectory_series(
         raise InputError("config: this result carries no config; pass config=")
     M = (cfg.solve.fine_factor * cfg.quadrature.points if points is None
          else v.integer("points", points, 8, 1 << 20))
-    model = build_arm_model() if model is None else model
-    avg = build_cycle_averages(model, harmonics=cfg.fourier.harmonics,
-                               points=max(M, 4 * cfg.fourier.harmonics + 1),
-                               tb_fraction=cfg.task.tb_fraction)
+    M = max(M, 4 * cfg.fourier.harmonics + 1)
+    avg = averages
+    if (avg is None or avg.points != M or avg.basis.harmonics != cfg.fourier.harmonics
+            or avg.bmap.tb_fraction != cfg.task.tb_fraction):
+        model = build_arm_model() if model is None else model
+        avg = build_cycle_averages(model, harmonics=cfg.fourier.harmonics, points=M,
+                                   tb_fraction=cfg.task.tb_fraction)
     out = avg.nodes.call({"c": result.c, "T": result.T, "F": np.asarray(cfg.task.force),
                           "p": cfg.arm.to_vector(),
                           "drive": cfg.drive.to_vector(result.spring)})

@@ -24,7 +24,7 @@ from collections.abc import Iterator, Sequence
 from types import ModuleType
 from typing import Any, NoReturn
 
-from .. import __version__
+from .. import __version__, _interrupt
 from ..errors import EcdOptError, InputError
 from . import _classify, _evaluate, _gamma, _reproduce, _solve, _sweep, _variation
 
@@ -90,18 +90,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
                         format="%(levelname)s %(name)s: %(message)s")
     _agg_backend()
+    with _interrupt.watching():
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """The sub-command with the exit codes of :func:`main` (an interrupt is 130, even one
+    that a CasADi call turned into another exception)."""
     try:
         with _warnings_to_log():
             return int(args._run(args))
     except KeyboardInterrupt:
         sys.stderr.write(f"ecd-opt {args.command}: interrupted\n")
         return EXIT_INTERRUPTED
-    except InputError as exc:
-        sys.stderr.write(f"ecd-opt {args.command}: error: {exc}\n")
-        return EXIT_INPUT
-    except EcdOptError as exc:
-        sys.stderr.write(f"ecd-opt {args.command}: failed: {exc}\n")
-        return EXIT_FAILED
+    except Exception as exc:
+        if _interrupt.requested():
+            sys.stderr.write(f"ecd-opt {args.command}: interrupted\n")
+            return EXIT_INTERRUPTED
+        if isinstance(exc, InputError):
+            sys.stderr.write(f"ecd-opt {args.command}: error: {exc}\n")
+            return EXIT_INPUT
+        if isinstance(exc, EcdOptError):
+            sys.stderr.write(f"ecd-opt {args.command}: failed: {exc}\n")
+            return EXIT_FAILED
+        raise
 
 
 def _agg_backend() -> None:
