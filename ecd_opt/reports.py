@@ -209,7 +209,7 @@ def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,
     list of Path
         The written files.
     """
-    from .plotting import write_cycle_figures, write_cycle_gif, write_cycle_html
+    from .plotting import write_cycle_animations, write_cycle_figures
 
     cfg = series.config
     electrical = cfg.drive.model == "electrical"
@@ -221,6 +221,6 @@ def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,
         regen=cfg.drive.regen if electrical else 0.0)
     power = series.as_dict()["joint_power"]
     args = (series.t, series.q, cfg.arm.l1, cfg.arm.l2, cfg.task.A, cfg.task.B)
-    paths.append(write_cycle_gif(Path(out) / "cycle.gif", *args, power=power))
-    paths.append(write_cycle_html(Path(out) / "cycle.html", *args, power=power))
+    paths += write_cycle_animations(Path(out) / "cycle.gif", Path(out) / "cycle.html", *args,
+                                    power=power)
     return paths

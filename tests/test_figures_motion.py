@@ -157,6 +157,24 @@ def test_html_animation(cycle, tmp_path):
     assert "<html>" in text and "anim" in text
 
 
+def test_animations_from_one_rendering_equal_the_separate_ones(cycle, tmp_path):
+    """write_cycle_animations: the GIF byte for byte, the page with the same frames."""
+    import re
+
+    from ecd_opt.plotting import write_cycle_animations
+
+    s, _ = cycle
+    args = (s["t"], s["q"], 0.8, 1.0, (1.0, -0.8), (1.0, 0.4))
+    g, h = write_cycle_animations(tmp_path / "a.gif", tmp_path / "a.html", *args,
+                                  power=s["joint_power"])
+    g1 = write_cycle_gif(tmp_path / "b.gif", *args, power=s["joint_power"])
+    h1 = write_cycle_html(tmp_path / "b.html", *args, power=s["joint_power"], dpi=100)
+    assert g.read_bytes() == g1.read_bytes()
+    uid = re.compile(r"[0-9a-f]{32}")  # the jshtml player's random element id
+    assert uid.sub("", h.read_text()) == uid.sub("", h1.read_text())
+    assert not plt.get_fignums()
+
+
 def test_animation_axes_in_metres_with_power_panel(cycle):
     from ecd_opt.plotting import animate_cycle
 

@@ -10,6 +10,7 @@ from ._animation import (
     animate_cycle,
     realtime_frames,
     save_gif,
+    write_cycle_animations,
     write_cycle_gif,
     write_cycle_html,
 )
@@ -52,7 +53,7 @@ __all__ += ["animate_cycle", "cycle_figures", "plot_ee_path", "plot_energies",
 __all__ += ["plot_band_metrics", "plot_decision_band"]
 __all__ += ["arm_points", "cumulative_input_energy", "legend_outside", "plot_arm_path",
             "plot_cumulative_energy", "plot_eta_vs_T", "plot_torque_speed", "realtime_frames",
-            "write_cycle_html", "save_and_close"]
+            "write_cycle_html", "write_cycle_animations", "save_and_close"]
 __all__ += ["SPRING_FIGURE_NAMES", "plot_spring_energy", "plot_spring_torques",
             "write_spring_figures"]
 __all__ += ["plot_landscape", "write_landscape_figure"]

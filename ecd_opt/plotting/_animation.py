@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 from .._io import atomic_path
 
 __all__ = ["animate_cycle", "save_gif", "write_cycle_gif", "write_cycle_html",
+           "write_cycle_animations",
            "realtime_frames", "GIF_SIZE_IN", "GIF_DPI"]
 
 #: size of the GIF figure [in]; at :data:`GIF_DPI` this is 800 x 480 px
@@ -288,6 +289,10 @@ def write_cycle_gif(
         images = _paletted(_render_frames(fig, draw, artists, n, dpi))
     finally:
         plt.close(fig)
+    return _save_gif(path, images, delay)
+
+
+def _save_gif(path: str | os.PathLike[str], images: list[Any], delay: int) -> Path:
     with atomic_path(path, suffix=".gif") as tmp:
         images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
                        duration=delay, loop=0)
@@ -337,19 +342,68 @@ def write_cycle_html(
                                    None, None)
     try:
         images = _paletted(_render_frames(fig, draw, artists, n, dpi))
-        with atomic_path(path, suffix=".html") as tmp:
-            writer = _FrameHTMLWriter(fps=1000 // delay, embed_frames=True,
-                                      default_mode="loop", embed_limit=200.0)
-            writer.setup(fig, tmp, dpi=dpi)
-            for im in images:
-                buf = io.BytesIO()
-                im.save(buf, format="PNG")
-                writer.add_png(buf.getvalue())
-            writer.finish()
-            body = tmp.read_text(encoding="utf-8")
-            tmp.write_text("<!DOCTYPE html>\n<html>\n<head><meta charset=\"utf-8\">"
-                           "<title>ecd-opt: one cycle</title></head>\n<body>\n"
-                           f"{body}\n</body>\n</html>\n", encoding="utf-8")
+        return _save_html(path, fig, images, delay, dpi)
     finally:
         plt.close(fig)
+
+
+def _save_html(path: str | os.PathLike[str], fig: Figure, images: list[Any], delay: int,
+               dpi: int) -> Path:
+    with atomic_path(path, suffix=".html") as tmp:
+        writer = _FrameHTMLWriter(fps=1000 // delay, embed_frames=True,
+                                  default_mode="loop", embed_limit=200.0)
+        writer.setup(fig, tmp, dpi=dpi)
+        for im in images:
+            buf = io.BytesIO()
+            im.save(buf, format="PNG")
+            writer.add_png(buf.getvalue())
+        writer.finish()
+        body = tmp.read_text(encoding="utf-8")
+        tmp.write_text("<!DOCTYPE html>\n<html>\n<head><meta charset=\"utf-8\">"
+                       "<title>ecd-opt: one cycle</title></head>\n<body>\n"
+                       f"{body}\n</body>\n</html>\n", encoding="utf-8")
     return Path(path)
+
+
+def write_cycle_animations(
+    gif_path: str | os.PathLike[str],
+    html_path: str | os.PathLike[str],
+    t: ArrayLike,
+    q: ArrayLike,
+    l1: float,
+    l2: float,
+    A: Sequence[float],
+    B: Sequence[float],
+    *,
+    power: ArrayLike | None = None,
+    dpi: int = GIF_DPI,
+) -> tuple[Path, Path]:
+    """The GIF and the HTML page of one cycle from one rendering of the frames.
+
+    The same as :func:`write_cycle_gif` and :func:`write_cycle_html` (both
+    at ``dpi``, real time), at the cost of drawing the frames once.
+
+    Parameters
+    ----------
+    gif_path, html_path : path-like
+        Targets ``.gif`` and ``.html``.
+    t, q, l1, l2, A, B, power
+        As in :func:`animate_cycle`.
+    dpi : int
+        Resolution of both; the default gives 800 x 480 px with ``power``.
+
+    Returns
+    -------
+    tuple of Path
+        ``(gif_path, html_path)``.
+    """
+    tt = np.asarray(t, dtype=float)
+    n, delay = realtime_frames(_period(tt))
+    fig, draw, artists, _ = _scene(tt, np.asarray(q, dtype=float), l1, l2, A, B, power, n,
+                                   None, None)
+    try:
+        images = _paletted(_render_frames(fig, draw, artists, n, dpi))
+        return _save_gif(gif_path, images, delay), _save_html(html_path, fig, images, delay,
+                                                              dpi)
+    finally:
+        plt.close(fig)
