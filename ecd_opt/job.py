@@ -48,6 +48,9 @@ logger = logging.getLogger(__name__)
 
 #: rounds of cross-seeding between the two solves
 CROSS_ROUNDS = 3
+#: ``E_in < NEAR_FREE * W_out`` (``eta > 1000``) at the ECD optimum is reported as a
+#: near-free motion: a lossless, spring-loaded arm needs almost no input energy
+NEAR_FREE = 1e-3
 #: a solve is re-run from the other's optimum only when that optimum is better by more than
 #: this relative margin (far below the fine-grid accuracy ``solve.eta_rtol``; a tie is no
 #: other basin)
@@ -418,6 +421,14 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
     notes = []
     if gres is not None and not gres.success:
         notes.append(f"gamma_21 solve did not converge ({gres.message})")
+    if np.isfinite(a.E_in) and 0.0 <= a.E_in < NEAR_FREE * a.W_out:
+        notes.append(
+            f"near-free motion: the optimum needs E_in = {a.E_in:.3g} J for W_out = "
+            f"{a.W_out:.3g} J (eta = {a.eta:.3g}); gravity, the task force and the springs are "
+            "conservative, so without losses the arm can almost oscillate through A and B by "
+            "itself and eta has no finite maximum (a fine-grid check of so small an E_in is "
+            "relative to almost nothing); add friction (drive.viscous, drive.coulomb) or "
+            "copper loss for a meaningful optimum")
     if not a.success:  # what binds at an unverified iterate is no finding
         return notes
     if not a.active.get("second_law", False):

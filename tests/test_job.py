@@ -131,3 +131,19 @@ def test_given_gamma_skips_gamma_solve(model):
     res = run_job(cfg, model=model)
     assert res.gamma_source == "config" and res.gamma == 3.0 and res.gamma_result is None
     assert res.to_dict()["gamma_21"] is None
+
+
+def test_near_free_motion_is_reported():
+    """A lossless spring-loaded optimum with E_in -> 0 gets a note saying why."""
+    from types import SimpleNamespace
+
+    from ecd_opt.job import NEAR_FREE, _notes
+
+    free = SimpleNamespace(success=False, E_in=1.2e-4, W_out=6.0, eta=6.0 / 1.2e-4)
+    notes = _notes(None, 2.0, free, free)
+    assert len(notes) == 1 and notes[0].startswith("near-free motion: the optimum needs")
+    assert "drive.viscous" in notes[0]
+    normal = SimpleNamespace(success=False, E_in=6.0 / 0.5, W_out=6.0, eta=0.5)
+    assert _notes(None, 2.0, normal, normal) == []
+    edge = SimpleNamespace(success=False, E_in=NEAR_FREE * 6.0, W_out=6.0, eta=1e3)
+    assert _notes(None, 2.0, edge, edge) == []
