@@ -14,6 +14,7 @@ from ecd_opt import _nlp
 from ecd_opt.config.core import Config
 from ecd_opt.efficiency._epigraph import LIMIT_ROWS, build_epigraph_nlp
 from ecd_opt.efficiency.problem import EfficiencyProblem, limit_rows
+from ecd_opt.errors import InputError
 from ecd_opt.job import CROSS_RTOL
 
 
@@ -36,8 +37,15 @@ def test_rows_follow_the_limits(problem):
     N = problem.nlp.points
     assert nlp.ng == problem.nlp.ng + 4 * N
     assert problem.level_of(nlp) == 0
-    with pytest.raises(ValueError, match="families"):
+    with pytest.raises(InputError, match="families: unknown row families"):
         build_epigraph_nlp(problem.evaluator.averages, families=("torques",))
+
+
+def test_level_out_of_range_is_an_input_error(problem):
+    """``solve(level=)`` names the field and its range before any solve."""
+    for bad in (-1, 3, 1.5, True):
+        with pytest.raises(InputError, match="level"):
+            problem.solve(2.5, level=bad)
 
 
 def test_limit_rows_do_not_change_the_node_problem(problem):

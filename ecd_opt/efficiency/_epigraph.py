@@ -57,6 +57,7 @@ from numpy.typing import NDArray
 from .._nlp import NlpSolver
 from ..averages import CycleAverages
 from ..config.drive import DRIVE_INDEX, DRIVE_SIZE
+from ..errors import InputError
 from .springs import InnerSpringResult, InnerSpringSolver, build_inner_spring_solver
 
 __all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES", "LIMIT_ROWS",
@@ -186,7 +187,8 @@ def build_epigraph_nlp(
     """
     wanted = set(LIMIT_ROWS if families is None else families)
     if not wanted <= set(LIMIT_ROWS):
-        raise ValueError(f"families: unknown {sorted(wanted - set(LIMIT_ROWS))}")
+        raise InputError(f"families: unknown row families {sorted(wanted - set(LIMIT_ROWS))}; "
+                         f"allowed: {', '.join(LIMIT_ROWS)}")
     N = averages.points
     nf = averages.bmap.n_free
     z = ca.SX.sym("z", nf)

@@ -14,9 +14,10 @@ whole multiples of 10 ms).
 from __future__ import annotations
 
 import base64
+import contextlib
 import io
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -278,6 +279,18 @@ def write_cycle_gif(
     Path
         ``path``. The GIF plays the cycle in real time (to about 1%).
     """
+    with _cycle_frames(t, q, l1, l2, A, B, power, dpi, frames) as (_, images, delay):
+        return _save_gif(path, images, delay)
+
+
+@contextlib.contextmanager
+def _cycle_frames(t: ArrayLike, q: ArrayLike, l1: float, l2: float, A: Sequence[float],
+                  B: Sequence[float], power: ArrayLike | None, dpi: int,
+                  frames: int | None = None) -> Iterator[tuple[Figure, list[Any], int]]:
+    """The figure, the paletted frames and the delay [ms] of one cycle (figure closed after).
+
+    Real time by default (:func:`realtime_frames`); ``frames`` sets the count.
+    """
     tt = np.asarray(t, dtype=float)
     period = _period(tt)
     n, delay = realtime_frames(period)
@@ -286,10 +299,9 @@ def write_cycle_gif(
     fig, draw, artists, _ = _scene(tt, np.asarray(q, dtype=float), l1, l2, A, B, power, n,
                                    None, None)
     try:
-        images = _paletted(_render_frames(fig, draw, artists, n, dpi))
+        yield fig, _paletted(_render_frames(fig, draw, artists, n, dpi)), delay
     finally:
         plt.close(fig)
-    return _save_gif(path, images, delay)
 
 
 def _save_gif(path: str | os.PathLike[str], images: list[Any], delay: int) -> Path:
@@ -336,15 +348,8 @@ def write_cycle_html(
         ``path``; the page plays in real time (its frame interval is the
         period over the frame count).
     """
-    tt = np.asarray(t, dtype=float)
-    n, delay = realtime_frames(_period(tt))
-    fig, draw, artists, _ = _scene(tt, np.asarray(q, dtype=float), l1, l2, A, B, power, n,
-                                   None, None)
-    try:
-        images = _paletted(_render_frames(fig, draw, artists, n, dpi))
+    with _cycle_frames(t, q, l1, l2, A, B, power, dpi) as (fig, images, delay):
         return _save_html(path, fig, images, delay, dpi)
-    finally:
-        plt.close(fig)
 
 
 def _save_html(path: str | os.PathLike[str], fig: Figure, images: list[Any], delay: int,
@@ -397,13 +402,6 @@ def write_cycle_animations(
     tuple of Path
         ``(gif_path, html_path)``.
     """
-    tt = np.asarray(t, dtype=float)
-    n, delay = realtime_frames(_period(tt))
-    fig, draw, artists, _ = _scene(tt, np.asarray(q, dtype=float), l1, l2, A, B, power, n,
-                                   None, None)
-    try:
-        images = _paletted(_render_frames(fig, draw, artists, n, dpi))
+    with _cycle_frames(t, q, l1, l2, A, B, power, dpi) as (fig, images, delay):
         return _save_gif(gif_path, images, delay), _save_html(html_path, fig, images, delay,
                                                               dpi)
-    finally:
-        plt.close(fig)
