@@ -165,6 +165,12 @@ class BoundaryMap:
         names = self.basis.names()
         return [names[i] for i in self.free_index]
 
+    def free_harmonics(self) -> NDArray[np.int64]:
+        """Harmonic (1 to ``m``) of each free coefficient, in the order of ``z``."""
+        m, nj = self.basis.harmonics, self.basis.n_joint
+        k = np.asarray(self.free_index) % nj  # a_0, a_1..a_m, b_1..b_m within a joint
+        return np.where(k <= m, k, k - m).astype(np.int64)
+
     def coefficients(self, z: ArrayLike, qA: ArrayLike, qB: ArrayLike) -> NDArray[np.float64]:
         """Full coefficients ``c`` from free ones ``z`` (last axis) and the end points."""
         z = np.asarray(z, dtype=float)

@@ -42,6 +42,7 @@ PAD_ATOL = 1e-12  # padded motion equals the original [rad]
 SCREEN_RTOL = 1e-10  # screen evaluator vs the NLP's node Functions
 POSITION_ATOL = 1e-4  # fine-grid overshoot of a node-enforced position bound [rad]
 ELECTRICAL = DriveParams(model="electrical", R=1.0, k=1.0, gear=1.0, regen=0.0)
+GEARING_ETA = 0.4775  # default electrical gearing: best known optimum 0.477563 (the suite)
 
 
 def electrical(**solve: object) -> Config:
@@ -142,6 +143,58 @@ def test_screen_is_seeded_and_reproducible(el_problem):
             assert np.all(np.abs(z) <= 0.3) and lo[-1] <= T <= hi[-1]
 
 
+def test_free_harmonics_follow_the_coefficient_names():
+    for m, tb in ((4, 0.5), (6, 0.3), (2, 0.7)):
+        bmap = BoundaryMap(FourierBasis(m), tb_fraction=tb)
+        want = [int(name[2:]) for name in bmap.free_names()]  # "a1j" / "b2j": harmonic j
+        assert bmap.free_harmonics().tolist() == want
+    assert BoundaryMap(FourierBasis(4)).free_harmonics().tolist() == [2, 3, 4, 3, 4] * 2
+
+
+class _Bowl:
+    """Fake screen evaluator: ``E_in`` a narrow bowl at ``z*`` (no highest harmonic)."""
+
+    def __init__(self, zstar: np.ndarray, T: float) -> None:
+        self.zstar, self.T, self.calls = zstar, T, []
+
+    def evaluate(self, X: np.ndarray, par: np.ndarray) -> np.ndarray:
+        self.calls.append(X.copy())
+        d = np.sum((X[:, :-1] - self.zstar) ** 2, axis=1) + np.log(X[:, -1] / self.T) ** 2
+        fig = np.zeros((X.shape[0], len(SCREEN_OUTPUTS)))
+        fig[:, 0] = 1.0 + 50.0 * d  # E_in [J]; W_out = 1
+        fig[:, 2] = fig[:, 3] = 1.0
+        return fig
+
+
+def test_de_screen_searches_the_lower_harmonics_first_then_the_whole_box():
+    order = np.array([2, 3, 4, 3, 4, 2, 3, 4, 3, 4, 0])
+    zstar = np.where(order[:-1] < 4, 0.9, 0.0) * np.array([1, -1] * 5)
+    ev = _Bowl(zstar, 3.0)
+    lo, hi = np.r_[np.full(10, -1.5), 0.5], np.r_[np.full(10, 1.5), 10.0]
+    b = ScreenBounds(W_out=1.0, ecd=False, phi_min=0.0, gamma=1.0,
+                     tau_max=np.full(2, np.inf), speed_max=np.full(2, np.inf),
+                     q_lo=np.full(2, -np.inf), q_hi=np.full(2, np.inf))
+    starts, rep = screen(ev, np.zeros(1), lo, hi, b, method="de", budget=6000, count=3, seed=0,
+                         order=order)
+    X = np.vstack(ev.calls)
+    assert rep.evaluations == X.shape[0] == 6000
+    first = X[: 3000 // (15 * 7) * 15 * 7]  # whole generations of the 7-coordinate stage
+    top = order[:-1] == 4
+    assert np.all(first[:, :-1][:, top] == 0.0) and np.ptp(first[:, :-1][:, ~top]) > 2.0
+    assert np.ptp(X[-1000:, :-1][:, top]) > 0.0  # then the whole box
+    z, T = starts[0]
+    assert np.max(np.abs(z - zstar)) < 0.1 and abs(T / 3.0 - 1.0) < 0.05
+    assert rep.best_eta > 1.0 / (1.0 + 50.0 * 0.05)
+
+
+def test_screen_box_defaults_to_the_nlp_box():
+    assert SolveSettings().screen_z is None
+    assert SolveSettings().screen_half_width == SolveSettings().z_max
+    assert SolveSettings(z_max=0.8).screen_half_width == 0.8
+    assert SolveSettings(screen_z=0.3).screen_half_width == 0.3
+    assert "screen_z" not in SolveSettings().to_dict()
+
+
 def test_serial_and_parallel_starts_give_the_same_result(el_problem):
     kw = {"starts": 2, "seed": 5, "screen": "random"}
     cfg = electrical(screen_budget=300, polish=2, max_refinements=0, fine_factor=16)
@@ -239,6 +292,18 @@ def test_electrical_case_found_and_no_negative_price(model):
     d = job.to_dict()
     assert d["with_ecd"]["local_optima"] and d["without_ecd"]["local_optima"]
     assert "distinct" in job.summary()
+
+
+@pytest.mark.slow
+def test_default_gearing_elbow_flip_found_on_a_seed_that_used_to_miss(model):
+    # a single DE plus uniform candidates in |z| <= 0.5 ended at eta = 0.4126 for this
+    # seed; the best motion needs z = 1.39 rad on the elbow, outside that box
+    cfg = Config(drive=DriveParams(model="electrical"), solve=SolveSettings(seed=1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        r = EfficiencyProblem.build(cfg, model=model).solve(GAMMA_21)
+    assert r.success and r.eta >= GEARING_ETA
+    assert r.local_optima[0].elbow_flip
 
 
 @pytest.mark.slow

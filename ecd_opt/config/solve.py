@@ -9,7 +9,8 @@ second-law inequality ``phi12_avg (E1_avg - gamma E2_avg) <= 0`` [-];
 [rad/s], enforced at the quadrature nodes; ``q_min_i``, ``q_max_i`` joint
 position limits [rad], enforced at the nodes; ``eta = W_out / E_in`` [-].
 
-The global phase (``screen``) searches the box ``|z_j| <= screen_z``,
+The global phase (``screen``) searches the box ``|z_j| <= screen_z`` (by
+default the whole box of the NLP, ``screen_z = z_max``),
 ``T_min <= T <= T_max`` with the cheap node-level ``eta`` before any Ipopt
 start (:mod:`ecd_opt.efficiency.screen`).
 
@@ -90,9 +91,10 @@ class SolveSettings:
     screen_budget : int
         Evaluations of the node-level ``eta`` the screen may spend (100 to
         10,000,000).
-    screen_z : float
+    screen_z : float or None
         Half width of the screened box of every free coefficient [rad],
-        ``0 < screen_z <= z_max``.
+        ``0 < screen_z <= z_max``; ``None`` (default): ``z_max``, the whole
+        box of the NLP. See :attr:`screen_half_width`.
     polish : int
         Best screened candidates that are far apart, sent to Ipopt next to
         the local starts (0 to 100).
@@ -125,7 +127,7 @@ class SolveSettings:
     tol: float = 1e-8
     screen: str = "de"
     screen_budget: int = 6000
-    screen_z: float = 0.5
+    screen_z: float | None = None
     polish: int = 4
     workers: int | None = 1
     q_min: tuple[float, float] | None = None
@@ -164,10 +166,12 @@ class SolveSettings:
                              f"got {self.screen!r}")
         object.__setattr__(self, "screen_budget",
                            v.integer("solve.screen_budget", self.screen_budget, 100, 10**7))
-        sz = v.positive("solve.screen_z", self.screen_z)
-        if sz > self.z_max:
-            raise InputError(f"solve.screen_z must be in (0, z_max = {self.z_max}], got {sz}")
-        object.__setattr__(self, "screen_z", sz)
+        if self.screen_z is not None:
+            sz = v.positive("solve.screen_z", self.screen_z)
+            if sz > self.z_max:
+                raise InputError(f"solve.screen_z must be in (0, z_max = {self.z_max}], "
+                                 f"got {sz}")
+            object.__setattr__(self, "screen_z", sz)
         object.__setattr__(self, "polish", v.integer("solve.polish", self.polish, 0, 100))
         if self.workers is not None:
             object.__setattr__(self, "workers",
@@ -185,6 +189,11 @@ class SolveSettings:
             raise InputError(f"solve.keep_elbow must be true or false, got {self.keep_elbow!r}")
         object.__setattr__(self, "elbow_margin",
                            v.in_closed("solve.elbow_margin", self.elbow_margin, 0.0, 1.0))
+
+    @property
+    def screen_half_width(self) -> float:
+        """Half width of the screened box [rad]: ``screen_z``, or ``z_max`` when unset."""
+        return self.z_max if self.screen_z is None else self.screen_z
 
     @property
     def n_workers(self) -> int:

@@ -698,11 +698,13 @@ class EfficiencyProblem:
                 q_lo=q_lo, q_hi=q_hi)
             s_lo = lo.copy()
             s_hi = hi.copy()
-            s_lo[:nf] = np.where(lo[:nf] < hi[:nf], np.maximum(lo[:nf], -st.screen_z), lo[:nf])
-            s_hi[:nf] = np.where(lo[:nf] < hi[:nf], np.minimum(hi[:nf], st.screen_z), hi[:nf])
+            w = st.screen_half_width
+            s_lo[:nf] = np.where(lo[:nf] < hi[:nf], np.maximum(lo[:nf], -w), lo[:nf])
+            s_hi[:nf] = np.where(lo[:nf] < hi[:nf], np.minimum(hi[:nf], w), hi[:nf])
             count = st.polish * (_SPRING_SHORTLIST if self.codesign else 1)
             cands, scr = screen(self.screener, par, s_lo, s_hi, bounds, method=method,
-                                budget=st.screen_budget, count=count, seed=seed)
+                                budget=st.screen_budget, count=count, seed=seed,
+                                order=np.r_[self.evaluator.averages.bmap.free_harmonics(), 0])
             if self.codesign:
                 cands = self._rank_with_springs(cands, cfg, par, bounds)[:st.polish]
             for z, T in cands:

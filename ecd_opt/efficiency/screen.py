@@ -3,9 +3,10 @@
 Notation
 --------
 ``X = (z, T)`` a candidate motion: free Fourier coefficients ``z`` [rad] in
-``|z_j| <= screen_z`` and period ``T`` [s] in ``[T_min, T_max]`` (searched
-in ``log T``). ``eta_nodes = W_out / E_in`` [-] with ``E_in`` [J] at the
-``N`` quadrature nodes of the NLP (:class:`ecd_opt.batch.ScreenEvaluator`).
+``|z_j| <= screen_z`` (default ``z_max``, the NLP's box) and period ``T`` [s]
+in ``[T_min, T_max]`` (searched in ``log T``). ``eta_nodes = W_out / E_in``
+[-] with ``E_in`` [J] at the ``N`` quadrature nodes of the NLP
+(:class:`ecd_opt.batch.ScreenEvaluator`).
 ``v(X) >= 0`` the relative violation of the constraints the solve imposes
 (ECD class ``phi12_avg >= phi_min`` [W], the second-law inequality,
 torque, speed and position limits and the elbow branch), each scaled to a
@@ -23,13 +24,19 @@ infeasible), then hands Ipopt the best candidates that are far apart
 (:func:`spread_best`), not copies of one basin:
 
 - ``de``: :func:`scipy.optimize.differential_evolution` (vectorised,
-  seeded, no polishing) with about half the ``budget``, and uniform random
-  candidates with the other half; half of the starts (rounded up) are the
-  best far-apart candidates DE evaluated, the rest the best far-apart random
-  ones. DE converges into one basin (on an electrical drive with ``regen =
-  0.5`` it stayed in the ``eta = 0.042`` basin even with 40,000
-  evaluations), while the best random candidates also sample the narrow
-  ones (the ``eta = 0.261`` elbow flip there);
+  seeded, no polishing) in two stages. Half the ``budget`` goes to the
+  coordinates below the highest harmonic (the highest-harmonic ones held at
+  ``z = 0``): a smaller space where DE reaches the narrow basins, the best
+  motions of electrical drives having little of the highest harmonic. The
+  rest goes to the whole box, from a population of which half are the best
+  far-apart candidates of the first stage and half uniform. Starts are the
+  best far-apart candidates of both stages. Measured on five electrical
+  problems x 20 seeds (the ``el-*`` problems of
+  ``benchmarks/bench_global.py``, the solve with ECD): a single DE plus
+  uniform candidates over ``|z| <= 0.5`` reached the best basin in 77 of
+  100 runs (``el-gearing``: 8 of 20), the two stages over the whole box
+  ``|z| <= z_max`` in 100 of 100. Uniform candidates over the whole
+  box are useless there (best node ``eta`` 0.05 against DE's 0.3);
 - ``random``: ``budget`` uniform candidates (seeded);
 - ``none``: no candidates.
 """
@@ -55,6 +62,10 @@ logger = logging.getLogger(__name__)
 PENALTY = 10.0
 #: smallest normalised distance (max over coordinates, box = [0, 1]) between two candidates
 MIN_SEPARATION = 0.1
+#: members per coordinate of a DE population (scipy's ``popsize``)
+POPSIZE = 15
+#: smallest distance between the lower-harmonic candidates that seed the whole-box DE
+SEED_SEPARATION = 0.02
 _COL = {name: i for i, name in enumerate(SCREEN_OUTPUTS)}
 
 
@@ -159,10 +170,15 @@ def screen(
     budget: int,
     count: int,
     seed: int,
+    order: NDArray[np.int64] | None = None,
 ) -> tuple[list[tuple[NDArray[np.float64], float]], ScreenReport]:
     """Search the box ``[lo, hi]`` (last entry ``T``) and return up to ``count`` starts.
 
-    Coordinates with ``lo == hi`` (held fixed) are not searched.
+    Coordinates with ``lo == hi`` (held fixed) are not searched. ``order``
+    gives the harmonic of each coordinate (0 for ``T``); with ``de`` the
+    coordinates below the highest harmonic are searched first (the others
+    held at ``z = 0``), then the whole box from a population seeded by the
+    best of them.
 
     Returns
     -------
@@ -197,27 +213,32 @@ def screen(
 
     rng = np.random.default_rng(seed)
     D = free.size
-    n_de = 0
     if method == "de":
-        pop = 15
-        gens = max(budget // 2 // (pop * D) - 1, 1)
-        differential_evolution(
-            lambda u: objective(np.ascontiguousarray(np.atleast_2d(u.T))),
-            [(0.0, 1.0)] * D, popsize=pop, maxiter=gens, tol=0.0, atol=0.0,
-            polish=False, init="sobol" if _pow2(pop * D) else "latinhypercube",
-            rng=rng, vectorized=True, updating="deferred", mutation=(0.5, 1.0),
-            recombination=0.7)
-        n_de = sum(u.shape[0] for u in seen_U)
-    if budget > n_de:
-        objective(rng.uniform(0.0, 1.0, (budget - n_de, D)))
+        o = np.zeros(lo.size, np.int64) if order is None else np.asarray(order, np.int64)
+        low = np.flatnonzero(o[free] < o[free].max(initial=0))
+        init: Any = "sobol" if _pow2(POPSIZE * D) else "latinhypercube"
+        if 0 < low.size < D:  # the lower harmonics first, the others at z = 0
+            centre = np.clip(-a[free] / np.where(span[free] > 0, span[free], 1.0), 0.0, 1.0)
+
+            def lifted(u: NDArray[np.float64]) -> NDArray[np.float64]:
+                U = np.tile(centre, (u.shape[1], 1))
+                U[:, low] = u.T
+                return objective(U)
+
+            _evolve(lifted, low.size, budget // 2, rng, "sobol" if _pow2(POPSIZE * low.size)
+                    else "latinhypercube")
+            U0, f0 = np.vstack(seen_U), np.concatenate(seen_f)
+            seeds = spread_best(U0, f0, POPSIZE * D // 2, min_separation=SEED_SEPARATION)
+            init = np.vstack([U0[seeds], rng.uniform(0.0, 1.0, (POPSIZE * D - len(seeds), D))])
+        used = sum(u.shape[0] for u in seen_U)
+        _evolve(lambda u: objective(np.ascontiguousarray(np.atleast_2d(u.T))), D,
+                budget - used, rng, init)
+    used = sum(u.shape[0] for u in seen_U)
+    if budget > used:  # what DE's whole generations leave, or the random screen
+        objective(rng.uniform(0.0, 1.0, (budget - used, D)))
     U = np.vstack(seen_U)
     f = np.concatenate(seen_f)
-    if n_de:
-        idx = spread_best(U[:n_de], f[:n_de], -(-count // 2))
-        idx += [n_de + i for i in spread_best(U[n_de:], f[n_de:], count - len(idx),
-                                              taken=U[idx])]
-    else:
-        idx = spread_best(U, f, count)
+    idx = spread_best(U, f, count)
     X = to_X(U[idx])
     starts = [(x[:-1].copy(), float(x[-1])) for x in X]
     best = float(1.0 / f[idx[0]]) if idx and f[idx[0]] < 1e299 else float("nan")
@@ -225,6 +246,15 @@ def screen(
     logger.info("screen %s: %d evaluations in %.2f s, best eta_nodes %.5g", method, f.size,
                 rep.seconds, best)
     return starts, rep
+
+
+def _evolve(objective: Any, D: int, budget: int, rng: np.random.Generator, init: Any) -> None:
+    """Vectorised, seeded differential evolution over ``[0, 1]^D`` (whole generations)."""
+    pop = init.shape[0] if isinstance(init, np.ndarray) else POPSIZE * D
+    differential_evolution(objective, [(0.0, 1.0)] * D, popsize=POPSIZE,
+                           maxiter=max(budget // pop - 1, 1), tol=0.0, atol=0.0, polish=False,
+                           init=init, rng=rng, vectorized=True, updating="deferred",
+                           mutation=(0.5, 1.0), recombination=0.7)
 
 
 def _pow2(n: int) -> bool:
