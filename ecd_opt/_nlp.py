@@ -5,7 +5,11 @@ built and solved through :class:`NlpSolver`: built once from symbolic
 ``x``, ``p``, ``f``, ``g``; solved many times with new ``x0``, ``p`` and
 bounds; the outcome is an :class:`NlpOutcome` with Ipopt's own status.
 
-Ipopt is silent by default; extra Ipopt options pass through as
+Ipopt is silent by default, and its final point is projected onto the
+variable bounds (``honor_original_bounds = yes``: since Ipopt 3.14 it is
+otherwise returned up to ``bound_relax_factor`` = 1e-8 relative outside
+them, e.g. a spring stiffness of ``5.00000005`` for ``stiffness_max = 5``).
+Extra Ipopt options pass through as
 ``ipopt_options`` (keys without the ``ipopt.`` prefix). Unknown options
 raise :class:`~ecd_opt.errors.InputError` at construction.
 
@@ -34,7 +38,8 @@ from . import _interrupt
 from .errors import InputError
 from .status import SolveStatus, status_from_ipopt
 
-_SILENT: dict[str, Any] = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
+_DEFAULTS: dict[str, Any] = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                             "ipopt.honor_original_bounds": "yes"}
 
 _log = logging.getLogger(__name__)
 
@@ -95,7 +100,7 @@ class NlpSolver:
         name: str = "nlp",
     ) -> NlpSolver:
         """Build the solver (exact Hessian, MUMPS, silent)."""
-        opts: dict[str, Any] = dict(_SILENT)
+        opts: dict[str, Any] = dict(_DEFAULTS)
         for k, val in (ipopt_options or {}).items():
             opts[k if k.startswith("ipopt.") else f"ipopt.{k}"] = val
         try:

@@ -306,6 +306,23 @@ def test_casadi_warnings_go_to_the_log(capsys, caplog):
     assert "NaN detected" in caplog.text
 
 
+def test_the_optimum_is_never_outside_the_variable_bounds():
+    # Ipopt relaxes bounds by bound_relax_factor; an active bound must come back exact
+    import casadi as ca
+
+    from ecd_opt._nlp import NlpSolver
+
+    x = ca.SX.sym("x", 2)
+    nlp = NlpSolver.build(x, ca.SX(0, 1), (x[0] - 3.0) ** 2 + (x[1] + 7.0) ** 2, ca.SX(0, 1))
+    out = nlp.solve([0.5, 0.5], lbx=[0.0, -5.0], ubx=[5.0 / 3.0, 5.0])
+    assert out.success
+    assert out.x[0] == 5.0 / 3.0 and out.x[1] == -5.0
+    raw = NlpSolver.build(x, ca.SX(0, 1), (x[0] - 3.0) ** 2 + (x[1] + 7.0) ** 2, ca.SX(0, 1),
+                          ipopt_options={"honor_original_bounds": "no"})
+    loose = raw.solve([0.5, 0.5], lbx=[0.0, -5.0], ubx=[5.0 / 3.0, 5.0])
+    assert loose.x[0] > 5.0 / 3.0  # what Ipopt 3.14 returns without the projection
+
+
 _CTRL_C_CHILD = """
 import os, signal, threading, traceback
 import casadi as ca

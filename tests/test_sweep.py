@@ -98,6 +98,11 @@ BAD_SPECS = [
     ('"sweep.x" = [1]', "no table [sweep]"),
     ('"fourier.harmonics" = [2, 20]', "quadrature.points must be >="),
     ('"efficiency.R" = [1.0]\n"drive.R" = [2.0]', "give it once"),
+    ('"drive.bus" = ["both"]', "drive.bus"),
+    ('"drive.viscous" = [[0.1, -0.1]]', "drive.viscous"),
+    ('"drive.v_s" = [0.0]', "drive.v_s"),
+    ('"springs.stiffness_max" = [[-1.0, 0.0]]', "springs.stiffness_max"),
+    ('"springs.rest_range" = [[[0.5, -0.5], [-1.0, 1.0]]]', "springs.rest_range"),
 ]
 
 
@@ -125,6 +130,22 @@ def test_bad_backend_exit_2_before_any_work(tmp_path, capsys, no_solves, args, m
     err = capsys.readouterr().err
     assert code == 2 and match in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_the_drive_terms_and_springs_can_be_swept(tmp_path, no_solves):
+    spec = SMALL + """[sweep]
+"drive.viscous" = [[0.0, 0.0], [0.05, 0.02]]
+"drive.bus" = ["per_axis", "shared"]
+"springs.stiffness_max" = [[0.0, 0.0], [5.0, 5.0]]
+"springs.rest_range" = [[[-1.0, 1.0], [-2.0, 2.0]]]
+"""
+    pts = expand_grid(load_config(_config(tmp_path, spec)))
+    assert len(pts) == 8
+    last = pts[-1].config
+    assert last.drive.viscous == (0.05, 0.02) and last.drive.bus == "shared"
+    assert last.springs.mode == "codesign" and last.springs.stiffness_max == (5.0, 5.0)
+    assert last.springs.rest_range == ((-1.0, 1.0), (-2.0, 2.0))
+    assert pts[0].config.drive.viscous == (0.0, 0.0) and pts[0].config.drive.bus == "per_axis"
 
 
 def test_a_config_without_a_sweep_table_is_an_input_error(tmp_path, no_solves):
@@ -351,3 +372,31 @@ def test_reused_nlps_give_the_answer_of_a_fresh_solve(tmp_path, model):
         assert row["status"] == job.status.value
         refined.append(job.with_ecd.stats["refinements"])
     assert refined[0] >= 1  # the second point ran on a level the first one built
+
+
+@pytest.mark.slow
+def test_a_spring_sweep_reports_the_spring_and_the_saving(tmp_path):
+    spec = SMALL_FIXED_GAMMA + """[drive]
+model = "electrical"
+R = 1.0
+k = 1.0
+gear = 1.0
+[sweep]
+"springs.stiffness_max" = [[0.0, 0.0], [5.0, 5.0]]
+"springs.rest_range" = [[[-3.0, 3.0], [-3.0, 3.0]]]
+"""
+    out = tmp_path / "out"
+    res = run_sweep(load_config(_config(tmp_path, spec)), out=out, plots=False)
+    assert res.success
+    none, free = res.rows
+    for r in res.rows:
+        assert r["eta_rigid"] is not None and r["saving"] is not None
+        assert all(0.0 <= k <= 5.0 + 1e-9 for k in r["spring_stiffness"])
+        assert r["eta"] >= r["eta_rigid"] * (1 - 1e-6)  # zero stiffness is feasible
+    assert none["spring_stiffness"] == [0.0, 0.0]
+    assert none["eta"] == pytest.approx(none["eta_rigid"], rel=1e-6)
+    assert abs(none["saving"]) <= 1e-6
+    assert free["saving"] > 0.0 and max(free["spring_stiffness"]) > 0.0
+    with open(out / "sweep.csv", newline="") as fh:
+        table = list(csv.DictReader(fh))
+    assert json.loads(table[1]["spring_stiffness"]) == free["spring_stiffness"]

@@ -14,7 +14,9 @@ values put in.
 allowed range at the first problem: the table is there and not empty;
 each key names an existing table and key (``sweep`` itself cannot be
 swept; ``efficiency.*`` is read as ``drive.*``, the table's old name);
-each value alone is accepted by its table (type, length, range);
+each value alone is accepted by its table (type, length, range), or, for
+a key that needs another swept key (``springs.rest_range`` needs
+``springs.stiffness_max``), with the first values of the other swept keys;
 each combination is a valid config (e.g. ``quadrature.points >= 4 m + 1``)
 and a valid efficiency problem (``W_out > 0``, A and B reachable, the fine
 grid finer than the refined nodes).
@@ -139,12 +141,16 @@ def expand_grid(config: Config) -> list[SweepPoint]:
                              f"allowed: {', '.join(allowed[table])}")
     base = config.to_dict()
     base.pop("sweep", None)
+    first = {k: thaw(vals[0]) for k, vals in grid}
     for key, grid_values in grid:
         for val in grid_values:
             try:
                 Config.from_dict(_with(base, {key: thaw(val)}))
             except InputError as exc:
-                raise InputError(f"sweep: \"{key}\" = {canonical(val)}: {exc}") from None
+                try:  # a key that needs another swept key (springs.rest_range)
+                    Config.from_dict(_with(base, {**first, key: thaw(val)}))
+                except InputError:
+                    raise InputError(f"sweep: \"{key}\" = {canonical(val)}: {exc}") from None
     keys = [k for k, _ in grid]
     points = []
     for i, combo in enumerate(itertools.product(*(vals for _, vals in grid))):

@@ -10,7 +10,11 @@ price of the second law; ``T`` [s], ``phi12_avg`` [W], ``E1_avg``,
 optimum; ``gamma`` [-] the second-law weight used and ``gamma_21`` [-] the
 computed sup-ratio (empty when ``solve.gamma`` is given); ``local_optima``
 the number of distinct local optima among the converged starts of the ECD
-solve; ``success``, ``status`` and ``message`` of the point's job;
+solve; with ``[springs]`` on, ``spring_stiffness`` [N m/rad] and
+``spring_rest`` [rad] (per joint) of the ECD optimum's spring,
+``eta_rigid`` [-] the rigid arm's optimum on the same task and ``saving``
+[-] ``= 1 - E_in / E_in_rigid`` (empty without springs); ``success``,
+``status`` and ``message`` of the point's job;
 ``seconds`` its wall time and ``worker`` the ``host:pid`` that solved it.
 Figures of an optimum that is not verified are left empty (``null``): an
 unverified iterate is not a result.
@@ -44,7 +48,8 @@ JOURNAL_NAME = "sweep.rows.jsonl"
 #: columns after ``point`` and the swept keys
 RESULT_COLUMNS: tuple[str, ...] = (
     "eta", "eta_free", "price", "T", "phi12_avg", "E1_avg", "E2_avg", "energy_ratio",
-    "gamma", "gamma_21", "local_optima", "success", "status", "message", "seconds", "worker",
+    "gamma", "gamma_21", "local_optima", "spring_stiffness", "spring_rest", "eta_rigid",
+    "saving", "success", "status", "message", "seconds", "worker",
 )
 
 _ETA_RTOL = 1e-6  # starts whose node eta agree to this are one local optimum ...
@@ -103,6 +108,7 @@ def point_row(index: int, values: dict[str, Any], job: Any, *, seconds: float,
         "gamma": _num(job.gamma),
         "gamma_21": _num(gres.gamma_21) if gres is not None else None,
         "local_optima": count_local_optima(a),
+        **_spring_columns(getattr(job, "springs", None)),
         "success": bool(job.success),
         "status": str(getattr(job.status, "value", job.status)),
         "message": str(job.message),
@@ -110,6 +116,15 @@ def point_row(index: int, values: dict[str, Any], job: Any, *, seconds: float,
         "worker": worker,
     })
     return row
+
+
+def _spring_columns(s: dict[str, Any] | None) -> dict[str, Any]:
+    if not s:
+        return {"spring_stiffness": None, "spring_rest": None, "eta_rigid": None,
+                "saving": None}
+    return {"spring_stiffness": [_num(k) for k in s["stiffness"]],
+            "spring_rest": [_num(q) for q in s["rest"]], "eta_rigid": _num(s.get("eta_rigid")),
+            "saving": _num(s.get("saving"))}
 
 
 def error_row(index: int, values: dict[str, Any], exc: BaseException, *, seconds: float,
