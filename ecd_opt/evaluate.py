@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _validate as v
 from .averages import CycleAverages, build_cycle_averages
 from .config.core import Config
+from .config.springs import rest_angles
 from .errors import InputError
 from .fourier import FourierTrajectory
 from .model import ArmModel, build_arm_model
@@ -74,6 +75,9 @@ class CycleEvaluation(ResultContract):
         the smooth averages from N to 2N, relative to the energy scale),
         ``E_in_nodes`` (the plain N-node value [J]) and
         ``E_in_nodes_vs_fine`` (its relative difference to ``E_in``).
+    spring : ndarray (4,)
+        The parallel spring ``(k1, k2, k1 q01, k2 q02)`` [N m/rad, N m]
+        evaluated with (zeros: the rigid arm).
     """
 
     T: float
@@ -93,6 +97,7 @@ class CycleEvaluation(ResultContract):
     eta_electrical: float
     boundary_residual: float
     quadrature: dict[str, Any] = field(default_factory=dict)
+    spring: NDArray[np.float64] = field(default_factory=lambda: np.zeros(4))
 
     _headline: ClassVar[tuple[str, ...]] = ("T", "E1_avg", "E2_avg", "phi12_avg", "E_in",
                                             "eta", "boundary_residual")
@@ -134,10 +139,19 @@ class CycleEvaluation(ResultContract):
             f"E_in ({self.model:10s}) {self.E_in:.6g} J",
             f"eta               {self.eta:.6g}",
             f"boundary residual {self.boundary_residual:.3g}",
+            *self._spring_lines(),
             f"N = {q['points']}: N vs 2N {q['N_vs_2N']:.2e}; "
             f"E_in at N nodes vs fine grid {q['E_in_nodes_vs_fine']:.2e}",
         ]
         return "\n".join(lines)
+
+    def _spring_lines(self) -> list[str]:
+        sp = np.asarray(self.spring, float)
+        if not np.any(sp):
+            return []
+        q0 = rest_angles(sp)
+        return [f"spring k          {sp[0]:.6g}, {sp[1]:.6g} N m/rad; "
+                f"q0 {q0[0]:.6g}, {q0[1]:.6g} rad"]
 
 
 @dataclass(frozen=True)
@@ -281,6 +295,7 @@ class Evaluator:
             quadrature={"points": self.averages.points, "fine_points": self.fine.points,
                         "N_vs_2N": n_vs_2n, "E_in_nodes": E_nodes,
                         "E_in_nodes_vs_fine": abs(E_nodes - E_in) / max(abs(E_in), 1e-300)},
+            spring=self.spring_vector(spring),
         )
 
     def powers(

@@ -5,8 +5,11 @@ Notation
 ``result.json`` holds ``config`` (every table of the run) and the two
 optima ``with_ecd`` and ``without_ecd``, each with the period ``T`` [s],
 the free coefficients ``z`` and the full coefficients ``c`` [rad] (the
-layout of :attr:`ecd_opt.fourier.FourierTrajectory.c`). Evaluating an
-optimum with the stored config reproduces the solve's ``eta``.
+layout of :attr:`ecd_opt.fourier.FourierTrajectory.c`) and the parallel
+``spring = (k1, k2, k1 q01, k2 q02)`` [N m/rad, N m] the solve used (zeros
+for the rigid arm, the optimum's own spring when co-designed). Evaluating
+an optimum with the stored config and spring reproduces the solve's
+``eta``.
 """
 
 from __future__ import annotations
@@ -16,12 +19,15 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .config.core import Config
 from .errors import InputError
 from .fourier import FourierTrajectory
 
 __all__ = ["OPTIMA", "is_result_document", "read_json_file", "stored_config",
-           "stored_trajectory"]
+           "stored_spring", "stored_trajectory"]
 
 #: the optima stored in ``result.json``
 OPTIMA: tuple[str, ...] = ("with_ecd", "without_ecd")
@@ -119,3 +125,29 @@ def stored_trajectory(data: Any, which: Which = "with_ecd",
         return FourierTrajectory.from_coefficients(opt["c"], float(opt["T"]))
     except (TypeError, ValueError) as exc:
         raise InputError(f"{source}: {which}: {exc}") from None
+
+
+def stored_spring(data: Any, which: Which = "with_ecd",
+                  source: str = "result.json") -> NDArray[np.float64] | None:
+    """The parallel spring ``(k1, k2, k1 q01, k2 q02)`` stored with one optimum.
+
+    ``None`` when the document stores none (a result written before springs
+    existed); zeros for the rigid arm.
+
+    Raises
+    ------
+    InputError
+        If the stored spring is not four finite numbers.
+    """
+    opt = data.get(which) if isinstance(data, dict) else None
+    raw = opt.get("spring") if isinstance(opt, dict) else None
+    if raw is None:
+        return None
+    try:
+        sp = np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):
+        sp = np.full(0, np.nan)
+    if sp.shape != (4,) or not np.all(np.isfinite(sp)):
+        raise InputError(f"{source}: {which}.spring must be 4 finite numbers "
+                         f"(k1, k2, k1 q01, k2 q02), got {raw!r}")
+    return sp

@@ -30,6 +30,7 @@ GAMMA_21 = 1.64 / 0.75
 RIGID_REL = 1e-9  # fixed zero stiffness against the rigid arm
 WORK_ATOL = 1e-9  # spring net work per cycle, relative to the peak stored energy
 GRID_REL = 1e-9  # no grid point may beat the convex optimum by more than rounding
+EVAL_REL = 1e-9  # ecd-opt evaluate of a stored optimum against the solve's own figures
 
 DRIVE = DriveParams(model="electrical", regen=0.3, viscous=(0.05, 0.05), coulomb=(0.1, 0.1))
 
@@ -207,6 +208,39 @@ def test_cli_solve_prints_spring_and_saving(tmp_path, capsys):
     assert d["rigid"]["success"] and s["eta"] >= s["eta_rigid"]
     assert s["E_in"] == pytest.approx(d["with_ecd"]["E_in"], rel=1e-12)
     assert max(abs(w) for w in s["net_work"]) < 1e-6
+    # ecd-opt evaluate of the result reproduces the solve: it evaluates the stored spring
+    assert main(["evaluate", "--trajectory", str(out / "result.json"), "--json"]) == 0
+    ev = json.loads(capsys.readouterr().out)
+    assert ev["spring"] == d["with_ecd"]["spring"]
+    assert ev["eta"] == pytest.approx(d["with_ecd"]["eta"], rel=EVAL_REL)
+    # the bare motion with the co-design config: its own best spring, the same one
+    traj = tmp_path / "traj.json"
+    traj.write_text(json.dumps({"T": d["with_ecd"]["T"], "z": d["with_ecd"]["z"]}))
+    assert main(["evaluate", "--trajectory", str(traj), "--config", str(cfg), "--json"]) == 0
+    bare = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(bare["spring"], d["with_ecd"]["spring"], rtol=1e-6, atol=1e-8)
+    assert bare["eta"] == pytest.approx(d["with_ecd"]["eta"], rel=1e-7)
+    # a fixed spring given by --config is the one evaluated
+    fixed = tmp_path / "f.toml"
+    fixed.write_text('[drive]\nmodel = "electrical"\nviscous = [0.05, 0.05]\n'
+                     'coulomb = [0.1, 0.1]\n[springs]\nstiffness = [0.0, 0.0]\n'
+                     'rest = [0.0, 0.0]\n[solve]\ngamma = 2.2\n')
+    assert main(["evaluate", "--trajectory", str(out / "result.json"), "--config", str(fixed),
+                 "--json"]) == 0
+    rigid = json.loads(capsys.readouterr().out)
+    assert rigid["spring"] == [0.0, 0.0, 0.0, 0.0]
+    assert rigid["E_in"] == pytest.approx(s["E_in_rigid_motion"], rel=EVAL_REL)
+
+
+def test_a_stored_spring_that_is_not_four_numbers_is_an_input_error():
+    from ecd_opt.stored_result import stored_spring
+
+    assert stored_spring({"with_ecd": {"T": 1.0}}) is None
+    np.testing.assert_array_equal(stored_spring({"with_ecd": {"spring": [1, 2, 3, 4]}}),
+                                  [1.0, 2.0, 3.0, 4.0])
+    for bad in ([1.0, 2.0], ["a", 1, 2, 3], [1.0, float("nan"), 0.0, 0.0]):
+        with pytest.raises(InputError, match="with_ecd.spring must be 4 finite numbers"):
+            stored_spring({"with_ecd": {"spring": bad}})
 
 
 @pytest.mark.slow

@@ -3,19 +3,31 @@
 ``--trajectory`` takes a trajectory JSON (``T`` and ``z``, or ``T``, ``a``
 and ``b``) or the ``result.json`` of ``ecd-opt solve`` (``--which`` picks
 the optimum; its stored config is used unless ``--config`` is given).
+
+The parallel spring evaluated with: a fixed ``[springs]`` spring of
+``--config`` when one is given; else the spring stored with the optimum of
+a ``result.json`` (the co-designed one of a co-design solve); else, with
+``[springs]`` co-design bounds, the exact best spring of this motion within
+them (:func:`ecd_opt.efficiency.springs.best_spring`); else none.
 """
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from ..errors import InputError
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError, SolverError
 from ..evaluate import Evaluator
+from ..fourier import FourierTrajectory
 from ..stored_result import (
     OPTIMA,
     is_result_document,
     read_json_file,
     stored_config,
+    stored_spring,
     stored_trajectory,
 )
 from ..trajectory_file import parse_trajectory
@@ -55,10 +67,30 @@ def run(args: argparse.Namespace) -> int:
             raise InputError("--which applies only to a result.json of ecd-opt solve")
         ev = Evaluator.from_config(config_from(args))
         traj = parse_trajectory(data, ev.averages.bmap, ev.qA, ev.qB)
-    res = ev.evaluate(traj)
+    res = ev.evaluate(traj, spring=_spring(ev, traj, data, args))
     require_finite(res.to_dict())  # an overflowed quantity is never a result: exit 1
     if args.json:
         emit_json(res.to_dict())
     else:
         emit(res.summary())
     return 0
+
+
+def _spring(ev: Evaluator, traj: FourierTrajectory, data: Any,
+            args: argparse.Namespace) -> NDArray[np.float64] | None:
+    """The spring to evaluate with (see the module docstring); ``None``: the config's."""
+    mode = ev.config.springs.mode
+    if mode == "fixed" and args.config is not None:
+        return None
+    if is_result_document(data):
+        sp = stored_spring(data, args.which or "with_ecd", args.trajectory)
+        if sp is not None:
+            return sp
+    if mode == "codesign":
+        from ..efficiency.springs import best_spring
+
+        res = best_spring(ev, traj)
+        if not res.success:
+            raise SolverError(f"the best spring of this motion was not found: {res.message}")
+        return res.spring
+    return None

@@ -25,12 +25,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
 from ..errors import InputError
 
-__all__ = ["SpringSettings", "SPRING_MODES"]
+__all__ = ["SpringSettings", "SPRING_MODES", "rest_angles"]
 
 SPRING_MODES: tuple[str, ...] = ("off", "fixed", "codesign")
 _DEFAULT_RANGE = ((-math.pi, math.pi), (-math.pi, math.pi))
@@ -142,3 +142,10 @@ class SpringSettings:
         if self.rest_range is not None:
             out["rest_range"] = [list(r) for r in self.rest_range]
         return out
+
+
+def rest_angles(spring: ArrayLike) -> NDArray[np.float64]:
+    """``q0_i = kq_i / k_i`` [rad] (NaN where ``k_i = 0``: no spring, no rest angle)."""
+    sp = np.asarray(spring, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(sp[0:2] > 0, sp[2:4] / np.where(sp[0:2] > 0, sp[0:2], 1.0), np.nan)

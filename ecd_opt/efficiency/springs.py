@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._nlp import NlpSolver
 from ..config.core import Config
 from ..config.drive import DRIVE_INDEX, DRIVE_SIZE
+from ..config.springs import rest_angles
 from ..evaluate import Evaluator
 from ..fourier import FourierTrajectory
 from ..quadrature import cycle_integral
@@ -199,13 +200,6 @@ def best_spring(evaluator: Evaluator, traj: FourierTrajectory,
     rr = cfg.springs.rest_range or ((0.0, 0.0), (0.0, 0.0))
     return inner.solve(np.asarray(nd["motor_torque"]), np.asarray(nd["q"]),
                        np.asarray(nd["dq"]), traj.T, d, kmax, rr)
-
-
-def rest_angles(spring: ArrayLike) -> NDArray[np.float64]:
-    """``q0_i = kq_i / k_i`` [rad] (NaN where ``k_i = 0``: no spring, no rest angle)."""
-    sp = np.asarray(spring, float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(sp[0:2] > 0, sp[2:4] / np.where(sp[0:2] > 0, sp[0:2], 1.0), np.nan)
 
 
 @dataclass(frozen=True)
