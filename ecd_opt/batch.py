@@ -44,7 +44,7 @@ import os
 import shutil
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import casadi as ca
@@ -328,6 +328,10 @@ class ScreenEvaluator:
         ``function`` over ``chunk`` columns.
     chunk, points, n_features : int
         Columns per call, nodes ``N``, ``n_free + 1``.
+    threads : int
+        Threads of the mapped calls. A call of ``n < chunk`` rows (a DE
+        generation) maps over exactly ``n`` columns (kept per ``n``) rather
+        than padding to ``chunk``.
     """
 
     function: ca.Function
@@ -335,6 +339,8 @@ class ScreenEvaluator:
     chunk: int
     points: int
     n_features: int
+    threads: int = 1
+    _exact: dict[int, ca.Function] = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def from_averages(cls, av: CycleAverages, *, chunk: int = 256,
@@ -358,7 +364,15 @@ class ScreenEvaluator:
         f = ca.Function("screen", [X, par], [ca.cse(ca.vertcat(*outs))], ["X", "par"],
                         ["figures"])
         return cls(function=f, mapped=f.map(chunk, "thread", n_thr), chunk=chunk, points=N,
-                   n_features=nf + 1)
+                   n_features=nf + 1, threads=n_thr)
+
+    def _mapped(self, n: int) -> ca.Function:
+        """``function`` mapped over exactly ``n`` columns (built on first use, kept)."""
+        if n == self.chunk:
+            return self.mapped
+        if n not in self._exact:
+            self._exact[n] = self.function.map(n, "thread", self.threads)
+        return self._exact[n]
 
     def evaluate(self, X: ArrayLike, par: ArrayLike) -> NDArray[np.float64]:
         """The :data:`SCREEN_OUTPUTS` of the rows of ``X`` (``(n, n_features)``), ``(n, 12)``."""
@@ -369,13 +383,10 @@ class ScreenEvaluator:
         n = Xa.shape[0]
         out = np.empty((n, len(SCREEN_OUTPUTS)))
         k = self.chunk
-        for start in range(0, n, k):
+        for start in range(0, n, k):  # whole chunks, then the rest mapped exactly
             stop = min(start + k, n)
-            xin = np.empty((k, Xa.shape[1]))
-            xin[:] = Xa[start]
-            xin[: stop - start] = Xa[start:stop]
-            res = np.asarray(self.mapped(xin.T, pv))
-            out[start:stop] = res[:, : stop - start].T
+            res = np.asarray(self._mapped(stop - start)(Xa[start:stop].T, pv))
+            out[start:stop] = res.T
         return out
 
 

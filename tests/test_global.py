@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 import pytest
 
-from ecd_opt.batch import SCREEN_OUTPUTS
+from ecd_opt.batch import SCREEN_OUTPUTS, SCREEN_PARAMS
 from ecd_opt.cli.main import main
 from ecd_opt.config.core import Config, FourierSettings
 from ecd_opt.config.drive import DRIVE_SIZE, DriveParams
@@ -92,6 +92,20 @@ def test_screen_evaluator_matches_the_nlp_nodes(el_problem):
         want = [*np.abs(tau).max(1), *np.abs(dq).max(1), q[0].min(), q[0].max(), q[1].min(),
                 q[1].max()]
         np.testing.assert_allclose(row[4:], want, rtol=SCREEN_RTOL)
+
+
+def test_screen_evaluator_is_the_same_for_any_call_size(el_problem):
+    prob = el_problem
+    scr = prob.screener
+    par = prob.parameters(prob.config, GAMMA_21)
+    rng = np.random.default_rng(7)
+    n = 2 * scr.chunk + 3
+    X = np.column_stack([rng.uniform(-0.5, 0.5, (n, scr.n_features - 1)), rng.uniform(1, 6, n)])
+    whole = scr.evaluate(X, par)
+    one = np.vstack([np.asarray(scr.function(x, par[:SCREEN_PARAMS])).T for x in X[:3]])
+    np.testing.assert_array_equal(whole[:3], one)
+    for size in (1, 105, scr.chunk - 1, scr.chunk, scr.chunk + 1):
+        np.testing.assert_array_equal(scr.evaluate(X[:size], par), whole[:size])
 
 
 def test_merit_ranks_feasible_by_efficiency_and_penalises_violations():
