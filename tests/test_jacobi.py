@@ -66,6 +66,36 @@ def test_integrated_and_closed_form_agree_on_random_constant_PQ():
     assert found >= 3
 
 
+@pytest.mark.parametrize("n, k, T", [(2, 1.0, 5.0), (4, 1.0, 5.0), (2, 0.01, 40.0)])
+def test_an_even_multiplicity_conjugate_point_is_found(n, k, T):
+    # P = I, Q = -k I: h = sin(sqrt(k) t) / sqrt(k) I, det h = (...)^n keeps its sign for
+    # even n; the conjugate point pi / sqrt(k) has multiplicity n
+    r = jacobi_test(np.eye(n), -k * np.eye(n), T)
+    assert r.conjugate_point == pytest.approx(np.pi / np.sqrt(k), abs=CP_TOL * max(1, T))
+    assert r.verdict == "not a minimum" and r.closed_form_agrees
+
+
+def test_an_odd_multiplicity_zero_is_located_too():
+    r = jacobi_test(np.eye(3), -np.eye(3), 5.0)  # det h = sin(t)^3: flat at pi
+    assert abs(r.conjugate_point - np.pi) < CP_TOL and r.closed_form_agrees
+
+
+@pytest.mark.parametrize("gap", [1e-3, 1e-5])
+def test_two_close_zeros_give_the_first(gap):
+    # two simple zeros, pi / sqrt(1 + gap) and pi, closer than one integrator step
+    Q = -np.diag([1.0, 1.0 + gap])
+    r = jacobi_test(np.eye(2), Q, 5.0)
+    assert abs(r.conjugate_point - np.pi / np.sqrt(1.0 + gap)) < CP_TOL
+    assert r.closed_form_agrees
+
+
+def test_a_near_miss_is_no_conjugate_point():
+    # zeros at pi and pi / sqrt(0.2) = 7.02, both beyond T = 3.1, where det h is already
+    # small (sin(3.1) = 0.04): no zero may be reported inside
+    r = jacobi_test(np.eye(2), -np.diag([1.0, 0.2]), 3.1)
+    assert r.conjugate_point is None and r.verdict == "weak minimum"
+
+
 def test_closed_form_formula():
     P = np.diag([2.0, 1.0])
     Q = np.diag([-8.0, 3.0])  # P^-1 Q = diag(-4, 3): conjugate point pi / 2

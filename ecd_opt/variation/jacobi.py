@@ -12,11 +12,20 @@ solution with ``h(a) = 0``, ``h'(a) = I``; a *conjugate point* is a
 The system is integrated in canonical first-order form ``h' = P^-1 (y -
 R^T h)``, ``y' = R h' + Q h`` (``y = P h' + R^T h``, no derivative of ``P``
 needed) with :func:`scipy.integrate.solve_ivp` and an event on
-``det h / (t - a)^n``, which is ``det h'(a) = 1`` at ``a`` and changes sign
-exactly at conjugate points. Every ``segment`` [s] the pair ``(h, y)`` is
-right-multiplied by ``R_qr^-1`` from a QR factorisation of ``[h; y]`` with
-positive diagonal: zeros and the sign of ``det h`` are kept, overflow of the
-sinh-like solutions is not; ``log|det h|`` is accumulated.
+``det h / (t - a)^n`` (its ``n``-th root, keeping the sign, so that the
+root finder resolves zeros of any multiplicity), which is ``det h'(a) = 1``
+at ``a`` and changes sign at conjugate points of odd multiplicity. A
+conjugate point of even multiplicity (``P = I``, ``Q = -I`` in two
+dimensions: ``det h = sin(t)^2``) keeps the sign; it is found as a zero of
+the scale-free ``sigma_min(h) / sigma_max([h; y])`` (an interior local
+minimum on a grid of the dense solution, zoomed into and refined by
+golden-section search, below 1e-7); so are two simple zeros closer than
+one integrator step.
+
+Every ``segment`` [s] the pair ``(h, y)`` is right-multiplied by
+``R_qr^-1`` from a QR factorisation of ``[h; y]`` with positive diagonal:
+zeros and the sign of ``det h`` are kept, overflow of the sinh-like
+solutions is not; ``log|det h|`` is accumulated.
 
 Closed form for constant ``P``, ``Q`` (``R = 0``): with ``P^-1 Q = V diag(l)
 V^-1``, ``h(t) = V diag(s_k(t - a)) V^-1`` where ``s_k(t) = sinh(sqrt(l_k)
@@ -53,6 +62,18 @@ Coefficient = ArrayLike | Callable[[float], ArrayLike]
 
 #: relative eigenvalue size treated as zero (definiteness of P)
 _SINGULAR = 1e-10
+#: grid points per segment on which a zero of det h without sign change is searched
+_TOUCH_GRID = 129
+#: only grid minima of sigma_min(h) / sigma_max([h; y]) below this are refined
+_TOUCH_SCREEN = 0.05
+#: finer grids around the first such minimum (to separate close zeros)
+_TOUCH_ZOOM = 2
+#: golden-section tolerance, relative to max(1, t) [s]
+_TOUCH_XTOL = 1e-12
+#: a refined minimum below this is a conjugate point (the integrator's error is ~1e-10)
+_TOUCH_TOL = 1e-7
+#: a touching zero this close (relative) to the sign-change event is the same point
+_TOUCH_SAME = 1e-9
 
 
 @dataclass(frozen=True)
@@ -395,7 +416,10 @@ def _integrate(
 
         def event(t: float, xx: NDArray[np.float64], first: bool = first) -> float:
             d = float(np.linalg.det(xx[: n * n].reshape(n, n)))
-            return d / (t - a) ** n if first and t > a else (1.0 if first else d)
+            g = d / (t - a) ** n if first and t > a else (1.0 if first else d)
+            # the n-th root: a zero of multiplicity m becomes one of order m / n <= 1, which
+            # Brent's root finder resolves (on det itself it failed for P = I, Q = -I, n = 3)
+            return float(np.sign(g) * abs(g) ** (1.0 / n))
 
         event.terminal = True  # type: ignore[attr-defined]
         mask = (t_out >= t0) & (t_out <= t1) & (t_out > a)
@@ -409,6 +433,10 @@ def _integrate(
         ts = t_out[mask]
         if sol.t_events[0].size:
             cp = float(sol.t_events[0][0])
+        touch = _touching_zero(sol, t0, cp if cp is not None else sol.t[-1], n)
+        if touch is not None and (cp is None or touch < cp - _TOUCH_SAME * max(1.0, abs(cp))):
+            cp = touch
+        if cp is not None:
             ts = ts[ts <= cp]
         if ts.size:
             Hs = sol.sol(ts)[: n * n].T.reshape(-1, n, n)
@@ -426,6 +454,66 @@ def _integrate(
         log_scale += step
     return _Run(t=t_out, sign=sign, logdet=logdet, conjugate_point=cp, success=success,
                 message=message, P_eigs=P_eigs)
+
+
+def _singularity(X: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    """``sigma_min(h) / sigma_max([h; y])`` of the columns of ``X`` (scale-free, 0 iff singular)."""
+    m = X.shape[1]
+    H = X[: n * n].T.reshape(m, n, n)
+    HY = np.concatenate([H, X[n * n:].T.reshape(m, n, n)], axis=1)
+    out: NDArray[np.float64] = (np.linalg.svd(H, compute_uv=False)[:, -1]
+                                / np.linalg.svd(HY, compute_uv=False)[:, 0])
+    return out
+
+
+def _touching_zero(sol: Any, t0: float, t1: float, n: int) -> float | None:
+    """The first zero of ``det h`` in ``(t0, t1)`` that the sign-change event can miss.
+
+    A conjugate point of even multiplicity (``P = I``, ``Q = -I``: ``h = sin(t) I``,
+    ``det h = sin(t)^2``) is no sign change, nor are two simple zeros inside one step of
+    the integrator. ``h`` is singular at each: the scale-free :func:`_singularity` dips
+    to zero there, linearly (the crossing is transversal when ``P`` is definite). The
+    first interior local minimum below ``_TOUCH_SCREEN`` on a grid of the dense solution
+    is zoomed into (``_TOUCH_ZOOM`` finer grids, which separate zeros down to about
+    ``1e-4`` of a segment apart) and located by golden-section search; a minimum below
+    ``_TOUCH_TOL`` (far below any figure the integrator resolves) is a zero.
+    """
+    def g(t: NDArray[np.float64]) -> NDArray[np.float64]:
+        return _singularity(sol.sol(t), n)
+
+    lo, hi = t0, t1
+    for _ in range(_TOUCH_ZOOM + 1):
+        if not hi > lo:
+            return None
+        ts = np.linspace(lo, hi, _TOUCH_GRID)
+        gs = g(ts)
+        inner = (gs[1:-1] <= gs[:-2]) & (gs[1:-1] <= gs[2:]) & (gs[1:-1] < _TOUCH_SCREEN)
+        hits = np.flatnonzero(inner)
+        if not hits.size:
+            return None
+        j = int(hits[0]) + 1
+        lo, hi = float(ts[j - 1]), float(ts[j + 1])
+    t_min, g_min = _golden_min(lambda t: float(g(np.array([t]))[0]), lo, hi,
+                               _TOUCH_XTOL * max(1.0, abs(hi)))
+    return t_min if g_min < _TOUCH_TOL else None
+
+
+def _golden_min(f: Callable[[float], float], lo: float, hi: float,
+                xtol: float) -> tuple[float, float]:
+    """Golden-section minimum of a unimodal ``f`` on ``[lo, hi]`` to absolute ``xtol``."""
+    r = (np.sqrt(5.0) - 1.0) / 2.0
+    c, d = hi - r * (hi - lo), lo + r * (hi - lo)
+    fc, fd = f(c), f(d)
+    while hi - lo > xtol:
+        if fc <= fd:
+            hi, d, fd = d, c, fc
+            c = hi - r * (hi - lo)
+            fc = f(c)
+        else:
+            lo, c, fc = c, d, fd
+            d = lo + r * (hi - lo)
+            fd = f(d)
+    return (c, fc) if fc <= fd else (d, fd)
 
 
 def _renormalise(xe: NDArray[np.float64], n: int) -> tuple[NDArray[np.float64], float]:
