@@ -61,7 +61,8 @@ from .errors import InputError
 from .model import ArmModel, build_arm_model
 
 __all__ = ["BatchEvaluator", "BatchAverages", "BATCH_OUTPUTS", "ScreenEvaluator",
-           "SCREEN_OUTPUTS", "find_compiler"]
+           "SCREEN_OUTPUTS", "SCREEN_PARAMS", "SCREEN_SPRING_PARAMS", "find_compiler",
+           "screen_spring"]
 
 _log = logging.getLogger(__name__)
 
@@ -79,6 +80,8 @@ SCREEN_OUTPUTS: tuple[str, ...] = (
 )
 #: length of the parameter vector of :class:`ScreenEvaluator`: ``(qAB, F, p, drive)``
 SCREEN_PARAMS = 4 + 2 + 10 + DRIVE_SIZE
+#: with co-designed springs: then ``rest_lo`` (2), ``rest_hi`` (2) [rad], ``k_max`` (2) [N m/rad]
+SCREEN_SPRING_PARAMS = SCREEN_PARAMS + 6
 #: flags of the JIT compiler: reassociation of the node sums is allowed (about 25% faster,
 #: results within 1e-13 of the virtual machine); not -ffast-math, which also assumes finite
 #: math and, with some GCC versions, links start-up code that switches the whole process to
@@ -328,6 +331,9 @@ class ScreenEvaluator:
         ``function`` over ``chunk`` columns.
     chunk, points, n_features : int
         Columns per call, nodes ``N``, ``n_free + 1``.
+    n_par : int
+        Entries of ``par`` used (:data:`SCREEN_PARAMS`, or
+        :data:`SCREEN_SPRING_PARAMS` with springs).
     threads : int
         Threads of the mapped calls. A call of ``n < chunk`` rows (a DE
         generation) maps over exactly ``n`` columns (kept per ``n``) rather
@@ -340,31 +346,53 @@ class ScreenEvaluator:
     points: int
     n_features: int
     threads: int = 1
+    n_par: int = SCREEN_PARAMS
     _exact: dict[int, ca.Function] = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def from_averages(cls, av: CycleAverages, *, chunk: int = 256,
-                      threads: int | None = None) -> ScreenEvaluator:
-        """Build from the cycle averages at the NLP's nodes."""
+                      threads: int | None = None, springs: bool = False) -> ScreenEvaluator:
+        """Build from the cycle averages at the NLP's nodes.
+
+        With ``springs`` (co-design), ``par`` has :data:`SCREEN_SPRING_PARAMS`
+        entries (the co-design bounds follow the base ones) and each motion
+        is evaluated with a parallel spring of its own (:func:`screen_spring`).
+        """
         n_thr = min(os.cpu_count() or 1, 64) if threads is None else threads
         nf, N = av.bmap.n_free, av.points
         X = ca.SX.sym("X", nf + 1)
-        par = ca.SX.sym("par", SCREEN_PARAMS)
+        n_par = SCREEN_SPRING_PARAMS if springs else SCREEN_PARAMS
+        par = ca.SX.sym("par", n_par)
         z, T = X[:nf], X[nf]
         c = av.coefficients_expr(z, par[0:4])
         drive = par[16:16 + DRIVE_SIZE]
         nd = dict(zip(av.nodes.name_out(), av.nodes(c, T, par[4:6], par[6:16], drive)))
-        P, rho = nd["electrical_power"], drive[DRIVE_INDEX["regen"]][0]
-        E_in = bus_input_energy(P, rho, drive, lambda x: ca.fmax(x, 0),
-                                lambda row: T * ca.sum2(row) / N)
+        rho = drive[DRIVE_INDEX["regen"]][0]
+
+        def energy(P: ca.SX) -> ca.SX:
+            return bus_input_energy(P, rho, drive, lambda x: ca.fmax(x, 0),
+                                    lambda row: T * ca.sum2(row) / N)
+
+        tau_m, P = nd["motor_torque"], nd["electrical_power"]
+        E_in = energy(P)
+        if springs:
+            b = SCREEN_PARAMS
+            tau_s = screen_spring(tau_m, nd["q"], par[b + 4:b + 6], par[b:b + 2],
+                                  par[b + 2:b + 4])
+            kt = ca.repmat(drive[DRIVE_INDEX["k"]] * drive[DRIVE_INDEX["gear"]], 1, N)
+            R = ca.repmat(drive[DRIVE_INDEX["R"]], 1, N)
+            E_s = energy(tau_s * nd["dq"] + R * (tau_s / kt) ** 2)
+            better = E_s < E_in  # zero stiffness is a spring too: never worse than rigid
+            tau_m, E_in = ca.if_else(better, tau_s, tau_m), ca.fmin(E_s, E_in)
         outs = [E_in, ca.sum2(nd["phi12"]) / N, ca.sum2(nd["E1"]) / N, ca.sum2(nd["E2"]) / N]
-        outs += [ca.mmax(ca.fabs(nd[k][i, :])) for k in ("motor_torque", "dq") for i in range(2)]
+        outs += [ca.mmax(ca.fabs(tau_m[i, :])) for i in range(2)]
+        outs += [ca.mmax(ca.fabs(nd["dq"][i, :])) for i in range(2)]
         for i in range(2):
             outs += [ca.mmin(nd["q"][i, :]), ca.mmax(nd["q"][i, :])]
         f = ca.Function("screen", [X, par], [ca.cse(ca.vertcat(*outs))], ["X", "par"],
                         ["figures"])
         return cls(function=f, mapped=f.map(chunk, "thread", n_thr), chunk=chunk, points=N,
-                   n_features=nf + 1, threads=n_thr)
+                   n_features=nf + 1, threads=n_thr, n_par=n_par)
 
     def _mapped(self, n: int) -> ca.Function:
         """``function`` mapped over exactly ``n`` columns (built on first use, kept)."""
@@ -379,7 +407,7 @@ class ScreenEvaluator:
         Xa = np.atleast_2d(np.asarray(X, dtype=np.float64))
         if Xa.shape[1] != self.n_features:
             raise InputError(f"X must have shape (n, {self.n_features}), got {Xa.shape}")
-        pv = np.asarray(par, dtype=np.float64)[:SCREEN_PARAMS]
+        pv = np.asarray(par, dtype=np.float64)[:self.n_par]
         n = Xa.shape[0]
         out = np.empty((n, len(SCREEN_OUTPUTS)))
         k = self.chunk
@@ -388,6 +416,38 @@ class ScreenEvaluator:
             res = np.asarray(self._mapped(stop - start)(Xa[start:stop].T, pv))
             out[start:stop] = res.T
         return out
+
+
+def screen_spring(a: Any, q: Any, k_max: Any, lo: Any, hi: Any) -> Any:
+    """Motor torque ``a + k q - kq`` with the least-squares spring of each joint, clipped.
+
+    For the nodes of one motion (``a`` the motor torque without spring and
+    ``q`` the angles, ``2 x N`` each), per joint the spring minimising
+    ``sum_j (a_j + k q_j - kq)^2`` (the mean square motor torque, a cheap
+    stand-in for the input energy the exact inner solve minimises):
+    ``k = -cov(a, q) / var(q)`` clipped to ``[0, k_max]``, then ``kq = mean(a)
+    + k mean(q)`` clipped to the rest range ``[k lo, k hi]``. Works on numpy
+    arrays and on CasADi SX alike.
+    """
+    rows = []
+    for i in range(2):
+        ai, qi = a[i, :], q[i, :]
+        ma, mq = _mean(ai), _mean(qi)
+        var, cov = _mean((qi - mq) ** 2), _mean((ai - ma) * (qi - mq))
+        k = _clip(-cov / (var + 1e-300), 0.0, k_max[i])
+        kq = _clip(ma + k * mq, k * lo[i], k * hi[i])
+        rows.append(ai + k * qi - kq)
+    return ca.vertcat(*rows) if isinstance(a, ca.SX) else np.vstack(rows)
+
+
+def _mean(x: Any) -> Any:
+    return ca.sum2(x) / x.shape[1] if isinstance(x, ca.SX) else np.mean(x, axis=-1)
+
+
+def _clip(x: Any, lo: Any, hi: Any) -> Any:
+    if isinstance(x, ca.SX):
+        return ca.fmin(ca.fmax(x, lo), hi)
+    return np.minimum(np.maximum(x, lo), hi)
 
 
 def _compiler(wanted: bool) -> str | None:

@@ -78,6 +78,41 @@ def grid(kmax, rr, n):
     return K.ravel(), (K * Q).ravel()
 
 
+def test_the_spring_screen_ranks_each_motion_with_its_least_squares_spring(model):
+    # independent reference: per joint the least-squares fit of the motor torque by a spring
+    # (numpy lstsq, then the documented clipping), the node energy written out in numpy,
+    # and the better of that spring and none
+    cfg = config(SpringSettings(stiffness_max=(40.0, 40.0), rest_range=((-1.0, 1.0),
+                                                                        (-2.0, 2.0))))
+    prob = EfficiencyProblem.build(cfg, model=model)
+    ev = prob.evaluator
+    par = prob._screen_par(cfg, prob.parameters(cfg, GAMMA_21))
+    rng = np.random.default_rng(3)
+    nf = ev.averages.bmap.n_free
+    used_spring = 0
+    for T in (1.5, 2.5, 4.0, 6.0):
+        z = rng.uniform(-0.3, 0.3, nf)
+        traj = ev.trajectory(z, T)
+        nd = dict(zip(ev.averages.nodes.name_out(), ev.averages.nodes(
+            traj.c, T, np.asarray(cfg.task.force), cfg.arm.to_vector(),
+            ev.drive_vector(np.zeros(4)))))
+        a, q = np.asarray(nd["motor_torque"]), np.asarray(nd["q"])
+        sp = np.zeros(4)
+        for i in range(2):
+            (k, kq), *_ = np.linalg.lstsq(np.column_stack([q[i], -np.ones(q.shape[1])]),
+                                          -a[i], rcond=None)
+            k = min(max(k, 0.0), 40.0)
+            lo, hi = cfg.springs.rest_range[i]
+            sp[i], sp[2 + i] = k, min(max(np.mean(a[i]) + k * np.mean(q[i]), k * lo), k * hi)
+        E_ls, E_rigid = node_energy(ev, traj, sp), node_energy(ev, traj, np.zeros(4))
+        got = prob.screener.evaluate(np.r_[z, T][None, :], par)[0, 0]
+        assert got == pytest.approx(min(E_ls, E_rigid), rel=1e-9)
+        used_spring += E_ls < E_rigid
+        best = best_spring(ev, traj)
+        assert best.E_in_nodes <= got * (1 + 1e-9) and got <= E_rigid * (1 + 1e-12)
+    assert used_spring >= 2
+
+
 def test_inner_solve_matches_grid_per_axis(evaluator):
     sp_cfg = SpringSettings(stiffness_max=(30.0, 20.0), rest_range=((-2.5, 0.5), (-0.5, 2.5)))
     ev = evaluator_for(evaluator, config(sp_cfg))

@@ -49,7 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _validate as v
 from .._nlp import NlpOutcome
 from ..averages import build_cycle_averages
-from ..batch import ScreenEvaluator
+from ..batch import SCREEN_PARAMS, ScreenEvaluator
 from ..config.core import Config, FourierSettings
 from ..config.solve import SCREENS
 from ..errors import ConvergenceWarning, InputError, SolverError
@@ -421,7 +421,9 @@ class EfficiencyProblem:
         if config.fourier.harmonics > BASE_HARMONICS:
             lower = cls.build(_lower_config(config), model=model, ipopt_options=ipopt_options)
         prob = cls(config=config, model=model, evaluator=ev, ipopt_options=opts,
-                   screener=ScreenEvaluator.from_averages(ev.averages), lower=lower)
+                   screener=ScreenEvaluator.from_averages(
+                       ev.averages, springs=config.springs.mode == "codesign"),
+                   lower=lower)
         prob.nlp_at(0)
         return prob
 
@@ -702,7 +704,8 @@ class EfficiencyProblem:
             s_lo[:nf] = np.where(lo[:nf] < hi[:nf], np.maximum(lo[:nf], -w), lo[:nf])
             s_hi[:nf] = np.where(lo[:nf] < hi[:nf], np.minimum(hi[:nf], w), hi[:nf])
             count = st.polish * (_SPRING_SHORTLIST if self.codesign else 1)
-            cands, scr = screen(self.screener, par, s_lo, s_hi, bounds, method=method,
+            cands, scr = screen(self.screener, self._screen_par(cfg, par), s_lo, s_hi, bounds,
+                                method=method,
                                 budget=st.screen_budget, count=count, seed=seed,
                                 order=np.r_[self.evaluator.averages.bmap.free_harmonics(), 0])
             if self.codesign:
@@ -717,20 +720,29 @@ class EfficiencyProblem:
             add(z0, T0s[k], "local")
         return out, origins, scr, low
 
+    def _screen_par(self, cfg: Config, par: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The screener's ``par``: the NLP's, and with co-design the rest range and ``k_max``."""
+        if self.screener.n_par == SCREEN_PARAMS:
+            return par
+        k_max = np.asarray(cfg.springs.stiffness_max or (0.0, 0.0), float)
+        return np.concatenate([par[:SCREEN_PARAMS + 4], k_max])
+
     def _rank_with_springs(self, cands: list[tuple[NDArray[np.float64], float]], cfg: Config,
                            par: NDArray[np.float64], bounds: ScreenBounds
                            ) -> list[tuple[NDArray[np.float64], float]]:
         """Screened candidates re-ranked by their merit with each one's exact best spring.
 
-        The screen ranks motions of the rigid arm; the spring changes only the
-        input energy (the ECD rows do not depend on it), so each candidate's
-        ``E_in`` is replaced by that of its best spring (the inner convex
-        solve) and the merit recomputed.
+        The screen ranks each motion with its least-squares spring
+        (:func:`ecd_opt.batch.screen_spring`, or none when that is worse); the
+        spring changes only the input energy (the ECD rows do not depend on
+        it), so each short-listed candidate's ``E_in`` is replaced by that of
+        its exact best spring (the inner convex solve) and the merit
+        recomputed.
         """
         if not cands:
             return cands
         X = np.array([np.concatenate([z, [T]]) for z, T in cands])
-        fig = self.screener.evaluate(X, par)
+        fig = self.screener.evaluate(X, self._screen_par(cfg, par))
         for i, (z, T) in enumerate(cands):
             res = self.nlp.best_spring(z, T, par, cfg.springs.stiffness_max,
                                        cfg.springs.rest_range)
