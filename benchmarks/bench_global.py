@@ -14,7 +14,11 @@ The reference is the best verified ``eta`` of a long search: two long screens
 ``|z| <= 0.5``, plus every default run (the best anything found). It is cached in
 ``benchmarks/global_reference.json``; ``--recompute`` rebuilds it.
 
-Run: ``python benchmarks/bench_global.py [--seeds 5] [--problems a,b] [--recompute]``.
+Run: ``python benchmarks/bench_global.py [--seeds 5] [--problems a,b] [--recompute]
+[--ecd-only]``; ``--ecd-only`` runs the solve with ECD alone (no relaxed solve, no
+cross-seeding), the harder test of the screen: ``--seeds 20 --ecd-only --problems
+el-R1,el-R0.1,el-regen0.5,el-gearing,el-task2-F10`` is the comparison in
+``docs/efficiency.md``.
 """
 
 from __future__ import annotations
@@ -71,8 +75,11 @@ def best_eta(results: list[EfficiencyResult]) -> float:
     return max(etas) if etas else float("nan")
 
 
-def default_run(prob: EfficiencyProblem, cfg: Config) -> tuple[EfficiencyResult, ...]:
+def default_run(prob: EfficiencyProblem, cfg: Config,
+                ecd_only: bool = False) -> tuple[EfficiencyResult, ...]:
     ecd = prob.solve(GAMMA_21, config=cfg, ecd=True)
+    if ecd_only:
+        return ecd, ecd
     free = prob.solve(GAMMA_21, config=cfg, ecd=False, initial=[(ecd.z, ecd.T)])
     ecd, free, _ = cross_seed(prob, GAMMA_21, ecd, free)
     return ecd, free
@@ -98,6 +105,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--problems", default=",".join(SUITE))
     ap.add_argument("--recompute", action="store_true", help="redo the long search")
+    ap.add_argument("--ecd-only", action="store_true",
+                    help="only the solve with ECD (its hits are reported in both columns)")
     args = ap.parse_args()
     warnings.simplefilter("ignore", ConvergenceWarning)
     cache = json.loads(CACHE.read_text()) if CACHE.exists() else {}
@@ -115,14 +124,16 @@ def main() -> None:
         secs, cpu = [], []
         for seed in range(args.seeds):
             t, c = time.perf_counter(), time.process_time()
-            ecd, free = default_run(prob, config_of(tables, seed=seed))
+            ecd, free = default_run(prob, config_of(tables, seed=seed), args.ecd_only)
             secs.append(time.perf_counter() - t)
             cpu.append(time.process_time() - c)
             for key, r in (("ecd", ecd), ("free", free)):
                 found[key].append(r.eta if r.success else float("nan"))
         for key in ("ecd", "free"):  # the reference is the best anything found
-            ref[key] = float(np.nanmax([ref[key], *found[key]]))
-            hits[key] = sum(e >= ref[key] * (1 - HIT_RTOL) for e in found[key])
+            if not args.ecd_only or key == "ecd":
+                ref[key] = float(np.nanmax([ref[key], *found[key]]))
+            target = ref["ecd"] if args.ecd_only else ref[key]
+            hits[key] = sum(e >= target * (1 - HIT_RTOL) for e in found[key])
         rows.append((name, ref["ecd"], hits["ecd"], min(found["ecd"]), ref["free"],
                      hits["free"], min(found["free"]), float(np.median(secs)),
                      float(np.median(cpu))))
