@@ -52,8 +52,8 @@ if TYPE_CHECKING:
     from .gamma import GammaProblem
     from .model import ArmModel
 
-__all__ = ["BlockTask", "PointTask", "build_count", "cached", "clear_cache", "dataset_block",
-           "efficiency_problem", "gamma_problem", "solve_point", "worker_name"]
+__all__ = ["BlockResult", "BlockTask", "PointTask", "build_count", "cached", "clear_cache",
+           "dataset_block", "efficiency_problem", "gamma_problem", "solve_point", "worker_name"]
 
 #: at most this many built objects are kept per process
 MAX_ENTRIES = 16
@@ -200,11 +200,19 @@ class BlockTask:
     threads: int | None = 1
 
 
-def dataset_block(task: BlockTask) -> np.ndarray:
-    """``(stop - start, 3)`` array of ``phi12_avg, E1_avg, E2_avg`` of the task's rows."""
+@dataclass(frozen=True)
+class BlockResult:
+    """The averages of one block and whether the worker's evaluator ran compiled C."""
+
+    averages: np.ndarray  # (stop - start, 3): phi12_avg, E1_avg, E2_avg
+    compiled: bool
+
+
+def dataset_block(task: BlockTask) -> BlockResult:
+    """``phi12_avg, E1_avg, E2_avg`` of the task's rows, ``(stop - start, 3)``."""
     from .classify.dataset import sample_block
 
     cfg = Config.from_dict(task.config)
     ev = batch_evaluator(cfg, task.threads)
     X = sample_block(cfg.classify, ev.n_features - 1, task.start, task.stop)
-    return ev.evaluate_array(X)
+    return BlockResult(averages=ev.evaluate_array(X), compiled=bool(ev.compiled))

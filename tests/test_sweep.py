@@ -327,6 +327,8 @@ def test_serial_executor_dataset_is_the_default_one():
     with open_executor("serial") as ex:
         data = _small_dataset(ex)
     assert np.array_equal(data.phi12_avg, ref.phi12_avg) and np.array_equal(data.X, ref.X)
+    # the workers report their backend (compile = False: the virtual machine)
+    assert data.stats["compiled"] is False and ref.stats["compiled"] is False
 
 
 def test_out_that_is_a_file_exit_2_before_any_work(tmp_path, capsys, no_solves):

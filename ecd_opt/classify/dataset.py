@@ -253,13 +253,15 @@ def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDat
     t1 = time.perf_counter()
     bar = _bar(n, progress)
     out = run_tasks(executor, dataset_block, tasks,
-                    on_result=lambda i, r: bar.update(len(r)) if bar is not None else None)
+                    on_result=lambda i, r: bar.update(len(r.averages)) if bar is not None
+                    else None)
     if bar is not None:
         bar.close()
-    avg = np.concatenate(out) if out else np.empty((0, 3))
+    avg = np.concatenate([r.averages for r in out]) if out else np.empty((0, 3))
     t2 = time.perf_counter()
     stats = {"sample_seconds": t1 - t0, "evaluate_seconds": t2 - t1, "blocks": len(tasks),
-             "points": cfg.quadrature.points, "threads": threads, "compiled": None}
+             "points": cfg.quadrature.points, "threads": threads,
+             "compiled": all(r.compiled for r in out) if out else None}
     return PhiDataset(X=X, phi12_avg=np.ascontiguousarray(avg[:, 0]),
                       E1_avg=np.ascontiguousarray(avg[:, 1]),
                       E2_avg=np.ascontiguousarray(avg[:, 2]), feature_names=names,
