@@ -10,8 +10,9 @@ reference, with and without ECD.
 
 The reference is the best verified ``eta`` of a long search: two long screens
 (differential evolution with 40,000 evaluations and 8 polished candidates;
-4,000 wide random candidates with 8 polished; 2 local starts each), both over
-``|z| <= 0.5``, plus every default run (the best anything found). It is cached in
+4,000 wide random candidates with 8 polished; 2 local starts each), each over
+``|z| <= 0.5`` and over the whole box ``|z| <= z_max``, plus every default run
+(the best anything found). It is cached in
 ``benchmarks/global_reference.json``; ``--recompute`` rebuilds it.
 
 Run: ``python benchmarks/bench_global.py [--seeds 5] [--problems a,b] [--recompute]
@@ -88,14 +89,17 @@ def default_run(prob: EfficiencyProblem, cfg: Config,
 def long_search(prob: EfficiencyProblem, tables: dict[str, Any]) -> dict[str, float]:
     out = {}
     for ecd in (True, False):
-        runs = [
-            prob.solve(GAMMA_21, config=config_of(tables, screen="de", screen_budget=40000,
-                                                  polish=8, screen_z=0.5, seed=100),
-                       ecd=ecd, starts=2),
-            prob.solve(GAMMA_21, config=config_of(tables, screen="random", screen_budget=4000,
-                                                  polish=8, screen_z=0.5, seed=101),
-                       ecd=ecd, starts=2),
-        ]
+        runs = []
+        for box in (0.5, None):  # the old screened box and the whole NLP box
+            runs += [
+                prob.solve(GAMMA_21, config=config_of(tables, screen="de", screen_budget=40000,
+                                                      polish=8, screen_z=box, seed=100),
+                           ecd=ecd, starts=2),
+                prob.solve(GAMMA_21, config=config_of(tables, screen="random",
+                                                      screen_budget=4000, polish=8,
+                                                      screen_z=box, seed=101),
+                           ecd=ecd, starts=2),
+            ]
         out["ecd" if ecd else "free"] = best_eta(runs)
     return out
 
@@ -119,6 +123,7 @@ def main() -> None:
             cache[name] = long_search(prob, tables)
             cache[name]["seconds"] = time.perf_counter() - t
         ref = cache[name]
+        ref["free"] = max(ref["free"], ref["ecd"])  # an ECD motion is also a relaxed one
         hits = {"ecd": 0, "free": 0}
         found: dict[str, list[float]] = {"ecd": [], "free": []}
         secs, cpu = [], []
@@ -132,6 +137,8 @@ def main() -> None:
         for key in ("ecd", "free"):  # the reference is the best anything found
             if not args.ecd_only or key == "ecd":
                 ref[key] = float(np.nanmax([ref[key], *found[key]]))
+        ref["free"] = max(ref["free"], ref["ecd"])
+        for key in ("ecd", "free"):
             target = ref["ecd"] if args.ecd_only else ref[key]
             hits[key] = sum(e >= target * (1 - HIT_RTOL) for e in found[key])
         rows.append((name, ref["ecd"], hits["ecd"], min(found["ecd"]), ref["free"],
