@@ -139,22 +139,17 @@ def merit(fig: NDArray[np.float64], b: ScreenBounds) -> NDArray[np.float64]:
 
 
 def spread_best(U: NDArray[np.float64], f: NDArray[np.float64], k: int,
-                min_separation: float = MIN_SEPARATION,
-                taken: NDArray[np.float64] | None = None) -> list[int]:
+                min_separation: float = MIN_SEPARATION) -> list[int]:
     """Indices of the ``k`` best rows of ``U`` (by ``f``) that are pairwise far apart.
 
     ``U`` holds candidates in the unit box; two rows closer than
-    ``min_separation`` in every coordinate count as one basin. Rows near
-    one of ``taken`` (already chosen elsewhere) are skipped too.
+    ``min_separation`` in every coordinate count as one basin.
     """
     chosen: list[int] = []
-    far = np.ones(U.shape[0], bool)
-    for t in (taken if taken is not None else []):
-        far &= np.max(np.abs(U - t), axis=1) >= min_separation
     for i in np.argsort(f, kind="stable"):
         if len(chosen) >= k:
             break
-        if far[i] and all(np.max(np.abs(U[i] - U[j])) >= min_separation for j in chosen):
+        if not chosen or np.min(np.max(np.abs(U[chosen] - U[i]), axis=1)) >= min_separation:
             chosen.append(int(i))
     return chosen
 
@@ -216,7 +211,7 @@ def screen(
     if method == "de":
         o = np.zeros(lo.size, np.int64) if order is None else np.asarray(order, np.int64)
         low = np.flatnonzero(o[free] < o[free].max(initial=0))
-        init: Any = "sobol" if _pow2(POPSIZE * D) else "latinhypercube"
+        init: NDArray[np.float64] | None = None
         if 0 < low.size < D:  # the lower harmonics first, the others at z = 0
             centre = np.clip(-a[free] / np.where(span[free] > 0, span[free], 1.0), 0.0, 1.0)
 
@@ -225,8 +220,7 @@ def screen(
                 U[:, low] = u.T
                 return objective(U)
 
-            _evolve(lifted, low.size, budget // 2, rng, "sobol" if _pow2(POPSIZE * low.size)
-                    else "latinhypercube")
+            _evolve(lifted, low.size, budget // 2, rng)
             U0, f0 = np.vstack(seen_U), np.concatenate(seen_f)
             seeds = spread_best(U0, f0, POPSIZE * D // 2, min_separation=SEED_SEPARATION)
             init = np.vstack([U0[seeds], rng.uniform(0.0, 1.0, (POPSIZE * D - len(seeds), D))])
@@ -248,12 +242,18 @@ def screen(
     return starts, rep
 
 
-def _evolve(objective: Any, D: int, budget: int, rng: np.random.Generator, init: Any) -> None:
-    """Vectorised, seeded differential evolution over ``[0, 1]^D`` (whole generations)."""
-    pop = init.shape[0] if isinstance(init, np.ndarray) else POPSIZE * D
+def _evolve(objective: Any, D: int, budget: int, rng: np.random.Generator,
+            init: NDArray[np.float64] | None = None) -> None:
+    """Vectorised, seeded differential evolution over ``[0, 1]^D`` (whole generations).
+
+    ``init`` is the first population; by default a Sobol sequence (when the
+    population is a power of two) or a Latin hypercube.
+    """
+    pop = POPSIZE * D if init is None else init.shape[0]
+    first: Any = init if init is not None else ("sobol" if _pow2(pop) else "latinhypercube")
     differential_evolution(objective, [(0.0, 1.0)] * D, popsize=POPSIZE,
                            maxiter=max(budget // pop - 1, 1), tol=0.0, atol=0.0, polish=False,
-                           init=init, rng=rng, vectorized=True, updating="deferred",
+                           init=first, rng=rng, vectorized=True, updating="deferred",
                            mutation=(0.5, 1.0), recombination=0.7)
 
 
