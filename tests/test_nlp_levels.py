@@ -137,3 +137,21 @@ def test_next_level_skips_levels_that_would_fail_again():
     assert next_level(rep(1.0), 0, 2, 1e-3) == 2  # capped at the top level
     assert next_level(rep(6.4e-3, ("eta_nodes_vs_fine", "torque_1")), 0, 2, 1e-3) == 1
     assert next_level(rep(float("nan")), 0, 3, 1e-3) == 1
+
+
+def test_period_seed_is_the_nearest_known_optimum_in_log_T():
+    """Each fixed period starts from the optimum (warm) or the verified local optimum
+    nearest to it in log T (cold); unverified optima and ties do not take it."""
+    from types import SimpleNamespace
+
+    from ecd_opt.efficiency.fixed_period import period_seed
+
+    warm = object()
+    local = (SimpleNamespace(T=3.0, verified=True, z=np.array([0.0])),   # the optimum itself
+             SimpleNamespace(T=1.8, verified=True, z=np.array([1.0])),
+             SimpleNamespace(T=6.0, verified=False, z=np.array([2.0])))
+    follow = SimpleNamespace(T=3.0, z=np.array([0.0]), warm_start=warm, local_optima=local)
+    for T, z, w in ((2.2, 1.0, None), (1.5, 1.0, None), (4.2, 0.0, warm), (6.0, 0.0, warm),
+                    (3.0, 0.0, warm), (np.sqrt(3.0 * 1.8), 0.0, warm)):
+        z0, w0 = period_seed(follow, T)
+        assert z0[0] == z and w0 is w, T

@@ -25,7 +25,8 @@ from ..config.core import Config
 from ..errors import ConvergenceWarning
 from .problem import EfficiencyProblem, EfficiencyResult, WarmStart
 
-__all__ = ["EtaAlongPeriod", "eta_along_period", "default_periods"]
+__all__ = ["EtaAlongPeriod", "eta_along_period", "default_periods", "follow_period",
+           "period_seed"]
 
 
 @dataclass(frozen=True)
@@ -153,10 +154,17 @@ def eta_along_period(
         An optimum of ``problem`` with its :attr:`~EfficiencyResult.warm_start`
         (the default continuation only: ``starts = 0``, ``screen = "none"``):
         each period is then solved once, on the optimum's nodes, from the
-        point and multipliers of the neighbour already solved (the optimum's
-        own for the first), refined if its fine-grid check asks for it; a
-        period where that fails is solved as without ``follow``. At the
-        optimum's own period its verified answer is taken as it is.
+        known optimum nearest to it in ``log T`` (:func:`period_seed`): the
+        optimum itself, with its multipliers, or one of the verified
+        distinct local optima of its landscape (along a flat valley of
+        ``eta*(T)`` the best ``z`` moves far with ``T``: on the default task
+        the period ``T*/sqrt(2)`` took 148 Ipopt iterations from the optimum
+        and 24 from the local optimum at ``0.56 T*``). It is refined if its
+        fine-grid check asks for it; a period where that fails is solved as
+        without ``follow``, from the same seeds. Each period depends only on
+        ``follow``, so the periods may be solved in any order or apart
+        (:func:`follow_period`). At the optimum's own period its verified
+        answer is taken as it is.
 
     Returns
     -------
@@ -170,33 +178,20 @@ def eta_along_period(
     if not given and starts == 0:
         starts = 1
     T_ref = float(initial[0][1]) if len(initial) else float(Ts[Ts.size // 2])
-    if follow is not None and follow.warm_start is not None:
-        T_ref = follow.T
+    if follow is not None and follow.warm_start is not None and starts == 0 \
+            and screen == "none":
+        for k, T in enumerate(Ts):
+            eta[k], ok[k] = follow_period(problem, gamma, float(T), follow, ecd=ecd,
+                                          initial=given)
+        return EtaAlongPeriod(T=Ts, eta=eta, success=ok, ecd=ecd)
     z_at: dict[int, NDArray[np.float64]] = {}
-    warm_at: dict[int, WarmStart] = {}
     for k in _outward(Ts, T_ref):
-        if follow is not None and follow.warm_start is not None and starts == 0 \
-                and screen == "none":
-            if follow.success and abs(Ts[k] - follow.T) <= 1e-12 * follow.T:
-                eta[k], ok[k], warm_at[k] = follow.eta, True, follow.warm_start
-                z_at[k] = np.asarray(follow.z, dtype=float)
-                continue  # the optimum's own period: its answer is the optimum
-            src = next((warm_at[j] for j in (k - 1, k + 1) if j in warm_at), follow.warm_start)
-            got = _continue(problem, follow.config or problem.config, gamma, float(Ts[k]),
-                            src, ecd)
-            if got is not None:
-                eta[k], ok[k], warm_at[k] = got[0], True, got[1]
-                z_at[k] = got[2]
-                continue
         seeds = list(given)
         for j in (k - 1, k + 1):  # the neighbours already solved
             if j in z_at:
                 seeds.append(z_at[j])
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            res = problem.solve(gamma, ecd=ecd, starts=starts, screen=screen, level=level,
-                                fixed={"T": float(Ts[k])},
-                                initial=[(z, float(Ts[k])) for z in seeds])
+        res = _fixed_solve(problem, gamma, float(Ts[k]), seeds, ecd=ecd, starts=starts,
+                           screen=screen, level=level)
         ok[k] = res.success
         if res.success:
             eta[k] = res.eta
@@ -204,28 +199,115 @@ def eta_along_period(
     return EtaAlongPeriod(T=Ts, eta=eta, success=ok, ecd=ecd)
 
 
+def period_seed(follow: EfficiencyResult, T: float
+                ) -> tuple[NDArray[np.float64], WarmStart | None]:
+    """The start of the fixed period ``T`` when following ``follow``: ``(z, warm)``.
+
+    The known optimum nearest to ``T`` in ``|log T|``: ``follow`` itself
+    (``warm`` its :attr:`~EfficiencyResult.warm_start`) or one of the verified
+    distinct local optima of its landscape (``warm = None``: a cold start
+    from its ``z``). A tie goes to ``follow``.
+
+    Parameters
+    ----------
+    follow : EfficiencyResult
+        The optimum followed.
+    T : float
+        The fixed period [s], > 0.
+
+    Returns
+    -------
+    tuple
+        ``(z, warm)``.
+    """
+    best_z, best_warm = np.asarray(follow.z, dtype=float), follow.warm_start
+    best_d = abs(np.log(T / follow.T))
+    for opt in follow.local_optima:
+        d = abs(np.log(T / opt.T))
+        if opt.verified and d < best_d - 1e-12:
+            best_z, best_warm, best_d = np.asarray(opt.z, dtype=float), None, d
+    return best_z, best_warm
+
+
+def follow_period(problem: EfficiencyProblem, gamma: float, T: float,
+                  follow: EfficiencyResult, *, ecd: bool = True,
+                  initial: Sequence[ArrayLike] = ()) -> tuple[float, bool]:
+    """``(eta, verified)`` of the fixed period ``T`` following the optimum ``follow``.
+
+    One solve on the optimum's nodes from :func:`period_seed`, refined if its
+    fine-grid check asks for it; failing that, the fixed-``T`` problem solved
+    from the base nodes with the seed, ``follow``'s ``z`` and ``initial`` as
+    starts. At ``follow``'s own period its verified answer is returned.
+    The answer depends only on the arguments (not on other periods).
+
+    Parameters
+    ----------
+    problem : EfficiencyProblem
+        A built problem (``follow`` is one of its optima).
+    gamma : float
+        Second-law weight [-].
+    T : float
+        The fixed period [s].
+    follow : EfficiencyResult
+        The optimum, with its :attr:`~EfficiencyResult.warm_start`.
+    ecd : bool
+        Impose the ECD constraints.
+    initial : sequence of array_like
+        Extra ``z`` starts of the fallback.
+
+    Returns
+    -------
+    tuple
+        ``(eta, verified)``; ``eta`` is NaN when not verified.
+    """
+    if follow.success and abs(T - follow.T) <= 1e-12 * follow.T:
+        return follow.eta, True
+    z0, warm = period_seed(follow, T)
+    src = follow.warm_start
+    if src is not None:
+        got = _continue(problem, follow.config or problem.config, gamma, T, src, ecd,
+                        z0=z0, warm=warm)
+        if got is not None:
+            return got, True
+    seeds = [z0, np.asarray(follow.z, dtype=float), *(np.asarray(z, float) for z in initial)]
+    res = _fixed_solve(problem, gamma, T, seeds, ecd=ecd, starts=0, screen="none", level=0)
+    return (res.eta, True) if res.success else (float("nan"), False)
+
+
+def _fixed_solve(problem: EfficiencyProblem, gamma: float, T: float,
+                 seeds: Sequence[NDArray[np.float64]], *, ecd: bool, starts: int, screen: str,
+                 level: int) -> EfficiencyResult:
+    """The problem at the fixed period ``T`` from ``seeds`` (warnings silenced)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        return problem.solve(gamma, ecd=ecd, starts=starts, screen=screen, level=level,
+                             fixed={"T": T}, initial=[(z, T) for z in seeds])
+
+
 def _continue(problem: EfficiencyProblem, cfg: Config, gamma: float, T: float,
-              src: WarmStart, ecd: bool) -> tuple[float, WarmStart, NDArray[np.float64]] | None:
-    """One warm-started solve at fixed ``T`` from ``src``; ``(eta, warm, z)`` if verified."""
+              src: WarmStart, ecd: bool, *, z0: NDArray[np.float64],
+              warm: WarmStart | None) -> float | None:
+    """One solve at fixed ``T`` on ``src``'s nodes from ``z0``; its ``eta`` if verified.
+
+    With ``warm`` its multipliers warm-start Ipopt; without, the multipliers start at zero.
+    """
     nlp = problem.nlp_at(src.level, cfg)
     if src.x.size != nlp.nx or src.lam_g.size != nlp.ng:
         return None
     par = problem.parameters(cfg, gamma)
     ev = dataclasses.replace(problem.evaluator, config=cfg, qA=par[0:2], qB=par[2:4])
     lo, hi = problem._box(cfg, {"T": T})
-    z0, _, _ = nlp.split(src.x)
-    o = problem._solve_at(nlp, cfg, par, lo, hi, ecd, z0, T, sp0=nlp.spring_of(src.x),
-                          lam=(src.lam_x, src.lam_g))
+    lam = None if warm is None else (warm.lam_x, warm.lam_g)
+    sp0 = None if warm is None else nlp.spring_of(warm.x)  # cold: the best spring of z0
+    o = problem._solve_at(nlp, cfg, par, lo, hi, ecd, z0, T, sp0=sp0, lam=lam)
     if not o.success:
         return None
     rep = problem._verify(ev, nlp, o, cfg, gamma, ecd)
-    o, nlp, rep, level, _ = problem._refine_from(ev, o, nlp, src.level, rep, cfg, par, lo, hi,
-                                                gamma, ecd)
+    o, nlp, rep, _, _ = problem._refine_from(ev, o, nlp, src.level, rep, cfg, par, lo, hi,
+                                            gamma, ecd)
     if not (o.success and rep.passed):
         return None
-    warm = WarmStart(level=level, x=np.asarray(o.x, float), lam_x=np.asarray(o.lam_x, float),
-                     lam_g=np.asarray(o.lam_g, float))
-    return rep.eta_fine, warm, nlp.split(o.x)[0]
+    return float(rep.eta_fine)
 
 
 def _outward(Ts: NDArray[np.float64], T_ref: float) -> list[int]:
