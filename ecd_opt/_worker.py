@@ -48,12 +48,13 @@ from .config.core import Config
 
 if TYPE_CHECKING:
     from .batch import BatchEvaluator
-    from .efficiency.problem import EfficiencyProblem
+    from .efficiency.problem import EfficiencyProblem, EfficiencyResult
     from .gamma import GammaProblem
     from .model import ArmModel
 
 __all__ = ["BlockResult", "BlockTask", "PointTask", "build_count", "cached", "clear_cache",
-           "dataset_block", "efficiency_problem", "gamma_problem", "solve_point", "worker_name"]
+           "dataset_block", "efficiency_problem", "gamma_problem", "helper_solve",
+           "helper_warm", "solve_point", "worker_name"]
 
 #: at most this many built objects are kept per process
 MAX_ENTRIES = 16
@@ -130,6 +131,35 @@ def gamma_problem(config: Config) -> GammaProblem:
     return cached(key, lambda: GammaProblem.build(
         harmonics=config.fourier.harmonics, points=config.quadrature.points,
         tb_fraction=config.task.tb_fraction, model=arm_model()))
+
+
+def helper_warm(config: Config, plots: bool) -> None:
+    """The job helper's first task (:mod:`ecd_opt._helper`): build ``config``'s problem.
+
+    With ``plots`` the drawing backend is set to Agg (the plotting modules
+    are imported by the first figure task).
+    """
+    efficiency_problem(config)
+    if plots:
+        import matplotlib
+
+        matplotlib.use("Agg")
+
+
+def helper_solve(config: Config, gamma: float, kwargs: dict[str, Any]
+                 ) -> tuple[EfficiencyResult, float]:
+    """``efficiency_problem(config).solve(gamma, config=config, **kwargs)`` and its seconds.
+
+    Runs in the job helper; convergence warnings are the caller's to judge
+    from the result (as :func:`ecd_opt.job.run_job` does).
+    """
+    from .errors import ConvergenceWarning
+
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        res = efficiency_problem(config).solve(gamma, config=config, **kwargs)
+    return res, time.perf_counter() - t0
 
 
 def batch_evaluator(config: Config, threads: int | None) -> BatchEvaluator:

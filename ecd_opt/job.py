@@ -9,28 +9,35 @@ each optimum. The *price of the second law* is ``eta_without - eta_with``
 
 :func:`run_job` computes ``gamma_21`` (unless ``solve.gamma`` is set),
 solves the efficiency NLP with the ECD constraints, then without them, and
-returns a :class:`JobResult`. Both solves are screened globally; they are
+returns a :class:`JobResult`. Both solves are screened globally and
+independent of each other, so that a second process (:func:`job_helper`)
+can solve the relaxed problem while this one solves the ECD problem, with
+the same answers as one process solving both. They are then
 *cross-seeded* so that the price of the second law compares global answers,
-not two basins: the relaxed solve starts from the ECD optimum (which is
-feasible for it), and whenever the relaxed optimum beats the ECD one the ECD
-solve is re-run from it (and the relaxed one again from a better ECD
-optimum, at most :data:`CROSS_ROUNDS` times). Writing ``result.json``,
+not two basins: the relaxed problem is re-solved from the ECD optimum
+(which is feasible for it) when an ECD row binds there or when that optimum
+is better (an ECD optimum where no ECD row binds is a KKT point of the
+relaxed problem as well), and whenever the relaxed optimum beats the ECD
+one the ECD solve is re-run from it (at most :data:`CROSS_ROUNDS` rounds). Writing ``result.json``,
 ``trajectory.npz`` and the figures is :func:`ecd_opt.reports.write_job_outputs`;
 this module only orchestrates.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
+from . import _worker
+from ._helper import HelperLost, JobHelper, helper_wanted
 from .config.core import Config
 from .config.springs import SpringSettings
 from .efficiency.landscape import merge
@@ -42,7 +49,7 @@ from .model import ArmModel, build_arm_model
 from .result import ResultContract
 from .status import SolveStatus
 
-__all__ = ["JobResult", "run_job", "price_of_second_law"]
+__all__ = ["JobResult", "run_job", "price_of_second_law", "job_helper"]
 
 logger = logging.getLogger(__name__)
 
@@ -209,6 +216,7 @@ def run_job(
     gamma_problem: GammaProblem | None = None,
     strict: bool = False,
     progress: Progress | None = None,
+    helper: JobHelper | None = None,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -231,6 +239,10 @@ def run_job(
     progress : callable, optional
         Called with one line per finished stage (gamma, each efficiency
         solve with its starts, refinements and verification).
+    helper : JobHelper, optional
+        From :func:`job_helper` with this ``config``: the solve without ECD
+        runs there while this process solves the ECD problem (the same
+        answers as without it).
 
     Returns
     -------
@@ -268,19 +280,37 @@ def run_job(
     t = time.perf_counter()
     prob = EfficiencyProblem.build(config, model=model) if problem is None else problem
     stats["build_seconds"] = time.perf_counter() - t
+    free_args: dict[str, Any] = {"ecd": False, "starts": starts, "initial": initial}
+    elsewhere = None if helper is None else helper.submit(_worker.helper_solve, config, gamma,
+                                                          free_args)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         t = time.perf_counter()
         res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts, initial=initial)
         stats["with_ecd_seconds"] = time.perf_counter() - t
         _say(progress, _stage_line("with ECD", res_ecd, stats["with_ecd_seconds"]))
+        t = time.perf_counter()  # cross-seeding's first re-solve, made while the other runs
+        pre = (relaxed_from(prob, gamma, res_ecd, config=config)
+               if res_ecd.success and ecd_binds(res_ecd) else None)
+        stats["relaxed_from_ecd_seconds"] = time.perf_counter() - t
         t = time.perf_counter()
-        res_free = prob.solve(gamma, config=config, ecd=False, starts=starts,
-                              initial=[(res_ecd.z, res_ecd.T)])
-        stats["without_ecd_seconds"] = time.perf_counter() - t
-        _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"]))
+        if elsewhere is None:
+            res_free = prob.solve(gamma, config=config, **free_args)
+            stats["without_ecd_seconds"] = time.perf_counter() - t
+        else:
+            try:
+                res_free, stats["without_ecd_seconds"] = elsewhere.result()
+            except HelperLost as exc:  # solved here instead: the same answer, later
+                logger.warning("%s: solving without ECD in this process", exc)
+                res_free = prob.solve(gamma, config=config, **free_args)
+                elsewhere = None
+                stats["without_ecd_seconds"] = time.perf_counter() - t
+            stats["without_ecd_wait_seconds"] = time.perf_counter() - t
+        _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"])
+             + ("" if elsewhere is None else " (in a second process)"))
         t = time.perf_counter()
-        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free, config=config)
+        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free, config=config,
+                                               free_seeded=False, relaxed=pre)
         stats["cross_seed_seconds"] = time.perf_counter() - t
         stats["cross_seed_rounds"] = rounds
     stats["seconds"] = time.perf_counter() - t0
@@ -360,14 +390,20 @@ def _stage_line(name: str, r: EfficiencyResult, seconds: float) -> str:
 
 def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
                free: EfficiencyResult, rounds: int = CROSS_ROUNDS, *,
-               config: Config | None = None,
+               config: Config | None = None, free_seeded: bool = True,
+               relaxed: EfficiencyResult | None = None,
                ) -> tuple[EfficiencyResult, EfficiencyResult, int]:
     """Re-run each solve from the other's optimum while that helps; returns the re-solves made.
 
     The ECD optimum is feasible without ECD, so ``eta_free >= eta_ecd``
     must hold; a relaxed optimum above the ECD one (by more than
-    :data:`CROSS_RTOL`) may lie in a basin the ECD solve missed. Each
-    re-run starts only from the other optimum, on the nodes where it was
+    :data:`CROSS_RTOL`) may lie in a basin the ECD solve missed. With
+    ``free_seeded = False`` (the relaxed solve did not start from the ECD
+    optimum) the relaxed problem is also re-solved from the ECD optimum when
+    an ECD row binds there (:func:`ecd_binds`): the relaxed optimum of the
+    ECD optimum's basin may then be better than both; ``relaxed`` is that
+    re-solve when it was made already (:func:`relaxed_from`, counted as a
+    re-solve). Each re-run starts only from the other optimum, on the nodes where it was
     verified (no screen, no local starts); it replaces the earlier answer only when
     it is verified and better, and the landscapes are merged. If the
     relaxed answer still ends below the ECD one, the ECD optimum itself,
@@ -376,6 +412,11 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
     the config of both solves (default: the one ``prob`` was built with).
     """
     made = 0
+    seeded = free_seeded or not ecd_binds(ecd)
+    if relaxed is not None:
+        made, seeded = 1, True
+        if relaxed.success and (not free.success or relaxed.eta > free.eta):
+            free = _adopt(free, relaxed)
     for _ in range(rounds):
         changed = False
         if free.success and (not ecd.success or free.eta > ecd.eta * (1 + CROSS_RTOL)):
@@ -384,10 +425,11 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
             made += 1
             if again.success and (not ecd.success or again.eta > ecd.eta):
                 ecd, changed = _adopt(ecd, again), True
-        if ecd.success and (not free.success or ecd.eta > free.eta * (1 + CROSS_RTOL)):
-            again = prob.solve(gamma, config=config, ecd=False, starts=0, screen="none",
-                               initial=[(ecd.z, ecd.T)], level=_level(ecd, config, prob))
+        if ecd.success and (not seeded or not free.success
+                            or ecd.eta > free.eta * (1 + CROSS_RTOL)):
+            again = relaxed_from(prob, gamma, ecd, config=config)
             made += 1
+            seeded = True
             if again.success and (not free.success or again.eta > free.eta):
                 free, changed = _adopt(free, again), True
         if not changed:
@@ -399,6 +441,46 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
                                        local_optima=merge(free.local_optima),
                                        screen=free.screen)
     return ecd, free, made
+
+
+def relaxed_from(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult, *,
+                 config: Config | None = None) -> EfficiencyResult:
+    """The problem without ECD solved from the ECD optimum alone, on its verified nodes."""
+    return prob.solve(gamma, config=config, ecd=False, starts=0, screen="none",
+                      initial=[(ecd.z, ecd.T)], level=_level(ecd, config, prob))
+
+
+def ecd_binds(r: EfficiencyResult) -> bool:
+    """Whether the ECD class or the second-law row binds at the ECD optimum ``r``."""
+    return bool(r.active.get("ecd_class", False) or r.active.get("second_law", False))
+
+
+@contextlib.contextmanager
+def job_helper(config: Config, *, plots: bool = True) -> Iterator[JobHelper | None]:
+    """A second process for :func:`run_job` and the figures, or ``None`` when it would not pay.
+
+    The process starts at once and builds ``config``'s efficiency problem
+    (and, with ``plots``, imports the plotting modules) while the caller
+    builds its own. ``None`` on one CPU or with ``solve.workers > 1``
+    (:func:`ecd_opt._helper.helper_wanted`). Leaving the block on an
+    exception (an interrupt) terminates the process at once.
+
+    Parameters
+    ----------
+    config : Config
+        The job's config (validated).
+    plots : bool
+        Whether it will draw figures.
+
+    Yields
+    ------
+    JobHelper or None
+    """
+    if not helper_wanted(config.solve.n_workers):
+        yield None
+        return
+    with JobHelper(_worker.helper_warm, config, plots) as helper:
+        yield helper
 
 
 def _level(r: EfficiencyResult, config: Config | None, prob: EfficiencyProblem) -> int:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import logging
 import multiprocessing
 import os
 import time
@@ -29,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from ._helper import HelperLost, JobHelper
 from ._io import write_json, write_npz
 from .efficiency.problem import EfficiencyProblem
 from .job import JobResult
@@ -37,6 +39,8 @@ from .parallel import START_METHOD
 from .series import TrajectorySeries, trajectory_series
 
 __all__ = ["write_job_outputs", "FIGURE_NAMES"]
+
+logger = logging.getLogger(__name__)
 
 #: figure files written by :func:`write_job_outputs`
 FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
@@ -50,7 +54,8 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
                       plots: bool = True, model: ArmModel | None = None,
                       problem: EfficiencyProblem | None = None,
                       progress: Callable[[str], None] | None = None,
-                      side_process: bool = False) -> list[Path]:
+                      side_process: bool = False,
+                      helper: JobHelper | None = None) -> list[Path]:
     """Write ``result.json``, ``trajectory.npz`` and (optionally) the figures.
 
     Parameters
@@ -74,6 +79,9 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         The process is started with ``spawn``, which re-imports the calling
         script: a script that asks for it must guard its entry point with
         ``if __name__ == "__main__":``.
+    helper : JobHelper, optional
+        The job's second process (:func:`ecd_opt.job.job_helper`): it draws
+        the cycle figures instead of a new side process.
 
     Returns
     -------
@@ -102,13 +110,23 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         draw = functools.partial(write_cycle_files, out, series,
                                  free=free if result.without_ecd.success else None,
                                  W_out=result.with_ecd.W_out)
-        with _side_process(side_process) as side:  # the cycle figures beside eta_T
-            pending = None if side is None else side.submit(draw)
+        with _side_process(side_process and helper is None) as side:  # beside eta_T
+            pending: Any = None
+            if helper is not None:
+                pending = helper.submit(write_cycle_files, out, series,
+                                        free=free if result.without_ecd.success else None,
+                                        W_out=result.with_ecd.W_out)
+            elif side is not None:
+                pending = side.submit(draw)
             cycle = [] if pending is not None else draw()
             eta_t = write_eta_period_file(out / "eta_T.png", result, problem=problem)
             landscape = write_landscape_file(out / "landscape.png", result)
             if pending is not None:
-                cycle = pending.result()
+                try:
+                    cycle = pending.result()
+                except HelperLost as exc:  # drawn here instead
+                    logger.warning("%s: drawing the cycle figures in this process", exc)
+                    cycle = draw()
         paths += [*cycle, eta_t, landscape]
         if report is not None:
             from .plotting import write_spring_figures

@@ -80,11 +80,14 @@ def test_warm_start_is_the_reported_solve(default_job):
 
 
 def test_cross_seeding_skips_ties(default_job):
-    """Two optima within CROSS_RTOL are a tie: no re-solve; eta_free >= eta_ecd still."""
+    """Two optima within CROSS_RTOL are a tie: no re-solve beyond the relaxed solve from the
+    ECD optimum, made only when an ECD row binds there; eta_free >= eta_ecd still."""
+    from ecd_opt.job import ecd_binds
+
     a, b = default_job.with_ecd, default_job.without_ecd
     assert b.eta >= a.eta
     if abs(b.eta - a.eta) <= CROSS_RTOL * a.eta:
-        assert default_job.stats["cross_seed_rounds"] == 0
+        assert default_job.stats["cross_seed_rounds"] == (1 if ecd_binds(a) else 0)
 
 
 @pytest.mark.slow

@@ -6,7 +6,10 @@ cycle with and without the ECD constraints, prints a short table (or
 ``trajectory.npz`` and the figures into ``--out`` (default
 ``ecd-results/``); the folder is replaced as a whole at the end (an earlier
 run's files never stay beside the new ones) and locked while the run
-works. Exit 0 when both optima are verified on the fine grid,
+works. On two or more CPUs a second process solves the problem without ECD
+and draws the cycle figures while this one solves the ECD problem and the
+``eta_T`` periods (:func:`ecd_opt.job.job_helper`; the same answers). Exit 0
+when both optima are verified on the fine grid,
 1 on solver failure or failed verification (the files still say what
 happened), 2 on bad input (nothing is written).
 """
@@ -22,7 +25,7 @@ from .._rundir import run_folder
 from ..config.core import Config
 from ..efficiency.problem import EfficiencyProblem
 from ..errors import InputError
-from ..job import run_job
+from ..job import job_helper, run_job
 from ..model import build_arm_model
 from ..reports import FIGURE_NAMES, write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit, progress_printer
@@ -69,13 +72,16 @@ def run(args: argparse.Namespace) -> int:
     starts = None if args.starts is None else v.integer("--starts", _int(args.starts), 1, 1000)
     config = config_from(args)
     check_problem_size(config)
-    with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage:
+    plots = not args.no_plots
+    with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage, \
+            job_helper(config, plots=plots) as helper:  # builds beside this process
         progress = progress_printer(args)
         model = build_arm_model()
         problem = EfficiencyProblem.build(config, model=model)  # built once: job and figures
-        result = run_job(config, starts=starts, model=model, problem=problem, progress=progress)
-        paths = write_job_outputs(result, stage, plots=not args.no_plots, model=model,
-                                  problem=problem, progress=progress, side_process=True)
+        result = run_job(config, starts=starts, model=model, problem=problem, progress=progress,
+                         helper=helper)
+        paths = write_job_outputs(result, stage, plots=plots, model=model, problem=problem,
+                                  progress=progress, side_process=True, helper=helper)
     if args.json:
         emit(dumps(result))
     else:

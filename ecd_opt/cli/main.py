@@ -94,6 +94,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run(args)
 
 
+def console() -> NoReturn:
+    """The ``ecd-opt`` script: :func:`main`, then a quick exit with its code.
+
+    The command's files are written and closed when :func:`main` returns;
+    the interpreter's own exit would then free every CasADi graph built,
+    one node at a time (0.66 s after the default ``ecd-opt solve``). The
+    standard streams and the log are flushed, and the process ends with
+    ``os._exit``. An exception that :func:`main` lets through (a bug) takes
+    the usual path, with its traceback.
+    """
+    code = main()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):  # a closed pipe has nothing left to flush
+            stream.flush()
+    logging.shutdown()
+    os._exit(code)
+
+
 def _run(args: argparse.Namespace) -> int:
     """The sub-command with the exit codes of :func:`main` (an interrupt is 130, even one
     that a CasADi call turned into another exception)."""
