@@ -61,6 +61,9 @@ NODE_NAMES: tuple[str, ...] = (
     "ee", "P_ext", "motor_torque", "motor_power", "spring_torque",
 )
 INPUT_NAMES_C: tuple[str, ...] = ("c", "T", "F", "p", "drive")
+#: outputs of :attr:`CycleAverages.node` (one node)
+NODE_FUNCTION_NAMES: tuple[str, ...] = ("electrical_power", "phi12", "E1", "E2",
+                                        "motor_torque", "dq", "q")
 INPUT_NAMES_Z: tuple[str, ...] = ("z", "T", "qAB", "F", "p", "drive")
 
 
@@ -96,6 +99,11 @@ class CycleAverages:
         nodes, one column per node (``q`` is ``2 x N``...).
     actuator : casadi.Function
         :func:`ecd_opt.actuator.build_actuator`, for evaluation off the nodes.
+    node : casadi.Function
+        One node: ``(c, T, b, F, p, drive) ->`` :data:`NODE_FUNCTION_NAMES`
+        (columns ``2 x 1`` or scalars), ``b`` the basis rows of the node,
+        ``(B0_k, B1_k, B2_k)`` stacked (:meth:`node_basis`); for NLP
+        derivatives built once per node instead of over the unrolled graph.
     """
 
     basis: FourierBasis
@@ -107,6 +115,12 @@ class CycleAverages:
     of_free: ca.Function
     nodes: ca.Function
     actuator: ca.Function
+    node: ca.Function
+
+    def node_basis(self) -> np.ndarray:
+        """``(3 (2m + 1)) x N``: column ``k`` is ``b`` of node ``k`` (see :attr:`node`)."""
+        _, B0, B1, B2 = self.basis.nodes(self.points)
+        return np.hstack([B0, B1, B2]).T
 
     def coefficients_expr(self, z: ca.SX, qAB: ca.SX) -> ca.SX:
         """Symbolic ``c = S qAB + N_s z`` for NLPs (SX; MX works the same)."""
@@ -226,4 +240,25 @@ def build_cycle_averages(
                        list(of_c(cz, T, F, p, drive)), list(INPUT_NAMES_Z), list(AVERAGE_NAMES))
     return CycleAverages(basis=basis, bmap=bmap, points=points, positive_part=positive_part,
                          smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes,
-                         actuator=actuator)
+                         actuator=actuator, node=_node_function(model, actuator, basis))
+
+
+def _node_function(model: ArmModel, actuator: ca.Function, basis: FourierBasis) -> ca.Function:
+    """:attr:`CycleAverages.node`: the node quantities of one node from its basis rows ``b``."""
+    nj = basis.n_joint
+    c = ca.SX.sym("c", basis.n_coeffs)
+    T = ca.SX.sym("T")
+    b = ca.SX.sym("b", 3 * nj)
+    F = ca.SX.sym("F", 2)
+    p = ca.SX.sym("p", 10)
+    drive = ca.SX.sym("drive", DRIVE_SIZE)
+    C = ca.reshape(c, nj, 2)
+    w = 2 * np.pi / T
+    q = ca.mtimes(b[0:nj].T, C).T
+    dq = w * ca.mtimes(b[nj:2 * nj].T, C).T
+    ddq = w**2 * ca.mtimes(b[2 * nj:].T, C).T
+    pf = model.power_flow.call({"q": q, "dq": dq, "ddq": ddq, "F": F, "p": p})
+    tau_m, _, P_el, _ = actuator(q, dq, ddq, pf["tau"], drive)
+    return ca.Function("cycle_node", [c, T, b, F, p, drive],
+                       [P_el, pf["phi12"], pf["E1"], pf["E2"], tau_m, dq, q],
+                       ["c", "T", "b", "F", "p", "drive"], list(NODE_FUNCTION_NAMES))

@@ -158,3 +158,35 @@ def test_period_seed_is_the_nearest_known_optimum_in_log_T():
                     (3.0, 0.0, warm), (np.sqrt(3.0 * 1.8), 0.0, warm)):
         z0, w0 = period_seed(follow, T)
         assert z0[0] == z and w0 is w, T
+
+
+@pytest.mark.parametrize("springs", [False, True])
+@pytest.mark.parametrize("families", [(), ("torque", "speed", "position")])
+def test_lagrangian_hessian_from_one_node_is_casadis_own(model, springs, families):
+    """The Hessian built from one node's derivatives equals CasADi's Hessian of the unrolled
+    Lagrangian (``hessian(sigma f + lambda . g)``) at random points, parameters and
+    multipliers, with and without springs and limit rows."""
+    import casadi as ca
+
+    from ecd_opt.averages import build_cycle_averages
+    from ecd_opt.efficiency._epigraph import build_epigraph_nlp
+
+    nlp = build_epigraph_nlp(build_cycle_averages(model, harmonics=3, points=16),
+                             springs=springs, families=families)
+    S = nlp.solver.solver
+    x = ca.SX.sym("x", nlp.nx)
+    p = ca.SX.sym("p", S.size1_in("p"))
+    lam_f = ca.SX.sym("lam_f")
+    lam_g = ca.SX.sym("lam_g", nlp.ng)
+    L = lam_f * S.get_function("nlp_f")(x, p) + ca.dot(lam_g, S.get_function("nlp_g")(x, p))
+    ref = ca.Function("ref", [x, p, lam_f, lam_g], [ca.triu(ca.hessian(L, x)[0])])
+    mine = S.get_function("nlp_hess_l")
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        xv = 0.3 * rng.standard_normal(nlp.nx)
+        xv[nlp.n_free] = 1.5 + abs(xv[nlp.n_free])
+        pv = rng.uniform(0.1, 2.0, S.size1_in("p"))
+        args = (xv, pv, rng.uniform(0.1, 2.0), rng.standard_normal(nlp.ng))
+        A = np.array(ca.densify(ref(*args)))
+        B = np.array(ca.densify(mine(*args)))
+        assert np.abs(B - A).max() <= 1e-12 * np.abs(A).max()

@@ -28,7 +28,8 @@ Objective: ``E_in / W_scale`` with
 ``s_ik`` sits on ``max(P_ik, 0)`` whenever ``rho < 1`` (the objective pushes
 ``s`` down), and ``[P]^+ - rho [P]^- = (1 - rho) [P]^+ + rho P`` makes this
 the exact node value of both drive models (mechanical: ``R = 0``,
-``rho = 0``). The reformulation is smooth, so Ipopt's exact Hessian applies;
+``rho = 0``). The reformulation is smooth, so Ipopt's exact Hessian applies (built
+from one node's derivatives, :mod:`ecd_opt.efficiency._hessian`);
 a smoothed ``max`` would bias ``E_in`` by up to ``delta / 2`` per node and
 drove Ipopt into restoration failures or iteration limits in our tests.
 
@@ -58,6 +59,7 @@ from .._nlp import NlpSolver
 from ..averages import CycleAverages
 from ..config.drive import DRIVE_INDEX, DRIVE_SIZE
 from ..errors import InputError
+from ._hessian import lagrangian_hessian
 from .springs import InnerSpringResult, InnerSpringSolver, build_inner_spring_solver
 
 __all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES", "LIMIT_ROWS",
@@ -239,7 +241,10 @@ def build_epigraph_nlp(
     x = ca.vertcat(z, T, s, sp) if springs else ca.vertcat(z, T, s)
     g = ca.vertcat(*(g_parts[name] for name in names))
     f = E_in / parts["W_scale"]
-    solver = NlpSolver.build(x, par, f, g, ipopt_options=ipopt_options, name="efficiency")
+    hess = lagrangian_hessian(averages, PARAM_LAYOUT, rows, int(x.numel()), int(g.numel()),
+                              springs, N_SPRING)
+    solver = NlpSolver.build(x, par, f, g, ipopt_options=ipopt_options, name="efficiency",
+                             hess_lag=hess)
     P_par = ca.substitute(P, sp, drive[ks:ks + N_SPRING]) if springs else P
     node_powers = ca.Function("node_powers", [z, T, par], [P_par], ["z", "T", "par"], ["P"])
     avg = ca.Function("epigraph_averages", [x, par], [E_in, phi12, E1, E2, second],
