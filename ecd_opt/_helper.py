@@ -27,21 +27,37 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import queue
 import signal
+import threading
 import warnings
 from collections.abc import Callable
 from multiprocessing.connection import Connection
+from multiprocessing.reduction import ForkingPickler
 from types import TracebackType
 from typing import Any, Generic, TypeVar
 
 from .parallel import START_METHOD
 
-__all__ = ["HelperLost", "JobHelper", "Pending", "helper_wanted"]
+__all__ = ["HelperLost", "JobHelper", "Pending", "defer", "helper_wanted"]
 
 _R = TypeVar("_R")
 
 #: seconds a helper gets to leave after the end of the block, before it is terminated
 _JOIN_SECONDS = 10.0
+
+#: the helper process's own deferred work, ``[answers still to send, function]`` (see defer)
+_DEFERRED: list[list[Any]] = []
+
+
+def defer(fn: Callable[[], Any], *, tasks: int) -> None:
+    """In the helper: call ``fn()`` after ``tasks`` more answers than the current task's.
+
+    Work that must not delay an answer the caller waits for (importing the
+    plotting modules after the relaxed solve's answer, before the figures
+    are asked for). Its exception, if any, is logged and dropped.
+    """
+    _DEFERRED.append([int(tasks), fn])
 
 
 class HelperLost(RuntimeError):
@@ -82,49 +98,82 @@ class JobHelper:
 
     Parameters
     ----------
-    warm : callable
+    warm : callable, optional
         Module-level function run first in the helper (e.g. building the
-        problem), with ``args``.
+        problem), with ``args``; :meth:`warm` queues one later (a helper
+        started before the caller knows its work: the ``ecd-opt`` script
+        starts it before importing the package's heavy modules).
     args : tuple
         Its plain, picklable arguments.
     """
 
-    def __init__(self, warm: Callable[..., Any], *args: Any) -> None:
+    def __init__(self, warm: Callable[..., Any] | None = None, *args: Any) -> None:
         ctx: Any = multiprocessing.get_context(START_METHOD)  # a spawn context
-        self._conn, child = ctx.Pipe()
+        tasks_in, self._tasks = ctx.Pipe(duplex=False)
+        self._answers_in, answers_out = ctx.Pipe(duplex=False)
         level = logging.getLogger().getEffectiveLevel()
-        self._proc = ctx.Process(target=_serve, args=(child, level), daemon=True,
-                                 name="ecd-opt-helper")
+        self._proc = ctx.Process(target=_serve, args=(tasks_in, answers_out, level),
+                                 daemon=True, name="ecd-opt-helper")
         self._proc.start()
-        child.close()
+        tasks_in.close()
+        answers_out.close()
+        # tasks are written by a thread: a large task must not block this process while
+        # the helper is busy (a pipe holds 64 kB)
+        self._outbox: queue.SimpleQueue[bytes | None] = queue.SimpleQueue()
+        self._sender = threading.Thread(target=self._send_loop, daemon=True,
+                                        name="ecd-opt-helper-sender")
+        self._sender.start()
         self._sent = 0
         self._read = 0
         self._answers: dict[int, tuple[bool, Any]] = {}
         self._closed = False
         self._lost: HelperLost | None = None
-        self._warm = self.submit(warm, *args)
+        self._warm: Pending[Any] | None = None
+        if warm is not None:
+            self.warm(warm, *args)
+
+    def warm(self, fn: Callable[..., Any], /, *args: Any) -> None:
+        """Queue the warm-up task (the one :meth:`ready` waits for), at the log level of now.
+
+        The helper takes this process's root log level at start; a command
+        configures its logging later, so the warm-up task carries it again.
+        """
+        self.submit(_set_level, logging.getLogger().getEffectiveLevel())
+        self._warm = self.submit(fn, *args)
 
     def submit(self, fn: Callable[..., _R], /, *args: Any, **kwargs: Any) -> Pending[_R]:
         """Queue ``fn(*args, **kwargs)`` in the helper; returns at once."""
         if self._closed:
             raise HelperLost("the helper process is closed")
+        message = bytes(ForkingPickler.dumps((fn, args, kwargs)))  # an error is raised here
         self._sent += 1
-        try:
-            self._conn.send((fn, args, kwargs))
-        except (BrokenPipeError, ConnectionError, OSError) as exc:
-            self._lost = HelperLost(f"the helper process is gone ({exc})")
+        self._outbox.put(message)
         return Pending(self, self._sent)
 
+    def _send_loop(self) -> None:
+        """The sender thread: write the queued tasks in order; ``None`` ends the helper."""
+        while True:
+            message = self._outbox.get()
+            try:
+                if message is None:
+                    self._tasks.send(None)
+                    return
+                self._tasks.send_bytes(message)
+            except (BrokenPipeError, ConnectionError, OSError, ValueError) as exc:
+                self._lost = HelperLost(f"the helper process is gone ({exc})")
+                return
+
     def ready(self) -> None:
-        """Wait for the warm-up task; its exception is raised here."""
-        self._warm.result()
+        """Wait for the warm-up task (if any); its exception is raised here."""
+        if self._warm is not None:
+            self._warm.result()
 
     def _answer(self, ticket: int) -> Any:
         while self._read < ticket:
             if self._lost is not None:
                 raise self._lost
             try:
-                ok, value, records = self._conn.recv()
+                ok, value, records = self._answers_in.recv()
             except (EOFError, ConnectionError, OSError):
                 self._proc.join(1.0)
                 self._lost = HelperLost(f"the helper process ended (exit code "
@@ -150,18 +199,16 @@ class JobHelper:
             return
         self._closed = True
         abort = abort or self._read == self._sent
-        if not abort:
-            try:
-                self._conn.send(None)
-            except (BrokenPipeError, OSError):
-                abort = True
         if abort:
             self._proc.terminate()
+        self._outbox.put(None)  # the sender's last message (it stops on a closed pipe too)
         self._proc.join(_JOIN_SECONDS)
         if self._proc.is_alive():  # pragma: no cover - a helper stuck in a solve
             self._proc.kill()
             self._proc.join()
-        self._conn.close()
+        self._sender.join(_JOIN_SECONDS)  # it ends when the helper's pipe is gone
+        self._tasks.close()
+        self._answers_in.close()
 
     def __enter__(self) -> JobHelper:
         return self
@@ -189,7 +236,11 @@ def _show(message: Warning | str, category: type[Warning], filename: str, lineno
     logging.getLogger("py.warnings").info("%s: %s", category.__name__, message)
 
 
-def _serve(conn: Connection, level: int) -> None:
+def _set_level(level: int) -> None:
+    logging.getLogger().setLevel(level)
+
+
+def _serve(tasks: Connection, answers: Connection, level: int) -> None:
     """The helper's loop: run each task received, send ``(ok, value, records)`` back."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     collect = _Collect()
@@ -199,8 +250,8 @@ def _serve(conn: Connection, level: int) -> None:
     warnings.showwarning = _show
     while True:
         try:
-            task = conn.recv()
-        except EOFError:
+            task = tasks.recv()
+        except (EOFError, OSError):
             return
         if task is None:
             return
@@ -211,6 +262,20 @@ def _serve(conn: Connection, level: int) -> None:
         except Exception as exc:  # noqa: BLE001 - every failure goes back to the parent
             out = (False, exc)
         try:
-            conn.send((*out, collect.records))
+            answers.send((*out, collect.records))
         except Exception as exc:  # noqa: BLE001 - an answer that does not pickle
-            conn.send((False, RuntimeError(f"helper answer not sendable: {exc}"), []))
+            answers.send((False, RuntimeError(f"helper answer not sendable: {exc}"), []))
+        _run_deferred()
+
+
+def _run_deferred() -> None:
+    """After an answer: the deferred work that is due now, and one answer less for the rest."""
+    due = [entry for entry in _DEFERRED if entry[0] <= 0]
+    for entry in _DEFERRED:
+        entry[0] -= 1
+    _DEFERRED[:] = [entry for entry in _DEFERRED if entry[0] >= 0]
+    for _, fn in due:
+        try:
+            fn()
+        except Exception:  # noqa: BLE001 - the task that needs it will fail on its own
+            logging.getLogger(__name__).exception("deferred helper work failed")

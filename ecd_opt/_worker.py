@@ -136,14 +136,23 @@ def gamma_problem(config: Config) -> GammaProblem:
 def helper_warm(config: Config, plots: bool) -> None:
     """The job helper's first task (:mod:`ecd_opt._helper`): build ``config``'s problem.
 
-    With ``plots`` the drawing backend is set to Agg (the plotting modules
-    are imported by the first figure task).
+    With ``plots`` the plotting modules (0.4 s to import, drawing with Agg)
+    are imported after the next task, the solve without ECD, has been
+    answered: while the caller re-solves from its ECD optimum, not while it
+    waits for that answer.
     """
+    from ._helper import defer
+
     efficiency_problem(config)
     if plots:
-        import matplotlib
+        defer(_import_plotting, tasks=1)
 
-        matplotlib.use("Agg")
+
+def _import_plotting() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from . import plotting  # noqa: F401 - imported now, used by a later task
 
 
 def helper_solve(config: Config, gamma: float, kwargs: dict[str, Any]

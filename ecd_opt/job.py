@@ -456,14 +456,14 @@ def ecd_binds(r: EfficiencyResult) -> bool:
 
 
 @contextlib.contextmanager
-def job_helper(config: Config, *, plots: bool = True) -> Iterator[JobHelper | None]:
+def job_helper(config: Config, *, plots: bool = True,
+               started: JobHelper | None = None) -> Iterator[JobHelper | None]:
     """A second process for :func:`run_job` and the figures, or ``None`` when it would not pay.
 
-    The process starts at once and builds ``config``'s efficiency problem
-    (and, with ``plots``, imports the plotting modules) while the caller
+    The process builds ``config``'s efficiency problem while the caller
     builds its own. ``None`` on one CPU or with ``solve.workers > 1``
-    (:func:`ecd_opt._helper.helper_wanted`). Leaving the block on an
-    exception (an interrupt) terminates the process at once.
+    (:func:`ecd_opt._helper.helper_wanted`). Leaving the block closes the
+    process; on an exception (an interrupt) it is terminated at once.
 
     Parameters
     ----------
@@ -471,15 +471,23 @@ def job_helper(config: Config, *, plots: bool = True) -> Iterator[JobHelper | No
         The job's config (validated).
     plots : bool
         Whether it will draw figures.
+    started : JobHelper, optional
+        A helper started earlier, without a warm-up task (the ``ecd-opt``
+        script starts one first thing); this block takes it over (and
+        closes it when it is not wanted).
 
     Yields
     ------
     JobHelper or None
     """
     if not helper_wanted(config.solve.n_workers):
+        if started is not None:
+            started.close(abort=True)
         yield None
         return
-    with JobHelper(_worker.helper_warm, config, plots) as helper:
+    helper = JobHelper() if started is None else started
+    with helper:
+        helper.warm(_worker.helper_warm, config, plots)
         yield helper
 
 

@@ -104,3 +104,27 @@ def test_job_solves_here_when_the_helper_is_lost(default_job, model, caplog):
     assert any("solving without ECD in this process" in r.getMessage() for r in caplog.records)
     assert np.array_equal(job.without_ecd.z, default_job.without_ecd.z)
     assert job.without_ecd.eta == default_job.without_ecd.eta
+
+
+def test_the_script_finds_its_command():
+    from ecd_opt._console import command_of
+
+    assert command_of(["-v", "solve", "--out", "x"]) == "solve"
+    assert command_of(["-q"]) is None and command_of([]) is None
+
+
+def test_the_script_closes_its_early_helper_on_bad_input(tmp_path):
+    """``ecd-opt solve`` starts its helper before parsing: bad input still exits 2 at once,
+    with the one-line error and nothing written."""
+    import subprocess
+    import sys
+
+    t0 = time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "ecd_opt", "solve", "--starts", "0"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        line for line in proc.stderr.strip().splitlines() if line.startswith("ecd-opt solve:")]
+    assert len(proc.stderr.strip().splitlines()) == 1 and "--starts" in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+    assert time.monotonic() - t0 < 60

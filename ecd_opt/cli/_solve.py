@@ -74,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
     check_problem_size(config)
     plots = not args.no_plots
     with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage, \
-            job_helper(config, plots=plots) as helper:  # builds beside this process
+            job_helper(config, plots=plots, started=getattr(args, "started_helper", None)) \
+            as helper:  # builds beside this process
         progress = progress_printer(args)
         model = build_arm_model()
         problem = EfficiencyProblem.build(config, model=model)  # built once: job and figures
@@ -82,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
                          helper=helper)
         paths = write_job_outputs(result, stage, plots=plots, model=model, problem=problem,
                                   progress=progress, side_process=True, helper=helper)
+        if getattr(args, "keep", None) is not None:  # freed by the script's quick exit
+            args.keep.extend((model, problem))
     if args.json:
         emit(dumps(result))
     else:

@@ -25,6 +25,7 @@ from types import ModuleType
 from typing import Any, NoReturn
 
 from .. import __version__, _interrupt
+from .._helper import JobHelper
 from ..errors import EcdOptError, InputError
 from . import _classify, _evaluate, _gamma, _reproduce, _solve, _sweep, _variation
 
@@ -67,13 +68,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, *, helper: JobHelper | None = None,
+         keep: list[Any] | None = None) -> int:
     """Run ``ecd-opt`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
     Parameters
     ----------
     argv : sequence of str, optional
         Command-line arguments (default ``sys.argv[1:]``).
+    helper : JobHelper, optional
+        A second process started before this module was imported (the
+        ``ecd-opt`` script's, for ``solve``); ``solve`` takes it over, any
+        other command leaves it to the caller to close.
+    keep : list, optional
+        ``solve`` appends the large objects it built (the CasADi problem and
+        model): the ``ecd-opt`` script keeps them alive until its quick
+        exit, which skips freeing them.
 
     Returns
     -------
@@ -87,29 +97,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code) if isinstance(exc.code, int) else EXIT_INPUT
     args.verbose = int(getattr(args, "verbose", 0) or 0)
     args.quiet = bool(getattr(args, "quiet", False))
+    args.started_helper = helper
+    args.keep = keep
     logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
                         format="%(levelname)s %(name)s: %(message)s")
     _agg_backend()
     with _interrupt.watching():
         return _run(args)
-
-
-def console() -> NoReturn:
-    """The ``ecd-opt`` script: :func:`main`, then a quick exit with its code.
-
-    The command's files are written and closed when :func:`main` returns;
-    the interpreter's own exit would then free every CasADi graph built,
-    one node at a time (0.66 s after the default ``ecd-opt solve``). The
-    standard streams and the log are flushed, and the process ends with
-    ``os._exit``. An exception that :func:`main` lets through (a bug) takes
-    the usual path, with its traceback.
-    """
-    code = main()
-    for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(Exception):  # a closed pipe has nothing left to flush
-            stream.flush()
-    logging.shutdown()
-    os._exit(code)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -158,7 +152,3 @@ def _warnings_to_log() -> Iterator[None]:
         warnings.showwarning = show
         yield
 
-
-def console_main() -> NoReturn:  # pragma: no cover - thin wrapper
-    """``sys.exit(main())``."""
-    sys.exit(main())
