@@ -3,8 +3,9 @@
 For each problem of :data:`SUITE` (mechanical and electrical drives, copper
 loss ``R`` from 0.1 to 5 ohm, ``regen`` 0 and 0.5, three tasks, forces up to
 20 N, ``tb_fraction`` 0.3 and 0.7, 3 and 6 harmonics) the default solve
-(the steps of ``ecd-opt solve`` with ``gamma = gamma_21``: with ECD, without
-ECD from the ECD optimum, cross-seeding) runs for each of ``--seeds`` seeds.
+(the steps of ``ecd-opt solve`` with ``gamma = gamma_21``,
+:func:`ecd_opt.job.solve_both`: with ECD, without ECD, cross-seeding) runs for
+each of ``--seeds`` seeds.
 A run *hits* when its verified ``eta`` is within ``1e-3`` relative of the
 reference, with and without ECD.
 
@@ -36,7 +37,7 @@ import numpy as np
 from ecd_opt.config.core import Config
 from ecd_opt.efficiency.problem import EfficiencyProblem, EfficiencyResult
 from ecd_opt.errors import ConvergenceWarning
-from ecd_opt.job import cross_seed
+from ecd_opt.job import solve_both
 
 GAMMA_21 = 1.64 / 0.75
 HIT_RTOL = 1e-3
@@ -78,12 +79,10 @@ def best_eta(results: list[EfficiencyResult]) -> float:
 
 def default_run(prob: EfficiencyProblem, cfg: Config,
                 ecd_only: bool = False) -> tuple[EfficiencyResult, ...]:
-    ecd = prob.solve(GAMMA_21, config=cfg, ecd=True)
     if ecd_only:
+        ecd = prob.solve(GAMMA_21, config=cfg, ecd=True)
         return ecd, ecd
-    free = prob.solve(GAMMA_21, config=cfg, ecd=False, initial=[(ecd.z, ecd.T)])
-    ecd, free, _ = cross_seed(prob, GAMMA_21, ecd, free)
-    return ecd, free
+    return solve_both(prob, GAMMA_21, cfg)
 
 
 def long_search(prob: EfficiencyProblem, tables: dict[str, Any]) -> dict[str, float]:

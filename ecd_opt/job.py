@@ -30,7 +30,7 @@ import dataclasses
 import logging
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -49,7 +49,7 @@ from .model import ArmModel, build_arm_model
 from .result import ResultContract
 from .status import SolveStatus
 
-__all__ = ["JobResult", "run_job", "price_of_second_law", "job_helper"]
+__all__ = ["JobResult", "run_job", "price_of_second_law", "job_helper", "solve_both"]
 
 logger = logging.getLogger(__name__)
 
@@ -280,39 +280,8 @@ def run_job(
     t = time.perf_counter()
     prob = EfficiencyProblem.build(config, model=model) if problem is None else problem
     stats["build_seconds"] = time.perf_counter() - t
-    free_args: dict[str, Any] = {"ecd": False, "starts": starts, "initial": initial}
-    elsewhere = None if helper is None else helper.submit(_worker.helper_solve, config, gamma,
-                                                          free_args)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        t = time.perf_counter()
-        res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts, initial=initial)
-        stats["with_ecd_seconds"] = time.perf_counter() - t
-        _say(progress, _stage_line("with ECD", res_ecd, stats["with_ecd_seconds"]))
-        t = time.perf_counter()  # cross-seeding's first re-solve, made while the other runs
-        pre = (relaxed_from(prob, gamma, res_ecd, config=config)
-               if res_ecd.success and ecd_binds(res_ecd) else None)
-        stats["relaxed_from_ecd_seconds"] = time.perf_counter() - t
-        t = time.perf_counter()
-        if elsewhere is None:
-            res_free = prob.solve(gamma, config=config, **free_args)
-            stats["without_ecd_seconds"] = time.perf_counter() - t
-        else:
-            try:
-                res_free, stats["without_ecd_seconds"] = elsewhere.result()
-            except HelperLost as exc:  # solved here instead: the same answer, later
-                logger.warning("%s: solving without ECD in this process", exc)
-                res_free = prob.solve(gamma, config=config, **free_args)
-                elsewhere = None
-                stats["without_ecd_seconds"] = time.perf_counter() - t
-            stats["without_ecd_wait_seconds"] = time.perf_counter() - t
-        _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"])
-             + ("" if elsewhere is None else " (in a second process)"))
-        t = time.perf_counter()
-        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free, config=config,
-                                               free_seeded=False, relaxed=pre)
-        stats["cross_seed_seconds"] = time.perf_counter() - t
-        stats["cross_seed_rounds"] = rounds
+    res_ecd, res_free = solve_both(prob, gamma, config, starts=starts, initial=initial,
+                                   helper=helper, progress=progress, stats=stats)
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
@@ -345,6 +314,81 @@ def run_job(
         price_of_second_law=price_of_second_law(res_ecd, res_free), config=config,
         notes=tuple(notes), rigid=rigid, springs=summary, spring_report=report,
     )
+
+
+def solve_both(prob: EfficiencyProblem, gamma: float, config: Config, *,
+               starts: int | None = None, initial: Sequence[tuple[Any, float]] = (),
+               helper: JobHelper | None = None, progress: Progress | None = None,
+               stats: dict[str, Any] | None = None,
+               ) -> tuple[EfficiencyResult, EfficiencyResult]:
+    """The optimum with and without ECD, cross-seeded: the efficiency steps of :func:`run_job`.
+
+    The two solves are independent (each screened, from the same
+    ``initial`` starts); with ``helper`` the one without ECD runs there. After
+    the ECD solve, the relaxed problem is solved from the ECD optimum when an
+    ECD row binds there (while the helper finishes), then :func:`cross_seed`.
+    The answers do not depend on ``helper``.
+
+    Parameters
+    ----------
+    prob : EfficiencyProblem
+        Built for ``config``'s structure.
+    gamma : float
+        Second-law weight [-].
+    config : Config
+        The solves' config.
+    starts : int, optional
+        Multi-start count of both solves (default ``solve.starts``).
+    initial : sequence of (z, T)
+        Extra starts of both solves.
+    helper : JobHelper, optional
+        A second process (:func:`job_helper`) for the solve without ECD.
+    progress : callable, optional
+        One line per finished solve.
+    stats : dict, optional
+        Filled with the stages' seconds and ``cross_seed_rounds``.
+
+    Returns
+    -------
+    tuple of EfficiencyResult
+        ``(with_ecd, without_ecd)``.
+    """
+    stats = {} if stats is None else stats
+    free_args: dict[str, Any] = {"ecd": False, "starts": starts, "initial": list(initial)}
+    elsewhere = None if helper is None else helper.submit(_worker.helper_solve, config, gamma,
+                                                          free_args)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        t = time.perf_counter()
+        res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts,
+                             initial=list(initial))
+        stats["with_ecd_seconds"] = time.perf_counter() - t
+        _say(progress, _stage_line("with ECD", res_ecd, stats["with_ecd_seconds"]))
+        t = time.perf_counter()  # cross-seeding's first re-solve, made while the other runs
+        pre = (relaxed_from(prob, gamma, res_ecd, config=config)
+               if res_ecd.success and ecd_binds(res_ecd) else None)
+        stats["relaxed_from_ecd_seconds"] = time.perf_counter() - t
+        t = time.perf_counter()
+        if elsewhere is None:
+            res_free = prob.solve(gamma, config=config, **free_args)
+            stats["without_ecd_seconds"] = time.perf_counter() - t
+        else:
+            try:
+                res_free, stats["without_ecd_seconds"] = elsewhere.result()
+            except HelperLost as exc:  # solved here instead: the same answer, later
+                logger.warning("%s: solving without ECD in this process", exc)
+                res_free = prob.solve(gamma, config=config, **free_args)
+                elsewhere = None
+                stats["without_ecd_seconds"] = time.perf_counter() - t
+            stats["without_ecd_wait_seconds"] = time.perf_counter() - t
+        _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"])
+             + ("" if elsewhere is None else " (in a second process)"))
+        t = time.perf_counter()
+        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free, config=config,
+                                               free_seeded=False, relaxed=pre)
+        stats["cross_seed_seconds"] = time.perf_counter() - t
+        stats["cross_seed_rounds"] = rounds
+    return res_ecd, res_free
 
 
 def _spring_lines(s: dict[str, Any] | None) -> list[str]:
