@@ -99,16 +99,20 @@ class NlpSolver:
         ipopt_options: Mapping[str, Any] | None = None,
         name: str = "nlp",
         hess_lag: ca.Function | None = None,
+        jac_g: ca.Function | None = None,
     ) -> NlpSolver:
         """Build the solver (exact Hessian, MUMPS, silent).
 
         ``hess_lag`` is the exact Hessian of the Lagrangian as a Function
-        ``(x, p, lam_f, lam_g) -> upper triangle`` when the caller builds it
-        (default: CasADi differentiates ``f`` and ``g``).
+        ``(x, p, lam_f, lam_g) -> upper triangle`` and ``jac_g`` the
+        constraint Jacobian ``(x, p) -> (g, dg/dx)`` when the caller builds
+        them (default: CasADi differentiates ``f`` and ``g``).
         """
         opts: dict[str, Any] = dict(_DEFAULTS)
         if hess_lag is not None:
             opts["hess_lag"] = hess_lag
+        if jac_g is not None:
+            opts["jac_g"] = jac_g
         for k, val in (ipopt_options or {}).items():
             opts[k if k.startswith("ipopt.") else f"ipopt.{k}"] = val
         try:

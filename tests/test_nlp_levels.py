@@ -190,3 +190,34 @@ def test_lagrangian_hessian_from_one_node_is_casadis_own(model, springs, familie
         A = np.array(ca.densify(ref(*args)))
         B = np.array(ca.densify(mine(*args)))
         assert np.abs(B - A).max() <= 1e-12 * np.abs(A).max()
+
+
+@pytest.mark.parametrize("springs", [False, True])
+@pytest.mark.parametrize("families", [(), ("torque", "speed", "position")])
+def test_constraint_jacobian_from_one_node_is_casadis_own(model, springs, families):
+    """The constraint rows and their Jacobian built from one node equal ``g`` and CasADi's
+    ``jacobian(g, x)`` at random points and parameters, with and without springs and limit
+    rows."""
+    import casadi as ca
+
+    from ecd_opt.averages import build_cycle_averages
+    from ecd_opt.efficiency._epigraph import build_epigraph_nlp
+
+    nlp = build_epigraph_nlp(build_cycle_averages(model, harmonics=3, points=16),
+                             springs=springs, families=families)
+    S = nlp.solver.solver
+    x = ca.SX.sym("x", nlp.nx)
+    p = ca.SX.sym("p", S.size1_in("p"))
+    g = S.get_function("nlp_g")
+    ref = ca.Function("ref", [x, p], [g(x, p), ca.jacobian(g(x, p), x)])
+    mine = S.get_function("nlp_jac_g")
+    rng = np.random.default_rng(8)
+    for _ in range(3):
+        xv = 0.3 * rng.standard_normal(nlp.nx)
+        xv[nlp.n_free] = 1.5 + abs(xv[nlp.n_free])
+        pv = rng.uniform(0.1, 2.0, S.size1_in("p"))
+        (g_ref, J_ref), (g_mine, J_mine) = ref(xv, pv), mine(xv, pv)
+        np.testing.assert_allclose(np.array(g_mine), np.array(g_ref), rtol=0,
+                                   atol=1e-13 * np.abs(np.array(g_ref)).max())
+        A, B = np.array(ca.densify(J_ref)), np.array(ca.densify(J_mine))
+        assert np.abs(B - A).max() <= 1e-12 * np.abs(A).max()

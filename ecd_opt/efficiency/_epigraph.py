@@ -28,8 +28,9 @@ Objective: ``E_in / W_scale`` with
 ``s_ik`` sits on ``max(P_ik, 0)`` whenever ``rho < 1`` (the objective pushes
 ``s`` down), and ``[P]^+ - rho [P]^- = (1 - rho) [P]^+ + rho P`` makes this
 the exact node value of both drive models (mechanical: ``R = 0``,
-``rho = 0``). The reformulation is smooth, so Ipopt's exact Hessian applies (built
-from one node's derivatives, :mod:`ecd_opt.efficiency._hessian`);
+``rho = 0``). The reformulation is smooth, so Ipopt's exact Hessian applies (it and
+the constraint Jacobian are built from one node's derivatives,
+:mod:`ecd_opt.efficiency._derivatives`);
 a smoothed ``max`` would bias ``E_in`` by up to ``delta / 2`` per node and
 drove Ipopt into restoration failures or iteration limits in our tests.
 
@@ -59,7 +60,7 @@ from .._nlp import NlpSolver
 from ..averages import CycleAverages
 from ..config.drive import DRIVE_INDEX, DRIVE_SIZE
 from ..errors import InputError
-from ._hessian import lagrangian_hessian
+from ._derivatives import constraint_jacobian, lagrangian_hessian
 from .springs import InnerSpringResult, InnerSpringSolver, build_inner_spring_solver
 
 __all__ = ["EpigraphNlp", "build_epigraph_nlp", "PARAM_LAYOUT", "ROW_NAMES", "LIMIT_ROWS",
@@ -243,8 +244,9 @@ def build_epigraph_nlp(
     f = E_in / parts["W_scale"]
     hess = lagrangian_hessian(averages, PARAM_LAYOUT, rows, int(x.numel()), int(g.numel()),
                               springs, N_SPRING)
+    jac = constraint_jacobian(averages, PARAM_LAYOUT, rows, int(x.numel()), springs, N_SPRING)
     solver = NlpSolver.build(x, par, f, g, ipopt_options=ipopt_options, name="efficiency",
-                             hess_lag=hess)
+                             hess_lag=hess, jac_g=jac)
     P_par = ca.substitute(P, sp, drive[ks:ks + N_SPRING]) if springs else P
     node_powers = ca.Function("node_powers", [z, T, par], [P_par], ["z", "T", "par"], ["P"])
     avg = ca.Function("epigraph_averages", [x, par], [E_in, phi12, E1, E2, second],

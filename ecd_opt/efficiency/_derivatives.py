@@ -1,4 +1,6 @@
-"""The exact Hessian of the efficiency NLP's Lagrangian, built from one node (private).
+"""The constraint Jacobian and the Lagrangian's Hessian of the efficiency NLP, from one node.
+
+(private)
 
 Notation
 --------
@@ -25,6 +27,14 @@ node's ``hess_v l_k`` is differentiated once, symbolically, and mapped over
 the nodes (its basis rows as the mapped input), so building the Hessian
 does not grow with ``N``: 0.03 s at 256 nodes against 1.5 s for the
 derivative of the unrolled graph, the same values to rounding.
+
+The constraint Jacobian is assembled the same way: each node row family
+(``epigraph``, ``torque``, ``speed``, ``position``) is one node's ``2 x
+n_v`` Jacobian, transposed, mapped over the nodes (side by side: the
+transpose of the node-major rows) (the
+``epigraph`` rows add the identity in ``s``); the ``ecd_class`` row is
+``g_Phi``, the ``second_law`` row ``D g_Phi + Phi g_D``; the ``spring_rest``
+rows are linear in ``sp``.
 """
 
 from __future__ import annotations
@@ -38,7 +48,7 @@ import numpy as np
 from ..averages import CycleAverages
 from ..config.drive import DRIVE_INDEX
 
-__all__ = ["lagrangian_hessian"]
+__all__ = ["lagrangian_hessian", "constraint_jacobian"]
 
 
 def lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, int], ...],
@@ -129,6 +139,113 @@ def lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, int], .
             + lam_f * (1 - rho_p) / (N * mp["W_scale"]) * ca.DM(ca.sparsify(ca.DM(T_s))))
     return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess],
                        ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
+
+
+def constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, int], ...],
+                        rows: Mapping[str, slice], nx: int, springs: bool,
+                        n_spring: int) -> ca.Function:
+    """``(x, p) -> (g, jac_g_x)`` of the epigraph NLP (for ``nlpsol``'s ``jac_g`` option).
+
+    Parameters
+    ----------
+    averages, layout, rows, nx, springs, n_spring
+        As in :func:`lagrangian_hessian`.
+
+    Returns
+    -------
+    casadi.Function
+        ``g`` and its Jacobian in ``x``.
+    """
+    N = averages.points
+    nf = averages.bmap.n_free
+    nv = nf + 1 + (n_spring if springs else 0)
+    n_par = sum(n for _, n in layout)
+    v = ca.SX.sym("v", nv)
+    b = ca.SX.sym("b", averages.node.size1_in(2))
+    par = ca.SX.sym("par", n_par)
+    part = _parts(par, layout)
+    z, T = v[:nf], v[nf]
+    drive = part["drive"]
+    ks = DRIVE_INDEX["spring_k"].start
+    if springs:
+        drive = ca.vertcat(drive[:ks], v[nf + 1:])
+    c = averages.coefficients_expr(z, part["qAB"])
+    P, phi, E1, E2, tau_m, dq, q = averages.node(c, T, b, part["F"], part["p"], drive)
+    beta = part["drive"][DRIVE_INDEX["bus"]][0]
+    D = E1 - part["gamma"] * E2
+    bus = ca.vertcat(P[0] + beta * P[1], (1 - beta) * P[1])
+    node_jac = ca.Function("node_jacobian", [v, b, par],  # transposed: mapped, they sit
+                           [ca.jacobian(bus, v).T, ca.jacobian(tau_m, v).T,  # side by side
+                            ca.jacobian(dq, v).T, ca.jacobian(q, v).T,
+                            phi, D, ca.jacobian(phi, v), ca.jacobian(D, v),
+                            bus, tau_m, dq, q])
+    jac_map = node_jac.map(N, [True, False, True], [False] * 4 + [True] * 4 + [False] * 4)
+
+    x = ca.MX.sym("x", nx)
+    p = ca.MX.sym("p", n_par)
+    V = ca.vertcat(x[:nf + 1], x[nx - n_spring:]) if springs else x[:nf + 1]
+    (J_bus, J_tau, J_dq, J_q, phi_sum, D_sum, g_phi, g_D,
+     bus_v, tau_v, dq_v, q_v) = jac_map(V, ca.DM(averages.node_basis()), p)
+    select = np.zeros((nv, nx))
+    cols = list(range(nf + 1)) + (list(range(nx - n_spring, nx)) if springs else [])
+    select[np.arange(nv), cols] = 1.0
+    S = ca.DM(ca.sparsify(ca.DM(select)))
+
+    def stacked(M: Any) -> Any:
+        """``[J_0', ..., J_{N-1}']`` (``n_v x 2 N``) as node-major rows (``2 N x n_v``)."""
+        return M.T
+
+    Phi, Dm = phi_sum / N, D_sum / N
+    blocks: dict[str, Any] = {
+        "epigraph": -stacked(J_bus),
+        "ecd_class": g_phi / N,
+        "second_law": Dm * g_phi / N + Phi * g_D / N,
+        "torque": stacked(J_tau),
+        "speed": stacked(J_dq),
+        "position": stacked(J_q),
+    }
+    ng = max(sl.stop for sl in rows.values())
+
+    def flat(M: Any) -> Any:  # 2 x N -> node-major 2 N
+        return ca.reshape(M, 2 * N, 1)
+
+    mp = _parts(p, layout)
+    sp = x[nx - n_spring:]
+    values: dict[str, Any] = {
+        "epigraph": x[nf + 1:nf + 1 + 2 * N] - flat(bus_v),
+        "ecd_class": Phi,
+        "second_law": Phi * Dm,
+        "torque": flat(tau_v),
+        "speed": flat(dq_v),
+        "position": flat(q_v),
+        "spring_rest": ca.vertcat(sp[2:4] - mp["rest_lo"] * sp[0:2],
+                                  mp["rest_hi"] * sp[0:2] - sp[2:4]) if springs else None,
+    }
+    parts_out = []
+    g_out = []
+    for name in sorted(rows, key=lambda n: rows[n].start):
+        g_out.append(values[name])
+        if name == "spring_rest":
+            lo, hi = mp["rest_lo"], mp["rest_hi"]
+            J = ca.MX(4, nx)
+            k0 = nx - n_spring
+            for i in range(2):  # rows kq_i - lo_i k_i, then hi_i k_i - kq_i
+                J[i, k0 + i] = -lo[i]
+                J[i, k0 + 2 + i] = 1.0
+                J[2 + i, k0 + i] = hi[i]
+                J[2 + i, k0 + 2 + i] = -1.0
+            parts_out.append(J)
+            continue
+        J = ca.mtimes(blocks[name], S)
+        if name == "epigraph":
+            eye = np.zeros((2 * N, nx))
+            eye[np.arange(2 * N), nf + 1 + np.arange(2 * N)] = 1.0
+            J = J + ca.DM(ca.sparsify(ca.DM(eye)))
+        parts_out.append(J)
+    jac = ca.vertcat(*parts_out)
+    assert jac.size1() == ng
+    return ca.Function("nlp_jac_g", [x, p], [ca.vertcat(*g_out), jac], ["x", "p"],
+                       ["g", "jac_g_x"])
 
 
 def _parts(par: Any, layout: tuple[tuple[str, int], ...]) -> dict[str, Any]:
