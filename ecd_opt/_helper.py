@@ -32,6 +32,7 @@ import signal
 import threading
 import warnings
 from collections.abc import Callable
+from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from multiprocessing.reduction import ForkingPickler
 from types import TracebackType
@@ -39,25 +40,27 @@ from typing import Any, Generic, TypeVar
 
 from .parallel import START_METHOD
 
-__all__ = ["HelperLost", "JobHelper", "Pending", "defer", "helper_wanted"]
+__all__ = ["AfterNext", "HelperLost", "JobHelper", "Pending", "helper_wanted"]
 
 _R = TypeVar("_R")
 
 #: seconds a helper gets to leave after the end of the block, before it is terminated
 _JOIN_SECONDS = 10.0
 
-#: the helper process's own deferred work, ``[answers still to send, function]`` (see defer)
-_DEFERRED: list[list[Any]] = []
 
 
-def defer(fn: Callable[[], Any], *, tasks: int) -> None:
-    """In the helper: call ``fn()`` after ``tasks`` more answers than the current task's.
+@dataclass(frozen=True)
+class AfterNext:
+    """A task's answer, with work for the helper to do once the *next* task is answered.
 
     Work that must not delay an answer the caller waits for (importing the
     plotting modules after the relaxed solve's answer, before the figures
-    are asked for). Its exception, if any, is logged and dropped.
+    are asked for). Only ``value`` is sent back; an exception of ``later``
+    is logged and dropped (the task that needs its work fails on its own).
     """
-    _DEFERRED.append([int(tasks), fn])
+
+    value: Any
+    later: Callable[[], Any]
 
 
 class HelperLost(RuntimeError):
@@ -248,6 +251,7 @@ def _serve(tasks: Connection, answers: Connection, level: int) -> None:
     root.handlers[:] = [collect]
     root.setLevel(level)
     warnings.showwarning = _show
+    later: list[list[Any]] = []  # [answers still to send first, function]
     while True:
         try:
             task = tasks.recv()
@@ -258,23 +262,27 @@ def _serve(tasks: Connection, answers: Connection, level: int) -> None:
         fn, args, kwargs = task
         collect.records = []
         try:
-            out: tuple[bool, Any] = (True, fn(*args, **kwargs))
+            value = fn(*args, **kwargs)
+            if isinstance(value, AfterNext):
+                later.append([1, value.later])
+                value = value.value
+            out: tuple[bool, Any] = (True, value)
         except Exception as exc:  # noqa: BLE001 - every failure goes back to the parent
             out = (False, exc)
         try:
             answers.send((*out, collect.records))
         except Exception as exc:  # noqa: BLE001 - an answer that does not pickle
             answers.send((False, RuntimeError(f"helper answer not sendable: {exc}"), []))
-        _run_deferred()
+        _run_due(later)
 
 
-def _run_deferred() -> None:
-    """After an answer: the deferred work that is due now, and one answer less for the rest."""
-    due = [entry for entry in _DEFERRED if entry[0] <= 0]
-    for entry in _DEFERRED:
+def _run_due(later: list[list[Any]]) -> None:
+    """After an answer: the deferred work that is due now; the rest waits one answer less."""
+    due = [fn for left, fn in later if left <= 0]
+    for entry in later:
         entry[0] -= 1
-    _DEFERRED[:] = [entry for entry in _DEFERRED if entry[0] >= 0]
-    for _, fn in due:
+    later[:] = [entry for entry in later if entry[0] >= 0]
+    for fn in due:
         try:
             fn()
         except Exception:  # noqa: BLE001 - the task that needs it will fail on its own

@@ -47,6 +47,7 @@ import numpy as np
 from .config.core import Config
 
 if TYPE_CHECKING:
+    from ._helper import AfterNext
     from .batch import BatchEvaluator
     from .efficiency.problem import EfficiencyProblem, EfficiencyResult
     from .gamma import GammaProblem
@@ -133,7 +134,7 @@ def gamma_problem(config: Config) -> GammaProblem:
         tb_fraction=config.task.tb_fraction, model=arm_model()))
 
 
-def helper_warm(config: Config, plots: bool) -> None:
+def helper_warm(config: Config, plots: bool) -> AfterNext | None:
     """The job helper's first task (:mod:`ecd_opt._helper`): build ``config``'s problem.
 
     With ``plots`` the plotting modules (0.4 s to import, drawing with Agg)
@@ -141,11 +142,10 @@ def helper_warm(config: Config, plots: bool) -> None:
     answered: while the caller re-solves from its ECD optimum, not while it
     waits for that answer.
     """
-    from ._helper import defer
+    from ._helper import AfterNext
 
     efficiency_problem(config)
-    if plots:
-        defer(_import_plotting, tasks=1)
+    return AfterNext(None, _import_plotting) if plots else None
 
 
 def _import_plotting() -> None:

@@ -37,6 +37,24 @@ def test_tasks_answer_in_order_and_raise_their_own_errors():
         h.ready()
 
 
+def test_work_after_the_next_answer(tmp_path):
+    """``AfterNext``: its value comes back at once; its work runs after the next answer."""
+    import functools
+
+    from ecd_opt._helper import AfterNext
+
+    flag = tmp_path / "done"
+    with JobHelper(os.getpid) as h:
+        assert h.submit(functools.partial(AfterNext, 5), flag.touch).result() == 5
+        time.sleep(0.5)
+        assert not flag.exists()
+        assert h.submit(operator.add, 1, 1).result() == 2
+        t0 = time.monotonic()
+        while not flag.exists():
+            assert time.monotonic() - t0 < 10
+            time.sleep(0.02)
+
+
 def test_log_records_come_back_to_this_process(caplog):
     with caplog.at_level(logging.INFO), JobHelper(os.getpid) as h:
         h.submit(logging.getLogger("ecd_opt.helper_test").warning, "built %d NLPs", 3).result()
