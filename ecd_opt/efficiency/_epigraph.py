@@ -28,9 +28,9 @@ Objective: ``E_in / W_scale`` with
 ``s_ik`` sits on ``max(P_ik, 0)`` whenever ``rho < 1`` (the objective pushes
 ``s`` down), and ``[P]^+ - rho [P]^- = (1 - rho) [P]^+ + rho P`` makes this
 the exact node value of both drive models (mechanical: ``R = 0``,
-``rho = 0``). The reformulation is smooth, so Ipopt's exact Hessian applies (it and
-the constraint Jacobian are built from one node's derivatives,
-:mod:`ecd_opt.efficiency._derivatives`);
+``rho = 0``). The reformulation is smooth, so Ipopt's exact Hessian applies (on the
+refined nodes it and the constraint Jacobian are built from one node's
+derivatives, :mod:`ecd_opt.efficiency._derivatives`);
 a smoothed ``max`` would bias ``E_in`` by up to ``delta / 2`` per node and
 drove Ipopt into restoration failures or iteration limits in our tests.
 
@@ -180,6 +180,7 @@ def _drive_offset() -> int:
 def build_epigraph_nlp(
     averages: CycleAverages, *, ipopt_options: Mapping[str, Any] | None = None,
     springs: bool = False, families: Collection[str] | None = None,
+    node_derivatives: bool = True,
 ) -> EpigraphNlp:
     """Build the efficiency NLP on the nodes of ``averages`` (solver built once).
 
@@ -187,6 +188,13 @@ def build_epigraph_nlp(
     ``families`` names the optional row families (:data:`LIMIT_ROWS`) to
     include (default: all); ``epigraph``, ``ecd_class`` and ``second_law``
     (and ``spring_rest`` with springs) are always there.
+
+    ``node_derivatives`` builds the constraint Jacobian and the Lagrangian's
+    Hessian from one node (:mod:`ecd_opt.efficiency._derivatives`): at 256
+    nodes 0.85 s to build instead of 3.1 s, but each Ipopt iteration costs
+    about 14% more. ``False`` lets CasADi differentiate the unrolled graph:
+    the better choice for an NLP solved many times (the base nodes of a
+    multi-start or a sweep). The values are the same to rounding.
     """
     wanted = set(LIMIT_ROWS if families is None else families)
     if not wanted <= set(LIMIT_ROWS):
@@ -242,9 +250,12 @@ def build_epigraph_nlp(
     x = ca.vertcat(z, T, s, sp) if springs else ca.vertcat(z, T, s)
     g = ca.vertcat(*(g_parts[name] for name in names))
     f = E_in / parts["W_scale"]
-    hess = lagrangian_hessian(averages, PARAM_LAYOUT, rows, int(x.numel()), int(g.numel()),
-                              springs, N_SPRING)
-    jac = constraint_jacobian(averages, PARAM_LAYOUT, rows, int(x.numel()), springs, N_SPRING)
+    hess = jac = None
+    if node_derivatives:
+        hess = lagrangian_hessian(averages, PARAM_LAYOUT, rows, int(x.numel()),
+                                  int(g.numel()), springs, N_SPRING)
+        jac = constraint_jacobian(averages, PARAM_LAYOUT, rows, int(x.numel()), springs,
+                                  N_SPRING)
     solver = NlpSolver.build(x, par, f, g, ipopt_options=ipopt_options, name="efficiency",
                              hess_lag=hess, jac_g=jac)
     P_par = ca.substitute(P, sp, drive[ks:ks + N_SPRING]) if springs else P
