@@ -36,7 +36,10 @@ def console() -> NoReturn:
     if command_of(argv) == "solve" and (os.cpu_count() or 1) >= 2:
         from ._helper import JobHelper
 
-        started = JobHelper()
+        try:
+            started = JobHelper()
+        except (OSError, RuntimeError, ValueError):  # no second process here: solve alone
+            started = None
     try:
         from .cli.main import main
 

@@ -529,7 +529,12 @@ def job_helper(config: Config, *, plots: bool = True,
             started.close(abort=True)
         yield None
         return
-    helper = JobHelper() if started is None else started
+    try:
+        helper = JobHelper() if started is None else started
+    except (OSError, RuntimeError, ValueError) as exc:  # no second process here: one does all
+        logger.warning("no second process for the job (%s): solving in this one", exc)
+        yield None
+        return
     with helper:
         helper.warm(_worker.helper_warm, config, plots)
         yield helper
