@@ -146,3 +146,16 @@ def test_the_script_closes_its_early_helper_on_bad_input(tmp_path):
     assert len(proc.stderr.strip().splitlines()) == 1 and "--starts" in proc.stderr
     assert list(tmp_path.iterdir()) == []
     assert time.monotonic() - t0 < 60
+
+
+def test_no_second_process_is_a_warning_and_none(monkeypatch, caplog):
+    import ecd_opt.job as job
+
+    def refuse() -> None:
+        raise OSError("no processes here")
+
+    monkeypatch.setattr(job, "JobHelper", refuse)
+    monkeypatch.setattr(job, "helper_wanted", lambda n: True)
+    with caplog.at_level(logging.WARNING), job.job_helper(Config()) as h:
+        assert h is None
+    assert any("no second process" in r.getMessage() for r in caplog.records)
