@@ -40,6 +40,7 @@ rows are linear in ``sp``.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
@@ -78,26 +79,14 @@ def lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, int], .
     """
     N = averages.points
     nf = averages.bmap.n_free
-    nv = nf + 1 + (n_spring if springs else 0)
     n_par = sum(n for _, n in layout)
 
-    v = ca.SX.sym("v", nv)
-    b = ca.SX.sym("b", averages.node.size1_in(2))
+    nd = _node(averages, layout, springs, n_spring)
+    v, b, par, part, T = nd.v, nd.b, nd.par, nd.part, nd.v[nf]
+    P, phi, D, bus, tau_m, dq = nd.P, nd.phi, nd.D, nd.bus, nd.tau_m, nd.dq
     lam_e, lam_t, lam_s = (ca.SX.sym(s, 2) for s in ("lam_e", "lam_t", "lam_s"))
     wt = ca.SX.sym("wt", 3)  # sigma, weight of phi_k, weight of D_k
-    par = ca.SX.sym("par", n_par)
-    part = _parts(par, layout)
-    z, T = v[:nf], v[nf]
-    drive = part["drive"]
-    ks = DRIVE_INDEX["spring_k"].start
-    if springs:
-        drive = ca.vertcat(drive[:ks], v[nf + 1:])
-    c = averages.coefficients_expr(z, part["qAB"])
-    P, phi, E1, E2, tau_m, dq, _ = averages.node(c, T, b, part["F"], part["p"], drive)
-    beta = part["drive"][DRIVE_INDEX["bus"]][0]
     rho = part["drive"][DRIVE_INDEX["regen"]][0]
-    D = E1 - part["gamma"] * E2
-    bus = ca.vertcat(P[0] + beta * P[1], (1 - beta) * P[1])
     ell = (wt[0] * T * rho / (N * part["W_scale"]) * ca.sum1(P) - ca.dot(lam_e, bus)
            + wt[1] * phi + wt[2] * D + ca.dot(lam_t, tau_m) + ca.dot(lam_s, dq))
     H, _ = ca.hessian(ell, v)
@@ -128,10 +117,7 @@ def lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, int], .
                                  per_node("speed"), weights, p)
     g_phi, g_D = g_phi / N, g_D / N
     H_v = H_sum + lam_2 * (ca.mtimes(g_phi, g_D.T) + ca.mtimes(g_D, g_phi.T))
-    select = np.zeros((nv, nx))  # v -> its positions in x (ascending, so triu stays triu)
-    cols = list(range(nf + 1)) + (list(range(nx - n_spring, nx)) if springs else [])
-    select[np.arange(nv), cols] = 1.0
-    S = ca.DM(ca.sparsify(ca.DM(select)))
+    S = _selection(nf, nx, springs, n_spring)  # ascending: triu stays triu
     T_s = np.zeros((nx, nx))  # d^2 L / dT ds: the objective's T (1 - rho) / (N W) sum(s)
     T_s[nf, nf + 1:nf + 1 + 2 * N] = 1.0
     rho_p = mp["drive"][DRIVE_INDEX["regen"]][0]
@@ -158,22 +144,10 @@ def constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, int], 
     """
     N = averages.points
     nf = averages.bmap.n_free
-    nv = nf + 1 + (n_spring if springs else 0)
     n_par = sum(n for _, n in layout)
-    v = ca.SX.sym("v", nv)
-    b = ca.SX.sym("b", averages.node.size1_in(2))
-    par = ca.SX.sym("par", n_par)
-    part = _parts(par, layout)
-    z, T = v[:nf], v[nf]
-    drive = part["drive"]
-    ks = DRIVE_INDEX["spring_k"].start
-    if springs:
-        drive = ca.vertcat(drive[:ks], v[nf + 1:])
-    c = averages.coefficients_expr(z, part["qAB"])
-    P, phi, E1, E2, tau_m, dq, q = averages.node(c, T, b, part["F"], part["p"], drive)
-    beta = part["drive"][DRIVE_INDEX["bus"]][0]
-    D = E1 - part["gamma"] * E2
-    bus = ca.vertcat(P[0] + beta * P[1], (1 - beta) * P[1])
+    nd = _node(averages, layout, springs, n_spring)
+    v, b, par = nd.v, nd.b, nd.par
+    phi, D, bus, tau_m, dq, q = nd.phi, nd.D, nd.bus, nd.tau_m, nd.dq, nd.q
     node_jac = ca.Function("node_jacobian", [v, b, par],  # transposed: mapped, they sit
                            [ca.jacobian(bus, v).T, ca.jacobian(tau_m, v).T,  # side by side
                             ca.jacobian(dq, v).T, ca.jacobian(q, v).T,
@@ -186,10 +160,7 @@ def constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, int], 
     V = ca.vertcat(x[:nf + 1], x[nx - n_spring:]) if springs else x[:nf + 1]
     (J_bus, J_tau, J_dq, J_q, phi_sum, D_sum, g_phi, g_D,
      bus_v, tau_v, dq_v, q_v) = jac_map(V, ca.DM(averages.node_basis()), p)
-    select = np.zeros((nv, nx))
-    cols = list(range(nf + 1)) + (list(range(nx - n_spring, nx)) if springs else [])
-    select[np.arange(nv), cols] = 1.0
-    S = ca.DM(ca.sparsify(ca.DM(select)))
+    S = _selection(nf, nx, springs, n_spring)
 
     def stacked(M: Any) -> Any:
         """``[J_0', ..., J_{N-1}']`` (``n_v x 2 N``) as node-major rows (``2 N x n_v``)."""
@@ -246,6 +217,52 @@ def constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, int], 
     assert jac.size1() == ng
     return ca.Function("nlp_jac_g", [x, p], [ca.vertcat(*g_out), jac], ["x", "p"],
                        ["g", "jac_g_x"])
+
+
+@dataclass(frozen=True)
+class _Node:
+    """One node's symbols and quantities: ``v`` (``(z, T)`` or ``(z, T, sp)``), its basis
+    rows ``b``, the parameter vector ``par`` (split: ``part``), and ``P``, ``phi``,
+    ``D = E1 - gamma E2``, ``bus`` (the epigraph rows' powers), ``tau_m``, ``dq``, ``q``."""
+
+    v: ca.SX
+    b: ca.SX
+    par: ca.SX
+    part: dict[str, Any]
+    P: ca.SX
+    phi: ca.SX
+    D: ca.SX
+    bus: ca.SX
+    tau_m: ca.SX
+    dq: ca.SX
+    q: ca.SX
+
+
+def _node(averages: CycleAverages, layout: tuple[tuple[str, int], ...], springs: bool,
+          n_spring: int) -> _Node:
+    """The symbolic node both derivatives differentiate (springs replace the drive's)."""
+    nf = averages.bmap.n_free
+    v = ca.SX.sym("v", nf + 1 + (n_spring if springs else 0))
+    b = ca.SX.sym("b", averages.node.size1_in(2))
+    par = ca.SX.sym("par", sum(n for _, n in layout))
+    part = _parts(par, layout)
+    drive = part["drive"]
+    if springs:
+        drive = ca.vertcat(drive[:DRIVE_INDEX["spring_k"].start], v[nf + 1:])
+    c = averages.coefficients_expr(v[:nf], part["qAB"])
+    P, phi, E1, E2, tau_m, dq, q = averages.node(c, v[nf], b, part["F"], part["p"], drive)
+    beta = part["drive"][DRIVE_INDEX["bus"]][0]
+    bus = ca.vertcat(P[0] + beta * P[1], (1 - beta) * P[1])
+    return _Node(v=v, b=b, par=par, part=part, P=P, phi=phi, D=E1 - part["gamma"] * E2,
+                 bus=bus, tau_m=tau_m, dq=dq, q=q)
+
+
+def _selection(nf: int, nx: int, springs: bool, n_spring: int) -> ca.DM:
+    """The sparse ``n_v x n_x`` matrix that places ``v`` at its positions in ``x``."""
+    cols = list(range(nf + 1)) + (list(range(nx - n_spring, nx)) if springs else [])
+    select = np.zeros((len(cols), nx))
+    select[np.arange(len(cols)), cols] = 1.0
+    return ca.DM(ca.sparsify(ca.DM(select)))
 
 
 def _parts(par: Any, layout: tuple[tuple[str, int], ...]) -> dict[str, Any]:
