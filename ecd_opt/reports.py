@@ -113,9 +113,7 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         with _side_process(side_process and helper is None) as side:  # beside eta_T
             pending: Any = None
             if helper is not None:
-                pending = helper.submit(write_cycle_files, out, series,
-                                        free=free if result.without_ecd.success else None,
-                                        W_out=result.with_ecd.W_out)
+                pending = helper.submit(draw)
             elif side is not None:
                 pending = side.submit(draw)
             cycle = [] if pending is not None else draw()

@@ -160,6 +160,25 @@ def test_period_seed_is_the_nearest_known_optimum_in_log_T():
         assert z0[0] == z and w0 is w, T
 
 
+def _small_nlp(model, springs, families):
+    """The epigraph NLP on 16 nodes, 3 harmonics (with one node's derivatives)."""
+    from ecd_opt.averages import build_cycle_averages
+    from ecd_opt.efficiency._epigraph import build_epigraph_nlp
+
+    return build_epigraph_nlp(build_cycle_averages(model, harmonics=3, points=16),
+                              springs=springs, families=families)
+
+
+def _random_points(nlp, rng, count=3):
+    """``count`` random ``(x, par)``: ``x`` of scale 0.3 with ``T`` in [1.5, ...), ``par``
+    uniform in [0.1, 2]."""
+    n_par = nlp.solver.solver.size1_in("p")
+    for _ in range(count):
+        xv = 0.3 * rng.standard_normal(nlp.nx)
+        xv[nlp.n_free] = 1.5 + abs(xv[nlp.n_free])
+        yield xv, rng.uniform(0.1, 2.0, n_par)
+
+
 @pytest.mark.parametrize("springs", [False, True])
 @pytest.mark.parametrize("families", [(), ("torque", "speed", "position")])
 def test_lagrangian_hessian_from_one_node_is_casadis_own(model, springs, families):
@@ -168,11 +187,7 @@ def test_lagrangian_hessian_from_one_node_is_casadis_own(model, springs, familie
     multipliers, with and without springs and limit rows."""
     import casadi as ca
 
-    from ecd_opt.averages import build_cycle_averages
-    from ecd_opt.efficiency._epigraph import build_epigraph_nlp
-
-    nlp = build_epigraph_nlp(build_cycle_averages(model, harmonics=3, points=16),
-                             springs=springs, families=families)
+    nlp = _small_nlp(model, springs, families)
     S = nlp.solver.solver
     x = ca.SX.sym("x", nlp.nx)
     p = ca.SX.sym("p", S.size1_in("p"))
@@ -182,10 +197,7 @@ def test_lagrangian_hessian_from_one_node_is_casadis_own(model, springs, familie
     ref = ca.Function("ref", [x, p, lam_f, lam_g], [ca.triu(ca.hessian(L, x)[0])])
     mine = S.get_function("nlp_hess_l")
     rng = np.random.default_rng(7)
-    for _ in range(3):
-        xv = 0.3 * rng.standard_normal(nlp.nx)
-        xv[nlp.n_free] = 1.5 + abs(xv[nlp.n_free])
-        pv = rng.uniform(0.1, 2.0, S.size1_in("p"))
+    for xv, pv in _random_points(nlp, rng):
         args = (xv, pv, rng.uniform(0.1, 2.0), rng.standard_normal(nlp.ng))
         A = np.array(ca.densify(ref(*args)))
         B = np.array(ca.densify(mine(*args)))
@@ -200,22 +212,14 @@ def test_constraint_jacobian_from_one_node_is_casadis_own(model, springs, famili
     rows."""
     import casadi as ca
 
-    from ecd_opt.averages import build_cycle_averages
-    from ecd_opt.efficiency._epigraph import build_epigraph_nlp
-
-    nlp = build_epigraph_nlp(build_cycle_averages(model, harmonics=3, points=16),
-                             springs=springs, families=families)
+    nlp = _small_nlp(model, springs, families)
     S = nlp.solver.solver
     x = ca.SX.sym("x", nlp.nx)
     p = ca.SX.sym("p", S.size1_in("p"))
     g = S.get_function("nlp_g")
     ref = ca.Function("ref", [x, p], [g(x, p), ca.jacobian(g(x, p), x)])
     mine = S.get_function("nlp_jac_g")
-    rng = np.random.default_rng(8)
-    for _ in range(3):
-        xv = 0.3 * rng.standard_normal(nlp.nx)
-        xv[nlp.n_free] = 1.5 + abs(xv[nlp.n_free])
-        pv = rng.uniform(0.1, 2.0, S.size1_in("p"))
+    for xv, pv in _random_points(nlp, np.random.default_rng(8)):
         (g_ref, J_ref), (g_mine, J_mine) = ref(xv, pv), mine(xv, pv)
         np.testing.assert_allclose(np.array(g_mine), np.array(g_ref), rtol=0,
                                    atol=1e-13 * np.abs(np.array(g_ref)).max())

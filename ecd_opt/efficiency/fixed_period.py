@@ -236,7 +236,7 @@ def follow_period(problem: EfficiencyProblem, gamma: float, T: float,
 
     One solve on the optimum's nodes from :func:`period_seed`, refined if its
     fine-grid check asks for it; failing that, the fixed-``T`` problem solved
-    from the base nodes with the seed, ``follow``'s ``z`` and ``initial`` as
+    on the same nodes with the seed, ``follow``'s ``z`` and ``initial`` as
     starts. At ``follow``'s own period its verified answer is returned.
     The answer depends only on the arguments (not on other periods).
 
@@ -270,7 +270,8 @@ def follow_period(problem: EfficiencyProblem, gamma: float, T: float,
         if got is not None:
             return got, True
     seeds = [z0, np.asarray(follow.z, dtype=float), *(np.asarray(z, float) for z in initial)]
-    res = _fixed_solve(problem, gamma, T, seeds, ecd=ecd, starts=0, screen="none", level=0)
+    res = _fixed_solve(problem, gamma, T, seeds, ecd=ecd, starts=0, screen="none",
+                       level=0 if src is None else src.level)
     return (res.eta, True) if res.success else (float("nan"), False)
 
 
