@@ -38,8 +38,12 @@ from . import _interrupt
 from .errors import InputError
 from .status import SolveStatus, status_from_ipopt
 
+#: ``calc_lam_p`` / ``no_nlp_grad``: the multipliers of the parameters are never read, and
+#: the gradient of the Lagrangian CasADi builds for them took 0.3 s of the 0.5 s it takes to
+#: build the 256-node efficiency NLP
 _DEFAULTS: dict[str, Any] = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                             "ipopt.honor_original_bounds": "yes"}
+                             "ipopt.honor_original_bounds": "yes", "calc_lam_p": False,
+                             "no_nlp_grad": True}
 
 _log = logging.getLogger(__name__)
 
