@@ -29,6 +29,13 @@ The ECD quantities (``E1``, ``E2``, ``phi12``) use the rigid-body torque
 
 The Fourier basis at the nodes depends only on ``N``; it is precomputed as
 constants and the time derivatives are scaled by ``w = 2 pi / T``.
+
+The Functions are built either as one scalar graph unrolled over the nodes
+(``symbolic = "SX"``: what NLPs differentiate and compiled kernels
+generate) or as a matrix graph that calls the per-node Functions mapped over
+the nodes (``"MX"``: the same values, for numeric evaluation on many nodes;
+at 1024 nodes built in 0.12 s instead of 0.6 s, evaluated in 4 ms instead
+of 2.5 ms).
 """
 
 from __future__ import annotations
@@ -104,6 +111,13 @@ class CycleAverages:
         (columns ``2 x 1`` or scalars), ``b`` the basis rows of the node,
         ``(B0_k, B1_k, B2_k)`` stacked (:meth:`node_basis`); for NLP
         derivatives built once per node instead of over the unrolled graph.
+    state_node : casadi.Function
+        The same from the node's *states*: ``(y, F, p, drive) ->``
+        :data:`NODE_FUNCTION_NAMES` with ``y = (q, q', q'', T)`` (7), ``q'`` and
+        ``q''`` the derivatives in the phase ``theta = 2 pi t / T`` (``dq =
+        w q'``, ``ddq = w^2 q''``, ``w = 2 pi / T``). The states are affine in
+        ``(z, T)``, so the NLP's second derivatives are those of this
+        Function, mapped back by the basis (:meth:`node` calls it).
     """
 
     basis: FourierBasis
@@ -116,6 +130,7 @@ class CycleAverages:
     nodes: ca.Function
     actuator: ca.Function
     node: ca.Function
+    state_node: ca.Function
 
     def node_basis(self) -> np.ndarray:
         """``(3 (2m + 1)) x N``: column ``k`` is ``b`` of node ``k`` (see :attr:`node`)."""
@@ -163,6 +178,7 @@ def build_cycle_averages(
     tb_fraction: float = 0.5,
     positive_part: Literal["exact", "smooth"] = "exact",
     smoothing: float = 1e-3,
+    symbolic: Literal["SX", "MX"] = "SX",
 ) -> CycleAverages:
     """Build the cycle-average Functions.
 
@@ -182,6 +198,10 @@ def build_cycle_averages(
         differentiable approximation of width ``smoothing`` [W] for NLPs.
     smoothing : float
         Width ``delta`` [W] of the smooth positive part, > 0.
+    symbolic : {"SX", "MX"}
+        The graph of the Functions (see the module notes): ``"SX"`` for
+        NLPs and code generation, ``"MX"`` for numeric evaluation only
+        (built faster on many nodes).
 
     Returns
     -------
@@ -193,17 +213,20 @@ def build_cycle_averages(
     if positive_part not in ("exact", "smooth"):
         raise InputError(f"positive_part must be 'exact' or 'smooth', got {positive_part!r}")
     delta = v.positive("smoothing", smoothing)
+    if symbolic not in ("SX", "MX"):
+        raise InputError(f"symbolic must be 'SX' or 'MX', got {symbolic!r}")
+    sym: Any = ca.SX.sym if symbolic == "SX" else ca.MX.sym  # SX or MX: the same graph code
 
     def pos(x: ca.SX) -> ca.SX:
         if positive_part == "exact":
             return positive_part_exact(x)
         return positive_part_smooth(x, delta)
 
-    c = ca.SX.sym("c", basis.n_coeffs)
-    T = ca.SX.sym("T")
-    F = ca.SX.sym("F", 2)
-    p = ca.SX.sym("p", 10)
-    drive = ca.SX.sym("drive", DRIVE_SIZE)
+    c = sym("c", basis.n_coeffs)
+    T = sym("T")
+    F = sym("F", 2)
+    p = sym("p", 10)
+    drive = sym("drive", DRIVE_SIZE)
     actuator = build_actuator()
     nd = _node_expressions(model, actuator, basis, points, c, T, F, p, drive)
 
@@ -233,17 +256,34 @@ def build_cycle_averages(
                        list(INPUT_NAMES_C), list(AVERAGE_NAMES))
     nodes = ca.Function("cycle_nodes", [c, T, F, p, drive], [nd[k] for k in NODE_NAMES],
                         list(INPUT_NAMES_C), list(NODE_NAMES))
-    z = ca.SX.sym("z", bmap.n_free)
-    qAB = ca.SX.sym("qAB", 4)
+    z = sym("z", bmap.n_free)
+    qAB = sym("qAB", 4)
     cz = ca.mtimes(ca.DM(bmap.S), qAB) + ca.mtimes(ca.DM(bmap.Ns), z)
     of_z = ca.Function("cycle_averages_free", [z, T, qAB, F, p, drive],
                        list(of_c(cz, T, F, p, drive)), list(INPUT_NAMES_Z), list(AVERAGE_NAMES))
+    state_node = _state_node_function(model, actuator)
     return CycleAverages(basis=basis, bmap=bmap, points=points, positive_part=positive_part,
                          smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes,
-                         actuator=actuator, node=_node_function(model, actuator, basis))
+                         actuator=actuator, node=_node_function(basis, state_node),
+                         state_node=state_node)
 
 
-def _node_function(model: ArmModel, actuator: ca.Function, basis: FourierBasis) -> ca.Function:
+def _state_node_function(model: ArmModel, actuator: ca.Function) -> ca.Function:
+    """:attr:`CycleAverages.state_node`: the node quantities from ``y = (q, q', q'', T)``."""
+    y = ca.SX.sym("y", 7)
+    F = ca.SX.sym("F", 2)
+    p = ca.SX.sym("p", 10)
+    drive = ca.SX.sym("drive", DRIVE_SIZE)
+    w = 2 * np.pi / y[6]
+    q, dq, ddq = y[0:2], w * y[2:4], w**2 * y[4:6]
+    pf = model.power_flow.call({"q": q, "dq": dq, "ddq": ddq, "F": F, "p": p})
+    tau_m, _, P_el, _ = actuator(q, dq, ddq, pf["tau"], drive)
+    return ca.Function("cycle_state_node", [y, F, p, drive],
+                       [P_el, pf["phi12"], pf["E1"], pf["E2"], tau_m, dq, q],
+                       ["y", "F", "p", "drive"], list(NODE_FUNCTION_NAMES))
+
+
+def _node_function(basis: FourierBasis, state_node: ca.Function) -> ca.Function:
     """:attr:`CycleAverages.node`: the node quantities of one node from its basis rows ``b``."""
     nj = basis.n_joint
     c = ca.SX.sym("c", basis.n_coeffs)
@@ -253,12 +293,7 @@ def _node_function(model: ArmModel, actuator: ca.Function, basis: FourierBasis) 
     p = ca.SX.sym("p", 10)
     drive = ca.SX.sym("drive", DRIVE_SIZE)
     C = ca.reshape(c, nj, 2)
-    w = 2 * np.pi / T
-    q = ca.mtimes(b[0:nj].T, C).T
-    dq = w * ca.mtimes(b[nj:2 * nj].T, C).T
-    ddq = w**2 * ca.mtimes(b[2 * nj:].T, C).T
-    pf = model.power_flow.call({"q": q, "dq": dq, "ddq": ddq, "F": F, "p": p})
-    tau_m, _, P_el, _ = actuator(q, dq, ddq, pf["tau"], drive)
-    return ca.Function("cycle_node", [c, T, b, F, p, drive],
-                       [P_el, pf["phi12"], pf["E1"], pf["E2"], tau_m, dq, q],
+    y = ca.vertcat(*(ca.mtimes(b[a * nj:(a + 1) * nj].T, C).T for a in range(3)), T)
+    outs: list[ca.SX] = list(state_node(y, F, p, drive))
+    return ca.Function("cycle_node", [c, T, b, F, p, drive], outs,
                        ["c", "T", "b", "F", "p", "drive"], list(NODE_FUNCTION_NAMES))

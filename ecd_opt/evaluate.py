@@ -20,7 +20,7 @@ value is reported too.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -168,7 +168,10 @@ class Evaluator:
     model : ArmModel
         The arm's CasADi Functions.
     averages, averages_2n, fine : CycleAverages
-        Cycle averages at ``N``, ``2N`` and ``fine_factor * N`` nodes.
+        Cycle averages at ``N``, ``2N`` and ``fine_factor * N`` nodes; the
+        ``N`` ones as scalar (SX) graphs, which the efficiency NLP and the
+        screen's kernel are built from, the others mapped (MX) graphs,
+        evaluated only.
     qA, qB : ndarray (2,)
         Joint angles [rad] at the task points.
     fine_factor : int
@@ -194,12 +197,16 @@ class Evaluator:
         fine_factor = v.integer("fine_factor", fine_factor, 1, 256)
         m, N, f = config.fourier.harmonics, config.quadrature.points, config.task.tb_fraction
 
-        def build(n: int) -> CycleAverages:
-            return build_cycle_averages(model, harmonics=m, points=n, tb_fraction=f)
+        def build(n: int, symbolic: Literal["SX", "MX"] = "MX") -> CycleAverages:
+            return build_cycle_averages(model, harmonics=m, points=n, tb_fraction=f,
+                                        symbolic=symbolic)
 
         qA, qB = config.task.joint_endpoints(config.arm)
-        return cls(config=config, model=model, averages=build(N), averages_2n=build(2 * N),
-                   fine=build(fine_factor * N), qA=qA, qB=qB, fine_factor=fine_factor)
+        # the N nodes are the NLPs' (differentiated, code-generated); 2N and the fine grid
+        # are only evaluated
+        return cls(config=config, model=model, averages=build(N, "SX"),
+                   averages_2n=build(2 * N), fine=build(fine_factor * N), qA=qA, qB=qB,
+                   fine_factor=fine_factor)
 
     @property
     def qAB(self) -> NDArray[np.float64]:

@@ -185,7 +185,7 @@ def trajectory_series(
             or avg.bmap.tb_fraction != cfg.task.tb_fraction):
         model = build_arm_model() if model is None else model
         avg = build_cycle_averages(model, harmonics=cfg.fourier.harmonics, points=M,
-                                   tb_fraction=cfg.task.tb_fraction)
+                                   tb_fraction=cfg.task.tb_fraction, symbolic="MX")
     out = avg.nodes.call({"c": result.c, "T": result.T, "F": np.asarray(cfg.task.force),
                           "p": cfg.arm.to_vector(),
                           "drive": cfg.drive.to_vector(result.spring)})

@@ -209,3 +209,30 @@ def test_exact_positive_integral_closed_forms():
     for samples in (16, 64, 1000):
         np.testing.assert_allclose(cycle_positive_integral_exact(f, T, samples), ref,
                                    rtol=1e-14, atol=1e-14)
+
+
+def test_mapped_graph_gives_the_unrolled_values(model):
+    """``symbolic = "MX"`` (the node Functions mapped) against the unrolled SX graph: the
+    same averages, node series and free-coefficient averages, on a drive with every term;
+    an unknown graph kind names the field."""
+    from ecd_opt.errors import InputError
+
+    sx = build_cycle_averages(model, harmonics=4, points=96, tb_fraction=0.3)
+    mx = build_cycle_averages(model, harmonics=4, points=96, tb_fraction=0.3, symbolic="MX")
+    rng = np.random.default_rng(7)
+    c = rng.normal(0.0, 0.3, sx.basis.n_coeffs)
+    drive = DriveParams(model="electrical", R=(0.8, 1.2), k=(0.9, 1.1), gear=(3.0, 2.0),
+                        regen=0.4, bus="shared", rotor_inertia=(1e-3, 2e-3),
+                        viscous=(0.01, 0.02), coulomb=(0.05, 0.03))
+    args = [c, 1.7, np.array([2.0, -3.0]), ArmParams().to_vector(), drive.to_vector()]
+    for a, b in zip(sx.of_coefficients(*args), mx.of_coefficients(*args)):
+        np.testing.assert_allclose(np.asarray(b), np.asarray(a), rtol=1e-13, atol=1e-13)
+    for a, b in zip(sx.nodes(*args), mx.nodes(*args)):
+        np.testing.assert_allclose(np.asarray(b), np.asarray(a), rtol=1e-13, atol=1e-13)
+    z = rng.normal(0.0, 0.2, sx.bmap.n_free)
+    qab = np.array([0.3, 1.1, -0.4, 0.9])
+    zargs = [z, 1.7, qab, *args[2:]]
+    for a, b in zip(sx.of_free(*zargs), mx.of_free(*zargs)):
+        np.testing.assert_allclose(np.asarray(b), np.asarray(a), rtol=1e-13, atol=1e-13)
+    with pytest.raises(InputError, match="symbolic"):
+        build_cycle_averages(model, points=32, symbolic="sx")
