@@ -199,7 +199,14 @@ def test_gamma_below_gamma21_binds_or_is_infeasible(problem, optimum):
 
 
 def test_gamma_below_ratio_with_phi_min_binds(problem):
-    """phi_min > 0 and gamma = 0.8: E1_avg <= 0.8 E2_avg is forced (or infeasible)."""
+    """phi_min > 0 and gamma = 0.8: E1_avg <= 0.8 E2_avg is forced (or infeasible).
+
+    A failure is reported as one: Ipopt's own failure, or (``unverified``) a
+    point Ipopt solved whose fine-grid check fails even on the most refined
+    nodes (here a start can end at ``T = T_max``, where the nodes still
+    misjudge ``eta`` by 0.18%); that point still satisfies the rows it was
+    solved for, and the report names the failed check.
+    """
     cfg = dataclasses.replace(Config(), solve=SolveSettings(phi_min=0.05, max_iter=300))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
@@ -207,6 +214,12 @@ def test_gamma_below_ratio_with_phi_min_binds(problem):
     if res.success:
         assert res.active["second_law"] is True
         assert res.energy_ratio <= 0.8 * (1 + 1e-6)
+    elif res.status is SolveStatus.UNVERIFIED:
+        assert res.message == "Solve_Succeeded"
+        assert res.verification.failures
+        assert res.stats["refinements"] == cfg.solve.max_refinements
+        assert res.energy_ratio <= 0.8 * (1 + 1e-6)
+        assert res.phi12_avg >= 0.05 * (1 - 1e-6)
     else:
         assert res.status in (SolveStatus.INFEASIBLE, SolveStatus.MAX_ITERATIONS,
                               SolveStatus.FAILED)

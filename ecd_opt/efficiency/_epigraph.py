@@ -28,9 +28,9 @@ Objective: ``E_in / W_scale`` with
 ``s_ik`` sits on ``max(P_ik, 0)`` whenever ``rho < 1`` (the objective pushes
 ``s`` down), and ``[P]^+ - rho [P]^- = (1 - rho) [P]^+ + rho P`` makes this
 the exact node value of both drive models (mechanical: ``R = 0``,
-``rho = 0``). The reformulation is smooth, so Ipopt's exact Hessian applies (on the
-refined nodes it and the constraint Jacobian are built from one node's
-derivatives, :mod:`ecd_opt.efficiency._derivatives`);
+``rho = 0``). The reformulation is smooth, so Ipopt's exact Hessian applies (it and the
+constraint Jacobian are built from one node's derivatives,
+:mod:`ecd_opt.efficiency._derivatives`);
 a smoothed ``max`` would bias ``E_in`` by up to ``delta / 2`` per node and
 drove Ipopt into restoration failures or iteration limits in our tests.
 
@@ -190,11 +190,13 @@ def build_epigraph_nlp(
     (and ``spring_rest`` with springs) are always there.
 
     ``node_derivatives`` builds the constraint Jacobian and the Lagrangian's
-    Hessian from one node (:mod:`ecd_opt.efficiency._derivatives`): at 256
-    nodes 0.85 s to build instead of 3.1 s, but each Ipopt iteration costs
-    about 14% more. ``False`` lets CasADi differentiate the unrolled graph:
-    the better choice for an NLP solved many times (the base nodes of a
-    multi-start or a sweep). The values are the same to rounding.
+    Hessian from one node's derivatives in its states
+    (:mod:`ecd_opt.efficiency._derivatives`): at 64 nodes built in 0.11 s
+    instead of 0.52 s, the Hessian evaluated 1.9x and the Jacobian 1.3x
+    faster; at 256 nodes 0.39 s instead of 2.3 s, 2.1x and 1.5x
+    (``benchmarks/bench_derivatives.py``). ``False`` lets CasADi differentiate
+    the graph unrolled over the nodes (the reference the tests compare
+    with). The values are the same to rounding.
     """
     wanted = set(LIMIT_ROWS if families is None else families)
     if not wanted <= set(LIMIT_ROWS):

@@ -468,10 +468,8 @@ class EfficiencyProblem:
             logger.info("building the efficiency NLP at N = %d nodes", points)
             avg = build_cycle_averages(self.model, harmonics=self.config.fourier.harmonics,
                                        points=points, tb_fraction=self.config.task.tb_fraction)
-        # the base nodes carry every multi-start (fast iterations: CasADi's derivatives);
-        # a refined level is built for a few solves (fast to build: one node's derivatives)
         nlp = build_epigraph_nlp(avg, ipopt_options=opts, springs=self.codesign,
-                                 families=key[1], node_derivatives=level > 0)
+                                 families=key[1])
         self._nlps[key] = nlp
         return nlp
 
