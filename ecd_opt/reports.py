@@ -23,7 +23,7 @@ import logging
 import multiprocessing
 import os
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Collection, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -48,6 +48,11 @@ FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "ene
                                  "eta_T.png", "landscape.png", "cycle.gif", "cycle.html")
 #: fixed periods of ``eta_T.png`` (re-optimised over z at each)
 ETA_T_POINTS = 5
+#: cycle figures this process draws after ``eta_T.png`` while a second process draws the
+#: others and the animations (about 0.4 s of the 3.6 s of drawing: the two then end together)
+_DRAWN_HERE: tuple[str, ...] = ("torque_speed",)
+_CYCLE_STEMS: tuple[str, ...] = ("joints", "torques", "powers", "energies", "path",
+                                 "torque_speed", "input_energy")
 
 
 def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
@@ -110,21 +115,23 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         draw = functools.partial(write_cycle_files, out, series,
                                  free=free if result.without_ecd.success else None,
                                  W_out=result.with_ecd.W_out)
+        there = tuple(n for n in _CYCLE_STEMS if n not in _DRAWN_HERE)
         with _side_process(side_process and helper is None) as side:  # beside eta_T
             pending: Any = None
             if helper is not None:
-                pending = helper.submit(draw)
+                pending = helper.submit(draw, names=there)
             elif side is not None:
-                pending = side.submit(draw)
+                pending = side.submit(draw, names=there)
             cycle = [] if pending is not None else draw()
             eta_t = write_eta_period_file(out / "eta_T.png", result, problem=problem)
             landscape = write_landscape_file(out / "landscape.png", result)
             if pending is not None:
+                cycle = draw(names=_DRAWN_HERE, animations=False)
                 try:
-                    cycle = pending.result()
+                    cycle = [*pending.result(), *cycle]
                 except HelperLost as exc:  # drawn here instead
                     logger.warning("%s: drawing the cycle figures in this process", exc)
-                    cycle = draw()
+                    cycle = [*draw(names=there), *cycle]
         paths += [*cycle, eta_t, landscape]
         if report is not None:
             from .plotting import write_spring_figures
@@ -205,7 +212,8 @@ def write_landscape_file(path: str | os.PathLike[str], result: JobResult) -> Pat
 
 def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,
                       free: TrajectorySeries | None = None,
-                      W_out: float | None = None) -> list[Path]:
+                      W_out: float | None = None, names: Collection[str] | None = None,
+                      animations: bool = True) -> list[Path]:
     """The figures of one cycle as ``<name>.png``, ``cycle.gif`` and ``cycle.html`` in ``out``.
 
     Parameters
@@ -219,6 +227,10 @@ def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,
         energy figures.
     W_out : float, optional
         Useful work per cycle [J], a level on the input-energy figure.
+    names : collection of str, optional
+        The figures to draw, by file stem (default: all).
+    animations : bool
+        Also write ``cycle.gif`` and ``cycle.html``.
 
     Returns
     -------
@@ -234,7 +246,9 @@ def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,
         arm=(cfg.arm.l1, cfg.arm.l2), force=cfg.task.force,
         free=None if free is None else free.as_dict(), speed_max=cfg.solve.speed_max,
         W_out=W_out, power_key="electrical_power" if electrical else "joint_power",
-        regen=cfg.drive.regen if electrical else 0.0)
+        regen=cfg.drive.regen if electrical else 0.0, names=names)
+    if not animations:
+        return paths
     power = series.as_dict()["joint_power"]
     args = (series.t, series.q, cfg.arm.l1, cfg.arm.l2, cfg.task.A, cfg.task.B)
     paths += write_cycle_animations(Path(out) / "cycle.gif", Path(out) / "cycle.html", *args,

@@ -125,6 +125,23 @@ def test_cycle_figures_all_labelled(cycle, tmp_path):
     assert not plt.get_fignums()  # all closed
 
 
+def test_a_subset_of_the_cycle_figures_is_the_same_files(cycle, tmp_path):
+    """``names`` draws only those figures, byte for byte the ones of the whole set (the job
+    draws some in each of its two processes)."""
+    s, res = cycle
+    cfg = Config()
+    opts = {"arm": (0.8, 1.0), "force": cfg.task.force, "free": s, "W_out": res.W_out}
+    whole = tmp_path / "all"
+    part = tmp_path / "part"
+    write_cycle_figures(whole, s, cfg.task.A, cfg.task.B, **opts)
+    paths = write_cycle_figures(part, s, cfg.task.A, cfg.task.B,
+                                names=("torque_speed", "joints"), **opts)
+    assert [p.name for p in paths] == ["joints.png", "torque_speed.png"]
+    for p in paths:
+        assert p.read_bytes() == (whole / p.name).read_bytes()
+    assert not plt.get_fignums()
+
+
 @pytest.mark.parametrize("period", [0.5, 1.87, 3.3, 10.0])
 def test_realtime_frames(period):
     n, delay = realtime_frames(period)

@@ -13,7 +13,7 @@ regeneration).
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -227,7 +227,8 @@ def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[flo
                   free: Mapping[str, Any] | None = None,
                   speed_max: Sequence[float] | None = None,
                   W_out: float | None = None,
-                  power_key: str = "joint_power", regen: float = 0.0) -> dict[str, Figure]:
+                  power_key: str = "joint_power", regen: float = 0.0,
+                  names: Collection[str] | None = None) -> dict[str, Figure]:
     """All cycle figures by file stem.
 
     Parameters
@@ -251,6 +252,8 @@ def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[flo
         Useful work per cycle [J] on ``input_energy``.
     power_key, regen
         Input power series and regeneration share of ``input_energy``.
+    names : collection of str, optional
+        Draw only these figures (default: all).
 
     Returns
     -------
@@ -258,35 +261,60 @@ def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[flo
         ``joints``, ``torques``, ``powers``, ``energies``, ``path`` and, with
         ``arm``, ``torque_speed`` and ``input_energy``.
     """
-    figs: dict[str, Figure] = {}
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, layout="constrained")
-    plot_joint_angles(series, a1)
-    plot_joint_speeds(series, a2)
-    a1.set_xlabel("")
-    figs["joints"] = fig
-    for name, draw in (("torques", lambda ax: plot_torques(series, ax, tau_max)),
-                       ("powers", lambda ax: plot_joint_powers(series, ax)),
-                       ("energies", lambda ax: plot_energies(series, ax))):
-        fig, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
-        draw(ax)
-        figs[name] = fig
+    drawers = _cycle_drawers(series, A, B, tau_max, arm=arm, force=force, free=free,
+                             speed_max=speed_max, W_out=W_out, power_key=power_key,
+                             regen=regen)
+    return {name: draw() for name, draw in drawers.items() if names is None or name in names}
+
+
+_DRAW_DEFAULTS: dict[str, Any] = {"arm": None, "force": None, "free": None, "speed_max": None,
+                                  "W_out": None, "power_key": "joint_power", "regen": 0.0}
+
+
+def _cycle_drawers(series: Mapping[str, Any], A: Sequence[float], B: Sequence[float],
+                   tau_max: Sequence[float] | None, *, arm: tuple[float, float] | None,
+                   force: Sequence[float] | None, free: Mapping[str, Any] | None,
+                   speed_max: Sequence[float] | None, W_out: float | None,
+                   power_key: str, regen: float) -> dict[str, Callable[[], Figure]]:
+    """One callable per figure of :func:`cycle_figures` (by file stem), drawing it when called."""
+
+    def joints() -> Figure:
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True, layout="constrained")
+        plot_joint_angles(series, a1)
+        plot_joint_speeds(series, a2)
+        a1.set_xlabel("")
+        return fig
+
+    def one(draw: Callable[[Axes], Any], size: tuple[float, float] = (7.5, 3.6)
+            ) -> Callable[[], Figure]:
+        def make() -> Figure:
+            fig, ax = plt.subplots(figsize=size, layout="constrained")
+            draw(ax)
+            return fig
+        return make
+
+    def torque_speed() -> Figure:
+        fig, axs = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
+        for j in (0, 1):
+            plot_torque_speed(series, j, tau_max=tau_max, speed_max=speed_max, free=free,
+                              ax=axs[j])
+        return fig
+
+    drawers: dict[str, Callable[[], Figure]] = {
+        "joints": joints,
+        "torques": one(lambda ax: plot_torques(series, ax, tau_max)),
+        "powers": one(lambda ax: plot_joint_powers(series, ax)),
+        "energies": one(lambda ax: plot_energies(series, ax)),
+    }
     if arm is None:
-        fig, ax = plt.subplots(figsize=(6, 5), layout="constrained")
-        plot_ee_path(series, A, B, ax)
-        figs["path"] = fig
-        return figs
-    fig, ax = plt.subplots(figsize=(8, 5.5), layout="constrained")
-    plot_arm_path(series, A, B, l1=arm[0], l2=arm[1], force=force, free=free, ax=ax)
-    figs["path"] = fig
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
-    for j in (0, 1):
-        plot_torque_speed(series, j, tau_max=tau_max, speed_max=speed_max, free=free, ax=axs[j])
-    figs["torque_speed"] = fig
-    fig, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
-    plot_cumulative_energy(series, power_key=power_key, regen=regen, W_out=W_out, free=free,
-                           ax=ax)
-    figs["input_energy"] = fig
-    return figs
+        drawers["path"] = one(lambda ax: plot_ee_path(series, A, B, ax), (6, 5))
+        return drawers
+    drawers["path"] = one(lambda ax: plot_arm_path(series, A, B, l1=arm[0], l2=arm[1],
+                                                   force=force, free=free, ax=ax), (8, 5.5))
+    drawers["torque_speed"] = torque_speed
+    drawers["input_energy"] = one(lambda ax: plot_cumulative_energy(
+        series, power_key=power_key, regen=regen, W_out=W_out, free=free, ax=ax))
+    return drawers
 
 
 def write_cycle_figures(out_dir: str | os.PathLike[str], series: Mapping[str, Any],
@@ -311,8 +339,13 @@ def write_cycle_figures(out_dir: str | os.PathLike[str], series: Mapping[str, An
     list of Path
         The written files.
     """
+    names = options.pop("names", None)
     paths = []
-    for name, fig in cycle_figures(series, A, B, tau_max, **options).items():
+    for name, draw in _cycle_drawers(series, A, B, tau_max, **{**_DRAW_DEFAULTS,
+                                                               **options}).items():
+        if names is not None and name not in names:
+            continue
+        fig = draw()  # one figure at a time
         try:
             paths.append(save_figure(fig, Path(out_dir) / f"{name}.png", dpi=dpi))
         finally:
