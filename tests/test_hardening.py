@@ -190,6 +190,10 @@ def test_read_only_destination(tmp_path, capsys):
 #: a verified solve in a few seconds: 2 harmonics, 32 nodes, one start, gamma given
 SMALL_SOLVE = ("[fourier]\nharmonics = 2\n[quadrature]\npoints = 32\n"
                "[solve]\nstarts = 1\ngamma = 2.5\n")
+#: the default problem without figures: 6.5 s on the 2-core machine, so that a second run
+#: that gives up at once (after its imports, about 1.3 s beside the first) is seen to
+#: (the small solve took 3.9 s there once the NLP's derivatives got faster)
+LONG_SOLVE = "[solve]\ngamma = 2.5\n"
 
 
 def _manifest_matches(folder: Path) -> None:
@@ -235,7 +239,7 @@ def _spawn(args: list[str], cwd: Path) -> subprocess.Popen[str]:
 @pytest.mark.slow
 def test_two_concurrent_runs_one_fails_at_once(tmp_path):
     cfg = tmp_path / "c.toml"
-    cfg.write_text(SMALL_SOLVE)
+    cfg.write_text(LONG_SOLVE)
     args = ["solve", "--config", str(cfg), "--out", "D", "--no-plots"]
     procs = [_spawn(args, tmp_path), _spawn(args, tmp_path)]
     done: dict[int, float] = {}
