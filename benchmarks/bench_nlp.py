@@ -58,13 +58,15 @@ def main(argv: list[str] | None = None) -> None:
     nlp = prob.nlp
     par = prob.parameters(cfg, GAMMA_21)
     lo, hi = prob._box(cfg, None)
-    starts = prob._starts(lo, hi, args.starts, cfg.solve.seed, ())
+    par_ecd = not args.no_ecd
+    starts, _, _, _ = prob._gather_starts(cfg, GAMMA_21, par_ecd, par, lo, hi, args.starts,
+                                          cfg.solve.seed, (), None, "none", 1)  # local ones
     N = nlp.points
 
     ipopt_t, ipopt_eta, ipopt_ok = [], [], []
     for z0, T0 in starts:
         t = time.perf_counter()
-        o = prob._solve_at(nlp, cfg, par, lo, hi, not args.no_ecd, z0, T0)
+        o = prob._solve_at(nlp, cfg, par, lo, hi, par_ecd, z0, T0)
         ipopt_t.append(time.perf_counter() - t)
         ipopt_ok.append(o.success)
         ipopt_eta.append(1.0 / o.f if o.success else np.nan)
