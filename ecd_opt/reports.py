@@ -51,8 +51,10 @@ ETA_T_POINTS = 5
 #: cycle figures this process draws after ``eta_T.png`` while a second process draws the
 #: others and the animations (about 0.4 s of the 3.6 s of drawing: the two then end together)
 _DRAWN_HERE: tuple[str, ...] = ("torque_speed",)
-_CYCLE_STEMS: tuple[str, ...] = ("joints", "torques", "powers", "energies", "path",
-                                 "torque_speed", "input_energy")
+#: the cycle figures (:func:`write_cycle_files`) by file stem
+_CYCLE_STEMS: tuple[str, ...] = tuple(n.removesuffix(".png") for n in FIGURE_NAMES
+                                      if n.endswith(".png")
+                                      and n not in ("eta_T.png", "landscape.png"))
 
 
 def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
