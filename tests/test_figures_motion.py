@@ -18,6 +18,7 @@ import pytest
 from PIL import Image
 
 from ecd_opt.config.core import Config
+from ecd_opt.errors import InputError
 from ecd_opt.plotting import (
     cumulative_input_energy,
     plot_arm_path,
@@ -140,6 +141,8 @@ def test_a_subset_of_the_cycle_figures_is_the_same_files(cycle, tmp_path):
     for p in paths:
         assert p.read_bytes() == (whole / p.name).read_bytes()
     assert not plt.get_fignums()
+    with pytest.raises(InputError, match="names: unknown cycle figures"):
+        write_cycle_figures(part, s, cfg.task.A, cfg.task.B, names=("eta_T",), **opts)
 
 
 @pytest.mark.parametrize("period", [0.5, 1.87, 3.3, 10.0])

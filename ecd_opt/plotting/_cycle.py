@@ -23,6 +23,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .._io import save_figure
+from ..errors import InputError
 from ._arm import legend_outside, plot_arm_path, plot_cumulative_energy, plot_torque_speed
 
 __all__ = ["plot_joint_angles", "plot_joint_speeds", "plot_torques", "plot_joint_powers",
@@ -264,7 +265,15 @@ def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[flo
     drawers = _cycle_drawers(series, A, B, tau_max, arm=arm, force=force, free=free,
                              speed_max=speed_max, W_out=W_out, power_key=power_key,
                              regen=regen)
+    _check_names(names, drawers)
     return {name: draw() for name, draw in drawers.items() if names is None or name in names}
+
+
+def _check_names(names: Collection[str] | None, drawers: Mapping[str, Any]) -> None:
+    unknown = sorted(set(names or ()) - set(drawers))
+    if unknown:
+        raise InputError(f"names: unknown cycle figures {unknown}; allowed: "
+                         f"{', '.join(drawers)}")
 
 
 _DRAW_DEFAULTS: dict[str, Any] = {"arm": None, "force": None, "free": None, "speed_max": None,
@@ -340,9 +349,10 @@ def write_cycle_figures(out_dir: str | os.PathLike[str], series: Mapping[str, An
         The written files.
     """
     names = options.pop("names", None)
+    drawers = _cycle_drawers(series, A, B, tau_max, **{**_DRAW_DEFAULTS, **options})
+    _check_names(names, drawers)
     paths = []
-    for name, draw in _cycle_drawers(series, A, B, tau_max, **{**_DRAW_DEFAULTS,
-                                                               **options}).items():
+    for name, draw in drawers.items():
         if names is not None and name not in names:
             continue
         fig = draw()  # one figure at a time
