@@ -68,9 +68,12 @@ NODE_NAMES: tuple[str, ...] = (
     "ee", "P_ext", "motor_torque", "motor_power", "spring_torque",
 )
 INPUT_NAMES_C: tuple[str, ...] = ("c", "T", "F", "p", "drive")
-#: outputs of :attr:`CycleAverages.node` (one node)
+#: outputs of :attr:`CycleAverages.state_node` (one node)
 NODE_FUNCTION_NAMES: tuple[str, ...] = ("electrical_power", "phi12", "E1", "E2",
                                         "motor_torque", "dq", "q")
+#: the input ``y`` of :attr:`CycleAverages.state_node`: joint angles, their first and
+#: second derivatives in the phase, the period
+STATE_NAMES: tuple[str, ...] = ("q1", "q2", "q1'", "q2'", "q1''", "q2''", "T")
 INPUT_NAMES_Z: tuple[str, ...] = ("z", "T", "qAB", "F", "p", "drive")
 
 
@@ -106,18 +109,15 @@ class CycleAverages:
         nodes, one column per node (``q`` is ``2 x N``...).
     actuator : casadi.Function
         :func:`ecd_opt.actuator.build_actuator`, for evaluation off the nodes.
-    node : casadi.Function
-        One node: ``(c, T, b, F, p, drive) ->`` :data:`NODE_FUNCTION_NAMES`
-        (columns ``2 x 1`` or scalars), ``b`` the basis rows of the node,
-        ``(B0_k, B1_k, B2_k)`` stacked (:meth:`node_basis`); for NLP
-        derivatives built once per node instead of over the unrolled graph.
     state_node : casadi.Function
-        The same from the node's *states*: ``(y, F, p, drive) ->``
-        :data:`NODE_FUNCTION_NAMES` with ``y = (q, q', q'', T)`` (7), ``q'`` and
-        ``q''`` the derivatives in the phase ``theta = 2 pi t / T`` (``dq =
-        w q'``, ``ddq = w^2 q''``, ``w = 2 pi / T``). The states are affine in
-        ``(z, T)``, so the NLP's second derivatives are those of this
-        Function, mapped back by the basis (:meth:`node` calls it).
+        One node from its *states*: ``(y, F, p, drive) ->``
+        :data:`NODE_FUNCTION_NAMES` (columns ``2 x 1`` or scalars) with ``y``
+        the :data:`STATE_NAMES` ``(q, q', q'', T)``, ``q'`` and ``q''`` the
+        derivatives in the phase ``theta = 2 pi t / T`` (``dq = w q'``, ``ddq
+        = w^2 q''``, ``w = 2 pi / T``). The states are affine in ``(z, T)``,
+        so the NLP's derivatives are those of this Function, built once per
+        node and mapped back by the basis
+        (:mod:`ecd_opt.efficiency._derivatives`).
     """
 
     basis: FourierBasis
@@ -129,13 +129,7 @@ class CycleAverages:
     of_free: ca.Function
     nodes: ca.Function
     actuator: ca.Function
-    node: ca.Function
     state_node: ca.Function
-
-    def node_basis(self) -> np.ndarray:
-        """``(3 (2m + 1)) x N``: column ``k`` is ``b`` of node ``k`` (see :attr:`node`)."""
-        _, B0, B1, B2 = self.basis.nodes(self.points)
-        return np.hstack([B0, B1, B2]).T
 
     def coefficients_expr(self, z: ca.SX, qAB: ca.SX) -> ca.SX:
         """Symbolic ``c = S qAB + N_s z`` for NLPs (SX; MX works the same)."""
@@ -264,36 +258,19 @@ def build_cycle_averages(
     state_node = _state_node_function(model, actuator)
     return CycleAverages(basis=basis, bmap=bmap, points=points, positive_part=positive_part,
                          smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes,
-                         actuator=actuator, node=_node_function(basis, state_node),
-                         state_node=state_node)
+                         actuator=actuator, state_node=state_node)
 
 
 def _state_node_function(model: ArmModel, actuator: ca.Function) -> ca.Function:
     """:attr:`CycleAverages.state_node`: the node quantities from ``y = (q, q', q'', T)``."""
-    y = ca.SX.sym("y", 7)
+    y = ca.SX.sym("y", len(STATE_NAMES))
     F = ca.SX.sym("F", 2)
     p = ca.SX.sym("p", 10)
     drive = ca.SX.sym("drive", DRIVE_SIZE)
-    w = 2 * np.pi / y[6]
+    w = 2 * np.pi / y[STATE_NAMES.index("T")]
     q, dq, ddq = y[0:2], w * y[2:4], w**2 * y[4:6]
     pf = model.power_flow.call({"q": q, "dq": dq, "ddq": ddq, "F": F, "p": p})
     tau_m, _, P_el, _ = actuator(q, dq, ddq, pf["tau"], drive)
     return ca.Function("cycle_state_node", [y, F, p, drive],
                        [P_el, pf["phi12"], pf["E1"], pf["E2"], tau_m, dq, q],
                        ["y", "F", "p", "drive"], list(NODE_FUNCTION_NAMES))
-
-
-def _node_function(basis: FourierBasis, state_node: ca.Function) -> ca.Function:
-    """:attr:`CycleAverages.node`: the node quantities of one node from its basis rows ``b``."""
-    nj = basis.n_joint
-    c = ca.SX.sym("c", basis.n_coeffs)
-    T = ca.SX.sym("T")
-    b = ca.SX.sym("b", 3 * nj)
-    F = ca.SX.sym("F", 2)
-    p = ca.SX.sym("p", 10)
-    drive = ca.SX.sym("drive", DRIVE_SIZE)
-    C = ca.reshape(c, nj, 2)
-    y = ca.vertcat(*(ca.mtimes(b[a * nj:(a + 1) * nj].T, C).T for a in range(3)), T)
-    outs: list[ca.SX] = list(state_node(y, F, p, drive))
-    return ca.Function("cycle_node", [c, T, b, F, p, drive], outs,
-                       ["c", "T", "b", "F", "p", "drive"], list(NODE_FUNCTION_NAMES))

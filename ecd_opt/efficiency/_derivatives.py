@@ -56,7 +56,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..averages import CycleAverages
+from ..averages import STATE_NAMES, CycleAverages
 from ..config.drive import DRIVE_INDEX
 
 __all__ = ["lagrangian_hessian", "constraint_jacobian"]
@@ -243,7 +243,7 @@ def constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, int], 
 
 #: node states ``(q1, q2, q1', q2', q1'', q2'')`` ahead of ``T`` in ``y``: row ``2 a + i`` is
 #: joint ``i``'s derivative of order ``a`` in the phase
-_STATES = 6
+_STATES = STATE_NAMES.index("T")
 
 
 def _node_states(averages: CycleAverages, V: Any, qAB: Any) -> Any:
