@@ -4,7 +4,7 @@ For each problem of :data:`SUITE` (mechanical and electrical drives, copper
 loss ``R`` from 0.1 to 5 ohm, ``regen`` 0 and 0.5, three tasks, forces up to
 20 N, ``tb_fraction`` 0.3 and 0.7, 3 and 6 harmonics) the default solve
 (the steps of ``ecd-opt solve`` with ``gamma = gamma_21``,
-:func:`ecd_opt.job.solve_both`: with ECD, without ECD, cross-seeding) runs for
+:func:`ecd_opt.efficiency.pair.solve_pair`: with ECD, without ECD, cross-seeding) runs for
 each of ``--seeds`` seeds.
 A run *hits* when its verified ``eta`` is within ``1e-3`` relative of the
 reference, with and without ECD.
@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 
 from ecd_opt.config.core import Config
+from ecd_opt.efficiency.pair import solve_pair
 from ecd_opt.efficiency.problem import EfficiencyProblem, EfficiencyResult
 from ecd_opt.errors import ConvergenceWarning
-from ecd_opt.job import solve_both
 
 GAMMA_21 = 1.64 / 0.75
 HIT_RTOL = 1e-3
@@ -82,7 +82,8 @@ def default_run(prob: EfficiencyProblem, cfg: Config,
     if ecd_only:
         ecd = prob.solve(GAMMA_21, config=cfg, ecd=True)
         return ecd, ecd
-    return solve_both(prob, GAMMA_21, cfg)
+    pair = solve_pair(cfg, GAMMA_21, model=prob.model, problem=prob)
+    return pair.with_ecd, pair.without_ecd
 
 
 def long_search(prob: EfficiencyProblem, tables: dict[str, Any]) -> dict[str, float]:

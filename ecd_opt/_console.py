@@ -1,7 +1,7 @@
-"""The ``ecd-opt`` script (private): the job helper first, then the command, then a quick exit.
+"""The ``ecd-opt`` script (private): the second process first, then the command, a quick exit.
 
 ``ecd-opt solve`` on two or more CPUs solves the problem without ECD and
-draws the cycle figures in a second process (:func:`ecd_opt.job.job_helper`).
+draws the cycle figures in a second process (:func:`ecd_opt.cli._solve.job_side_process`).
 This module starts that process before importing anything heavy, so that
 its own imports run while this process imports the package and reads the
 config; the command then hands it its work, or closes it (another
@@ -27,6 +27,9 @@ from typing import NoReturn
 
 __all__ = ["console"]
 
+#: what the second process of ``ecd-opt solve`` imports as soon as it starts
+_PRELOAD = ("ecd_opt.efficiency.pair",)
+
 
 def console() -> NoReturn:
     """Run ``ecd-opt`` with ``sys.argv[1:]`` and exit with its code."""
@@ -34,16 +37,16 @@ def console() -> NoReturn:
     started = None
     built: list[object] = []  # kept alive until os._exit: freeing them takes 0.5 s
     if command_of(argv) == "solve" and (os.cpu_count() or 1) >= 2:
-        from ._helper import JobHelper
+        from ._side import SideProcess
 
-        try:
-            started = JobHelper()
+        try:  # the worker imports the solver's modules beside this process's own imports
+            started = SideProcess(preload=_PRELOAD)
         except (OSError, RuntimeError, ValueError):  # no second process here: solve alone
             started = None
     try:
         from .cli.main import main
 
-        code = main(argv, helper=started, keep=built)
+        code = main(argv, side=started, keep=built)
     finally:
         if started is not None:
             started.close(abort=True)  # a no-op when solve took it over

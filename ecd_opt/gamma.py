@@ -35,19 +35,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _validate as v
+from ._cache import cached
 from ._nlp import NlpSolver
 from ._nodes import node_states
 from .config.core import Config
 from .config.gamma import GammaSettings, t_bounds
 from .errors import InputError
 from .fourier import BoundaryMap, FourierBasis
-from .model import ArmModel, build_arm_model
+from .model import ArmModel, build_arm_model, shared_arm_model
 from .params import ArmParams
 from .result import ResultContract, StartRecord, raise_or_warn
 from .status import SolveStatus
 
 __all__ = ["GammaSettings", "GammaStart", "GammaResult", "GammaProblem", "solve_gamma",
-           "energy_average_function"]
+           "energy_average_function", "shared_gamma_problem"]
 
 _LOG = logging.getLogger(__name__)
 
@@ -144,7 +145,10 @@ class GammaResult(ResultContract):
         """Ratio reached by each start; see :func:`ecd_opt.plotting.plot_gamma_starts`."""
         from .plotting import plot_gamma_starts
 
-        return plot_gamma_starts(self, ax=ax)
+        return plot_gamma_starts(
+            [s.index for s in self.starts],
+            [float("nan") if s.ratio is None else s.ratio for s in self.starts],
+            [s.success for s in self.starts], self.gamma_21, ax=ax)
 
     def summary(self) -> str:
         """A short human-readable report."""
@@ -425,3 +429,12 @@ def solve_gamma(
         qA, qB = config.task.joint_endpoints(config.arm)
         qAB = np.concatenate([qA, qB])
     return problem.solve(config.arm, settings=settings, qAB=qAB, strict=strict)
+
+
+def shared_gamma_problem(config: Config) -> GammaProblem:
+    """The (free) gamma NLP for ``config``'s harmonics, nodes and ``tb_fraction``, built once
+    per process (:mod:`ecd_opt._cache`; for worker tasks)."""
+    key = ("gamma", config.fourier.harmonics, config.quadrature.points, config.task.tb_fraction)
+    return cached(key, lambda: GammaProblem.build(
+        harmonics=config.fourier.harmonics, points=config.quadrature.points,
+        tb_fraction=config.task.tb_fraction, model=shared_arm_model()))

@@ -7,40 +7,32 @@ efficiency, ``T`` [s] period, ``phi12_avg`` [W], ``E1_avg / E2_avg`` [-] at
 each optimum. The *price of the second law* is ``eta_without - eta_with``
 [-]: what the ECD class and the averaged second-law inequality cost.
 
-:func:`run_job` computes ``gamma_21`` (unless ``solve.gamma`` is set),
-solves the efficiency NLP with the ECD constraints, then without them, and
-returns a :class:`JobResult`. Both solves are screened globally and
-independent of each other, so that a second process (:func:`job_helper`)
-can solve the relaxed problem while this one solves the ECD problem, with
-the same answers as one process solving both. They are then
-*cross-seeded* so that the price of the second law compares global answers,
-not two basins: the relaxed problem is re-solved from the ECD optimum
-(which is feasible for it) when an ECD row binds there or when that optimum
-is better (an ECD optimum where no ECD row binds is a KKT point of the
-relaxed problem as well), and whenever the relaxed optimum beats the ECD
-one the ECD solve is re-run from it (at most :data:`CROSS_ROUNDS` rounds). Writing ``result.json``,
-``trajectory.npz`` and the figures is :func:`ecd_opt.reports.write_job_outputs`;
-this module only orchestrates.
+:func:`run_job` orders the stages: the config, ``gamma_21`` (unless
+``solve.gamma`` is set, :func:`ecd_opt.gamma.solve_gamma`), the pair of
+optima with and without ECD (:func:`ecd_opt.efficiency.pair.solve_pair`,
+which screens, solves, cross-seeds and verifies), the notes on what binds,
+and the spring summary; it returns a :class:`JobResult`. It makes no
+optimisation decision of its own. Writing ``result.json``,
+``trajectory.npz`` and the figures is
+:func:`ecd_opt.reports.write_job_outputs`.
 """
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import logging
 import time
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
-from . import _worker
-from ._helper import HelperLost, JobHelper, helper_wanted
+from ._side import SideProcess
 from .config.core import Config
-from .config.springs import SpringSettings
-from .efficiency.landscape import merge
+from .efficiency.limits import diagnose_limits
+from .efficiency.pair import price_of_second_law, solve_pair
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .efficiency.springs import SpringReport, spring_report, spring_summary
 from .errors import ConvergenceWarning, SolverError
@@ -49,38 +41,15 @@ from .model import ArmModel, build_arm_model
 from .result import ResultContract
 from .status import SolveStatus
 
-__all__ = ["JobResult", "run_job", "price_of_second_law", "job_helper", "solve_both"]
+__all__ = ["JobResult", "run_job"]
 
 logger = logging.getLogger(__name__)
 
-#: rounds of cross-seeding between the two solves
-CROSS_ROUNDS = 3
 #: ``E_in < NEAR_FREE * W_out`` (``eta > 1000``) at the ECD optimum is reported as a
 #: near-free motion: a lossless, spring-loaded arm needs almost no input energy
 NEAR_FREE = 1e-3
-#: a solve is re-run from the other's optimum only when that optimum is better by more than
-#: this relative margin (far below the fine-grid accuracy ``solve.eta_rtol``; a tie is no
-#: other basin)
-CROSS_RTOL = 1e-6
 
 Progress = Callable[[str], None]
-
-
-def price_of_second_law(with_ecd: EfficiencyResult,
-                        without_ecd: EfficiencyResult) -> dict[str, Any]:
-    """Side-by-side figures of the two optima and ``eta_without - eta_with``.
-
-    ``delta_eta`` and ``relative`` are NaN (``null`` in JSON) unless both
-    optima are verified: a difference of unverified iterates means nothing.
-    """
-    def row(r: EfficiencyResult) -> dict[str, Any]:
-        return {"success": r.success, "eta": r.eta, "T": r.T, "phi12_avg": r.phi12_avg,
-                "energy_ratio": r.energy_ratio, "E_in": r.E_in}
-
-    both = with_ecd.success and without_ecd.success
-    d_eta = without_ecd.eta - with_ecd.eta if both else float("nan")
-    return {"with_ecd": row(with_ecd), "without_ecd": row(without_ecd), "delta_eta": d_eta,
-            "relative": d_eta / without_ecd.eta if both and without_ecd.eta else float("nan")}
 
 
 @dataclass(frozen=True, repr=False)
@@ -216,7 +185,7 @@ def run_job(
     gamma_problem: GammaProblem | None = None,
     strict: bool = False,
     progress: Progress | None = None,
-    helper: JobHelper | None = None,
+    side: SideProcess | None = None,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -239,8 +208,9 @@ def run_job(
     progress : callable, optional
         Called with one line per finished stage (gamma, each efficiency
         solve with its starts, refinements and verification).
-    helper : JobHelper, optional
-        From :func:`job_helper` with this ``config``: the solve without ECD
+    side : SideProcess, optional
+        A second process warmed with this ``config``
+        (:func:`ecd_opt.efficiency.pair.warm_problem`): the solve without ECD
         runs there while this process solves the ECD problem (the same
         answers as without it).
 
@@ -266,29 +236,15 @@ def run_job(
                        f"{len(gres.starts)} starts, {stats['gamma_seconds']:.1f} s)")
     else:
         gamma, source = float(config.solve.gamma), "config"
-    rigid: EfficiencyResult | None = None
-    initial: list[tuple[Any, float]] = []
-    if config.springs.enabled:  # the rigid arm on the same task, also the first start
-        t = time.perf_counter()
-        rigid_cfg = dataclasses.replace(config, springs=SpringSettings())
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            rigid = EfficiencyProblem.build(rigid_cfg, model=model).solve(
-                gamma, ecd=True, starts=starts)
-        stats["rigid_seconds"] = time.perf_counter() - t
-        initial = [(rigid.z, rigid.T)] if rigid.success else []
-    t = time.perf_counter()
-    prob = EfficiencyProblem.build(config, model=model) if problem is None else problem
-    stats["build_seconds"] = time.perf_counter() - t
-    res_ecd, res_free = solve_both(prob, gamma, config, starts=starts, initial=initial,
-                                   helper=helper, progress=progress, stats=stats)
+    pair = solve_pair(config, gamma, starts=starts, model=model, problem=problem, side=side,
+                      progress=progress)
+    stats.update(pair.stats)
+    res_ecd, res_free, rigid = pair.with_ecd, pair.without_ecd, pair.rigid
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
-    if limited and not res_ecd.success:
-        from .efficiency.limits import diagnose_limits
-
-        notes.append(diagnose_limits(prob, config, gamma).message())
+    if limited and not res_ecd.success and pair.problem is not None:
+        notes.append(diagnose_limits(pair.problem, config, gamma).message())
         _say(progress, notes[-1])
     parts = [(gres.success if gres is not None else True,
               gres.status if gres is not None else SolveStatus.SOLVED,
@@ -301,9 +257,9 @@ def run_job(
     for w in notes:
         logger.info("%s", w)
     report = summary = None
-    if config.springs.enabled:
+    if config.springs.enabled and pair.problem is not None:
         qA, qB = config.task.joint_endpoints(config.arm)
-        ev = dataclasses.replace(prob.evaluator, config=config, qA=qA, qB=qB)
+        ev = dataclasses.replace(pair.problem.evaluator, config=config, qA=qA, qB=qB)
         report = spring_report(ev, res_ecd.trajectory, res_ecd.spring)
         summary = spring_summary(report, config.springs.mode, res_ecd, rigid)
     if failed and strict:
@@ -314,81 +270,6 @@ def run_job(
         price_of_second_law=price_of_second_law(res_ecd, res_free), config=config,
         notes=tuple(notes), rigid=rigid, springs=summary, spring_report=report,
     )
-
-
-def solve_both(prob: EfficiencyProblem, gamma: float, config: Config, *,
-               starts: int | None = None, initial: Sequence[tuple[Any, float]] = (),
-               helper: JobHelper | None = None, progress: Progress | None = None,
-               stats: dict[str, Any] | None = None,
-               ) -> tuple[EfficiencyResult, EfficiencyResult]:
-    """The optimum with and without ECD, cross-seeded: the efficiency steps of :func:`run_job`.
-
-    The two solves are independent (each screened, from the same
-    ``initial`` starts); with ``helper`` the one without ECD runs there. After
-    the ECD solve, the relaxed problem is solved from the ECD optimum when an
-    ECD row binds there (while the helper finishes), then :func:`cross_seed`.
-    The answers do not depend on ``helper``.
-
-    Parameters
-    ----------
-    prob : EfficiencyProblem
-        Built for ``config``'s structure.
-    gamma : float
-        Second-law weight [-].
-    config : Config
-        The solves' config.
-    starts : int, optional
-        Multi-start count of both solves (default ``solve.starts``).
-    initial : sequence of (z, T)
-        Extra starts of both solves.
-    helper : JobHelper, optional
-        A second process (:func:`job_helper`) for the solve without ECD.
-    progress : callable, optional
-        One line per finished solve.
-    stats : dict, optional
-        Filled with the stages' seconds and ``cross_seed_rounds``.
-
-    Returns
-    -------
-    tuple of EfficiencyResult
-        ``(with_ecd, without_ecd)``.
-    """
-    stats = {} if stats is None else stats
-    free_args: dict[str, Any] = {"ecd": False, "starts": starts, "initial": list(initial)}
-    elsewhere = None if helper is None else helper.submit(_worker.helper_solve, config, gamma,
-                                                          free_args)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        t = time.perf_counter()
-        res_ecd = prob.solve(gamma, config=config, ecd=True, starts=starts,
-                             initial=list(initial))
-        stats["with_ecd_seconds"] = time.perf_counter() - t
-        _say(progress, _stage_line("with ECD", res_ecd, stats["with_ecd_seconds"]))
-        t = time.perf_counter()  # cross-seeding's first re-solve, made while the other runs
-        pre = (relaxed_from(prob, gamma, res_ecd, config=config)
-               if res_ecd.success and ecd_binds(res_ecd) else None)
-        stats["relaxed_from_ecd_seconds"] = time.perf_counter() - t
-        t = time.perf_counter()
-        if elsewhere is None:
-            res_free = prob.solve(gamma, config=config, **free_args)
-            stats["without_ecd_seconds"] = time.perf_counter() - t
-        else:
-            try:
-                res_free, stats["without_ecd_seconds"] = elsewhere.result()
-            except HelperLost as exc:  # solved here instead: the same answer, later
-                logger.warning("%s: solving without ECD in this process", exc)
-                res_free = prob.solve(gamma, config=config, **free_args)
-                elsewhere = None
-                stats["without_ecd_seconds"] = time.perf_counter() - t
-            stats["without_ecd_wait_seconds"] = time.perf_counter() - t
-        _say(progress, _stage_line("without ECD", res_free, stats["without_ecd_seconds"])
-             + ("" if elsewhere is None else " (in a second process)"))
-        t = time.perf_counter()
-        res_ecd, res_free, rounds = cross_seed(prob, gamma, res_ecd, res_free, config=config,
-                                               free_seeded=False, relaxed=pre)
-        stats["cross_seed_seconds"] = time.perf_counter() - t
-        stats["cross_seed_rounds"] = rounds
-    return res_ecd, res_free
 
 
 def _spring_lines(s: dict[str, Any] | None) -> list[str]:
@@ -410,149 +291,6 @@ def _spring_lines(s: dict[str, Any] | None) -> list[str]:
     else:
         lines.append("  saving against the rigid arm: not available (an optimum is not verified)")
     return lines
-
-
-def _say(progress: Progress | None, line: str) -> None:
-    logger.info("%s", line)
-    if progress is not None:
-        progress(line)
-
-
-def _stage_line(name: str, r: EfficiencyResult, seconds: float) -> str:
-    st = r.stats
-    ver = r.verification
-    if r.success:
-        verified = "verified on the fine grid"
-    elif st.get("converged", 0) and ver is not None and not ver.passed:
-        verified = f"fine-grid check failed ({', '.join(ver.failures)})"
-    else:
-        verified = f"not solved ({r.status.value})"
-    return (f"efficiency {name}: {st.get('converged', 0)}/{st.get('starts', 0)} starts "
-            f"converged, {st.get('refinements', 0)} refinement(s), {verified}, "
-            f"{seconds:.1f} s")
-
-
-def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
-               free: EfficiencyResult, rounds: int = CROSS_ROUNDS, *,
-               config: Config | None = None, free_seeded: bool = True,
-               relaxed: EfficiencyResult | None = None,
-               ) -> tuple[EfficiencyResult, EfficiencyResult, int]:
-    """Re-run each solve from the other's optimum while that helps; returns the re-solves made.
-
-    The ECD optimum is feasible without ECD, so ``eta_free >= eta_ecd``
-    must hold; a relaxed optimum above the ECD one (by more than
-    :data:`CROSS_RTOL`) may lie in a basin the ECD solve missed. With
-    ``free_seeded = False`` (the relaxed solve did not start from the ECD
-    optimum) the relaxed problem is also re-solved from the ECD optimum when
-    an ECD row binds there (:func:`ecd_binds`): the relaxed optimum of the
-    ECD optimum's basin may then be better than both; ``relaxed`` is that
-    re-solve when it was made already (:func:`relaxed_from`, counted as a
-    re-solve). Each re-run starts only from the other optimum, on the nodes where it was
-    verified (no screen, no local starts); it replaces the earlier answer only when
-    it is verified and better, and the landscapes are merged. If the
-    relaxed answer still ends below the ECD one, the ECD optimum itself,
-    re-verified without ECD (:meth:`EfficiencyProblem.relax`), is the
-    relaxed answer: ``eta_free >= eta_ecd`` by construction. ``config`` is
-    the config of both solves (default: the one ``prob`` was built with).
-    """
-    made = 0
-    seeded = free_seeded or not ecd_binds(ecd)
-    if relaxed is not None:
-        made, seeded = 1, True
-        if relaxed.success and (not free.success or relaxed.eta > free.eta):
-            free = _adopt(free, relaxed)
-    for _ in range(rounds):
-        changed = False
-        if free.success and (not ecd.success or free.eta > ecd.eta * (1 + CROSS_RTOL)):
-            again = prob.solve(gamma, config=config, ecd=True, starts=0, screen="none",
-                               initial=[(free.z, free.T)], level=_level(free, config, prob))
-            made += 1
-            if again.success and (not ecd.success or again.eta > ecd.eta):
-                ecd, changed = _adopt(ecd, again), True
-        if ecd.success and (not seeded or not free.success
-                            or ecd.eta > free.eta * (1 + CROSS_RTOL)):
-            again = relaxed_from(prob, gamma, ecd, config=config)
-            made += 1
-            seeded = True
-            if again.success and (not free.success or again.eta > free.eta):
-                free, changed = _adopt(free, again), True
-        if not changed:
-            break
-    if ecd.success and free.eta < ecd.eta:  # round-off or a worse basin: the ECD point wins
-        relaxed = prob.relax(ecd, config=config)
-        if relaxed.success:
-            free = dataclasses.replace(relaxed, starts=free.starts,
-                                       local_optima=merge(free.local_optima),
-                                       screen=free.screen)
-    return ecd, free, made
-
-
-def relaxed_from(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult, *,
-                 config: Config | None = None) -> EfficiencyResult:
-    """The problem without ECD solved from the ECD optimum alone, on its verified nodes."""
-    return prob.solve(gamma, config=config, ecd=False, starts=0, screen="none",
-                      initial=[(ecd.z, ecd.T)], level=_level(ecd, config, prob))
-
-
-def ecd_binds(r: EfficiencyResult) -> bool:
-    """Whether the ECD class or the second-law row binds at the ECD optimum ``r``."""
-    return bool(r.active.get("ecd_class", False) or r.active.get("second_law", False))
-
-
-@contextlib.contextmanager
-def job_helper(config: Config, *, plots: bool = True,
-               started: JobHelper | None = None) -> Iterator[JobHelper | None]:
-    """A second process for :func:`run_job` and the figures, or ``None`` when it would not pay.
-
-    The process builds ``config``'s efficiency problem while the caller
-    builds its own. ``None`` on one CPU or with ``solve.workers > 1``
-    (:func:`ecd_opt._helper.helper_wanted`). Leaving the block closes the
-    process; on an exception (an interrupt) it is terminated at once.
-
-    Parameters
-    ----------
-    config : Config
-        The job's config (validated).
-    plots : bool
-        Whether it will draw figures.
-    started : JobHelper, optional
-        A helper started earlier, without a warm-up task (the ``ecd-opt``
-        script starts one first thing); this block takes it over (and
-        closes it when it is not wanted).
-
-    Yields
-    ------
-    JobHelper or None
-    """
-    if not helper_wanted(config.solve.n_workers):
-        if started is not None:
-            started.close(abort=True)
-        yield None
-        return
-    try:
-        helper = JobHelper() if started is None else started
-    except (OSError, RuntimeError, ValueError) as exc:  # no second process here: one does all
-        logger.warning("no second process for the job (%s): solving in this one", exc)
-        yield None
-        return
-    with helper:
-        helper.warm(_worker.helper_warm, config, plots)
-        yield helper
-
-
-def _level(r: EfficiencyResult, config: Config | None, prob: EfficiencyProblem) -> int:
-    """The refinement level ``r`` was verified at (where a re-run from it starts)."""
-    cfg = prob.config if config is None else config
-    return min(int(r.stats.get("refinements", 0)), cfg.solve.max_refinements)
-
-
-def _adopt(old: EfficiencyResult, new: EfficiencyResult) -> EfficiencyResult:
-    """``new`` as the answer, keeping the landscape, starts and screen of ``old`` too."""
-    stats = dict(new.stats)
-    stats["cross_seeded"] = True
-    return dataclasses.replace(new, stats=stats, starts=old.starts + new.starts,
-                               local_optima=merge(old.local_optima, new.local_optima),
-                               screen=old.screen)
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
@@ -586,3 +324,9 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
         notes.append("the relaxed optimum is below the ECD one: a local optimum of the "
                      "relaxed problem")
     return notes
+
+
+def _say(progress: Progress | None, line: str) -> None:
+    logger.info("%s", line)
+    if progress is not None:
+        progress(line)

@@ -34,7 +34,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-__all__ = ["ArmModel", "build_arm_model"]
+from ._cache import cached
+
+__all__ = ["ArmModel", "build_arm_model", "shared_arm_model"]
 
 
 @dataclass(frozen=True)
@@ -91,6 +93,11 @@ def _energy_expressions(q: ca.SX, dq: ca.SX, p: ca.SX) -> tuple[ca.SX, ...]:
     V1 = m1 * g * (H + lc1 * ca.sin(q1))
     V2 = m2 * g * (H + l1 * ca.sin(q1) + lc2 * ca.sin(q1 + q2))
     return K1, K2, V1, V2
+
+
+def shared_arm_model() -> ArmModel:
+    """The arm's Functions built once per process (:mod:`ecd_opt._cache`; for worker tasks)."""
+    return cached(("model",), build_arm_model)
 
 
 def build_arm_model() -> ArmModel:

@@ -20,25 +20,22 @@ from __future__ import annotations
 import contextlib
 import functools
 import logging
-import multiprocessing
 import os
 import time
 from collections.abc import Callable, Collection, Iterator
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ._helper import HelperLost, JobHelper
 from ._io import write_json, write_npz
+from ._side import SideLost, SideProcess
 from .efficiency.problem import EfficiencyProblem
 from .job import JobResult
 from .model import ArmModel, build_arm_model
-from .parallel import START_METHOD
 from .series import TrajectorySeries, trajectory_series
 
-__all__ = ["write_job_outputs", "FIGURE_NAMES"]
+__all__ = ["write_job_outputs", "import_plotting", "FIGURE_NAMES"]
 
 logger = logging.getLogger(__name__)
 
@@ -62,7 +59,7 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
                       problem: EfficiencyProblem | None = None,
                       progress: Callable[[str], None] | None = None,
                       side_process: bool = False,
-                      helper: JobHelper | None = None) -> list[Path]:
+                      side: SideProcess | None = None) -> list[Path]:
     """Write ``result.json``, ``trajectory.npz`` and (optionally) the figures.
 
     Parameters
@@ -86,9 +83,9 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         The process is started with ``spawn``, which re-imports the calling
         script: a script that asks for it must guard its entry point with
         ``if __name__ == "__main__":``.
-    helper : JobHelper, optional
-        The job's second process (:func:`ecd_opt.job.job_helper`): it draws
-        the cycle figures instead of a new side process.
+    side : SideProcess, optional
+        The job's second process (:func:`ecd_opt.cli._solve.job_side_process`):
+        it draws the cycle figures instead of a new side process.
 
     Returns
     -------
@@ -118,12 +115,9 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
                                  free=free if result.without_ecd.success else None,
                                  W_out=result.with_ecd.W_out)
         there = tuple(n for n in _CYCLE_STEMS if n not in _DRAWN_HERE)
-        with _side_process(side_process and helper is None) as side:  # beside eta_T
-            pending: Any = None
-            if helper is not None:
-                pending = helper.submit(draw, names=there)
-            elif side is not None:
-                pending = side.submit(draw, names=there)
+        with _side_process(side_process and side is None) as own:  # beside eta_T
+            drawer = side if side is not None else own
+            pending: Any = None if drawer is None else drawer.submit(draw, names=there)
             cycle = [] if pending is not None else draw()
             eta_t = write_eta_period_file(out / "eta_T.png", result, problem=problem)
             landscape = write_landscape_file(out / "landscape.png", result)
@@ -131,7 +125,7 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
                 cycle = draw(names=_DRAWN_HERE, animations=False)
                 try:
                     cycle = [*pending.result(), *cycle]
-                except HelperLost as exc:  # drawn here instead
+                except SideLost as exc:  # drawn here instead
                     logger.warning("%s: drawing the cycle figures in this process", exc)
                     cycle = [*draw(names=there), *cycle]
         paths += [*cycle, eta_t, landscape]
@@ -145,8 +139,8 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
 
 
 @contextlib.contextmanager
-def _side_process(wanted: bool) -> Iterator[ProcessPoolExecutor | None]:
-    """One worker process for the cycle figures, or ``None`` (not wanted, or one CPU).
+def _side_process(wanted: bool) -> Iterator[SideProcess | None]:
+    """One second process for the cycle figures, or ``None`` (not wanted, or one CPU).
 
     Drawing the cycle figures and animations (matplotlib, Pillow) takes
     seconds and needs only the series; the ``eta_T`` figure needs seconds of
@@ -155,16 +149,18 @@ def _side_process(wanted: bool) -> Iterator[ProcessPoolExecutor | None]:
     if not wanted or (os.cpu_count() or 1) < 2:
         yield None
         return
-    ctx = multiprocessing.get_context(START_METHOD)
-    with ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_agg) as pool:
-        yield pool
+    with SideProcess() as side:
+        side.submit(import_plotting)
+        yield side
 
 
-def _agg() -> None:
-    """Files only: the side process draws with Agg, whatever ``MPLBACKEND`` says."""
+def import_plotting() -> None:
+    """Import the plotting modules, drawing with Agg (files only, whatever ``MPLBACKEND``
+    says): a second process's task ahead of the figures it will draw."""
     import matplotlib
 
     matplotlib.use("Agg")
+    from . import plotting  # noqa: F401 - imported now, used by a later task
 
 
 def write_eta_period_file(path: str | os.PathLike[str], result: JobResult, *,
@@ -208,8 +204,9 @@ def write_landscape_file(path: str | os.PathLike[str], result: JobResult) -> Pat
     """The figure of the distinct local optima (eta against T, with and without ECD)."""
     from .plotting import write_landscape_figure
 
-    return write_landscape_figure(Path(path), result.with_ecd.local_optima,
-                                  result.without_ecd.local_optima)
+    return write_landscape_figure(Path(path),
+                                  [o.to_dict() for o in result.with_ecd.local_optima],
+                                  [o.to_dict() for o in result.without_ecd.local_optima])
 
 
 def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,

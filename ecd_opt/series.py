@@ -24,7 +24,7 @@ import dataclasses
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,10 +36,9 @@ from .errors import InputError
 if TYPE_CHECKING:
     from .averages import CycleAverages
     from .config.core import Config
-    from .efficiency.problem import EfficiencyResult
     from .model import ArmModel
 
-__all__ = ["TrajectorySeries", "trajectory_series", "SERIES_NAMES"]
+__all__ = ["TrajectorySeries", "trajectory_series", "SERIES_NAMES", "Motion"]
 
 #: the arrays of a series (and of ``trajectory.npz``), in order
 SERIES_NAMES: tuple[str, ...] = (
@@ -51,6 +50,23 @@ _JOINT_COLUMNS: dict[str, str] = {
     "q": "q", "dq": "dq", "ddq": "ddq", "tau": "tau", "joint_power": "P",
     "electrical_power": "P_el",
 }
+
+
+class Motion(Protocol):
+    """What a series is drawn from: a cycle's coefficients, period, spring and config
+    (an efficiency optimum is one)."""
+
+    @property
+    def c(self) -> NDArray[np.float64]: ...  # full Fourier coefficients [rad]
+
+    @property
+    def T(self) -> float: ...  # period [s]
+
+    @property
+    def spring(self) -> NDArray[np.float64]: ...  # (k1, k2, k1 q01, k2 q02)
+
+    @property
+    def config(self) -> Config | None: ...
 
 
 @dataclass(frozen=True)
@@ -146,7 +162,7 @@ class TrajectorySeries:
 
 
 def trajectory_series(
-    result: EfficiencyResult,
+    result: Motion,
     *,
     points: int | None = None,
     config: Config | None = None,
@@ -157,8 +173,9 @@ def trajectory_series(
 
     Parameters
     ----------
-    result : EfficiencyResult
-        The optimum (its ``c`` and ``T``; its ``config`` unless one is given).
+    result : Motion
+        The optimum (its ``c``, ``T`` and ``spring``; its ``config`` unless
+        one is given), e.g. an :class:`~ecd_opt.efficiency.problem.EfficiencyResult`.
     points : int, optional
         Samples per cycle (>= 8); default the verification grid
         ``solve.fine_factor * quadrature.points``.

@@ -114,7 +114,7 @@ class Gamma12Witness(ResultContract):
         """Ratio against spin rate; see :func:`ecd_opt.plotting.plot_witness`."""
         from .plotting import plot_witness
 
-        return plot_witness(self, ax=ax)
+        return plot_witness(self.omega, self.ratio, self.q1_hold, ax=ax)
 
 
 def gamma12_witness(

@@ -174,14 +174,12 @@ def test_samples_end_at_the_conjugate_point_and_plot():
     import matplotlib
 
     matplotlib.use("Agg")
-    from ecd_opt.plotting import plot_det_h
-
     r = jacobi_test(1.0, -1.0, 10.0)
     assert r.t[-1] == r.conjugate_point and r.det_h[-1] == 0.0 and r.det_h[0] == 0.0
     assert np.all(np.diff(r.t) > 0)
-    ax = plot_det_h(r)
+    ax = r.plot()
     y = ax.lines[0].get_ydata()
     np.testing.assert_allclose(y, np.sign(np.sin(r.t)) * np.log10(1 + np.abs(np.sin(r.t))),
                                atol=1e-9)
-    big = plot_det_h(jacobi_test(1.0, 100.0, 100.0))  # det h ~ e^1000 / 20 overflows
+    big = jacobi_test(1.0, 100.0, 100.0).plot()  # det h ~ e^1000 / 20 overflows
     assert np.all(np.isfinite(big.lines[0].get_ydata()))

@@ -13,9 +13,9 @@ import pytest
 from ecd_opt import _nlp
 from ecd_opt.config.core import Config
 from ecd_opt.efficiency._epigraph import LIMIT_ROWS, build_epigraph_nlp
+from ecd_opt.efficiency.pair import CROSS_RTOL
 from ecd_opt.efficiency.problem import EfficiencyProblem, limit_rows
 from ecd_opt.errors import InputError
-from ecd_opt.job import CROSS_RTOL
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +82,7 @@ def test_warm_start_is_the_reported_solve(default_job):
 def test_cross_seeding_skips_ties(default_job):
     """Two optima within CROSS_RTOL are a tie: no re-solve beyond the relaxed solve from the
     ECD optimum, made only when an ECD row binds there; eta_free >= eta_ecd still."""
-    from ecd_opt.job import ecd_binds
+    from ecd_opt.efficiency.pair import ecd_binds
 
     a, b = default_job.with_ecd, default_job.without_ecd
     assert b.eta >= a.eta

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ecd_opt import _worker
+from ecd_opt import _cache
 from ecd_opt.config.core import Config
+from ecd_opt.efficiency.problem import efficiency_key
 from ecd_opt.errors import InputError
 from ecd_opt.parallel import Backend, SerialExecutor, open_executor, run_tasks, task_seeds
 
@@ -91,15 +92,15 @@ def test_task_seeds_are_spawned_children():
 
 
 def test_worker_cache_builds_once_per_structural_key():
-    _worker.clear_cache()
+    _cache.clear_cache()
     built = []
-    a = _worker.cached(("thing", 1), lambda: built.append(1) or object())
-    b = _worker.cached(("thing", 1), lambda: built.append(1) or object())
-    assert a is b and built == [1] and _worker.build_count("thing") == 1
+    a = _cache.cached(("thing", 1), lambda: built.append(1) or object())
+    b = _cache.cached(("thing", 1), lambda: built.append(1) or object())
+    assert a is b and built == [1] and _cache.build_count("thing") == 1
     base = Config()
     other = Config.from_dict({"arm": {"m2": 3.0}, "task": {"force": [0.0, -9.0]}})
-    assert _worker.efficiency_key(base) == _worker.efficiency_key(other)
+    assert efficiency_key(base) == efficiency_key(other)
     more = Config.from_dict({"fourier": {"harmonics": 5}})
-    assert _worker.efficiency_key(base) != _worker.efficiency_key(more)
-    _worker.clear_cache()
-    assert _worker.build_count("thing") == 0
+    assert efficiency_key(base) != efficiency_key(more)
+    _cache.clear_cache()
+    assert _cache.build_count("thing") == 0

@@ -9,13 +9,14 @@ import json
 import numpy as np
 import pytest
 
-from ecd_opt import _worker
+from ecd_opt import _cache
 from ecd_opt.classify import dataset as dsm
 from ecd_opt.cli.main import main
 from ecd_opt.config.classify import ClassifySettings
 from ecd_opt.config.core import Config, load_config
 from ecd_opt.errors import InputError
 from ecd_opt.parallel import in_worker, open_executor
+from ecd_opt.sweep import point as _point
 from ecd_opt.sweep.grid import expand_grid
 from ecd_opt.sweep.runner import run_sweep
 from ecd_opt.sweep.table import JOURNAL_NAME
@@ -66,20 +67,20 @@ def no_solves(monkeypatch):
     def boom(task):
         raise AssertionError("a point was solved")
 
-    monkeypatch.setattr(_worker, "solve_point", boom)
+    monkeypatch.setattr(_point, "solve_point", boom)
 
 
 @pytest.fixture()
 def counted(monkeypatch):
     """Count the solves of the serial backend (the real solve runs)."""
     calls = []
-    real = _worker.solve_point
+    real = _point.solve_point
 
     def count(task):
         calls.append(task.index)
         return real(task)
 
-    monkeypatch.setattr(_worker, "solve_point", count)
+    monkeypatch.setattr(_point, "solve_point", count)
     return calls
 
 
@@ -194,12 +195,10 @@ def test_an_infeasible_point_is_a_row_and_exit_1(tmp_path, capsys):
 
 
 def test_a_point_that_raises_is_an_error_row(tmp_path, monkeypatch):
-    import ecd_opt.job as job
-
     def broken(*a, **k):
         raise RuntimeError("solver exploded")
 
-    monkeypatch.setattr(job, "run_job", broken)
+    monkeypatch.setattr(_point, "run_job", broken)
     res = run_sweep(load_config(_config(tmp_path, SMALL + '[sweep]\n"arm.m2" = [1.0]\n')))
     assert not res.success and res.rows[0]["status"] == "error"
     assert "solver exploded" in res.rows[0]["message"]
@@ -217,7 +216,7 @@ def test_killed_sweep_resumes_and_solves_only_missing_points(tmp_path, monkeypat
     cfg = load_config(_config(tmp_path, SMALL_FIXED_GAMMA
                               + '[sweep]\n"arm.m2" = [0.5, 1.0, 2.0]\n'))
     out = tmp_path / "out"
-    real = _worker.solve_point
+    real = _point.solve_point
     calls = []
 
     def dies_at_third(task):
@@ -226,7 +225,7 @@ def test_killed_sweep_resumes_and_solves_only_missing_points(tmp_path, monkeypat
             raise KeyboardInterrupt  # Ctrl-C (or a kill) during the third point
         return real(task)
 
-    monkeypatch.setattr(_worker, "solve_point", dies_at_third)
+    monkeypatch.setattr(_point, "solve_point", dies_at_third)
     with pytest.raises(KeyboardInterrupt):
         run_sweep(cfg, out=out, plots=False)
     assert not (out / "sweep.csv").exists()
@@ -241,7 +240,7 @@ def test_killed_sweep_resumes_and_solves_only_missing_points(tmp_path, monkeypat
         again.append(task.index)
         return real(task)
 
-    monkeypatch.setattr(_worker, "solve_point", count)
+    monkeypatch.setattr(_point, "solve_point", count)
     res = run_sweep(cfg, out=out, plots=False)
     assert again == [calls[2]]
     assert res.stats["computed"] == 1 and res.stats["reused"] == 2 and res.success
@@ -265,18 +264,18 @@ def test_a_journal_of_another_sweep_is_refused(tmp_path, no_solves):
 
 @pytest.mark.slow
 def test_serial_sweep_builds_each_nlp_once_and_writes_figures(tmp_path, counted):
-    _worker.clear_cache()
+    _cache.clear_cache()
     out = tmp_path / "out"
     res = run_sweep(load_config(_config(tmp_path, SMALL + GRID)), out=out)
     assert res.success and sorted(counted) == [0, 1, 2, 3]
-    assert _worker.build_count("efficiency") == 1 and _worker.build_count("gamma") == 1
+    assert _cache.build_count("efficiency") == 1 and _cache.build_count("gamma") == 1
     for name in ("sweep.csv", "sweep.json", "eta_vs_arm.m2.png", "eta_vs_task.force.png",
                  "heatmap.png"):
         assert (out / name).stat().st_size > 0
     rows = res.rows
     assert all(r["eta_free"] >= r["eta"] * (1 - 1e-6) for r in rows)
     assert rows[2]["gamma_21"] == pytest.approx(1.64 / 0.75, rel=1e-6)  # the paper's arm
-    _worker.clear_cache()
+    _cache.clear_cache()
 
 
 def _small_dataset(executor=None):
@@ -361,9 +360,9 @@ def test_reused_nlps_give_the_answer_of_a_fresh_solve(tmp_path, model):
     text = SMALL.replace("points = 48", "points = 24").replace(
         "max_refinements = 0", "max_refinements = 1").replace("eta_rtol = 0.01", "eta_rtol = 0.002")
     cfg = load_config(_config(tmp_path, text + '[sweep]\n"arm.m2" = [1.0, 0.8]\n'))
-    _worker.clear_cache()
+    _cache.clear_cache()
     res = run_sweep(cfg)
-    _worker.clear_cache()
+    _cache.clear_cache()
     refined = []
     for p, row in zip(expand_grid(cfg), res.rows):
         with warnings.catch_warnings():

@@ -36,14 +36,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _validate as v
+from .._cache import cached
 from .._io import atomic_write, dumps
 from ..batch import BatchEvaluator
 from ..config.classify import ClassifySettings
 from ..config.core import Config
 from ..errors import InputError
 from ..fourier import BoundaryMap, FourierBasis
+from ..model import shared_arm_model
+from ..parallel import SerialExecutor, run_tasks
 
-__all__ = ["PhiDataset", "sample_features", "sample_block", "make_dataset", "load_dataset"]
+__all__ = ["PhiDataset", "sample_features", "sample_block", "make_dataset", "load_dataset",
+           "BlockTask", "BlockResult", "dataset_block", "shared_batch_evaluator"]
 
 _ARRAYS = ("X", "phi12_avg", "E1_avg", "E2_avg")
 
@@ -235,10 +239,49 @@ def make_dataset(
                       config=cfg.to_dict(), stats=stats)
 
 
-def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDataset:
-    from .._worker import BlockTask, dataset_block
-    from ..parallel import SerialExecutor, run_tasks
+@dataclass(frozen=True)
+class BlockTask:
+    """Rows ``[start, stop)`` of a classification dataset (plain data, for a worker).
 
+    The features of those rows are regenerated on the worker from the
+    dataset's seed (:func:`sample_block`), so only the seed and the row
+    range cross the wire.
+    """
+
+    config: dict[str, Any]
+    start: int
+    stop: int
+    threads: int | None = 1
+
+
+@dataclass(frozen=True)
+class BlockResult:
+    """The averages of one block and whether the worker's evaluator ran compiled C."""
+
+    averages: np.ndarray  # (stop - start, 3): phi12_avg, E1_avg, E2_avg
+    compiled: bool
+
+
+def shared_batch_evaluator(config: Config, threads: int | None) -> BatchEvaluator:
+    """The batch evaluator of ``config`` (arm, task, nodes, chunk, compile) with ``threads``,
+    built once per process (:mod:`ecd_opt._cache`)."""
+    d = config.to_dict()
+    key = ("batch", repr([d[t] for t in ("arm", "task", "fourier", "quadrature")]),
+           config.classify.chunk, config.classify.compile, threads)
+    return cached(key, lambda: BatchEvaluator.from_config(
+        config, model=shared_arm_model(), chunk=config.classify.chunk,
+        compile=config.classify.compile, threads=threads))
+
+
+def dataset_block(task: BlockTask) -> BlockResult:
+    """``phi12_avg, E1_avg, E2_avg`` of the task's rows, ``(stop - start, 3)`` (a worker task)."""
+    cfg = Config.from_dict(task.config)
+    ev = shared_batch_evaluator(cfg, task.threads)
+    X = sample_block(cfg.classify, ev.n_features - 1, task.start, task.stop)
+    return BlockResult(averages=ev.evaluate_array(X), compiled=bool(ev.compiled))
+
+
+def _parallel_dataset(cfg: Config, executor: Executor, progress: bool) -> PhiDataset:
     settings = cfg.classify
     n = settings.samples
     names = (*BoundaryMap(FourierBasis(cfg.fourier.harmonics),

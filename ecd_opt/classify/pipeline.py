@@ -132,7 +132,10 @@ class ClassificationResult(ResultContract):
         """Coverage and accuracy against ``eps`` (see plotting)."""
         from ..plotting import plot_band_metrics
 
-        return plot_band_metrics(self.per_eps, ax=ax)
+        m = self.per_eps
+        return plot_band_metrics([x.eps for x in m], [x.coverage for x in m],
+                                 [float("nan") if x.accuracy is None else x.accuracy for x in m],
+                                 ax=ax)
 
 
 #: float64 arrays of length ``samples`` (or wider) alive at once, per feature column: the

@@ -8,7 +8,7 @@ cycle with and without the ECD constraints, prints a short table (or
 run's files never stay beside the new ones) and locked while the run
 works. On two or more CPUs a second process solves the problem without ECD
 and draws the cycle figures while this one solves the ECD problem and the
-``eta_T`` periods (:func:`ecd_opt.job.job_helper`; the same answers). Exit 0
+``eta_T`` periods (:func:`job_side_process`; the same answers). Exit 0
 when both optima are verified on the fine grid,
 1 on solver failure or failed verification (the files still say what
 happened), 2 on bad input (nothing is written).
@@ -17,17 +17,21 @@ happened), 2 on bad input (nothing is written).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+from collections.abc import Iterator
 
 from .. import _validate as v
 from .._io import dumps
 from .._rundir import run_folder
+from .._side import SideProcess, side_process_pays
 from ..config.core import Config
+from ..efficiency.pair import warm_problem
 from ..efficiency.problem import EfficiencyProblem
 from ..errors import InputError
-from ..job import job_helper, run_job
+from ..job import run_job
 from ..model import build_arm_model
-from ..reports import FIGURE_NAMES, write_job_outputs
+from ..reports import FIGURE_NAMES, import_plotting, write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit, progress_printer
 
 NAME = "solve"
@@ -74,15 +78,15 @@ def run(args: argparse.Namespace) -> int:
     check_problem_size(config)
     plots = not args.no_plots
     with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage, \
-            job_helper(config, plots=plots, started=getattr(args, "started_helper", None)) \
-            as helper:  # builds beside this process
+            job_side_process(config, plots=plots, started=getattr(args, "started_side", None)) \
+            as side:  # builds beside this process
         progress = progress_printer(args)
         model = build_arm_model()
         problem = EfficiencyProblem.build(config, model=model)  # built once: job and figures
         result = run_job(config, starts=starts, model=model, problem=problem, progress=progress,
-                         helper=helper)
+                         side=side)
         paths = write_job_outputs(result, stage, plots=plots, model=model, problem=problem,
-                                  progress=progress, side_process=True, helper=helper)
+                                  progress=progress, side_process=True, side=side)
         if getattr(args, "keep", None) is not None:  # freed by the script's quick exit
             args.keep.extend((model, problem))
     if args.json:
@@ -91,6 +95,47 @@ def run(args: argparse.Namespace) -> int:
         emit(result.summary())
         emit(f"wrote {len(paths)} files to {args.out}/")
     return 0 if result.success else 1
+
+
+@contextlib.contextmanager
+def job_side_process(config: Config, *, plots: bool = True,
+                     started: SideProcess | None = None) -> Iterator[SideProcess | None]:
+    """The job's second process, warmed with ``config``'s problem, or ``None`` when it would
+    not pay (one CPU, or ``solve.workers > 1``: :func:`ecd_opt._side.side_process_pays`).
+
+    Its tasks in order: build the problem (:func:`~ecd_opt.efficiency.pair.warm_problem`,
+    beside this process's own build), the solve without ECD (queued by
+    :func:`~ecd_opt.job.run_job`), with ``plots`` the plotting modules' import right behind
+    that solve (not before: its answer is waited for), then the cycle figures
+    (:func:`~ecd_opt.reports.write_job_outputs`). Leaving the block closes the process; on
+    an exception (an interrupt) it is ended at once.
+
+    Parameters
+    ----------
+    config : Config
+        The job's config (validated).
+    plots : bool
+        Whether it will draw figures.
+    started : SideProcess, optional
+        A process started earlier (the ``ecd-opt`` script starts one first thing); this
+        block takes it over (and closes it when it does not pay).
+    """
+    if not side_process_pays(config.solve.n_workers):
+        if started is not None:
+            started.close(abort=True)
+        yield None
+        return
+    try:
+        side = SideProcess() if started is None else started
+    except (OSError, RuntimeError, ValueError) as exc:  # no second process here: one does all
+        _log.warning("no second process for the job (%s): solving in this one", exc)
+        yield None
+        return
+    with side:
+        side.submit(warm_problem, config)
+        if plots:
+            side.after_next(import_plotting)
+        yield side
 
 
 def _int(text: str) -> object:

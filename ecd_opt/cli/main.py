@@ -25,7 +25,7 @@ from types import ModuleType
 from typing import Any, NoReturn
 
 from .. import __version__, _interrupt
-from .._helper import JobHelper
+from .._side import SideProcess
 from ..errors import EcdOptError, InputError
 from . import _classify, _evaluate, _gamma, _reproduce, _solve, _sweep, _variation
 
@@ -68,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None, *, helper: JobHelper | None = None,
+def main(argv: Sequence[str] | None = None, *, side: SideProcess | None = None,
          keep: list[Any] | None = None) -> int:
     """Run ``ecd-opt`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
 
@@ -76,7 +76,7 @@ def main(argv: Sequence[str] | None = None, *, helper: JobHelper | None = None,
     ----------
     argv : sequence of str, optional
         Command-line arguments (default ``sys.argv[1:]``).
-    helper : JobHelper, optional
+    side : SideProcess, optional
         A second process started before this module was imported (the
         ``ecd-opt`` script's, for ``solve``); ``solve`` takes it over, any
         other command leaves it to the caller to close.
@@ -97,7 +97,7 @@ def main(argv: Sequence[str] | None = None, *, helper: JobHelper | None = None,
         return int(exc.code) if isinstance(exc.code, int) else EXIT_INPUT
     args.verbose = int(getattr(args, "verbose", 0) or 0)
     args.quiet = bool(getattr(args, "quiet", False))
-    args.started_helper = helper
+    args.started_side = side
     args.keep = keep
     logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
                         format="%(levelname)s %(name)s: %(message)s")

@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
+from .._cache import cached
 from .._nlp import NlpOutcome
 from ..averages import build_cycle_averages
 from ..batch import SCREEN_PARAMS, ScreenEvaluator
@@ -56,7 +57,7 @@ from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
 from ..fourier import BoundaryMap, FourierTrajectory
 from ..gamma import solve_gamma
-from ..model import ArmModel, build_arm_model
+from ..model import ArmModel, build_arm_model, shared_arm_model
 from ..result import ResultContract, StartRecord
 from ..series import TrajectorySeries, trajectory_series
 from ..status import SolveStatus
@@ -69,8 +70,7 @@ from .verification import VerificationReport, verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "WarmStart", "solve_efficiency",
            "check_efficiency_task", "position_bounds", "limit_rows", "next_level",
-           "pad_harmonics",
-           "BASE_HARMONICS"]
+           "pad_harmonics", "efficiency_key", "shared_problem", "BASE_HARMONICS"]
 
 logger = logging.getLogger(__name__)
 
@@ -1089,6 +1089,26 @@ def pad_harmonics(c: ArrayLike, bmap: BoundaryMap, qA: ArrayLike, qB: ArrayLike
     qab = np.concatenate([np.asarray(qA, float), np.asarray(qB, float)])
     z, *_ = np.linalg.lstsq(bmap.Ns, out.ravel() - bmap.S @ qab, rcond=None)
     return np.asarray(z, float)
+
+
+def efficiency_key(config: Config) -> tuple[Any, ...]:
+    """Structural key of the efficiency NLP of ``config`` (what :meth:`EfficiencyProblem.build`
+    bakes in; everything else is a parameter or a bound of its solves)."""
+    st = config.solve
+    return ("efficiency", config.fourier.harmonics, config.quadrature.points,
+            config.task.tb_fraction, st.fine_factor, st.max_refinements, st.tol, st.max_iter,
+            config.springs.mode == "codesign")
+
+
+def shared_problem(config: Config) -> EfficiencyProblem:
+    """The efficiency NLP for ``config``'s structural key, built once per process
+    (:mod:`ecd_opt._cache`; for worker tasks).
+
+    Solve it with ``solve(gamma, config=config)``: arm, task, force, drive
+    and bounds are parameters of the built NLP.
+    """
+    return cached(efficiency_key(config),
+                  lambda: EfficiencyProblem.build(config, model=shared_arm_model()))
 
 
 def solve_efficiency(

@@ -11,14 +11,11 @@ nothing needs closing); save it with ``ax.figure.savefig``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
-
-from ..classify.band import BandMetrics
 
 __all__ = ["plot_decision_band", "plot_band_metrics"]
 
@@ -64,13 +61,17 @@ def plot_decision_band(f: ArrayLike, y: ArrayLike, eps: float, ax: Any = None) -
     return ax
 
 
-def plot_band_metrics(metrics: Sequence[BandMetrics], ax: Any = None) -> Any:
+def plot_band_metrics(eps: ArrayLike, coverage: ArrayLike, accuracy: ArrayLike,
+                      ax: Any = None) -> Any:
     """Coverage and accuracy on the covered share against ``eps``, values printed.
 
     Parameters
     ----------
-    metrics : sequence of BandMetrics
-        One per ``eps``.
+    eps : array_like (K,)
+        Half-widths of the tolerance band.
+    coverage, accuracy : array_like (K,)
+        Share of test samples not abstained, and the accuracy on them (NaN:
+        nothing covered), per ``eps`` [-].
     ax : matplotlib.axes.Axes, optional
         Axes to draw into (default: a new figure).
 
@@ -81,15 +82,16 @@ def plot_band_metrics(metrics: Sequence[BandMetrics], ax: Any = None) -> Any:
     """
     if ax is None:
         ax = Figure(figsize=(5.0, 3.6)).subplots()
-    eps = [m.eps for m in metrics]
-    ax.plot(eps, [m.coverage for m in metrics], "o-", label="coverage")
-    acc = [np.nan if m.accuracy is None else m.accuracy for m in metrics]
+    eps = np.asarray(eps, float)
+    cov = np.asarray(coverage, float)
+    acc = np.asarray(accuracy, float)
+    ax.plot(eps, cov, "o-", label="coverage")
     ax.plot(eps, acc, "s-", label="accuracy (covered)")
-    for e, a, m in zip(eps, acc, metrics):  # accuracies crowd near 1: print them
+    for e, a, c in zip(eps, acc, cov):  # accuracies crowd near 1: print them
         if np.isfinite(a):
             ax.annotate(f"{a:.4f}", (e, a), textcoords="offset points", xytext=(0, -14),
                         ha="center", fontsize="x-small")
-        ax.annotate(f"{m.coverage:.3f}", (e, m.coverage), textcoords="offset points",
+        ax.annotate(f"{c:.3f}", (e, c), textcoords="offset points",
                     xytext=(6, 4), fontsize="x-small")
     ax.set_xlabel(r"$\epsilon$")
     ax.set_ylabel("share of test samples")

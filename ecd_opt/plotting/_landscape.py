@@ -11,29 +11,28 @@ check, a cross marks an elbow flip (the arm passes straight).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from .._io import save_figure
 
-if TYPE_CHECKING:
-    from ..efficiency.landscape import LocalOptimum
-
 __all__ = ["plot_landscape", "write_landscape_figure"]
 
 
-def plot_landscape(with_ecd: Sequence[LocalOptimum], without_ecd: Sequence[LocalOptimum] = (),
-                   ax: Any = None) -> Any:
+def plot_landscape(with_ecd: Sequence[Mapping[str, Any]],
+                   without_ecd: Sequence[Mapping[str, Any]] = (), ax: Any = None) -> Any:
     """``eta`` of each distinct local optimum against its ``T``, with and without ECD.
 
     Parameters
     ----------
-    with_ecd, without_ecd : sequence of LocalOptimum
-        The distinct local optima of the two solves.
+    with_ecd, without_ecd : sequence of mapping
+        The distinct local optima of the two solves, one row each with the
+        keys ``T``, ``eta``, ``count``, ``verified`` and ``elbow_flip``
+        (:meth:`ecd_opt.efficiency.landscape.LocalOptimum.to_dict`).
     ax : matplotlib.axes.Axes, optional
         Axes to draw into (default: a new figure).
 
@@ -48,15 +47,15 @@ def plot_landscape(with_ecd: Sequence[LocalOptimum], without_ecd: Sequence[Local
                                (without_ecd, "without ECD", "C1")):
         if not opts:
             continue
-        T = np.array([o.T for o in opts])
-        eta = np.array([o.eta for o in opts])
-        size = 30 + 20 * np.sqrt([o.count for o in opts])
-        ok = np.array([o.verified for o in opts])
+        T = np.array([o["T"] for o in opts], float)
+        eta = np.array([o["eta"] for o in opts], float)
+        size = 30 + 20 * np.sqrt([o["count"] for o in opts])
+        ok = np.array([o["verified"] for o in opts], bool)
         ax.scatter(T[ok], eta[ok], s=size[ok], color=color, label=label, alpha=0.8)
         if (~ok).any():
             ax.scatter(T[~ok], eta[~ok], s=size[~ok], facecolors="none", edgecolors=color,
                        label=f"{label} (not verified)")
-        flip = np.array([o.elbow_flip for o in opts])
+        flip = np.array([o["elbow_flip"] for o in opts], bool)
         if flip.any():
             ax.scatter(T[flip], eta[flip], marker="x", color="k", s=20)
         best = int(np.argmax(np.where(ok, eta, -np.inf))) if ok.any() else None
@@ -71,16 +70,16 @@ def plot_landscape(with_ecd: Sequence[LocalOptimum], without_ecd: Sequence[Local
     return ax
 
 
-def write_landscape_figure(path: str | Path, with_ecd: Sequence[LocalOptimum],
-                           without_ecd: Sequence[LocalOptimum] = ()) -> Path:
+def write_landscape_figure(path: str | Path, with_ecd: Sequence[Mapping[str, Any]],
+                           without_ecd: Sequence[Mapping[str, Any]] = ()) -> Path:
     """Draw :func:`plot_landscape` and save it to ``path`` (PNG, written atomically).
 
     Parameters
     ----------
     path : path-like
         Target ``.png``.
-    with_ecd, without_ecd : sequence of LocalOptimum
-        The distinct local optima of the two solves.
+    with_ecd, without_ecd : sequence of mapping
+        The rows of :func:`plot_landscape`.
 
     Returns
     -------

@@ -9,15 +9,11 @@ conjugate point); ``omega`` the spin rate of link 2 [rad/s] of the
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-
-if TYPE_CHECKING:
-    from ..gamma import GammaResult
-    from ..variation.jacobi import JacobiResult
-    from ..witness import Gamma12Witness
+from numpy.typing import ArrayLike
 
 __all__ = ["plot_det_h", "plot_witness", "plot_gamma_starts"]
 
@@ -28,16 +24,26 @@ def _axes(ax: Any) -> Any:
     return ax
 
 
-def plot_det_h(result: JacobiResult, ax: Any = None) -> Any:
+def plot_det_h(t: ArrayLike, det_sign: ArrayLike, log_abs_det: ArrayLike, *,
+               conjugate_point: float | None = None, verdict: str = "",
+               ax: Any = None) -> Any:
     """``det h(t)`` over the horizon, conjugate point marked.
 
     The curve is ``sign(det h) log10(1 + |det h|)``: zero exactly where
     ``det h`` is, readable over the exponential growth of the sinh-like case.
+    :meth:`ecd_opt.variation.jacobi.JacobiResult.plot` hands its samples over.
 
     Parameters
     ----------
-    result : JacobiResult
-        From :func:`ecd_opt.variation.jacobi.jacobi_test`.
+    t : array_like (K,)
+        Times [s] of the samples.
+    det_sign, log_abs_det : array_like (K,)
+        ``sign(det h)`` and ``log |det h|`` at those times (finite where
+        ``det h`` itself overflows).
+    conjugate_point : float, optional
+        The first ``t`` where ``det h = 0`` [s].
+    verdict : str
+        Shown in the title.
     ax : matplotlib Axes, optional
         Axes to draw into (a new figure otherwise).
 
@@ -46,29 +52,34 @@ def plot_det_h(result: JacobiResult, ax: Any = None) -> Any:
     matplotlib Axes
     """
     ax = _axes(ax)
-    t = result.t
+    t = np.asarray(t, float)
     # sign(det h) log10(1 + |det h|): monotone in det h, zero exactly at its zeros, and
     # finite even when det h itself overflows (sinh-like growth)
-    y = result.det_sign * np.logaddexp(0.0, result.log_abs_det) / np.log(10.0)
+    y = np.asarray(det_sign, float) * np.logaddexp(0.0, np.asarray(log_abs_det, float)) \
+        / np.log(10.0)
     ax.plot(t, y, color="C0", label=r"$\mathrm{sign}(\det h)\,\log_{10}(1 + |\det h|)$")
     ax.axhline(0.0, color="0.5", lw=0.8)
-    if result.conjugate_point is not None:
-        ax.axvline(result.conjugate_point, color="C3", ls="--",
-                   label=f"conjugate point t = {result.conjugate_point:.4g} s")
+    if conjugate_point is not None:
+        ax.axvline(conjugate_point, color="C3", ls="--",
+                   label=f"conjugate point t = {conjugate_point:.4g} s")
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"$\det h$ (signed $\log_{10}(1 + |\cdot|)$)")
-    ax.set_title(f"Jacobi test: {result.verdict}")
+    ax.set_title(f"Jacobi test: {verdict}")
     ax.legend(loc="best")
     return ax
 
 
-def plot_witness(witness: Gamma12Witness, ax: Any = None) -> Any:
+def plot_witness(omega: ArrayLike, ratio: ArrayLike, q1_hold: float, ax: Any = None) -> Any:
     """``avg(E2)/avg(E1)`` of the ``gamma_12`` witness against the spin rate (log-log).
 
     Parameters
     ----------
-    witness : Gamma12Witness
-        From :func:`ecd_opt.witness.gamma12_witness`.
+    omega : array_like (K,)
+        Spin rates of link 2 [rad/s].
+    ratio : array_like (K,)
+        ``avg(E2)/avg(E1)`` of each witness motion [-].
+    q1_hold : float
+        The angle link 1 is held at [rad].
     ax : matplotlib Axes, optional
         Axes to draw into (a new figure otherwise).
 
@@ -77,22 +88,30 @@ def plot_witness(witness: Gamma12Witness, ax: Any = None) -> Any:
     matplotlib Axes
     """
     ax = _axes(ax)
-    order = np.argsort(witness.omega)
-    ax.loglog(witness.omega[order], witness.ratio[order], "o-", color="C1")
+    omega, ratio = np.asarray(omega, float), np.asarray(ratio, float)
+    order = np.argsort(omega)
+    ax.loglog(omega[order], ratio[order], "o-", color="C1")
     ax.set_xlabel(r"spin rate of link 2, $\omega$ [rad/s]")
     ax.set_ylabel(r"$\overline{E}_2 / \overline{E}_1$")
-    ax.set_title(rf"$\gamma_{{12}}$ witness (link 1 held at $q_1$ = {witness.q1_hold:.3g} rad)")
+    ax.set_title(rf"$\gamma_{{12}}$ witness (link 1 held at $q_1$ = {q1_hold:.3g} rad)")
     ax.grid(True, which="both", alpha=0.3)
     return ax
 
 
-def plot_gamma_starts(result: GammaResult, ax: Any = None) -> Any:
+def plot_gamma_starts(index: ArrayLike, ratio: ArrayLike, success: ArrayLike, gamma_21: float,
+                      ax: Any = None) -> Any:
     """``avg(E1)/avg(E2)`` reached by each start of the gamma multi-start, ``gamma_21`` marked.
 
     Parameters
     ----------
-    result : GammaResult
-        From :func:`ecd_opt.gamma.solve_gamma`.
+    index : array_like (K,)
+        Start numbers.
+    ratio : array_like (K,)
+        ``avg(E1)/avg(E2)`` each start reached [-] (NaN: none).
+    success : array_like of bool (K,)
+        Whether each start converged.
+    gamma_21 : float
+        The sup [-].
     ax : matplotlib Axes, optional
         Axes to draw into (a new figure otherwise).
 
@@ -101,13 +120,12 @@ def plot_gamma_starts(result: GammaResult, ax: Any = None) -> Any:
     matplotlib Axes
     """
     ax = _axes(ax)
-    idx = np.array([s.index for s in result.starts], dtype=float)
-    ratio = np.array([np.nan if s.ratio is None else s.ratio for s in result.starts])
-    ok = np.array([s.success for s in result.starts], dtype=bool)
+    idx = np.asarray(index, dtype=float)
+    ratio = np.asarray(ratio, dtype=float)
+    ok = np.asarray(success, dtype=bool)
     ax.plot(idx[ok], ratio[ok], "o", color="C0", label="converged")
     ax.plot(idx[~ok], ratio[~ok], "x", color="C3", label="not converged")
-    ax.axhline(result.gamma_21, color="0.4", ls="--",
-               label=rf"$\gamma_{{21}}$ = {result.gamma_21:.6g}")
+    ax.axhline(gamma_21, color="0.4", ls="--", label=rf"$\gamma_{{21}}$ = {gamma_21:.6g}")
     ax.set_xlabel("start")
     ax.set_ylabel(r"$\overline{E}_1 / \overline{E}_2$")
     ax.set_title(r"$\gamma_{21}$ multi-start")

@@ -13,7 +13,7 @@ backend, the output folder, a journal of another sweep), so bad input
 raises :class:`~ecd_opt.errors.InputError` before any solve and before
 anything is written. Each worker process solves its points with the main
 job (:func:`ecd_opt.job.run_job`), reusing the NLPs it built for the same
-harmonics, nodes and ``tb_fraction`` (:mod:`ecd_opt._worker`); points are
+harmonics, nodes and ``tb_fraction`` (:mod:`ecd_opt.sweep.point`); points are
 submitted grouped by that key.
 """
 
@@ -28,13 +28,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
-from .. import _worker
 from .._io import save_figure
 from .._rundir import check_out_dir, lock_folder
 from ..config.core import Config
+from ..efficiency.problem import efficiency_key
 from ..parallel import Backend, open_executor, run_tasks
 from ..result import ResultContract
 from ..status import SolveStatus
+from . import point
 from .grid import SweepPoint, expand_grid
 from .table import JOURNAL_NAME, SweepJournal, fingerprint, write_tables
 
@@ -201,7 +202,7 @@ def run_sweep(
                 if p is not None:
                     done[p.key] = {**row, "point": p.index}
         todo = sorted((p for p in points if p.key not in done),
-                      key=lambda p: _worker.efficiency_key(p.config))
+                      key=lambda p: efficiency_key(p.config))
         logger.info("sweep: %d points, %d done earlier, %d to solve on %s", len(points),
                     len(done), len(todo), be.scheduler)
         return _run(config, points, todo, done, be, keys, base, fp, out_dir, plots, on_point,
@@ -220,7 +221,7 @@ def _run(config: Config, points: list[SweepPoint], todo: list[SweepPoint],
         journal.open(sorted(done.values(), key=lambda r: r["point"]))
     rows = dict(done)
     t_run = time.perf_counter()
-    tasks = [_worker.PointTask(index=p.index, values=p.values, config=p.config.to_dict())
+    tasks = [point.PointTask(index=p.index, values=p.values, config=p.config.to_dict())
              for p in todo]
 
     def finished(i: int, row: dict[str, Any]) -> None:
@@ -239,10 +240,10 @@ def _run(config: Config, points: list[SweepPoint], todo: list[SweepPoint],
 
     try:
         if tasks and executor is not None:
-            run_tasks(executor, _worker.solve_point, tasks, on_result=finished)
+            run_tasks(executor, point.solve_point, tasks, on_result=finished)
         elif tasks:
             with open_executor(be) as ex:
-                run_tasks(ex, _worker.solve_point, tasks, on_result=finished)
+                run_tasks(ex, point.solve_point, tasks, on_result=finished)
     finally:
         if journal is not None:
             journal.close()

@@ -179,7 +179,8 @@ class JacobiResult(ResultContract):
         """``det h(t)``; see :func:`ecd_opt.plotting.plot_det_h`."""
         from ..plotting import plot_det_h
 
-        return plot_det_h(self, ax=ax)
+        return plot_det_h(self.t, self.det_sign, self.log_abs_det,
+                          conjugate_point=self.conjugate_point, verdict=self.verdict, ax=ax)
 
     @property
     def det_h(self) -> NDArray[np.float64]:

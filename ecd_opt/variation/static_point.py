@@ -179,10 +179,8 @@ class StaticPointAnalysis(ResultContract):
         return "\n".join(lines)
 
     def plot(self, ax: Any = None) -> Any:
-        """``det h(t)``; see :func:`ecd_opt.plotting.plot_det_h`."""
-        from ..plotting import plot_det_h
-
-        return plot_det_h(self.jacobi, ax=ax)
+        """``det h(t)`` of its Jacobi test (:meth:`JacobiResult.plot`)."""
+        return self.jacobi.plot(ax=ax)
 
 
 def _real_or_pairs(eig: NDArray[Any]) -> list[Any]:
