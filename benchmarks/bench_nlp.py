@@ -21,6 +21,7 @@ from scipy.optimize import minimize
 
 from ecd_opt.config.core import Config
 from ecd_opt.efficiency.problem import EfficiencyProblem
+from ecd_opt.efficiency.starts import StartPlan, gather_starts
 
 GAMMA_21 = 1.64 / 0.75
 
@@ -56,17 +57,17 @@ def main(argv: list[str] | None = None) -> None:
     cfg = Config()
     prob = EfficiencyProblem.build(cfg)
     nlp = prob.nlp
-    par = prob.parameters(cfg, GAMMA_21)
-    lo, hi = prob._box(cfg, None)
     par_ecd = not args.no_ecd
-    starts, _, _, _ = prob._gather_starts(cfg, GAMMA_21, par_ecd, par, lo, hi, args.starts,
-                                          cfg.solve.seed, (), None, "none", 1)  # local ones
+    inst = prob.instance(GAMMA_21, config=cfg, ecd=par_ecd)
+    par = inst.par
+    starts = gather_starts(inst, StartPlan(args.starts, cfg.solve.seed, (), "none", 1),
+                           prob.screener).points  # the local ones
     N = nlp.points
 
     ipopt_t, ipopt_eta, ipopt_ok = [], [], []
     for z0, T0 in starts:
         t = time.perf_counter()
-        o = prob._solve_at(nlp, cfg, par, lo, hi, par_ecd, z0, T0)
+        o = inst.solve_at(nlp, z0, T0)
         ipopt_t.append(time.perf_counter() - t)
         ipopt_ok.append(o.success)
         ipopt_eta.append(1.0 / o.f if o.success else np.nan)
@@ -86,7 +87,7 @@ def main(argv: list[str] | None = None) -> None:
             return jv[ep]
         return np.vstack([jv[ep], jv[ecd], -jv[sec]])
 
-    bounds = list(zip(np.r_[lo, np.zeros(2 * N)], np.r_[hi, np.full(2 * N, np.inf)]))
+    bounds = list(zip(np.r_[inst.lo, np.zeros(2 * N)], np.r_[inst.hi, np.full(2 * N, np.inf)]))
     sl_t, sl_eta, sl_ok, sl_msg = [], [], [], []
     for z0, T0 in starts:
         x0 = np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])

@@ -29,6 +29,7 @@ import numpy as np
 from ecd_opt.config.core import Config
 from ecd_opt.efficiency._epigraph import LIMIT_ROWS, build_epigraph_nlp
 from ecd_opt.efficiency.problem import EfficiencyProblem
+from ecd_opt.efficiency.starts import StartPlan, gather_starts
 from ecd_opt.gamma import solve_gamma
 from ecd_opt.model import build_arm_model
 
@@ -70,23 +71,23 @@ def main() -> None:
     model = build_arm_model()
     gamma = solve_gamma(cfg, model=model).gamma_21
     prob = EfficiencyProblem.build(cfg, model=model)
-    par = prob.parameters(cfg, gamma)
-    lo, hi = prob._box(cfg, None)
+    inst = prob.instance(gamma, config=cfg)
+    par = inst.par
     n_starts = cfg.solve.starts if args.starts is None else args.starts
-    starts, *_ = prob._gather_starts(cfg, gamma, True, par, lo, hi, n_starts, cfg.solve.seed,
-                                     (), None, cfg.solve.screen, 1)
+    starts = gather_starts(inst, StartPlan(n_starts, cfg.solve.seed, (), cfg.solve.screen, 1),
+                           prob.screener).points
     base = prob.nlp
     full = build_epigraph_nlp(prob.evaluator.averages, ipopt_options=prob.ipopt_options,
                               families=LIMIT_ROWS)
     print(f"{len(starts)} starts, N = {base.points}, gamma = {gamma:.6g}")
     outcomes = []
     for label, nlp in (("rows the config needs", base), ("every limit row family", full)):
-        lbx, ubx, lbg, ubg = prob._bounds(nlp, cfg, lo, hi, True)
+        lbx, ubx, lbg, ubg = inst.bounds(nlp)
         t0 = time.perf_counter()
         its = 0
         outs = []
         for z0, T0 in starts:
-            o = nlp.solver.solve(prob._x0(nlp, cfg, par, z0, T0), p=par, lbx=lbx, ubx=ubx,
+            o = nlp.solver.solve(inst.x0(nlp, z0, T0), p=par, lbx=lbx, ubx=ubx,
                                  lbg=lbg, ubg=ubg)
             its += o.iterations
             outs.append(o)
@@ -95,7 +96,6 @@ def main() -> None:
               f"{1e3 * secs / max(its, 1):.2f} ms / iteration")
         if nlp is base:
             outcomes = outs
-    ev = prob.evaluator
     totals = {"lifted": [0.0, 0], "zero": [0.0, 0]}
     for o in outcomes:
         if not o.success:
@@ -108,11 +108,11 @@ def main() -> None:
                 z, T, _ = prev.split(cur.x)
                 lam = (lifted_multipliers(nlp, prev, cur.lam_x, cur.lam_g) if mode == "lifted"
                        else None)
-                cur = prob._solve_at(nlp, cfg, par, lo, hi, True, z, T, lam=lam)
+                cur = inst.solve_at(nlp, z, T, lam=lam)
                 secs += cur.seconds
                 its.append(cur.iterations)
                 prev = nlp
-            eta = prob._verify(ev, prev, cur, cfg, gamma, True).eta_fine
+            eta = inst.verify(prev, cur).eta_fine
             totals[mode][0] += secs
             totals[mode][1] += sum(its)
             line.append(f"{mode}: {its} it, {secs:.2f} s, eta {eta:.7f}")

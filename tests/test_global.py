@@ -140,7 +140,8 @@ def test_cluster_groups_equal_optima_best_first():
 def test_screen_is_seeded_and_reproducible(el_problem):
     prob = el_problem
     par = prob.parameters(prob.config, GAMMA_21)
-    lo, hi = prob._box(prob.config, None)
+    inst = prob.instance(GAMMA_21)
+    lo, hi = inst.lo.copy(), inst.hi.copy()
     lo[:-1], hi[:-1] = -0.3, 0.3
     b = ScreenBounds(W_out=float(par[-1]), ecd=True, phi_min=0.0, gamma=GAMMA_21,
                      tau_max=np.full(2, np.inf), speed_max=np.full(2, np.inf),

@@ -54,13 +54,12 @@ def test_limit_rows_do_not_change_the_node_problem(problem):
     gamma = 2.5
     full = build_epigraph_nlp(problem.evaluator.averages, ipopt_options=problem.ipopt_options,
                               families=LIMIT_ROWS)
-    par = problem.parameters(cfg, gamma)
-    lo, hi = problem._box(cfg, None)
+    inst = problem.instance(gamma, config=cfg)
     z0 = np.zeros(problem.nlp.n_free)
     outs = []
     for nlp in (problem.nlp, full):
-        lbx, ubx, lbg, ubg = problem._bounds(nlp, cfg, lo, hi, True)
-        outs.append(nlp.solver.solve(problem._x0(nlp, cfg, par, z0, 2.0), p=par, lbx=lbx,
+        lbx, ubx, lbg, ubg = inst.bounds(nlp)
+        outs.append(nlp.solver.solve(inst.x0(nlp, z0, 2.0), p=inst.par, lbx=lbx,
                                      ubx=ubx, lbg=lbg, ubg=ubg))
     assert outs[0].success and outs[1].success
     assert outs[0].f == pytest.approx(outs[1].f, rel=1e-7)

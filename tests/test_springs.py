@@ -86,7 +86,9 @@ def test_the_spring_screen_ranks_each_motion_with_its_least_squares_spring(model
                                                                         (-2.0, 2.0))))
     prob = EfficiencyProblem.build(cfg, model=model)
     ev = prob.evaluator
-    par = prob._screen_par(cfg, prob.parameters(cfg, GAMMA_21))
+    from ecd_opt.efficiency.starts import screen_parameters
+
+    par = screen_parameters(prob.screener, cfg, prob.parameters(cfg, GAMMA_21))
     rng = np.random.default_rng(3)
     nf = ev.averages.bmap.n_free
     used_spring = 0
@@ -291,7 +293,10 @@ def test_screen_short_list_ranked_with_best_springs(model):
     inf2 = np.full(2, np.inf)
     bounds = ScreenBounds(W_out=float(par[-1]), ecd=False, phi_min=0.0, gamma=GAMMA_21,
                           tau_max=inf2, speed_max=inf2, q_lo=-inf2, q_hi=inf2)
-    ranked = prob._rank_with_springs(cands, prob.config, par, bounds)
+    from ecd_opt.efficiency.starts import _rank_with_springs
+
+    ranked = _rank_with_springs(prob.instance(GAMMA_21, ecd=False), cands, prob.screener,
+                                bounds)
     assert sorted(T for _, T in ranked) == sorted(T for _, T in cands)
     E = [best_spring(prob.evaluator, prob.evaluator.trajectory(z, T)).E_in_nodes
          for z, T in ranked]

@@ -6,9 +6,15 @@ Notation
 E_in`` efficiency [-], ``phi12_avg`` [W] average inter-link power, ``gamma``
 the second-law weight.
 
-Modules: :mod:`.problem` (the problem object, its multi-start and the
-facade), :mod:`._epigraph` (the exact epigraph NLP given to Ipopt),
-:mod:`.verification` (the fine-grid check of an answer), :mod:`.fixed_period`
+Modules, in the order of a solve: :mod:`.problem` (the problem object,
+whose ``solve`` runs the stages, and the facade), :mod:`.levels` (the NLP
+on each node count), :mod:`.instance` (one solve's data and primitives),
+:mod:`.starts` (given, padded, screened and local starts; the global phase
+is :mod:`.screen`), :mod:`.local` (Ipopt from each start),
+:mod:`.landscape` (the distinct optima), :mod:`.refine` (select and refine),
+:mod:`.result` (the answer), :mod:`.verification` (the fine-grid check);
+then :mod:`.pair` (the optima with and without ECD, cross-seeded),
+:mod:`._epigraph` (the exact epigraph NLP given to Ipopt), :mod:`.fixed_period`
 (``eta`` re-optimised at fixed periods), :mod:`.limits` (why a torque or
 speed limit failed), :mod:`.springs` (the exact best parallel spring of a
 motion and the spring report).
@@ -16,6 +22,7 @@ motion and the spring report).
 
 from .fixed_period import EtaAlongPeriod, eta_along_period
 from .limits import LimitDiagnosis, diagnose_limits
+from .pair import SolvedPair, solve_pair
 from .problem import (
     EfficiencyProblem,
     EfficiencyResult,
@@ -30,3 +37,4 @@ __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "Verificatio
            "check_efficiency_task", "solve_efficiency", "verify_solution"]
 __all__ += ["EtaAlongPeriod", "eta_along_period", "LimitDiagnosis", "diagnose_limits"]
 __all__ += ["InnerSpringResult", "SpringReport", "best_spring", "spring_report"]
+__all__ += ["SolvedPair", "solve_pair"]

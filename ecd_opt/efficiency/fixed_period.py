@@ -12,7 +12,6 @@ efficiency.
 
 from __future__ import annotations
 
-import dataclasses
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -24,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..config.core import Config
 from ..errors import ConvergenceWarning
 from .problem import EfficiencyProblem, EfficiencyResult, WarmStart
+from .refine import refine
 
 __all__ = ["EtaAlongPeriod", "eta_along_period", "default_periods", "follow_period",
            "period_seed"]
@@ -295,20 +295,16 @@ def _continue(problem: EfficiencyProblem, cfg: Config, gamma: float, T: float,
     nlp = problem.nlp_at(src.level, cfg)
     if src.x.size != nlp.nx or src.lam_g.size != nlp.ng:
         return None
-    par = problem.parameters(cfg, gamma)
-    ev = dataclasses.replace(problem.evaluator, config=cfg, qA=par[0:2], qB=par[2:4])
-    lo, hi = problem._box(cfg, {"T": T})
+    inst = problem.instance(gamma, config=cfg, ecd=ecd, fixed={"T": T})
     lam = None if warm is None else (warm.lam_x, warm.lam_g)
     sp0 = None if warm is None else nlp.spring_of(warm.x)  # cold: the best spring of z0
-    o = problem._solve_at(nlp, cfg, par, lo, hi, ecd, z0, T, sp0=sp0, lam=lam)
+    o = inst.solve_at(nlp, z0, T, sp0=sp0, lam=lam)
     if not o.success:
         return None
-    rep = problem._verify(ev, nlp, o, cfg, gamma, ecd)
-    o, nlp, rep, _, _ = problem._refine_from(ev, o, nlp, src.level, rep, cfg, par, lo, hi,
-                                            gamma, ecd)
-    if not (o.success and rep.passed):
+    got = refine(inst, inst.candidate(nlp, o, src.level)).candidate
+    if not got.verified:
         return None
-    return float(rep.eta_fine)
+    return float(got.report.eta_fine)
 
 
 def _outward(Ts: NDArray[np.float64], T_ref: float) -> list[int]:

@@ -12,18 +12,27 @@ Two converged starts are one local optimum when their ``T`` agree to
 distinct optimum records how many starts reached it and whether its motion
 passes the straight-arm configuration (an *elbow flip*: ``q2`` takes both
 signs over the cycle).
+
+:func:`survey` is the landscape stage of the efficiency solve: the
+converged starts of the local stage clustered, each distinct optimum
+checked on the fine grid, as :class:`Entry` rows (best node ``eta`` first).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["LocalOptimum", "cluster", "merge", "T_RTOL", "C_ATOL"]
+from .instance import Candidate, SolveInstance
+from .local import LocalSolves
+from .verification import VerificationReport
+
+__all__ = ["LocalOptimum", "Entry", "cluster", "merge", "survey", "with_refined", "T_RTOL",
+           "C_ATOL"]
 
 #: relative tolerance on T [-] of one optimum
 T_RTOL = 1e-3
@@ -71,6 +80,18 @@ class LocalOptimum:
     starts: tuple[int, ...]
     z: NDArray[np.float64]
 
+    @classmethod
+    def from_report(cls, rep: VerificationReport, z: NDArray[np.float64], T: float,
+                    starts: tuple[int, ...]) -> LocalOptimum:
+        """A landscape entry from the fine-grid check ``rep`` of one optimum ``(z, T)``."""
+        e = rep.evaluation
+        return cls(
+            eta=e.eta, eta_nodes=rep.eta_nodes, T=T, phi12_avg=e.phi12_avg, E1_avg=e.E1_avg,
+            E2_avg=e.E2_avg, energy_ratio=e.E1_avg / e.E2_avg, count=len(starts),
+            elbow_flip=bool(rep.q_range[1][0] < 0.0 < rep.q_range[1][1]),
+            tau_peak=rep.max_abs_tau, verified=rep.passed, starts=starts,
+            z=np.asarray(z, float))
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (without ``z``)."""
         return {"eta": self.eta, "eta_nodes": self.eta_nodes, "T": self.T,
@@ -114,3 +135,52 @@ def merge(*landscapes: Sequence[LocalOptimum]) -> tuple[LocalOptimum, ...]:
 def sort_key(o: LocalOptimum) -> tuple[bool, float]:
     """Verified optima first, then by decreasing ``eta``."""
     return (not o.verified, -o.eta if np.isfinite(o.eta) else np.inf)
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One distinct optimum of a solve's landscape.
+
+    Attributes
+    ----------
+    start : int
+        Index of its best start (lowest node ``E_in``).
+    report : VerificationReport
+        The fine-grid check of that start's motion.
+    optimum : LocalOptimum
+        Its landscape figures.
+    """
+
+    start: int
+    report: VerificationReport
+    optimum: LocalOptimum
+
+
+def survey(inst: SolveInstance, local: LocalSolves) -> tuple[Entry, ...]:
+    """Distinct optima of the converged starts (best node ``eta`` first), each verified."""
+    nlp, outcomes = local.nlp, local.outcomes
+    ev = inst.evaluator
+    good = [k for k, o in enumerate(outcomes) if o.success]
+    zs = [nlp.split(outcomes[k].x)[0] for k in good]
+    cs = [ev.averages.bmap.coefficients(z, ev.qA, ev.qB) for z in zs]
+    Ts = [nlp.split(outcomes[k].x)[1] for k in good]
+    groups = cluster(cs, Ts, [-outcomes[k].f for k in good])
+    entries = []
+    for g in groups:
+        k = good[g[0]]
+        rep = inst.verify(nlp, outcomes[k])
+        entries.append(Entry(start=k, report=rep, optimum=LocalOptimum.from_report(
+            rep, zs[g[0]], Ts[g[0]], tuple(good[i] for i in g))))
+    return tuple(entries)
+
+
+def with_refined(entries: Sequence[Entry], refined: Mapping[int, Candidate]
+                 ) -> tuple[Entry, ...]:
+    """``entries`` with the figures of the refined re-solves (by entry index) in place."""
+    out = list(entries)
+    for j, cand in refined.items():
+        e = out[j]
+        z_r, T_r, _ = cand.nlp.split(cand.outcome.x)
+        out[j] = Entry(start=e.start, report=cand.report, optimum=LocalOptimum.from_report(
+            cand.report, z_r, T_r, e.optimum.starts))
+    return tuple(out)

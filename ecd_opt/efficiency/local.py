@@ -1,10 +1,11 @@
-"""Ipopt starts in worker processes (private).
+"""The local stage of the efficiency solve: Ipopt from every start, serially or in processes.
 
 Notation
 --------
 A *task* is one Ipopt start ``(x0, lbx, ubx, lbg, ubg)`` of one solver with
-one parameter vector ``p``. :func:`solve_starts` returns the outcomes in
-task order, so the result does not depend on how many workers ran them.
+one parameter vector ``p``. :func:`solve_local` returns the outcomes in
+start order, so the result does not depend on how many workers ran them,
+with one :class:`~ecd_opt.result.StartRecord` per start.
 
 MUMPS inside Ipopt is not thread-safe, so the starts run in processes,
 started like every local worker of the package
@@ -20,6 +21,7 @@ from __future__ import annotations
 import multiprocessing
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -27,13 +29,55 @@ from numpy.typing import NDArray
 
 from .._nlp import NlpOutcome, NlpSolver
 from ..parallel import START_METHOD
+from ..result import StartRecord
+from ._epigraph import EpigraphNlp
+from .instance import SolveInstance
+from .starts import StartSet
 
-__all__ = ["Task", "solve_starts"]
+__all__ = ["LocalSolves", "Task", "solve_local", "solve_starts"]
 
 Task = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
              NDArray[np.float64], NDArray[np.float64]]
 
 _WORKER: dict[str, Any] = {}  # the worker process's own solver (set by _init)
+
+
+@dataclass(frozen=True)
+class LocalSolves:
+    """Ipopt's outcome from every start, on the NLP of one level.
+
+    Attributes
+    ----------
+    nlp : EpigraphNlp
+        The NLP solved.
+    level : int
+        Its refinement level.
+    outcomes : tuple of NlpOutcome
+        In start order.
+    records : tuple of StartRecord
+        One per start (its origin, period, status, node ``eta``, time).
+    """
+
+    nlp: EpigraphNlp
+    level: int
+    outcomes: tuple[NlpOutcome, ...]
+    records: tuple[StartRecord, ...]
+
+
+def solve_local(inst: SolveInstance, starts: StartSet, level: int, workers: int = 1
+                ) -> LocalSolves:
+    """Ipopt from every start of ``starts`` on the NLP at ``level`` (in ``workers`` processes)."""
+    nlp = inst.nlp(level)
+    lbx, ubx, lbg, ubg = inst.bounds(nlp)
+    tasks: list[Task] = [(inst.x0(nlp, z0, T0), lbx, ubx, lbg, ubg)
+                         for z0, T0 in starts.points]
+    outcomes = solve_starts(nlp.solver, inst.par, tasks, workers)
+    records = tuple(StartRecord(
+        index=k, T0=float(T0), success=bool(o.success), status=o.status, message=o.message,
+        eta_nodes=float(1.0 / o.f) if o.f > 0 else float("nan"),
+        T=float(o.x[nlp.n_free]), iterations=o.iterations, seconds=o.seconds,
+        origin=starts.origins[k]) for k, (o, (_, T0)) in enumerate(zip(outcomes, starts.points)))
+    return LocalSolves(nlp=nlp, level=level, outcomes=tuple(outcomes), records=records)
 
 
 def _init(solver: NlpSolver, p: NDArray[np.float64]) -> None:

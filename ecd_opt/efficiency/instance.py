@@ -1,0 +1,281 @@
+"""One solve of the efficiency NLP: its data, and the primitives every stage uses.
+
+Notation
+--------
+``z`` free Fourier coefficients [rad], ``T`` period [s]; the decision vector
+of the epigraph NLP is ``x = (z, T, s, sp)`` (slacks ``s`` of the joint
+powers at the nodes, with co-design the springs ``sp``). ``par`` the NLP
+parameter vector ``(qA, qB, F, p, drive, rest_lo, rest_hi, gamma, W_out)``
+(:func:`parameters`); ``lo``, ``hi`` the box of ``(z, T)`` (``|z_j| <=
+z_max``, ``T_min <= T <= T_max``, or a fixed value). ``W_out = -F . (B -
+A)`` [J] the useful work, fixed by the task.
+
+A :class:`SolveInstance` holds what one solve of one problem needs (the
+built levels, the config, ``gamma``, whether the ECD rows are imposed,
+``par``, the box), and gives the stages of the solve their primitives:
+the NLP at a level (:meth:`SolveInstance.nlp`), its bounds, a start
+vector, one Ipopt solve from a point (:meth:`SolveInstance.solve_at`) and
+the fine-grid check of an outcome (:meth:`SolveInstance.verify`). A
+:class:`Candidate` is what passes between the stages: one Ipopt outcome,
+the NLP it solved, its fine-grid check and the level.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import _validate as v
+from .._nlp import NlpOutcome
+from ..config.core import Config
+from ..errors import InputError
+from ..evaluate import Evaluator
+from ._epigraph import EpigraphNlp, with_spring
+from .levels import NlpLevels, limit_rows
+from .springs import spring_bounds
+from .verification import VerificationReport, verify_solution
+
+__all__ = ["Candidate", "SolveInstance", "check_efficiency_task", "position_bounds",
+           "parameters", "box"]
+
+
+def check_efficiency_task(config: Config) -> float:
+    """Return ``W_out`` [J] of the config's task, raising unless it is > 0.
+
+    Also raises when the joint-position limits (``solve.q_min``,
+    ``solve.q_max``, ``solve.keep_elbow``) exclude ``A`` or ``B``: then no
+    motion is feasible.
+
+    Parameters
+    ----------
+    config : Config
+        The run.
+
+    Returns
+    -------
+    float
+        ``W_out = -F_ext . (p_B - p_A)`` [J], > 0.
+    """
+    w = config.task.W_out
+    if not w > 0.0:
+        raise InputError(
+            f"task: W_out = -F.(B-A) = {w:.6g} J must be > 0 for an efficiency problem "
+            "(the force must oppose the motion from A to B)"
+        )
+    lo, hi = position_bounds(config)
+    qA, qB = config.task.joint_endpoints(config.arm)
+    for name, q in (("A", qA), ("B", qB)):
+        for i in range(2):
+            if not lo[i] <= q[i] <= hi[i]:
+                raise InputError(
+                    f"solve.q_min / solve.q_max / solve.keep_elbow: task.{name} needs "
+                    f"q{i + 1} = {q[i]:.6g} rad, outside the allowed range "
+                    f"[{lo[i]:.6g}, {hi[i]:.6g}] rad; no motion can satisfy the limits")
+    return w
+
+
+def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Lower and upper bounds [rad] of ``q1``, ``q2`` at every node (``-inf``/``inf``: none).
+
+    ``solve.q_min``/``q_max`` intersected with the elbow branch of
+    ``solve.keep_elbow`` (``elbow * q2 >= solve.elbow_margin``).
+    """
+    st = config.solve
+    lo = np.full(2, -np.inf) if st.q_min is None else np.array(st.q_min, float)
+    hi = np.full(2, np.inf) if st.q_max is None else np.array(st.q_max, float)
+    if st.keep_elbow:
+        if config.task.elbow > 0:
+            lo[1] = max(lo[1], st.elbow_margin)
+        else:
+            hi[1] = min(hi[1], -st.elbow_margin)
+    return lo, hi
+
+
+def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
+    """The NLP parameter vector ``(qAB, F, p, drive, rest_lo, rest_hi, gamma, W_scale)``."""
+    W_out = check_efficiency_task(config)
+    qA, qB = config.task.joint_endpoints(config.arm)
+    drive = config.drive.to_vector(config.springs.fixed_vector())
+    if config.drive.model == "mechanical":
+        drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
+        drive[6] = 0.0
+    rr = np.asarray(config.springs.rest_range or ((0.0, 0.0), (0.0, 0.0)), float)
+    return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
+                           rr[:, 0], rr[:, 1], [gamma, W_out]])
+
+
+def box(config: Config, names: Sequence[str], fixed: Mapping[str, float] | None = None
+        ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Bounds ``lo``, ``hi`` of ``(z, T)`` for the free coefficients ``names``.
+
+    ``fixed`` holds coefficients (by name) or ``"T"`` at given values.
+    """
+    st = config.solve
+    nf = len(names)
+    lo = np.concatenate([np.full(nf, -st.z_max), [st.T_min]])
+    hi = np.concatenate([np.full(nf, st.z_max), [st.T_max]])
+    for key, val in (fixed or {}).items():
+        if key == "T":
+            x = v.in_closed("fixed.T", val, st.T_min, st.T_max)
+            lo[nf] = hi[nf] = x
+        elif key in names:
+            x = v.in_closed(f"fixed.{key}", val, -st.z_max, st.z_max)
+            lo[list(names).index(key)] = hi[list(names).index(key)] = x
+        else:
+            raise InputError(f"fixed: unknown coefficient {key!r}; allowed: T, "
+                             f"{', '.join(names)}")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One Ipopt outcome with the NLP it solved, its fine-grid check and its level.
+
+    Attributes
+    ----------
+    outcome : NlpOutcome
+        Ipopt's answer.
+    nlp : EpigraphNlp
+        The NLP solved.
+    report : VerificationReport
+        The fine-grid check of the outcome's motion.
+    level : int
+        Refinement level of ``nlp``.
+    """
+
+    outcome: NlpOutcome
+    nlp: EpigraphNlp
+    report: VerificationReport
+    level: int
+
+    @property
+    def verified(self) -> bool:
+        """Ipopt converged and the fine-grid check passed."""
+        return bool(self.outcome.success and self.report.passed)
+
+
+@dataclass(frozen=True)
+class SolveInstance:
+    """The data of one solve (see the module notes).
+
+    Attributes
+    ----------
+    levels : NlpLevels
+        The problem's built NLPs.
+    evaluator : Evaluator
+        Fine-grid evaluator with this solve's config and joint end points.
+    config : Config
+        Task, arm, drive and ``[solve]`` bounds of this solve.
+    gamma : float
+        Second-law weight [-].
+    ecd : bool
+        Whether the ECD class and second-law rows are imposed.
+    par : ndarray
+        NLP parameters (:func:`parameters`).
+    lo, hi : ndarray
+        Box of ``(z, T)`` (:func:`box`).
+    """
+
+    levels: NlpLevels
+    evaluator: Evaluator
+    config: Config
+    gamma: float
+    ecd: bool
+    par: NDArray[np.float64]
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+
+    @classmethod
+    def make(cls, levels: NlpLevels, evaluator: Evaluator, config: Config, gamma: float,
+             ecd: bool, fixed: Mapping[str, float] | None = None) -> SolveInstance:
+        """The instance of ``config`` (parameters, joint end points, box with ``fixed``)."""
+        par = parameters(config, gamma)
+        ev = dataclasses.replace(evaluator, config=config, qA=par[0:2], qB=par[2:4])
+        lo, hi = box(config, evaluator.averages.bmap.free_names(), fixed)
+        return cls(levels=levels, evaluator=ev, config=config, gamma=gamma, ecd=ecd, par=par,
+                   lo=lo, hi=hi)
+
+    @property
+    def n_free(self) -> int:
+        """Number of free coefficients."""
+        return self.lo.size - 1
+
+    def nlp(self, level: int) -> EpigraphNlp:
+        """The NLP on ``N 2^level`` nodes with the rows this solve's limits need."""
+        return self.levels.at(level, limit_rows(self.config))
+
+    def bounds(self, nlp: EpigraphNlp) -> tuple[NDArray[np.float64], ...]:
+        """``lbx, ubx, lbg, ubg`` of ``nlp`` for this solve."""
+        cfg = self.config
+        st = cfg.solve
+        N = nlp.points
+        lbx = np.concatenate([self.lo, np.zeros(2 * N)])
+        ubx = np.concatenate([self.hi, np.full(2 * N, np.inf)])
+        if nlp.springs:  # co-design: (k, k q0) within their bounds
+            sp_lo, sp_hi = spring_bounds(cfg)
+            lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
+        lbg = np.full(nlp.ng, -np.inf)
+        ubg = np.full(nlp.ng, np.inf)
+        lbg[nlp.rows["epigraph"]] = 0.0
+        if self.ecd:
+            lbg[nlp.rows["ecd_class"]] = st.phi_min
+            ubg[nlp.rows["second_law"]] = 0.0
+        missing = limit_rows(cfg) - set(nlp.rows)
+        if missing:
+            raise AssertionError(f"NLP built without the rows {sorted(missing)}")
+        if st.tau_max is not None:
+            lim = np.tile(st.tau_max, N)
+            lbg[nlp.rows["torque"]], ubg[nlp.rows["torque"]] = -lim, lim
+        if st.speed_max is not None:
+            lim = np.tile(st.speed_max, N)
+            lbg[nlp.rows["speed"]], ubg[nlp.rows["speed"]] = -lim, lim
+        if "position" in nlp.rows:
+            q_lo, q_hi = position_bounds(cfg)
+            lbg[nlp.rows["position"]], ubg[nlp.rows["position"]] = (np.tile(q_lo, N),
+                                                                     np.tile(q_hi, N))
+        if nlp.springs:
+            lbg[nlp.rows["spring_rest"]] = 0.0
+        return lbx, ubx, lbg, ubg
+
+    def x0(self, nlp: EpigraphNlp, z0: NDArray[np.float64], T0: float,
+           sp0: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """Start vector; with co-design the spring is the exact best spring of ``(z0, T0)``."""
+        par = self.par
+        if not nlp.springs:
+            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
+        cfg = self.config
+        if sp0 is None:
+            sp0 = nlp.spring_seed(z0, T0, par, cfg.springs.stiffness_max, cfg.springs.rest_range)
+        return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, with_spring(par, sp0)), sp0])
+
+    def solve_at(self, nlp: EpigraphNlp, z0: NDArray[np.float64], T0: float,
+                 sp0: NDArray[np.float64] | None = None,
+                 lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+                 ) -> NlpOutcome:
+        """One Ipopt solve of ``nlp`` from ``(z0, T0)`` (optionally warm multipliers)."""
+        lbx, ubx, lbg, ubg = self.bounds(nlp)
+        x0 = self.x0(nlp, z0, T0, sp0)
+        lam_x0, lam_g0 = (None, None) if lam is None else lam
+        return nlp.solver.solve(x0, p=self.par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+                                lam_x0=lam_x0, lam_g0=lam_g0)
+
+    def verify(self, nlp: EpigraphNlp, o: Any) -> VerificationReport:
+        """The fine-grid check of the motion of outcome ``o`` of ``nlp``."""
+        z, T, _ = nlp.split(o.x)
+        st = self.config.solve
+        eta_nodes = 1.0 / o.f if o.f > 0 else float("nan")
+        q_lo, q_hi = position_bounds(self.config)
+        ev = self.evaluator
+        return verify_solution(ev, ev.trajectory(z, T), eta_nodes=eta_nodes, ecd=self.ecd,
+                               phi_min=st.phi_min, gamma=self.gamma, tau_max=st.tau_max,
+                               speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
+                               eta_rtol=st.eta_rtol, spring=nlp.spring_of(o.x))
+
+    def candidate(self, nlp: EpigraphNlp, o: Any, level: int) -> Candidate:
+        """Outcome ``o`` of ``nlp`` (at ``level``) with its fine-grid check."""
+        return Candidate(outcome=o, nlp=nlp, report=self.verify(nlp, o), level=level)

@@ -1,0 +1,202 @@
+"""Select and refine: the best verified optimum of a solve, on as many nodes as it needs.
+
+Notation
+--------
+*Level* ``k``: the NLP on ``N 2^k`` nodes (:mod:`ecd_opt.efficiency.levels`).
+An optimum is *verified* when Ipopt converged and the fine-grid check
+passed (:mod:`ecd_opt.efficiency.verification`); when its node and
+fine-grid ``eta`` disagree (or a limit is broken between nodes) it is
+re-solved on more nodes from its own point (:func:`refine`), at most up to
+``solve.max_refinements``.
+
+:func:`select` picks the best verified optimum of the landscape; the best
+unverified ones (at most :data:`REFINE_CANDIDATES`, those whose node ``eta``
+beats the best verified) are refined first and win only if they then
+verify better. :func:`hold_lower` makes more harmonics never lose: the
+verified optimum with fewer harmonics, padded, is re-solved on its own
+nodes and, failing that, is itself a candidate.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._nlp import NlpOutcome
+from .instance import Candidate, SolveInstance
+from .landscape import Entry
+from .local import LocalSolves
+from .result import EfficiencyResult
+from .verification import VerificationReport
+
+__all__ = ["Refined", "Selection", "refine", "select", "hold_lower", "next_level",
+           "REFINE_CANDIDATES"]
+
+logger = logging.getLogger(__name__)
+
+#: distinct unverified optima (best node eta first) re-solved on refined nodes
+REFINE_CANDIDATES = 2
+
+
+@dataclass(frozen=True)
+class Refined:
+    """A candidate after refinement, and the seconds its re-solves took."""
+
+    candidate: Candidate
+    seconds: float
+
+
+@dataclass(frozen=True)
+class Selection:
+    """What :func:`select` chose.
+
+    Attributes
+    ----------
+    chosen : Candidate
+        The answer (verified when anything verified).
+    seconds : float
+        Time of the refined re-solves [s].
+    refined : dict of int to Candidate
+        The converged refined re-solves by entry index (their figures
+        replace the base-node ones in the landscape).
+    """
+
+    chosen: Candidate
+    seconds: float
+    refined: Mapping[int, Candidate] = field(default_factory=dict)
+
+
+def next_level(rep: VerificationReport, level: int, top: int, rtol: float) -> int:
+    """The refinement level to solve next after the fine-grid check ``rep`` failed at ``level``.
+
+    The node rule's error in ``E_in`` comes from the kinks of ``[P]^+`` and
+    falls as ``N^-2``: on the default task the gap ``|eta_nodes - eta_fine|
+    / eta_fine`` is 6.4e-3, 1.3e-3 and 3.4e-4 at 64, 128 and 256 nodes.
+    When the efficiency check is the only failure, the answer is the first
+    level whose predicted gap ``gap 4^-(k - level)`` is at most ``rtol / 2``
+    (at least ``level + 1``, at most ``top``), so a level that would only
+    fail again is skipped; otherwise (a limit between nodes) ``level + 1``.
+    """
+    nxt = level + 1
+    if set(rep.failures) == {"eta_nodes_vs_fine"} and np.isfinite(rep.eta_rel_diff):
+        steps = np.log(max(rep.eta_rel_diff, 1e-300) / (0.5 * rtol)) / np.log(4.0)
+        nxt = level + max(1, int(np.ceil(steps)))
+    return min(nxt, top)
+
+
+def refine(inst: SolveInstance, cand: Candidate) -> Refined:
+    """Re-solve on more nodes from ``cand`` until the fine-grid check passes.
+
+    Each refined solve starts from the coarser one's point. The next level
+    is :func:`next_level`. Multipliers are not carried over: spread to the
+    finer nodes they cost 0.97x to 2.6x the iterations of zero multipliers
+    (``benchmarks/bench_refine.py``).
+    """
+    st = inst.config.solve
+    o, nlp, rep, level = cand.outcome, cand.nlp, cand.report, cand.level
+    seconds = 0.0
+    while (o.success and not rep.passed and rep.needs_refinement
+           and level < st.max_refinements):
+        level = next_level(rep, level, st.max_refinements, st.eta_rtol)
+        logger.info("fine-grid check failed (%s): refining to level %d",
+                    ", ".join(rep.failures), level)
+        nlp_r = inst.nlp(level)
+        z_b, T_b, _ = nlp.split(o.x)
+        o = inst.solve_at(nlp_r, z_b, T_b, sp0=nlp.spring_of(o.x))
+        seconds += o.seconds
+        nlp = nlp_r
+        rep = inst.verify(nlp, o)
+    return Refined(Candidate(outcome=o, nlp=nlp, report=rep, level=level), seconds)
+
+
+def select(inst: SolveInstance, local: LocalSolves, entries: Sequence[Entry]) -> Selection:
+    """The best verified optimum, after refining the promising unverified ones."""
+    outcomes, nlp0, base = local.outcomes, local.nlp, local.level
+    chosen: Candidate | None = None
+    best_eta = -np.inf
+    for e in entries:
+        if e.report.passed and e.report.eta_fine > best_eta:
+            chosen = Candidate(outcomes[e.start], nlp0, e.report, base)
+            best_eta = e.report.eta_fine
+    refined: dict[int, Candidate] = {}
+    fallback: Candidate | None = None
+    seconds, tried = 0.0, 0
+    for j, e in enumerate(entries):  # best node eta first
+        rep = e.report
+        if tried >= REFINE_CANDIDATES:
+            break
+        if rep.passed or not rep.needs_refinement or not rep.eta_nodes > best_eta:
+            continue
+        tried += 1
+        r = refine(inst, Candidate(outcomes[e.start], nlp0, rep, base))
+        seconds += r.seconds
+        c = r.candidate
+        if c.outcome.success:
+            refined[j] = c
+        if c.outcome.success and c.report.passed and c.report.eta_fine > best_eta:
+            chosen, best_eta = c, c.report.eta_fine
+        elif fallback is None:
+            fallback = c
+    if chosen is None:
+        chosen = fallback
+    if chosen is None:  # nothing converged, or nothing refinable: the best iterate
+        good = [k for k, o in enumerate(outcomes) if o.success]
+        if good:
+            best_k = min(good, key=lambda k: outcomes[k].f)
+        else:
+            counts = Counter(o.status for o in outcomes)
+            common = counts.most_common(1)[0][0]
+            best_k = next(k for k, o in enumerate(outcomes) if o.status == common)
+        chosen = inst.candidate(nlp0, outcomes[best_k], base)
+    return Selection(chosen=chosen, seconds=seconds, refined=refined)
+
+
+def hold_lower(inst: SolveInstance, low: EfficiencyResult, z0: NDArray[np.float64],
+               chosen: Candidate) -> Refined:
+    """More harmonics never lose: re-solve from the padded lower optimum at its own nodes.
+
+    The verified lower-harmonic optimum ``low``, padded (``z0``), is a
+    feasible motion of this problem; solved on the node count where it was
+    verified (not the base nodes, where it may slide into a basin that
+    cheats between nodes), it gives a local optimum at least as good.
+    Failing that, the padded optimum itself (:func:`_padded`) is the
+    answer. Either replaces ``chosen`` when it verifies better.
+    """
+    level = min(int(low.stats.get("refinements", 0)), inst.config.solve.max_refinements)
+    nlp = inst.nlp(level)
+    o = inst.solve_at(nlp, z0, low.T)
+    r = refine(inst, Candidate(o, nlp, inst.verify(nlp, o), level))
+    secs = o.seconds + r.seconds
+    for cand in (r.candidate, _padded(inst, low, z0, level)):
+        if cand.verified and (not chosen.verified
+                              or cand.report.eta_fine > chosen.report.eta_fine):
+            chosen = cand
+    return Refined(chosen, secs)
+
+
+def _padded(inst: SolveInstance, low: EfficiencyResult, z0: NDArray[np.float64],
+            level: int) -> Candidate:
+    """The padded lower optimum itself as an outcome at ``level`` (its own multipliers).
+
+    The same motion as the verified lower optimum, so it verifies the
+    same: the guarantee when no Ipopt solve of this problem does better.
+    """
+    nlp = inst.nlp(level)
+    par = inst.par
+    x = np.concatenate([z0, [low.T], np.maximum(
+        np.asarray(nlp.node_powers(z0, low.T, par)), 0.0).T.ravel()])
+    E_in = float(nlp.averages(x, par)[0])
+    lam_x, lam_g = np.zeros(nlp.nx), np.zeros(nlp.ng)
+    lam_x[nlp.n_free] = low.multipliers.get("T", 0.0)
+    for row in ("ecd_class", "second_law"):
+        lam_g[nlp.rows[row]] = low.multipliers.get(row, 0.0)
+    o = NlpOutcome(success=True, status=low.status,
+                   message=f"{low.message} (lower-harmonic optimum, padded)", x=x,
+                   f=E_in / float(par[-1]), g=np.zeros(nlp.ng), lam_x=lam_x, lam_g=lam_g,
+                   iterations=0, seconds=0.0, stats={"iter_count": 0})
+    return inst.candidate(nlp, o, level)

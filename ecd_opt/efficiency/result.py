@@ -1,0 +1,275 @@
+"""The answer of the efficiency NLP: :class:`EfficiencyResult`, built from the chosen candidate.
+
+Notation
+--------
+``z`` free and ``c`` full Fourier coefficients [rad], ``T`` period [s];
+``eta = W_out / E_in`` [-] with ``W_out`` [J] the useful work and ``E_in``
+[J] the input energy per cycle (fine grid); ``eta_nodes`` the NLP's
+efficiency at its nodes; ``phi12_avg`` [W], ``E1_avg``, ``E2_avg`` [J] cycle
+averages; ``gamma`` [-] the second-law weight, ``phi_min`` [W] the class
+bound. Every figure of a result is a fine-grid one
+(:mod:`ecd_opt.efficiency.verification`).
+
+:func:`make_result` is the last stage of a solve: the chosen
+:class:`~ecd_opt.efficiency.instance.Candidate` with its check, the solve's
+statistics, start records, landscape and screen report, as one result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..config.core import Config
+from ..fourier import FourierTrajectory
+from ..result import ResultContract, StartRecord
+from ..series import TrajectorySeries, trajectory_series
+from ..status import SolveStatus
+from .instance import Candidate, SolveInstance
+from .landscape import LocalOptimum
+from .screen import ScreenReport
+from .verification import VerificationReport
+
+__all__ = ["EfficiencyResult", "StartOutcome", "WarmStart", "make_result", "ACTIVE_TOL"]
+
+#: distance [W, -, s] within which a constraint counts as binding
+ACTIVE_TOL = 1e-5
+
+
+#: the start record of the efficiency multi-start (one type for every multi-start)
+StartOutcome = StartRecord
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """Ipopt's final point and multipliers of an optimum, to warm-start a related solve.
+
+    Attributes
+    ----------
+    level : int
+        Refinement level of the NLP solved (``N 2^level`` nodes).
+    x, lam_x, lam_g : ndarray
+        Decision vector, bound and constraint multipliers of that NLP.
+    """
+
+    level: int
+    x: NDArray[np.float64]
+    lam_x: NDArray[np.float64]
+    lam_g: NDArray[np.float64]
+
+
+@dataclass(frozen=True, repr=False)
+class EfficiencyResult(ResultContract):
+    """An efficiency optimum, verified on the fine grid (figures are fine-grid ones).
+
+    Attributes
+    ----------
+    success : bool
+        Ipopt converged and the fine-grid verification passed.
+    status : SolveStatus
+        ``UNVERIFIED`` when Ipopt converged but the check failed.
+    message : str
+        Ipopt's ``return_status`` of the reported solve.
+    stats : dict
+        ``iterations``, ``seconds`` (all starts), ``median_start_seconds``,
+        ``starts``, ``converged``, ``points`` (final ``N``), ``refinements``,
+        ``refinement_seconds`` (the re-solves), ``ipopt`` (Ipopt's statistics).
+    ecd : bool
+        Whether the ECD class and second-law constraints were imposed.
+    gamma, phi_min : float
+        Second-law weight [-] and class bound [W].
+    z, c : ndarray
+        Free and full Fourier coefficients [rad].
+    T : float
+        Period [s].
+    eta, E_in, W_out : float
+        Efficiency [-], input and useful energy per cycle [J].
+    eta_nodes : float
+        The NLP's efficiency at its nodes [-].
+    E1_avg, E2_avg, phi12_avg : float
+        Average link energies [J] and inter-link power [W].
+    energy_ratio : float
+        ``E1_avg / E2_avg`` [-].
+    second_law : float
+        ``phi12_avg (E1_avg - gamma E2_avg)`` [W J].
+    work_net : ndarray (2,)
+        Net work of each joint per cycle [J]; their sum is 0.
+    constraint_slacks : dict
+        Distance to each imposed bound (positive inside), fine grid.
+    multipliers : dict
+        Ipopt's multipliers of the ECD, second-law and ``T`` bounds.
+    active : dict
+        Which constraints bind: ``ecd_class`` when ``phi12_avg`` is within
+        1e-5 W (:data:`ACTIVE_TOL`) of ``phi_min``; ``second_law`` when ``E1_avg >= gamma E2_avg``
+        (up to 1e-5 relative), since otherwise it is implied by
+        ``phi12_avg >= 0``; ``T`` when ``T`` is within 1e-5 s of a bound.
+    starts : tuple of StartOutcome
+        Every start's outcome (at the base node count).
+    verification : VerificationReport or None
+        The fine-grid check (``None`` only if no iterate exists).
+    spring : ndarray (4,)
+        Parallel springs ``(k1, k2, k1 q01, k2 q02)`` [N m/rad, N m] of the
+        optimum (co-designed or fixed; zeros for the rigid arm).
+    config : Config or None
+        The configuration of the solve (so :meth:`series` and :meth:`plot`
+        need no problem object; not written by :meth:`to_dict`).
+    local_optima : tuple of LocalOptimum
+        The distinct local optima the starts reached, verified ones first,
+        best first (:mod:`ecd_opt.efficiency.landscape`).
+    screen : ScreenReport or None
+        What the global phase did.
+    warm_start : WarmStart or None
+        Ipopt's last point and multipliers (not written by :meth:`to_dict`),
+        to follow the optimum into a related problem (e.g. other periods,
+        :func:`~ecd_opt.efficiency.fixed_period.eta_along_period`).
+    """
+
+    success: bool
+    status: SolveStatus
+    message: str
+    stats: dict[str, Any]
+    ecd: bool
+    gamma: float
+    phi_min: float
+    model: str
+    z: NDArray[np.float64]
+    c: NDArray[np.float64]
+    T: float
+    eta: float
+    E_in: float
+    W_out: float
+    eta_nodes: float
+    E1_avg: float
+    E2_avg: float
+    phi12_avg: float
+    energy_ratio: float
+    second_law: float
+    work_net: NDArray[np.float64]
+    constraint_slacks: dict[str, float | None] = field(default_factory=dict)
+    multipliers: dict[str, float] = field(default_factory=dict)
+    active: dict[str, bool] = field(default_factory=dict)
+    starts: tuple[StartOutcome, ...] = ()
+    verification: VerificationReport | None = None
+    spring: NDArray[np.float64] = field(default_factory=lambda: np.zeros(4))
+    config: Config | None = field(default=None, compare=False)
+
+    _headline: ClassVar[tuple[str, ...]] = (
+        "ecd", "eta", "E_in", "T", "phi12_avg", "energy_ratio", "gamma")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("config", "warm_start")
+
+    def series(self, points: int | None = None) -> TrajectorySeries:
+        """Fine-grid time series of the optimum (the arrays of ``trajectory.npz``).
+
+        ``points`` nodes per cycle (default: the verification grid).
+        """
+        return trajectory_series(self, points=points)
+
+    def plot(self, ax: Any = None) -> Any:
+        """The standard figure set (joints, torques, powers, energies, path).
+
+        Returns a dict of figures by name; with ``ax`` only the end-effector
+        path is drawn into it (see :mod:`ecd_opt.plotting`).
+        """
+        return self.series().plot(ax=ax)
+
+    local_optima: tuple[LocalOptimum, ...] = ()
+    screen: ScreenReport | None = None
+    warm_start: WarmStart | None = field(default=None, compare=False)
+
+    @property
+    def trajectory(self) -> FourierTrajectory:
+        """The optimal trajectory."""
+        return FourierTrajectory.from_coefficients(self.c, self.T)
+
+    def summary(self) -> str:
+        """A short human-readable table."""
+        what = "with ECD" if self.ecd else "without ECD"
+        ver = self.verification
+        lines = [
+            f"efficiency optimum ({what}, {self.model} drive): {self.status.value} "
+            f"({self.message})",
+            f"eta               {self.eta:.6g}  (nodes {self.eta_nodes:.6g})",
+            f"E_in              {self.E_in:.6g} J   W_out {self.W_out:.6g} J",
+            f"T                 {self.T:.6g} s",
+            f"phi12_avg         {self.phi12_avg:.6g} W",
+            f"E1_avg / E2_avg   {self.energy_ratio:.6g}  (gamma {self.gamma:.6g})",
+            f"starts            {self.stats.get('converged', 0)}/{len(self.starts)} converged, "
+            f"N = {self.stats.get('points')}",
+        ]
+        lines.append(f"local optima      {self.landscape_line()}")
+        if ver is not None:
+            fails = ", ".join(ver.failures) or "none"
+            lines.append(f"fine grid ({ver.fine_points} nodes): failed checks {fails}")
+        return "\n".join(lines)
+
+    def landscape_line(self) -> str:
+        """How many distinct optima the starts reached and how far the second best is."""
+        opts = [o for o in self.local_optima if o.verified]
+        n = len(self.local_optima)
+        if not opts:
+            return f"{n} distinct, none verified at the base nodes"
+        if len(opts) == 1:
+            return f"{n} distinct ({len(opts)} verified)"
+        gap = (opts[0].eta - opts[1].eta) / opts[0].eta
+        return (f"{n} distinct ({len(opts)} verified); second best eta {opts[1].eta:.6g} "
+                f"({gap:.2%} below the best)")
+
+
+
+def make_result(inst: SolveInstance, chosen: Candidate, stats: dict[str, Any],
+                records: tuple[StartOutcome, ...], optima: tuple[LocalOptimum, ...] = (),
+                screen: ScreenReport | None = None) -> EfficiencyResult:
+    """The result of a solve whose answer is ``chosen`` (its fine-grid figures)."""
+    o, nlp, rep = chosen.outcome, chosen.nlp, chosen.report
+    z, T, _ = nlp.split(o.x)
+    ev = inst.evaluator
+    cfg = ev.config
+    st = cfg.solve
+    ecd, gamma, lo, hi = inst.ecd, inst.gamma, inst.lo, inst.hi
+    e = rep.evaluation
+    if o.success and rep.passed:
+        status = o.status
+    elif o.success:
+        status = SolveStatus.UNVERIFIED
+    else:
+        status = o.status
+    nf = nlp.n_free
+    lam_T = float(o.lam_x[nf])
+    mult = {"ecd_class": float(o.lam_g[nlp.rows["ecd_class"]][0]),
+            "second_law": float(o.lam_g[nlp.rows["second_law"]][0]),
+            "T": lam_T}
+    slacks: dict[str, float | None] = {
+        "T_min": T - float(lo[nf]), "T_max": float(hi[nf]) - T,
+        "ecd_class": e.phi12_avg - st.phi_min if ecd else None,
+        "second_law": -rep.second_law if ecd else None,
+        "torque": (float(min(st.tau_max[i] - rep.max_abs_tau[i] for i in range(2)))
+                   if st.tau_max is not None else None),
+        "speed": (float(min(st.speed_max[i] - rep.max_abs_speed[i] for i in range(2)))
+                  if st.speed_max is not None else None),
+    }
+    e_scale = abs(e.E1_avg) + abs(e.E2_avg)
+    active = {
+        "ecd_class": ecd and e.phi12_avg - st.phi_min <= ACTIVE_TOL,
+        # phi12 (E1 - gamma E2) <= 0 is implied by phi12 >= 0 while E1 < gamma E2
+        "second_law": ecd and e.E1_avg - gamma * e.E2_avg >= -ACTIVE_TOL * e_scale,
+        "T": min(T - float(lo[nf]), float(hi[nf]) - T) <= ACTIVE_TOL,
+    }
+    spring = nlp.spring_of(o.x)
+    return EfficiencyResult(
+        success=bool(o.success and rep.passed), status=status, message=o.message,
+        stats=stats, ecd=ecd, gamma=gamma, phi_min=st.phi_min,
+        model=cfg.efficiency.model, z=z, c=ev.averages.bmap.coefficients(z, ev.qA, ev.qB),
+        T=T, eta=e.eta, E_in=e.E_in, W_out=e.W_out, eta_nodes=rep.eta_nodes,
+        E1_avg=e.E1_avg, E2_avg=e.E2_avg, phi12_avg=e.phi12_avg,
+        energy_ratio=e.E1_avg / e.E2_avg, second_law=rep.second_law,
+        work_net=np.asarray(e.work_net, float), constraint_slacks=slacks,
+        multipliers=mult, active=active, starts=records, verification=rep, config=cfg,
+        local_optima=optima, screen=screen,
+        spring=ev.spring_vector() if spring is None else spring,
+        warm_start=WarmStart(level=inst.levels.level_of(nlp), x=np.asarray(o.x, float),
+                             lam_x=np.asarray(o.lam_x, float),
+                             lam_g=np.asarray(o.lam_g, float)),
+    )

@@ -1,0 +1,218 @@
+"""Where the local solves of the efficiency NLP start: given, padded, screened, local.
+
+Notation
+--------
+A *start* is a point ``(z, T)`` of the box (free coefficients [rad], period
+[s]) and its *origin*: ``"initial"`` (given by the caller, e.g. another
+optimum), ``"lower_harmonics"`` (the optimum with fewer harmonics, padded
+with zeros: the same motion, so more harmonics never lose), ``"screen"``
+(a candidate of the global phase, :mod:`ecd_opt.efficiency.screen`) or
+``"local"`` (``z = 0``, the straight line in time, then seeded random
+``z`` of spread :data:`Z_START_SCALE`, at periods spread geometrically over
+``[T_min, T_max]``). :func:`gather_starts` returns them in that order as a
+:class:`StartSet`; every start is clipped into the box.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import _validate as v
+from ..batch import SCREEN_PARAMS, ScreenEvaluator
+from ..config.core import Config
+from ..errors import InputError
+from ..fourier import BoundaryMap
+from .instance import SolveInstance, position_bounds
+from .screen import ScreenBounds, ScreenReport, merit, screen
+
+__all__ = ["StartPlan", "StartSet", "gather_starts", "pad_harmonics", "screen_parameters",
+           "Z_START_SCALE", "SPRING_SHORTLIST"]
+
+#: rad, spread of the random ``z`` of the local starts
+Z_START_SCALE = 0.1
+#: with co-designed springs the screen short-lists this many times ``polish`` candidates,
+#: which are re-ranked with their exact best springs
+SPRING_SHORTLIST = 3
+
+Point = tuple[NDArray[np.float64], float]
+
+
+@dataclass(frozen=True)
+class StartPlan:
+    """How one solve starts (validated by :meth:`EfficiencyProblem.solve`).
+
+    Attributes
+    ----------
+    starts : int
+        Local starts (0 allowed with ``initial`` or a screen).
+    seed : int
+        Seed of the screen and the local starts.
+    initial : tuple of (z, T)
+        Given starts, tried first.
+    method : str
+        Global phase: ``"de"``, ``"random"`` or ``"none"``.
+    workers : int
+        Processes for the Ipopt starts.
+    """
+
+    starts: int
+    seed: int
+    initial: tuple[tuple[ArrayLike, float], ...]
+    method: str
+    workers: int
+
+
+@dataclass(frozen=True)
+class StartSet:
+    """The starts of one solve, in order, and what the screen did.
+
+    Attributes
+    ----------
+    points : tuple of (z, T)
+        The starts, inside the box.
+    origins : tuple of str
+        The origin of each (see the module notes).
+    screen : ScreenReport or None
+        The global phase's report (``None`` without one).
+    """
+
+    points: tuple[Point, ...]
+    origins: tuple[str, ...]
+    screen: ScreenReport | None
+
+
+def gather_starts(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator,
+                  lower: Point | None = None) -> StartSet:
+    """The starts of ``inst`` in order: given, padded lower-harmonic optimum, screened, local.
+
+    Parameters
+    ----------
+    inst : SolveInstance
+        The solve.
+    plan : StartPlan
+        Counts, seed and method.
+    screener : ScreenEvaluator
+        Node-level figures of many candidates, for the global phase.
+    lower : (z, T), optional
+        The padded optimum of the problem with fewer harmonics.
+    """
+    lo, hi = inst.lo, inst.hi
+    nf = inst.n_free
+    out: list[Point] = []
+    origins: list[str] = []
+
+    def add(z: ArrayLike, T: float, origin: str) -> None:
+        out.append((np.clip(np.asarray(z, float), lo[:nf], hi[:nf]),
+                    float(np.clip(T, lo[nf], hi[nf]))))
+        origins.append(origin)
+
+    for i, (z, T) in enumerate(plan.initial):
+        add(v.array(f"initial[{i}].z", z, (nf,)), T, "initial")
+    if lower is not None:
+        add(lower[0], lower[1], "lower_harmonics")
+    scr = None
+    if plan.method != "none" and inst.config.solve.polish > 0:
+        cands, scr = _screened(inst, plan, screener)
+        for z, T in cands:
+            add(z, T, "screen")
+    rng = np.random.default_rng(plan.seed)
+    n_starts = plan.starts
+    u = (np.arange(n_starts) + 0.5) / max(n_starts, 1)
+    T0s = lo[nf] * (hi[nf] / lo[nf]) ** u  # geometric spread over [T_min, T_max]
+    for k in range(n_starts):
+        z0 = np.zeros(nf) if k == 0 else rng.uniform(-Z_START_SCALE, Z_START_SCALE, nf)
+        add(z0, T0s[k], "local")
+    return StartSet(points=tuple(out), origins=tuple(origins), screen=scr)
+
+
+def _bounds(inst: SolveInstance) -> ScreenBounds:
+    """The screen's merit bounds of ``inst`` (class, second law, limits)."""
+    st = inst.config.solve
+    q_lo, q_hi = position_bounds(inst.config)
+    inf2 = np.full(2, np.inf)
+    return ScreenBounds(
+        W_out=float(inst.par[-1]), ecd=inst.ecd, phi_min=st.phi_min, gamma=inst.gamma,
+        tau_max=inf2 if st.tau_max is None else np.array(st.tau_max),
+        speed_max=inf2 if st.speed_max is None else np.array(st.speed_max),
+        q_lo=q_lo, q_hi=q_hi)
+
+
+def _screened(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator
+              ) -> tuple[list[Point], ScreenReport]:
+    """The screen's candidates (re-ranked with their best springs under co-design)."""
+    st = inst.config.solve
+    lo, hi = inst.lo, inst.hi
+    nf = inst.n_free
+    bounds = _bounds(inst)
+    s_lo = lo.copy()
+    s_hi = hi.copy()
+    w = st.screen_half_width
+    s_lo[:nf] = np.where(lo[:nf] < hi[:nf], np.maximum(lo[:nf], -w), lo[:nf])
+    s_hi[:nf] = np.where(lo[:nf] < hi[:nf], np.minimum(hi[:nf], w), hi[:nf])
+    codesign = inst.levels.codesign
+    count = st.polish * (SPRING_SHORTLIST if codesign else 1)
+    spar = screen_parameters(screener, inst.config, inst.par)
+    cands, scr = screen(screener, spar, s_lo, s_hi, bounds, method=plan.method,
+                        budget=st.screen_budget, count=count, seed=plan.seed,
+                        order=np.r_[inst.evaluator.averages.bmap.free_harmonics(), 0])
+    if codesign:
+        cands = _rank_with_springs(inst, cands, screener, bounds)[:st.polish]
+    return cands, scr
+
+
+def screen_parameters(screener: ScreenEvaluator, cfg: Config, par: NDArray[np.float64]
+                      ) -> NDArray[np.float64]:
+    """The screener's ``par``: the NLP's, and with co-design the rest range and ``k_max``."""
+    if screener.n_par == SCREEN_PARAMS:
+        return par
+    k_max = np.asarray(cfg.springs.stiffness_max or (0.0, 0.0), float)
+    return np.concatenate([par[:SCREEN_PARAMS + 4], k_max])
+
+
+def _rank_with_springs(inst: SolveInstance, cands: list[Point], screener: ScreenEvaluator,
+                       bounds: ScreenBounds) -> list[Point]:
+    """Screened candidates re-ranked by their merit with each one's exact best spring.
+
+    The screen ranks each motion with its least-squares spring
+    (:func:`ecd_opt.batch.screen_spring`, or none when that is worse); the
+    spring changes only the input energy (the ECD rows do not depend on
+    it), so each short-listed candidate's ``E_in`` is replaced by that of
+    its exact best spring (the inner convex solve) and the merit
+    recomputed.
+    """
+    if not cands:
+        return cands
+    cfg, par = inst.config, inst.par
+    X = np.array([np.concatenate([z, [T]]) for z, T in cands])
+    fig = screener.evaluate(X, screen_parameters(screener, cfg, par))
+    base = inst.levels.base
+    for i, (z, T) in enumerate(cands):
+        res = base.best_spring(z, T, par, cfg.springs.stiffness_max, cfg.springs.rest_range)
+        if res is not None:
+            fig[i, 0] = res.E_in_nodes
+    order = np.argsort(merit(fig, bounds), kind="stable")
+    return [cands[i] for i in order]
+
+
+def pad_harmonics(c: ArrayLike, bmap: BoundaryMap, qA: ArrayLike, qB: ArrayLike
+                  ) -> NDArray[np.float64]:
+    """Free coefficients (of ``bmap``) of the lower-harmonic motion ``c`` padded with zeros.
+
+    The padded motion is the same motion: it meets the same boundary
+    conditions, so it is a feasible start of the problem with more harmonics.
+    """
+    c = np.asarray(c, float)
+    m_lo = (c.size // 2 - 1) // 2
+    m_hi = bmap.basis.harmonics
+    if m_lo > m_hi:
+        raise InputError(f"cannot pad {m_lo} harmonics to {m_hi}")
+    cj = c.reshape(2, 2 * m_lo + 1)
+    out = np.zeros((2, 2 * m_hi + 1))
+    out[:, : m_lo + 1] = cj[:, : m_lo + 1]
+    out[:, m_hi + 1 : m_hi + 1 + m_lo] = cj[:, m_lo + 1 :]
+    qab = np.concatenate([np.asarray(qA, float), np.asarray(qB, float)])
+    z, *_ = np.linalg.lstsq(bmap.Ns, out.ravel() - bmap.S @ qab, rcond=None)
+    return np.asarray(z, float)
