@@ -2,7 +2,8 @@
 
 Exit codes: 0 success; 1 a solver failure or failed verification (the
 result still says what happened); 2 bad input (one line on stderr, no
-traceback); 130 interrupted (Ctrl-C: one line, no result folder written).
+traceback); 130 interrupted (Ctrl-C: one line, no result folder written);
+143 terminated (``SIGTERM``: cleaned up like a Ctrl-C).
 
 Figures are drawn with matplotlib's Agg backend whatever ``MPLBACKEND``
 says; Python warnings (numpy ``RuntimeWarning``...) and CasADi's own
@@ -34,6 +35,7 @@ COMMANDS: tuple[ModuleType, ...] = (_solve, _evaluate, _gamma, _variation, _clas
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 
 
 class _Parser(argparse.ArgumentParser):
@@ -88,7 +90,7 @@ def main(argv: Sequence[str] | None = None, *, helper: JobHelper | None = None,
     Returns
     -------
     int
-        0 success, 1 solver failure, 2 bad input.
+        0 success, 1 solver failure, 2 bad input, 130 interrupted, 143 terminated.
     """
     parser = build_parser()
     try:
@@ -112,13 +114,11 @@ def _run(args: argparse.Namespace) -> int:
     try:
         with _warnings_to_log():
             return int(args._run(args))
-    except KeyboardInterrupt:
-        sys.stderr.write(f"ecd-opt {args.command}: interrupted\n")
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as exc:
+        return _interrupted(args, isinstance(exc, _interrupt.Terminated))
     except Exception as exc:
         if _interrupt.requested():
-            sys.stderr.write(f"ecd-opt {args.command}: interrupted\n")
-            return EXIT_INTERRUPTED
+            return _interrupted(args, False)
         if isinstance(exc, InputError):
             sys.stderr.write(f"ecd-opt {args.command}: error: {exc}\n")
             return EXIT_INPUT
@@ -126,6 +126,15 @@ def _run(args: argparse.Namespace) -> int:
             sys.stderr.write(f"ecd-opt {args.command}: failed: {exc}\n")
             return EXIT_FAILED
         raise
+
+
+def _interrupted(args: argparse.Namespace, term: bool) -> int:
+    """One line on stderr; 143 for a ``SIGTERM``, 130 for a Ctrl-C."""
+    if term or _interrupt.terminated():
+        sys.stderr.write(f"ecd-opt {args.command}: terminated\n")
+        return EXIT_TERMINATED
+    sys.stderr.write(f"ecd-opt {args.command}: interrupted\n")
+    return EXIT_INTERRUPTED
 
 
 def _agg_backend() -> None:
