@@ -1,7 +1,11 @@
 """Atomic file writing and JSON conversion (private).
 
 Files are written to a temporary file in the destination folder and
-renamed into place, so a crash never leaves a half-written result.
+renamed into place, so a crash never leaves a half-written result. The
+temporary files are named ``.ecd-opt-tmp-<name>.<random><suffix>``
+(:data:`TMP_PREFIX`): one that a killed run left behind is recognised as
+the package's own and removed by the next run into that folder
+(:mod:`ecd_opt._rundir`).
 """
 
 from __future__ import annotations
@@ -18,6 +22,9 @@ from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
+
+#: name prefix of the temporary files of :func:`atomic_path`
+TMP_PREFIX = ".ecd-opt-tmp-"
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -78,7 +85,8 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{path.name[:64]}.", suffix=suffix,
+                               dir=path.parent)
     os.close(fd)
     try:
         yield Path(tmp)

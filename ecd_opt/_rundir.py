@@ -2,17 +2,38 @@
 
 Notation
 --------
-``D`` the output folder of a run (``--out D``); its *parent* the folder
-that holds it. A run writes into a fresh *staging* folder
-``parent/.ecd-opt-stage-<random>`` and, when every file is written, the stage
-replaces ``D`` in one rename: ``D`` holds either the previous run or the
-new one, never a mix, and never a half-written run. The file
-``.ecd-opt-run.json`` (the manifest, written last into the stage) lists the
-run's files with their SHA-256; a folder without it is not a complete run.
+``D`` the output folder of a run (``--out D``). Everything the package
+keeps in ``D`` besides the results is named ``.ecd-opt-*``:
 
-An exclusive lock on ``parent/.ecd-opt-<hash of D>.lock`` (``flock``) is
-held from before the work until the swap, so a second concurrent run into
-``D`` fails at once with :class:`~ecd_opt.errors.InputError`.
+- ``.ecd-opt-run.json`` (:data:`MANIFEST`), the *manifest* of a single run
+  (``solve``, ``classify``, ``reproduce``): its command and its files with
+  their SHA-256. It is written last; a folder without it holds no complete run.
+- ``.ecd-opt-sweep.json`` (:data:`SWEEP_MANIFEST`): the files a sweep wrote
+  in ``D`` (its journal, tables and figures), written before them.
+- ``.ecd-opt.lock`` (:data:`LOCK_NAME`): the exclusive ``flock`` held from
+  before the work to the end, so a second concurrent run into ``D`` fails
+  at once with :class:`~ecd_opt.errors.InputError`. It lives in ``D``
+  itself, so every spelling of the folder (``/data/D``, ``//data/D``, a
+  link to it) takes the same lock.
+- ``.ecd-opt-stage-<random>/``: the *stage* a single run writes into.
+- ``.ecd-opt-tmp-*``: a file being written atomically (:mod:`ecd_opt._io`).
+
+Rules (checked before the work, again under the lock, and again before
+the commit):
+
+- a run replaces only what its own manifest lists: anything else in ``D``
+  (a user's file or folder, another command's run) makes it refuse with an
+  :class:`InputError` that names the first such entry;
+- single runs and sweeps never share a folder;
+- a single run's files move from the stage into ``D`` one by one (each an
+  atomic rename over the old file), the files only the old run had are
+  removed, and the manifest moves last: a reader of ``D/result.json`` sees
+  the old file or the new one, never none, and ``D`` itself is never
+  renamed (so it may be a mount point). ``SIGINT`` and ``SIGTERM`` wait
+  until the moves are done;
+- a stage or a lock left by a killed run (its owner is gone: the lock is
+  free) is cleaned up by the next run into ``D``: a stage whose manifest
+  was written is moved in (its run was complete), any other is removed.
 
 :func:`check_figure_path` checks a single figure file (``--plot FILE``): a
 known format and a writable folder, before the work.
@@ -29,18 +50,23 @@ import shutil
 import tempfile
 import time
 import uuid
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+from typing import Any
 
 from . import _interrupt
+from ._io import TMP_PREFIX, write_text
 from .errors import InputError
 
-__all__ = ["MANIFEST", "run_folder", "lock_folder", "check_out_dir", "check_figure_path",
+__all__ = ["MANIFEST", "SWEEP_MANIFEST", "LOCK_NAME", "run_folder", "lock_folder",
+           "check_out_dir", "check_run_folder", "foreign_entries", "check_figure_path",
            "FIGURE_FORMATS"]
 
 MANIFEST = ".ecd-opt-run.json"
+SWEEP_MANIFEST = ".ecd-opt-sweep.json"
+LOCK_NAME = ".ecd-opt.lock"
 _STAGE_PREFIX = ".ecd-opt-stage-"
-_OLD_PREFIX = ".ecd-opt-old-"
+_PROBE_PREFIX = ".ecd-opt-probe-"
 #: figure formats of matplotlib's Agg/vector backends (``savefig`` by suffix)
 FIGURE_FORMATS: tuple[str, ...] = ("eps", "jpeg", "jpg", "pdf", "pgf", "png", "ps", "raw",
                                    "rgba", "svg", "svgz", "tif", "tiff", "webp")
@@ -72,7 +98,7 @@ def _existing_ancestor(path: Path, option: str) -> tuple[Path, list[Path]]:
 def _probe(folder: Path, option: str, path: Path) -> None:
     """Raise unless a file can be created (and removed) in ``folder``."""
     try:
-        fd, tmp = tempfile.mkstemp(prefix=".ecd-opt-probe-", dir=folder)
+        fd, tmp = tempfile.mkstemp(prefix=_PROBE_PREFIX, dir=folder)
         os.close(fd)
         os.unlink(tmp)
     except OSError as exc:
@@ -100,7 +126,8 @@ def check_out_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
 
     Nothing is created. Raises :class:`InputError` naming ``option`` for an
     empty name, a path through a file, an existing file, a name too long,
-    or a folder that cannot be written.
+    or a folder that cannot be written (an existing ``path`` itself, else
+    the folder it would be created in).
     """
     out = _resolve(path, option)
     _check_names(out, Path(out.anchor), option)
@@ -108,8 +135,11 @@ def check_out_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
         raise InputError(f"{option} {str(path)!r} exists and is not a folder")
     cwd = Path(os.path.abspath(os.getcwd()))
     if cwd == out or out in cwd.parents:
-        raise InputError(f"{option} {str(path)!r} is the current folder or holds it; the run "
-                         "replaces its output folder as a whole, so name a folder inside it")
+        raise InputError(f"{option} {str(path)!r} is the current folder or holds it; name a "
+                         "folder of its own for the results")
+    if out.is_dir():
+        _probe(out, option, out)  # the run writes inside the folder
+        return out
     anc, _missing = _existing_ancestor(out.parent, option)
     _check_names(out, anc, option)
     _probe(anc, option, out)
@@ -140,26 +170,160 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def _is_replaceable(folder: Path, known: Iterable[str]) -> bool:
-    """An empty folder, a folder of an earlier run (manifest) or of only known output names."""
-    try:
-        names = {p.name for p in folder.iterdir()}
-    except OSError:
+# -- what is in a folder -----------------------------------------------------------------
+
+def _is_own(entry: os.DirEntry[str]) -> bool:
+    """A top-level entry of the package's own bookkeeping (lock, stage, temporary file)."""
+    name = entry.name
+    if entry.is_symlink():
         return False
-    return not names or MANIFEST in names or names <= set(known)
+    if entry.is_dir():
+        return name.startswith(_STAGE_PREFIX)
+    return name == LOCK_NAME or name.startswith((TMP_PREFIX, _PROBE_PREFIX))
+
+
+def foreign_entries(folder: Path, allowed: Iterable[str]) -> list[str]:
+    """Entries of ``folder`` (recursively) that are neither in ``allowed`` nor the package's own.
+
+    ``allowed`` holds file paths relative to ``folder`` (``/``-separated); a
+    folder is allowed when it holds an allowed file. Links are never
+    followed; a link, or a folder where an allowed file should be, is foreign.
+
+    Returns
+    -------
+    list of str
+        Relative paths, folders with a trailing ``/``, in a stable order.
+    """
+    files = set(allowed)
+    dirs = {"/".join(parts[:i]) for f in files for parts in [f.split("/")]
+            for i in range(1, len(parts))}
+    bad: list[str] = []
+
+    def walk(path: Path, rel: str) -> None:
+        try:
+            entries = sorted(os.scandir(path), key=lambda e: e.name)
+        except OSError as exc:
+            bad.append(f"{rel or '.'} (unreadable: {exc.strerror or exc})")
+            return
+        for e in entries:
+            r = f"{rel}/{e.name}" if rel else e.name
+            if not rel and _is_own(e):
+                continue
+            if e.is_dir(follow_symlinks=False):
+                if r in dirs:
+                    walk(Path(e.path), r)
+                else:
+                    bad.append(r + "/")
+            elif not (e.is_file(follow_symlinks=False) and r in files):
+                bad.append(r)
+
+    if folder.is_dir():
+        walk(folder, "")
+    return bad
+
+
+def _read_manifest(path: Path, option: str, out: Path) -> dict[str, Any] | None:
+    """The parsed manifest ``path`` (``None`` if absent); a damaged one is an InputError."""
+    if not path.exists():
+        return None
+    try:
+        man = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        man = None
+    if (not isinstance(man, dict) or not isinstance(man.get("files"), dict)
+            or not all(isinstance(k, str) for k in man["files"])):
+        raise InputError(f"{option} {str(out)!r}: its {path.name} is damaged, so which files "
+                         "are an ecd-opt run's is unknown; choose another folder")
+    return man
+
+
+def _stages(out: Path) -> list[Path]:
+    try:
+        return sorted(p for p in out.iterdir()
+                      if p.name.startswith(_STAGE_PREFIX) and p.is_dir() and not p.is_symlink())
+    except OSError:
+        return []
+
+
+def _refuse(option: str, out: Path, bad: list[str], when: str) -> None:
+    more = f" and {len(bad) - 1} more" if len(bad) > 1 else ""
+    raise InputError(f"{option} {str(out)!r} {when}{bad[0]!r}{more}, which no ecd-opt run "
+                     "there wrote (a run replaces only the files its manifest lists): move "
+                     "it away or choose another folder")
+
+
+def check_run_folder(out: Path, *, option: str = "--out", command: str = "",
+                     when: str = "holds ") -> None:
+    """Raise :class:`InputError` unless a single run of ``command`` may write into ``out``.
+
+    ``out`` may be absent, empty (but for the package's own entries), or
+    hold an earlier run of the same command and nothing else (see the
+    module docstring).
+    """
+    if not out.is_dir():
+        return
+    if (out / SWEEP_MANIFEST).exists():
+        raise InputError(f"{option} {str(out)!r} holds an ecd-opt sweep; a single run never "
+                         "writes into a sweep's folder: choose another folder")
+    man = _read_manifest(out / MANIFEST, option, out)
+    allowed: set[str] = set()
+    if man is not None:
+        earlier = str(man.get("command") or "")
+        if command and earlier and earlier != command:
+            raise InputError(f"{option} {str(out)!r} holds a run of ecd-opt {earlier}; a "
+                             f"{command} run replaces only an earlier {command} run: choose "
+                             "another folder")
+        allowed |= set(man["files"]) | {MANIFEST}
+    for stage in _stages(out):  # a complete run that was being moved in (see _recover)
+        staged = _read_manifest(stage / MANIFEST, option, out)
+        if staged is not None:
+            allowed |= set(staged["files"])
+    bad = foreign_entries(out, allowed)
+    if bad:
+        _refuse(option, out, bad, when)
+
+
+# -- creating, locking, cleaning up ------------------------------------------------------
+
+def _make_dirs(out: Path, option: str) -> list[Path]:
+    """Create ``out`` and its missing parents; return the ones created (top first)."""
+    _anc, missing = _existing_ancestor(out, option)
+    created: list[Path] = []
+    try:
+        for folder in missing:
+            try:
+                folder.mkdir()
+            except FileExistsError:
+                continue
+            created.append(folder)
+    except OSError as exc:
+        _remove_created(created)
+        raise InputError(f"{option} {str(out)!r}: cannot create {str(folder)!r} "
+                         f"({exc.strerror or exc})") from None
+    return created
+
+
+def _remove_created(created: list[Path]) -> None:
+    """Remove the folders this run created, deepest first, where they are empty."""
+    for folder in reversed(created):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 @contextlib.contextmanager
 def _lock(out: Path, option: str) -> Iterator[None]:
     try:
         import fcntl
-    except ImportError:  # pragma: no cover - not POSIX: no lock, the stage still keeps runs whole
+    except ImportError:  # pragma: no cover - not POSIX: no lock, the checks still apply
         yield
         return
-    key = hashlib.sha256(os.fsencode(out)).hexdigest()[:16]
-    lock_path = out.parent / f".ecd-opt-{key}.lock"
+    lock_path = out / LOCK_NAME
     while True:
-        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        except OSError as exc:
+            raise InputError(f"{option} {str(out)!r}: cannot create its lock file "
+                             f"({exc.strerror or exc})") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
@@ -184,18 +348,43 @@ def _lock(out: Path, option: str) -> Iterator[None]:
         os.close(fd)
 
 
+def _remove_stale_files(out: Path) -> None:
+    """Remove temporary files a killed run left at the top of ``out`` (under the lock)."""
+    with contextlib.suppress(OSError):
+        for p in out.iterdir():
+            if p.name.startswith((TMP_PREFIX, _PROBE_PREFIX)) and p.is_file() \
+                    and not p.is_symlink():
+                with contextlib.suppress(OSError):
+                    p.unlink()
+
+
+def _recover(out: Path, keep: Path | None, option: str) -> None:
+    """Under the lock: finish or remove the stages of runs whose owner is gone."""
+    _remove_stale_files(out)
+    for stage in _stages(out):
+        if stage == keep:
+            continue
+        if (stage / MANIFEST).is_file():  # complete: it was being moved in when it stopped
+            with contextlib.suppress(InputError):
+                _read_manifest(stage / MANIFEST, option, out)
+                _install(stage, out)
+                continue
+        shutil.rmtree(stage, ignore_errors=True)
+
+
 @contextlib.contextmanager
 def run_folder(path: str | os.PathLike[str], *, option: str = "--out",
                known: Iterable[str] = (), command: str = "") -> Iterator[Path]:
-    """Lock ``path`` and yield a fresh staging folder; on success it replaces ``path``.
+    """Lock ``path`` and yield a fresh staging folder; on success its files replace the run.
 
-    Call it before the work: the lock is taken at once (a concurrent run
-    into the same folder raises :class:`InputError`), and the staging folder
-    is created beside ``path``. The caller writes every file of the run into
-    the yielded folder. On normal exit the manifest is written and the stage
-    is renamed to ``path``; an earlier run there is removed. On any
-    exception (including ``KeyboardInterrupt``) the stage and any parent
-    folders created for it are removed and ``path`` is left as it was.
+    Call it before the work: ``path`` is checked (see the module docstring),
+    the lock is taken at once (a concurrent run into the same folder raises
+    :class:`InputError`), and the stage is created inside ``path``. The
+    caller writes every file of the run into the yielded folder. On normal
+    exit the manifest is written and the files are moved into ``path``
+    (the earlier run's files that the new run does not have are removed). On
+    any exception (including ``KeyboardInterrupt``) the stage, and any
+    folders created for it, are removed and ``path`` is left as it was.
 
     Parameters
     ----------
@@ -204,98 +393,104 @@ def run_folder(path: str | os.PathLike[str], *, option: str = "--out",
     option : str
         Option name used in error messages.
     known : iterable of str
-        File names a run of this command writes: an existing folder holding
-        only such names (or a manifest) is an earlier run and is replaced; a
-        folder with other files is refused, so a run never deletes a user's files.
+        File names a run of this command may write (documentation only: what
+        a run may replace is decided by the manifest in ``path``).
     command : str
-        Recorded in the manifest.
+        Recorded in the manifest; a folder holding another command's run is refused.
     """
+    del known  # the manifest, not a list of names, says which files are a run's
     out = check_out_dir(path, option)
-    known = tuple(known)
-    if out.is_dir() and not _is_replaceable(out, known):
-        raise InputError(f"{option} {str(path)!r} holds files that are not an ecd-opt run; "
-                         "choose a new or empty folder")
-    _anc, missing = _existing_ancestor(out.parent, option)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"{option} {str(path)!r}: cannot create {str(out.parent)!r} "
-                         f"({exc.strerror or exc})") from None
-    stage: Path | None = None
+    check_run_folder(out, option=option, command=command)
+    created = _make_dirs(out, option)
     try:
         with _lock(out, option):
-            stage = Path(tempfile.mkdtemp(prefix=_STAGE_PREFIX, dir=out.parent))
-            yield stage
-            _interrupt.check()  # a Ctrl-C that a CasADi call swallowed: commit nothing
-            if out.is_dir() and not _is_replaceable(out, known):  # changed while we worked
-                raise InputError(f"{option} {str(path)!r} now holds files that are not an "
-                                 "ecd-opt run; the results were not written")
-            _write_manifest(stage, command)
-            os.chmod(stage, 0o777 & ~_umask())
-            _swap(stage, out)
-            stage = None
+            stage: Path | None = None
+            try:
+                _recover(out, None, option)
+                check_run_folder(out, option=option, command=command)
+                stage = Path(tempfile.mkdtemp(prefix=_STAGE_PREFIX, dir=out))
+                yield stage
+                _interrupt.check()  # a Ctrl-C that a CasADi call swallowed: commit nothing
+                check_run_folder(out, option=option, command=command,
+                                 when="now holds ")  # changed while we worked
+                _write_manifest(stage, command)
+                with _interrupt.deferred():
+                    _install(stage, out)
+                stage = None
+            finally:
+                if stage is not None:
+                    shutil.rmtree(stage, ignore_errors=True)
     except BaseException:
-        if stage is not None:
-            shutil.rmtree(stage, ignore_errors=True)
-        for folder in reversed(missing):  # only the ones this run created, if still empty
-            with contextlib.suppress(OSError):
-                folder.rmdir()
+        _remove_created(created)
         raise
 
 
 @contextlib.contextmanager
-def lock_folder(path: str | os.PathLike[str], *, option: str = "--out") -> Iterator[Path]:
-    """Check ``path`` and hold its exclusive lock; yield it absolute (written in place).
+def lock_folder(path: str | os.PathLike[str], *, option: str = "--out",
+                check: Callable[[Path], None] | None = None) -> Iterator[Path]:
+    """Check ``path``, create it and hold its exclusive lock; yield it absolute.
 
-    For outputs that are appended to and resumed (a sweep's journal), which
-    cannot be swapped in as a whole: a second concurrent run into the same
-    folder still fails at once with :class:`InputError`.
+    For outputs written in place and resumed (a sweep's journal), which are
+    not moved in as a whole: a second concurrent run into the same folder
+    still fails at once with :class:`InputError`. ``check(folder)`` is called
+    before anything is created and again under the lock (it raises
+    :class:`InputError` for a folder the caller must not write into).
+    Folders created here are removed again if they are still empty at the end.
     """
     out = check_out_dir(path, option)
-    _anc, missing = _existing_ancestor(out.parent, option)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"{option} {str(path)!r}: cannot create {str(out.parent)!r} "
-                         f"({exc.strerror or exc})") from None
+    if check is not None:
+        check(out)
+    created = _make_dirs(out, option)
     try:
         with _lock(out, option):
+            _remove_stale_files(out)
+            if check is not None:
+                check(out)
             yield out
     finally:
-        if not out.exists():
-            for folder in reversed(missing):
-                with contextlib.suppress(OSError):
-                    folder.rmdir()
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+        _remove_created(created)
 
 
 def _write_manifest(stage: Path, command: str) -> None:
-    files = sorted(p for p in stage.rglob("*") if p.is_file())
+    files = sorted(p for p in stage.rglob("*") if p.is_file() and p.name != MANIFEST)
     manifest = {
         "run_id": uuid.uuid4().hex, "command": command, "complete": True,
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "files": {str(p.relative_to(stage)): _sha256(p) for p in files},
+        "files": {p.relative_to(stage).as_posix(): _sha256(p) for p in files},
     }
-    (stage / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
+    write_text(stage / MANIFEST, json.dumps(manifest, indent=2) + "\n")  # whole or absent
 
 
-def _swap(stage: Path, out: Path) -> None:
-    """Rename ``stage`` to ``out``; an existing ``out`` is moved aside, then removed."""
-    old: Path | None = None
-    if out.exists():
-        old = Path(tempfile.mkdtemp(prefix=_OLD_PREFIX, dir=out.parent))
-        os.replace(out, old / "run")
+def _install(stage: Path, out: Path) -> None:
+    """Move the files of the complete ``stage`` into ``out``, the manifest last.
+
+    Each move is one rename over the old file; files of the earlier run
+    that the new one lacks are removed before the new manifest arrives. A
+    file already moved (a stage whose move was cut short) is skipped.
+    """
+    new = json.loads((stage / MANIFEST).read_text(encoding="utf-8"))["files"]
     try:
-        os.replace(stage, out)
-    except BaseException:
-        if old is not None:  # put the earlier run back
-            os.replace(old / "run", out)
-            old.rmdir()
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        old = json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        old = {}
+    for rel in new:
+        src, dst = stage / rel, out / rel
+        if not src.is_file() or src.is_symlink():
+            continue  # moved before the interruption
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        if dst.is_dir() and not dst.is_symlink():  # a folder of the earlier run (all its)
+            shutil.rmtree(dst)
+        os.replace(src, dst)
+    for rel in sorted(set(old) - set(new) - {MANIFEST}):
+        target = out / rel
+        with contextlib.suppress(FileNotFoundError, IsADirectoryError, NotADirectoryError):
+            target.unlink()
+        parent = target.parent
+        while parent != out and out in parent.parents:
+            try:
+                parent.rmdir()
+            except OSError:
+                break
+            parent = parent.parent
+    os.replace(stage / MANIFEST, out / MANIFEST)
+    shutil.rmtree(stage, ignore_errors=True)

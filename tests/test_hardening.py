@@ -10,6 +10,7 @@ ranges in the docstrings of the config tables; the positive part of
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -208,10 +209,16 @@ def _manifest_matches(folder: Path) -> None:
 
 
 def test_earlier_run_is_replaced_not_mixed(tmp_path, capsys):
+    # an earlier run: files its manifest lists (this one had figures, the new one has none)
+    import hashlib
+
     out = tmp_path / "D"
     out.mkdir()
-    for name in ("joints.png", "cycle.gif", "result.json"):  # outputs of an earlier run
+    files = {}
+    for name in ("joints.png", "cycle.gif", "result.json"):
         (out / name).write_text("old")
+        files[name] = hashlib.sha256(b"old").hexdigest()
+    (out / MANIFEST).write_text(json.dumps({"command": "solve", "files": files}))
     cfg = tmp_path / "c.toml"
     cfg.write_text(SMALL_SOLVE)
     assert main(["solve", "--config", str(cfg), "--out", str(out), "--no-plots"]) == 0
@@ -221,13 +228,16 @@ def test_earlier_run_is_replaced_not_mixed(tmp_path, capsys):
 
 
 def test_classify_over_a_folder_named_like_an_output(tmp_path, capsys):
+    # issue 25: a folder named like an output is a user's folder, not an earlier run's file
     out = tmp_path / "o"
     (out / "band.png").mkdir(parents=True)
+    (out / "band.png" / "notes.txt").write_text("mine")
     cfg = tmp_path / "c.toml"
     cfg.write_text("[classify]\ncompile = false\nchunk = 1024\n")
-    assert main(["classify", "--config", str(cfg), "--samples", "400", "--out", str(out)]) == 0
-    assert (out / "band.png").is_file()
-    _manifest_matches(out)
+    assert main(["classify", "--config", str(cfg), "--samples", "400", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "band.png/" in err
+    assert _files(out) == {"band.png", "band.png/notes.txt"}
 
 
 def _spawn(args: list[str], cwd: Path) -> subprocess.Popen[str]:
@@ -265,7 +275,12 @@ def test_two_concurrent_runs_one_fails_at_once(tmp_path):
 def test_interrupt_exits_130_and_leaves_no_run(tmp_path):
     proc = _spawn(["solve", "-q", "--starts", "2", "--out", "D", "--no-plots"], tmp_path)
     t0 = time.monotonic()
-    while not any(p.name.startswith(".ecd-opt-stage-") for p in tmp_path.iterdir()):
+    def staged() -> bool:  # the stage is inside the output folder (issue 25)
+        with contextlib.suppress(OSError):
+            return any(p.name.startswith(".ecd-opt-stage-") for p in (tmp_path / "D").iterdir())
+        return False
+
+    while not staged():
         assert proc.poll() is None and time.monotonic() - t0 < 60
         time.sleep(0.05)
     time.sleep(2.0)  # well into the work (the gamma solve runs Ipopt)
