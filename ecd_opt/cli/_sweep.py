@@ -4,9 +4,12 @@ Writes into ``--out DIR`` (default ``sweep-results/``): ``sweep.rows.jsonl``
 (the journal, one row appended per finished point), ``sweep.csv`` and
 ``sweep.json`` (one row per point in grid order), ``eta_vs_<key>.png`` per
 swept key and ``heatmap.png`` for two or more keys. A rerun of the same
-command resumes: only points without a row are solved. Exit 0 when every
-point succeeded, 1 when some failed (the rows say which and why), 2 on bad
-input (one line, before any work, nothing written).
+command resumes: only points without a row are solved; the journal only
+grows. The folder holds nothing but the sweep's own files (a single run's
+folder or a user's file there is refused). ``-q`` prints no line per point.
+Exit 0 when every point succeeded, 1 when some failed (the rows say which
+and why), 2 on bad input (one line, before any work, nothing written), 130
+on Ctrl-C and 143 on SIGTERM (the interrupted points have no row).
 """
 
 from __future__ import annotations
@@ -65,13 +68,14 @@ def run(args: argparse.Namespace) -> int:
     """Validate, run the sweep, write the files, print the summary."""
     config = config_from(args)
     be = backend_from(args)
-    progress = _Progress()
+    progress = None if args.quiet else _Progress()  # -q: no line per point
     try:
         # run_sweep checks --out and takes its lock before any point is solved
         res = run_sweep(config, backend=be, out=args.out, plots=not args.no_plots,
                         on_point=progress)
     finally:
-        progress.close()
+        if progress is not None:
+            progress.close()
     if args.json:
         emit_json(res.to_dict())
     else:

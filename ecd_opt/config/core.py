@@ -57,8 +57,12 @@ else:  # pragma: no cover
 _OLD_DRIVE = "efficiency"
 #: default quadrature nodes: N vs 2N agree to ~1e-12 relative on the default task
 DEFAULT_POINTS = 64
+#: most nodes of the fine verification grid, ``solve.fine_factor * quadrature.points`` (the
+#: largest grid the cycle averages are built on)
+FINE_MAX = 1 << 16
 
-__all__ = ["DEFAULT_POINTS", "Config", "FourierSettings", "QuadratureSettings", "load_config"]
+__all__ = ["DEFAULT_POINTS", "FINE_MAX", "TABLE_TYPES", "Config", "FourierSettings",
+           "QuadratureSettings", "build_table", "load_config"]
 
 
 @dataclass(frozen=True)
@@ -98,6 +102,9 @@ class Config:
     """A whole run configuration; every table has its defaults (``docs/conventions.md``).
 
     ``efficiency`` is a read-only alias of ``drive`` (the table's old name).
+    Each table is its settings object or a mapping of its keys, validated
+    at construction as in a TOML file (``Config(solve={"starts": 4})``);
+    anything else raises :class:`~ecd_opt.errors.InputError`.
 
     Attributes
     ----------
@@ -133,28 +140,57 @@ class Config:
     springs: SpringSettings = field(default_factory=SpringSettings)
 
     def __post_init__(self) -> None:
+        for name, kind in TABLE_TYPES.items():
+            value = getattr(self, name)
+            if isinstance(value, kind):
+                continue
+            if isinstance(value, Mapping):  # a table given as its keys, validated as in a file
+                object.__setattr__(self, name, build_table(name, value))
+                continue
+            raise InputError(f"Config.{name} must be an instance of {kind.__name__} or a "
+                             f"mapping of the keys of [{name}], got {_show(value)}")
         lo = 4 * self.fourier.harmonics + 1
         if self.quadrature.points < lo:
             raise InputError(
                 f"quadrature.points must be >= 4 * fourier.harmonics + 1 = {lo}, "
                 f"got {self.quadrature.points}"
             )
+        fine = self.solve.fine_factor * self.quadrature.points
+        if fine > FINE_MAX:
+            raise InputError(
+                f"solve.fine_factor x quadrature.points = {self.solve.fine_factor} x "
+                f"{self.quadrature.points} = {fine} nodes of the fine verification grid; at "
+                f"most {FINE_MAX} are allowed (lower one of them)")
 
     def updated(self, **tables: Mapping[str, Any]) -> Config:
         """A copy with some keys of some tables changed (validated like a TOML file).
 
-        ``cfg.updated(solve={"phi_min": 2.0}, task={"force": (0.0, -8.0)})``.
+        ``cfg.updated(solve={"phi_min": 2.0}, task={"force": (0.0, -8.0)})``;
+        ``efficiency`` is accepted as the old name of ``drive`` (not both).
         """
-        kinds = {f.name for f in dataclasses.fields(self)}
-        unknown = sorted(set(tables) - kinds)
+        if _OLD_DRIVE in tables:
+            if "drive" in tables:
+                raise InputError(f"updated: both drive and {_OLD_DRIVE} (the old name of "
+                                 "drive) are given; give only drive")
+            tables = {("drive" if k == _OLD_DRIVE else k): t for k, t in tables.items()}
+        unknown = sorted(set(tables) - set(TABLE_TYPES))
         if unknown:
             raise InputError(f"unknown config table(s): {', '.join(unknown)}; "
-                             f"allowed: {', '.join(sorted(kinds))}")
+                             f"allowed: {', '.join(sorted(TABLE_TYPES))}")
         changes: dict[str, Any] = {}
         for name, keys in tables.items():
+            if not isinstance(keys, Mapping):
+                raise InputError(f"updated: {name} must be a mapping of the keys of [{name}] "
+                                 f"to change, got {_show(keys)}")
+            if TABLE_TYPES[name] is SweepSettings:
+                changes[name] = SweepSettings.from_table({**self.sweep.to_dict(), **keys})
+                continue
+            _check_keys(name, keys)
             try:
                 changes[name] = dataclasses.replace(getattr(self, name), **dict(keys))
-            except TypeError as exc:
+            except InputError:
+                raise
+            except (TypeError, ValueError) as exc:
                 raise InputError(f"[{name}]: {exc}") from None
         return dataclasses.replace(self, **changes)
 
@@ -174,32 +210,17 @@ class Config:
                 raise InputError(f"config has both [drive] and [{_OLD_DRIVE}] (the old name of "
                                  "[drive]); give only [drive]")
             data = {("drive" if k == _OLD_DRIVE else k): t for k, t in data.items()}
-        kinds = {f.name: f for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - set(kinds))
+        unknown = sorted(set(data) - set(TABLE_TYPES))
         if unknown:
             raise InputError(
-                f"unknown config table(s): {', '.join(unknown)}; allowed: {', '.join(kinds)}"
+                f"unknown config table(s): {', '.join(unknown)}; "
+                f"allowed: {', '.join(TABLE_TYPES)}"
             )
         kwargs: dict[str, Any] = {}
         for name, table in data.items():
             if not isinstance(table, Mapping):
                 raise InputError(f"config entry {name!r} must be a table [{name}]")
-            kind = _table_type(cls, name)
-            if kind is SweepSettings:  # its keys are dotted config keys, not fields
-                kwargs[name] = SweepSettings.from_table(table)
-                continue
-            allowed = [f.name for f in dataclasses.fields(kind) if f.init]
-            bad = sorted(set(table) - set(allowed))
-            if bad:
-                raise InputError(
-                    f"unknown key(s) in [{name}]: {', '.join(bad)}; allowed: {', '.join(allowed)}"
-                )
-            try:
-                kwargs[name] = kind(**dict(table))
-            except InputError:
-                raise
-            except (TypeError, ValueError) as exc:
-                raise InputError(f"[{name}]: {exc}") from None
+            kwargs[name] = build_table(name, table)
         return cls(**kwargs)
 
     def to_dict(self) -> dict[str, Any]:
@@ -214,12 +235,62 @@ class Config:
         return out
 
 
-def _table_type(cls: type, name: str) -> type:
-    f = next(f for f in dataclasses.fields(cls) if f.name == name)
-    factory = f.default_factory
-    if factory is dataclasses.MISSING:  # pragma: no cover - every table has a factory
-        raise InputError(f"config table {name!r} has no default")
-    return type(factory())
+#: the class of each config table, in the order of :class:`Config`'s fields
+TABLE_TYPES: dict[str, type] = {
+    "arm": ArmParams, "task": Task, "fourier": FourierSettings,
+    "quadrature": QuadratureSettings, "drive": DriveParams, "solve": SolveSettings,
+    "gamma": GammaSettings, "classify": ClassifySettings, "sweep": SweepSettings,
+    "springs": SpringSettings,
+}
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _check_keys(name: str, table: Mapping[str, Any]) -> None:
+    kind = TABLE_TYPES[name]
+    allowed = [f.name for f in dataclasses.fields(kind) if f.init]
+    bad = sorted(str(k) for k in set(table) - set(allowed))
+    if bad:
+        raise InputError(
+            f"unknown key(s) in [{name}]: {', '.join(bad)}; allowed: {', '.join(allowed)}"
+        )
+
+
+def build_table(name: str, table: Mapping[str, Any]) -> Any:
+    """The config table ``name`` (``"arm"``, ``"solve"``...) from its keys, validated.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`TABLE_TYPES`.
+    table : mapping
+        The table's keys, as in a TOML file (unknown keys are errors).
+
+    Returns
+    -------
+    object
+        An instance of ``TABLE_TYPES[name]``.
+
+    Raises
+    ------
+    InputError
+        For an unknown table or key, or a value out of range.
+    """
+    if name not in TABLE_TYPES:
+        raise InputError(f"unknown config table {name!r}; allowed: {', '.join(TABLE_TYPES)}")
+    kind = TABLE_TYPES[name]
+    if kind is SweepSettings:  # its keys are dotted config keys, not fields
+        return SweepSettings.from_table(table)
+    _check_keys(name, table)
+    try:
+        return kind(**dict(table))
+    except InputError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"[{name}]: {exc}") from None
 
 
 def load_config(path: str | os.PathLike[str] | None = None) -> Config:

@@ -12,8 +12,9 @@ bare (``arm.m2 = [0.5, 1.0]``, which TOML reads as a nested table); both
 mean the same. A value that is itself a list is one grid entry:
 ``"task.force" = [[0, -2], [0, -5]]`` is a grid of two forces.
 
-This module only checks the shape of the table (keys, non-empty grids
-without repeats, the product size); whether each key exists and each value
+This module only checks the shape of the table (keys, each given once,
+quoted or bare; non-empty grids without repeats, ``1`` and ``1.0`` being one
+value; the product size); whether each key exists and each value
 is accepted is checked by :func:`ecd_opt.sweep.grid.expand_grid` against
 the rest of the config, before any work starts.
 """
@@ -28,26 +29,57 @@ from typing import Any
 
 from ..errors import InputError
 
-__all__ = ["MAX_POINTS", "SweepSettings", "canonical", "freeze", "thaw"]
+__all__ = ["MAX_POINTS", "SweepSettings", "canonical", "freeze", "identity", "thaw"]
 
 #: largest accepted product of the grids
 MAX_POINTS = 100_000
 
 
-def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
+def _flatten(table: Mapping[str, Any], prefix: str = "",
+             out: dict[str, Any] | None = None) -> dict[str, Any]:
+    out = {} if out is None else out
     for key, val in table.items():
         name = f"{prefix}{key}"
         if isinstance(val, Mapping):
-            out.update(_flatten(val, f"{name}."))
+            _flatten(val, f"{name}.", out)
+        elif name in out:  # "arm.m2" quoted and arm.m2 bare: TOML keeps both
+            raise InputError(f"sweep: key \"{name}\" is given twice (quoted and as a bare "
+                             "dotted key); give it once")
         else:
             out[name] = val
     return out
 
 
 def canonical(value: Any) -> str:
-    """The JSON text of a grid value (tuples as lists), used to compare values."""
+    """The JSON text of a grid value (tuples as lists), as shown in messages."""
     return json.dumps(value, sort_keys=True)
+
+
+def _same(value: Any) -> Any:
+    """Numbers as floats (``1`` and ``1.0`` are one value), lists recursively."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, (int, float)):
+        try:
+            return float(value)
+        except OverflowError:
+            return value
+    if isinstance(value, (list, tuple)):
+        return [_same(x) for x in value]
+    if isinstance(value, Mapping):
+        return {str(k): _same(x) for k, x in value.items()}
+    return value
+
+
+def identity(value: Any) -> str:
+    """The text that identifies a grid value: equal numbers (``1``, ``1.0``) give one text.
+
+    Used to find repeated values and to match a point with its journal row.
+    """
+    try:
+        return json.dumps(_same(value), sort_keys=True)
+    except (TypeError, ValueError):
+        return repr(value)
 
 
 def freeze(value: Any) -> Any:
@@ -105,10 +137,13 @@ class SweepSettings:
                                  f"got {values!r}")
             if len(values) == 0:
                 raise InputError(f"sweep: \"{key}\" has an empty grid (give at least one value)")
-            texts = [canonical(x) for x in values]
-            dup = next((t for i, t in enumerate(texts) if t in texts[:i]), None)
-            if dup is not None:
-                raise InputError(f"sweep: \"{key}\" repeats the value {dup}")
+            seen_values: dict[str, Any] = {}
+            for x in values:
+                same = seen_values.setdefault(identity(x), x)
+                if same is not x:
+                    shown = canonical(x) if canonical(x) == canonical(same) else \
+                        f"{canonical(x)} (= {canonical(same)})"
+                    raise InputError(f"sweep: \"{key}\" repeats the value {shown}")
             out.append((key, tuple(freeze(x) for x in values)))
         object.__setattr__(self, "grid", tuple(out))
         if self.size > MAX_POINTS:

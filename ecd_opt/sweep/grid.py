@@ -17,21 +17,28 @@ swept; ``efficiency.*`` is read as ``drive.*``, the table's old name);
 each value alone is accepted by its table (type, length, range), or, for
 a key that needs another swept key (``springs.rest_range`` needs
 ``springs.stiffness_max``), with the first values of the other swept keys;
-each combination is a valid config (e.g. ``quadrature.points >= 4 m + 1``)
-and a valid efficiency problem (``W_out > 0``, A and B reachable, the fine
-grid finer than the refined nodes).
+each combination of the swept keys of one table is accepted by that table;
+each combination of the values that a cross-table check reads is valid: a
+config (``quadrature.points >= 4 m + 1``, a fine grid of at most
+:data:`~ecd_opt.config.core.FINE_MAX` nodes), a problem ``ecd-opt solve``
+accepts (``harmonics x points`` at most
+:data:`~ecd_opt.config.size.SIZE_MAX`, the fine grid finer than the refined
+nodes) and a valid efficiency problem (``W_out > 0``, A and B reachable
+within the joint limits). So the time taken grows with the distinct values
+of the keys that are checked together, not with the number of points.
 """
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ..config.core import Config
-from ..config.sweep import canonical, thaw
+from ..config.core import Config, build_table
+from ..config.size import check_solve_size
+from ..config.sweep import SweepSettings, canonical, identity, thaw
 from ..errors import InputError
 
 __all__ = ["SweepPoint", "expand_grid", "sweepable_keys"]
@@ -57,8 +64,8 @@ class SweepPoint:
 
     @property
     def key(self) -> str:
-        """Canonical JSON of :attr:`values`: identifies the point across runs."""
-        return canonical(self.values)
+        """The identity of :attr:`values` (equal numbers alike): the point across runs."""
+        return identity(self.values)
 
 
 def sweepable_keys() -> dict[str, tuple[str, ...]]:
@@ -82,24 +89,88 @@ def _split(key: str) -> tuple[str, str]:
     return _ALIASES.get(table, table), name
 
 
-def _with(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
-    d = copy.deepcopy(base)
-    for key, val in changes.items():
-        table, name = _split(key)
-        d.setdefault(table, {})[name] = val
-    return d
+#: cross-table checks of a point, each with the fields of every table it reads (``None``:
+#: the whole table): the combinations of only these are checked, not every point
+_FIELDS_SOLVE_SIZE: dict[str, tuple[str, ...] | None] = {
+    "fourier": None, "quadrature": None, "solve": ("fine_factor", "max_refinements")}
+_FIELDS_EFFICIENCY: dict[str, tuple[str, ...] | None] = {
+    "task": None, "arm": ("l1", "l2"),
+    "solve": ("q_min", "q_max", "keep_elbow", "elbow_margin")}
 
 
-def _check_efficiency(cfg: Config) -> None:
-    # the cheap checks of EfficiencyProblem.build, done here before any build
-    from ..efficiency.problem import check_efficiency_task
-
-    check_efficiency_task(cfg)
-    cfg.task.joint_endpoints(cfg.arm)
+def _check_solve_size(cfg: Config) -> None:
+    # Config itself checks points >= 4 m + 1 and the fine grid; these are solve's own limits
+    check_solve_size(cfg, warn=False)
     st = cfg.solve
     if st.fine_factor < 2 ** (st.max_refinements + 1):
         raise InputError(f"solve.fine_factor must be >= 2^(max_refinements + 1) = "
                          f"{2 ** (st.max_refinements + 1)}, got {st.fine_factor}")
+
+
+def _check_efficiency(cfg: Config) -> None:
+    # the cheap checks of EfficiencyProblem.build (W_out > 0, A and B reachable within the
+    # joint limits), done here before any build
+    from ..efficiency.problem import check_efficiency_task
+
+    check_efficiency_task(cfg)
+
+
+def _where(keys: list[str], values: list[tuple[Any, ...]], idx: dict[int, int]) -> str:
+    return ", ".join(f"\"{keys[i]}\" = {canonical(values[i][j])}" for i, j in sorted(idx.items()))
+
+
+class _Tables:
+    """The table objects of the grid: each distinct combination of a table's swept values."""
+
+    def __init__(self, base: Config, keys: list[str], values: list[tuple[Any, ...]]) -> None:
+        self.base, self.keys, self.values = base, keys, values
+        self.columns: dict[str, list[int]] = {}
+        for i, key in enumerate(keys):
+            self.columns.setdefault(_split(key)[0], []).append(i)
+        self.objects: dict[str, dict[tuple[int, ...], Any]] = {}
+
+    def build(self) -> None:
+        """Build (and so validate) every table object; the first bad one raises."""
+        base = self.base.to_dict()
+        for table, cols in self.columns.items():
+            built = {}
+            for combo in itertools.product(*(range(len(self.values[i])) for i in cols)):
+                changes = {_split(self.keys[i])[1]: self.values[i][j]
+                           for i, j in zip(cols, combo)}
+                try:
+                    built[combo] = build_table(table, {**base.get(table, {}), **changes})
+                except InputError as exc:
+                    where = _where(self.keys, self.values, dict(zip(cols, combo)))
+                    raise InputError(f"sweep: {where}: {exc}") from None
+            self.objects[table] = built
+
+    def of_point(self, combo: tuple[int, ...]) -> dict[str, Any]:
+        """``{table: object}`` of the swept tables at the point ``combo`` (value indices)."""
+        return {t: self.objects[t][tuple(combo[i] for i in cols)]
+                for t, cols in self.columns.items()}
+
+    def check(self, fields: dict[str, tuple[str, ...] | None],
+              check: Callable[[Config], None]) -> None:
+        """Run ``check`` once per distinct combination of the ``fields`` it reads."""
+        options: list[list[tuple[dict[int, int], Any]]] = []
+        names: list[str] = []
+        for table, wanted in fields.items():
+            if table not in self.columns:
+                continue
+            cols = self.columns[table]
+            seen: dict[Any, tuple[dict[int, int], Any]] = {}
+            for combo, obj in self.objects[table].items():
+                proj = obj if wanted is None else tuple(repr(getattr(obj, f)) for f in wanted)
+                seen.setdefault(proj, (dict(zip(cols, combo)), obj))
+            options.append(list(seen.values()))
+            names.append(table)
+        for pick in itertools.product(*options):
+            idx = {i: j for where, _obj in pick for i, j in where.items()}
+            try:
+                check(dataclasses.replace(self.base, **{t: o for t, (_w, o) in zip(names, pick)}))
+            except InputError as exc:
+                raise InputError(f"sweep: {_where(self.keys, self.values, idx) or 'every point'}"
+                                 f": {exc}") from None
 
 
 def expand_grid(config: Config) -> list[SweepPoint]:
@@ -121,6 +192,14 @@ def expand_grid(config: Config) -> list[SweepPoint]:
         For a missing or empty ``[sweep]`` table, an unknown key, a value
         its table rejects, or a point that is not a valid efficiency
         problem (see the module docstring).
+
+    Notes
+    -----
+    The checks take time in proportion to the number of distinct values of
+    each table and of the keys that a cross-table check reads together
+    (``fourier.harmonics`` with ``quadrature.points``; the task with the
+    link lengths and joint limits), not to the number of points: a grid of
+    10^5 points over independent keys is checked in well under a second.
     """
     grid = config.sweep.grid
     if not grid:
@@ -139,27 +218,34 @@ def expand_grid(config: Config) -> list[SweepPoint]:
         if name not in allowed[table]:
             raise InputError(f"sweep: unknown key \"{key}\": [{table}] has no key {name!r}; "
                              f"allowed: {', '.join(allowed[table])}")
-    base = config.to_dict()
-    base.pop("sweep", None)
-    first = {k: thaw(vals[0]) for k, vals in grid}
-    for key, grid_values in grid:
-        for val in grid_values:
+    base = dataclasses.replace(config, sweep=SweepSettings())
+    keys = [k for k, _ in grid]
+    values = [tuple(thaw(x) for x in vals) for _, vals in grid]
+    _check_each_value(base, keys, values)
+    tabs = _Tables(base, keys, values)
+    tabs.build()
+    tabs.check(_FIELDS_SOLVE_SIZE, _check_solve_size)
+    tabs.check(_FIELDS_EFFICIENCY, _check_efficiency)
+    points = []
+    for i, combo in enumerate(itertools.product(*(range(len(v)) for v in values))):
+        cfg = dataclasses.replace(base, **tabs.of_point(combo))
+        points.append(SweepPoint(index=i, values={k: values[c][j] for c, (k, j) in
+                                                  enumerate(zip(keys, combo))}, config=cfg))
+    return points
+
+
+def _check_each_value(base: Config, keys: list[str], values: list[tuple[Any, ...]]) -> None:
+    """Each value alone in its table (or with the first values of its table's other keys)."""
+    d = base.to_dict()
+    for i, key in enumerate(keys):
+        table, name = _split(key)
+        others = {_split(k)[1]: values[c][0] for c, k in enumerate(keys)
+                  if c != i and _split(k)[0] == table}
+        for val in values[i]:
             try:
-                Config.from_dict(_with(base, {key: thaw(val)}))
+                build_table(table, {**d.get(table, {}), name: val})
             except InputError as exc:
                 try:  # a key that needs another swept key (springs.rest_range)
-                    Config.from_dict(_with(base, {**first, key: thaw(val)}))
+                    build_table(table, {**d.get(table, {}), **others, name: val})
                 except InputError:
                     raise InputError(f"sweep: \"{key}\" = {canonical(val)}: {exc}") from None
-    keys = [k for k, _ in grid]
-    points = []
-    for i, combo in enumerate(itertools.product(*(vals for _, vals in grid))):
-        values = {k: thaw(x) for k, x in zip(keys, combo)}
-        where = ", ".join(f"{k} = {canonical(x)}" for k, x in values.items())
-        try:
-            cfg = Config.from_dict(_with(base, values))
-            _check_efficiency(cfg)
-        except InputError as exc:
-            raise InputError(f"sweep: point {i} ({where}): {exc}") from None
-        points.append(SweepPoint(index=i, values=values, config=cfg))
-    return points

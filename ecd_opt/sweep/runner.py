@@ -9,9 +9,13 @@ result); a rerun of the same sweep into the same folder solves only the
 points that are not done.
 
 :func:`run_sweep` validates everything first (every point's config, the
-backend, the output folder, a journal of another sweep), so bad input
-raises :class:`~ecd_opt.errors.InputError` before any solve and before
-anything is written. Each worker process solves its points with the main
+backend, the output folder: a folder with anything but this sweep's own
+files, or a journal of another sweep), so bad input raises
+:class:`~ecd_opt.errors.InputError` before any solve and before anything is
+written. A point interrupted by Ctrl-C (or SIGTERM), even one whose
+interrupt a CasADi call turned into an error, is not a result: nothing is
+journalled for it and the interrupt is raised. At most one worker per
+point to solve is started. Each worker process solves its points with the main
 job (:func:`ecd_opt.job.run_job`), reusing the NLPs it built for the same
 harmonics, nodes and ``tb_fraction`` (:mod:`ecd_opt._worker`); points are
 submitted grouped by that key.
@@ -20,6 +24,7 @@ submitted grouped by that key.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 import time
 from collections.abc import Callable
@@ -28,7 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar
 
-from .. import _worker
+from .. import _interrupt, _worker
 from .._io import save_figure
 from .._rundir import check_out_dir, lock_folder
 from ..config.core import Config
@@ -36,7 +41,15 @@ from ..parallel import Backend, open_executor, run_tasks
 from ..result import ResultContract
 from ..status import SolveStatus
 from .grid import SweepPoint, expand_grid
-from .table import JOURNAL_NAME, SweepJournal, fingerprint, write_tables
+from .table import (
+    JOURNAL_NAME,
+    TABLE_NAMES,
+    SweepJournal,
+    check_sweep_folder,
+    fingerprint,
+    record_files,
+    write_tables,
+)
 
 __all__ = ["SweepProgress", "SweepResult", "run_sweep", "figure_names"]
 
@@ -184,19 +197,19 @@ def run_sweep(
     be.check_reachable()
     keys = config.sweep.keys
     base = config.to_dict()
-    fp = fingerprint({k: d for k, d in base.items() if k != "sweep"}, keys)
+    base.pop("sweep", None)
+    fp = fingerprint(base, keys)
+    names = (JOURNAL_NAME, *TABLE_NAMES, *figure_names(keys))
     out_dir = None if out is None else check_out_dir(out)
-    with contextlib.ExitStack() as stack:
+    with contextlib.ExitStack() as stack, _interrupt.watching(sigterm=False):
         done: dict[str, dict[str, Any]] = {}
         if out_dir is not None:
-            journal = out_dir / JOURNAL_NAME
-            if journal.exists():  # a journal of another sweep: refused before any change
-                SweepJournal.read_rows(journal, fp)
-            # one sweep at a time per folder; a refused run leaves no folder behind
-            stack.enter_context(lock_folder(out_dir))
-            out_dir.mkdir(exist_ok=True)
+            # one sweep at a time per folder, never beside other files; a refused run
+            # leaves no folder behind
+            stack.enter_context(lock_folder(
+                out_dir, check=lambda d: check_sweep_folder(d, fp, names)))
             by_key = {p.key: p for p in points}
-            for row in SweepJournal.read_rows(journal, fp):
+            for row in SweepJournal.read_rows(out_dir / JOURNAL_NAME, fp):
                 p = by_key.get(_row_key(row, keys))
                 if p is not None:
                     done[p.key] = {**row, "point": p.index}
@@ -204,11 +217,36 @@ def run_sweep(
                       key=lambda p: _worker.efficiency_key(p.config))
         logger.info("sweep: %d points, %d done earlier, %d to solve on %s", len(points),
                     len(done), len(todo), be.scheduler)
-        return _run(config, points, todo, done, be, keys, base, fp, out_dir, plots, on_point,
-                    executor, t0)
+        return _run(points, todo, done, _fewer_workers(be, len(todo)), keys, base, fp,
+                    out_dir, plots, on_point, executor, t0)
 
 
-def _run(config: Config, points: list[SweepPoint], todo: list[SweepPoint],
+def _fewer_workers(be: Backend, tasks: int) -> Backend:
+    """``be`` with at most one worker per task (a one-point grid starts one worker)."""
+    n = be.n_workers
+    if be.scheduler in ("processes", "local") and n is not None and tasks < n:
+        return dataclasses.replace(be, workers=max(tasks, 1))
+    return be
+
+
+def _task_config(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+    """The point's config as a mapping: ``base`` with the swept values (already validated)."""
+    from .grid import _split
+
+    d = dict(base)
+    for key, val in values.items():
+        table, name = _split(key)
+        d[table] = {**d.get(table, {}), name: val}
+    return d
+
+
+def _interrupted(row: dict[str, Any]) -> bool:
+    """Whether a point's row stands for a Ctrl-C or SIGTERM (a CasADi call swallowed it)."""
+    return _interrupt.requested() or (
+        row.get("status") == "error" and "KeyboardInterrupt" in str(row.get("message")))
+
+
+def _run(points: list[SweepPoint], todo: list[SweepPoint],
          done: dict[str, dict[str, Any]], be: Backend, keys: tuple[str, ...],
          base: dict[str, Any], fp: str, out_dir: Path | None, plots: bool,
          on_point: Callable[[SweepProgress], None] | None, executor: Executor | None,
@@ -216,14 +254,18 @@ def _run(config: Config, points: list[SweepPoint], todo: list[SweepPoint],
     reused = len(done)
     journal = None
     if out_dir is not None:
+        record_files(out_dir, (JOURNAL_NAME,))
         journal = SweepJournal(out_dir / JOURNAL_NAME, fp, keys)
-        journal.open(sorted(done.values(), key=lambda r: r["point"]))
+        journal.open()
     rows = dict(done)
     t_run = time.perf_counter()
-    tasks = [_worker.PointTask(index=p.index, values=p.values, config=p.config.to_dict())
-             for p in todo]
+    tasks = [_worker.PointTask(index=p.index, values=p.values,
+                               config=_task_config(base, p.values)) for p in todo]
 
     def finished(i: int, row: dict[str, Any]) -> None:
+        if _interrupted(row):  # an interrupted point is not a result: nothing is journalled
+            _interrupt.check()
+            raise KeyboardInterrupt
         rows[todo[i].key] = row
         if journal is not None:
             journal.append(row)
@@ -246,17 +288,18 @@ def _run(config: Config, points: list[SweepPoint], todo: list[SweepPoint],
     finally:
         if journal is not None:
             journal.close()
+    _interrupt.check()
     ordered = tuple(rows[p.key] for p in points)
     failed = sum(1 for r in ordered if not r.get("success"))
     stats = {"seconds": time.perf_counter() - t0, "points": len(points),
              "computed": len(todo), "reused": reused, "failed": failed,
-             "backend": be.scheduler, "workers": be.n_workers}
+             "backend": be.scheduler, "workers": be.n_workers if tasks else 0}
     message = (f"{failed} of {len(points)} points failed" if failed
                else "all points solved")
     files: list[Path] = []
     if out_dir is not None:
-        meta = {"success": not failed, "message": message, "stats": stats,
-                "config": {k: d for k, d in base.items() if k != "sweep"}}
+        meta = {"success": not failed, "message": message, "stats": stats, "config": base}
+        record_files(out_dir, TABLE_NAMES + (figure_names(keys) if plots else ()))
         files += write_tables(out_dir, keys, ordered, meta)
         if plots:
             files += _write_figures(out_dir, keys, ordered)
@@ -267,9 +310,9 @@ def _run(config: Config, points: list[SweepPoint], todo: list[SweepPoint],
 
 
 def _row_key(row: dict[str, Any], keys: tuple[str, ...]) -> str:
-    from ..config.sweep import canonical
+    from ..config.sweep import identity
 
-    return canonical({k: row.get(k) for k in keys})
+    return identity({k: row.get(k) for k in keys})
 
 
 def _write_figures(out: Path, keys: tuple[str, ...],

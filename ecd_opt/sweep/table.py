@@ -23,6 +23,11 @@ The journal ``sweep.rows.jsonl`` in the output folder has a header line
 (the fingerprint of the base config and the swept keys) and then one JSON
 row per finished point, appended and flushed as each point finishes, so an
 interrupted sweep resumes where it stopped. JSON keeps every float exactly.
+The journal only grows: a rerun appends, never rewrites (a grid that lost a
+value keeps that value's rows), and an interrupted point writes no row.
+``.ecd-opt-sweep.json`` lists the files the sweep wrote in the folder
+(:func:`record_files`, updated before they are written); a sweep writes
+only into a folder that holds nothing else (:func:`check_sweep_folder`).
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ import csv
 import hashlib
 import io
 import json
+import logging
 import math
 import os
 from collections.abc import Iterable, Sequence
@@ -38,12 +44,18 @@ from pathlib import Path
 from typing import IO, Any
 
 from .._io import to_jsonable, write_json, write_text
+from .._rundir import MANIFEST, SWEEP_MANIFEST, foreign_entries
 from ..errors import InputError
 
-__all__ = ["JOURNAL_NAME", "RESULT_COLUMNS", "SweepJournal", "columns", "error_row",
-           "fingerprint", "point_row", "write_tables"]
+__all__ = ["JOURNAL_NAME", "RESULT_COLUMNS", "TABLE_NAMES", "SweepJournal",
+           "check_sweep_folder", "columns", "error_row", "fingerprint", "point_row",
+           "record_files", "sweep_files", "write_tables"]
+
+_log = logging.getLogger(__name__)
 
 JOURNAL_NAME = "sweep.rows.jsonl"
+#: the tables of a sweep
+TABLE_NAMES: tuple[str, ...] = ("sweep.csv", "sweep.json")
 
 #: columns after ``point`` and the swept keys
 RESULT_COLUMNS: tuple[str, ...] = (
@@ -144,11 +156,32 @@ def fingerprint(base: dict[str, Any], keys: Sequence[str]) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-class SweepJournal:
-    """The append-only journal of finished rows in an output folder.
+#: result columns that hold a number or nothing (``null``) in a journal row
+_NUMBER_COLUMNS = ("eta", "eta_free", "price", "T", "phi12_avg", "E1_avg", "E2_avg",
+                   "energy_ratio", "gamma", "gamma_21", "eta_rigid", "saving", "seconds")
 
-    Use :meth:`open`, which reads the rows already there, then
-    :meth:`append` each new row; :meth:`close` at the end.
+
+def _is_row(row: Any) -> bool:
+    """Whether a parsed journal line is a row this package wrote (else it is skipped)."""
+    if not isinstance(row, dict):
+        return False
+    if not isinstance(row.get("success"), bool) or not isinstance(row.get("status"), str):
+        return False
+    for c in _NUMBER_COLUMNS:
+        x = row.get(c)
+        if x is not None and (isinstance(x, bool) or not isinstance(x, (int, float))
+                              or not math.isfinite(x)):
+            return False
+    return True
+
+
+class SweepJournal:
+    """The journal of finished rows in an output folder: it only ever grows.
+
+    Use :meth:`open` (which creates it with its header, or checks the header
+    of the one there), then :meth:`append` each new row; :meth:`close` at
+    the end. Rows of points that are no longer in the grid stay in it (a
+    later grid that has them again reuses them).
     """
 
     def __init__(self, path: Path, fp: str, keys: Sequence[str]) -> None:
@@ -158,44 +191,66 @@ class SweepJournal:
         self._fh: IO[str] | None = None
 
     @classmethod
-    def read_rows(cls, path: Path, fp: str) -> list[dict[str, Any]]:
+    def check_header(cls, path: Path, fp: str) -> None:
+        """Raise :class:`InputError` if the journal ``path`` is of another sweep."""
+        cls.read_rows(path, fp, header_only=True)
+
+    @classmethod
+    def read_rows(cls, path: Path, fp: str, *, header_only: bool = False
+                  ) -> list[dict[str, Any]]:
         """The rows of an existing journal (``[]`` if there is none).
+
+        A line that is not a row (torn by a kill, ``null``, edited) is skipped
+        with a log message: its point is solved again.
 
         Raises
         ------
         InputError
             If the journal belongs to a sweep of another base config or
-            other swept keys. A torn last line (a killed run) is dropped.
+            other swept keys, or cannot be read.
         """
         if not path.exists():
             return []
         try:
-            lines = path.read_text(encoding="utf-8").splitlines()
-        except OSError as exc:
-            raise InputError(f"{path} cannot be read: {exc.strerror or exc}") from None
-        if not lines:
+            with open(path, encoding="utf-8") as fh:
+                head_line = fh.readline()
+                rest = [] if header_only else fh.read().splitlines()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"{path} cannot be read: {getattr(exc, 'strerror', None) or exc}"
+                             ) from None
+        if not head_line:
             return []
         try:
-            head = json.loads(lines[0])
-        except json.JSONDecodeError:
-            head = {}
-        if head.get("fingerprint") != fp:
+            head = json.loads(head_line)
+        except ValueError:
+            head = None
+        if not isinstance(head, dict) or head.get("fingerprint") != fp:
             raise InputError(f"{path} holds rows of another sweep (different config or swept "
                              "keys); use another --out or remove that file")
         rows = []
-        for line in lines[1:]:
+        for n, line in enumerate(rest, start=2):
             try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError:
-                continue  # a line torn by a kill
+                row = json.loads(line)
+            except ValueError:
+                row = None
+            if _is_row(row):
+                rows.append(row)
+            elif line.strip():
+                _log.info("%s line %d is not a row of this sweep: skipped", path, n)
         return rows
 
-    def open(self, rows: Iterable[dict[str, Any]]) -> None:
-        """Rewrite the journal with its header and ``rows`` (atomically), then append."""
+    def open(self) -> None:
+        """Create the journal with its header (or keep the one there), then append to it."""
         head = json.dumps({"fingerprint": self.fingerprint, "keys": list(self.keys)})
-        text = "".join(_line(r) for r in rows)
-        write_text(self.path, head + "\n" + text)
+        if not self.path.exists() or self.path.stat().st_size == 0:
+            write_text(self.path, head + "\n")
         self._fh = open(self.path, "a", encoding="utf-8")
+        with open(self.path, "rb") as fh:
+            fh.seek(-1, os.SEEK_END)
+            torn = fh.read(1) != b"\n"
+        if torn:  # a line cut by a kill: the next row starts on a line of its own
+            self._fh.write("\n")
+            self._fh.flush()
 
     def append(self, row: dict[str, Any]) -> None:
         """Append one row and push it to disk."""
@@ -210,6 +265,65 @@ class SweepJournal:
         if self._fh is not None:
             self._fh.close()
             self._fh = None
+
+
+def sweep_files(out: Path) -> set[str]:
+    """The files a sweep wrote in ``out``: its manifest's list (empty when there is none).
+
+    Raises
+    ------
+    InputError
+        If the manifest is damaged.
+    """
+    path = out / SWEEP_MANIFEST
+    if not path.exists():
+        return set()
+    try:
+        man = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        man = None
+    files = man.get("files") if isinstance(man, dict) else None
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        raise InputError(f"--out {str(out)!r}: its {SWEEP_MANIFEST} is damaged, so which files "
+                         "are the sweep's is unknown; choose another folder")
+    return set(files)
+
+
+def record_files(out: Path, names: Iterable[str]) -> None:
+    """Add ``names`` to the sweep manifest of ``out`` (before they are written)."""
+    files = sweep_files(out)
+    new = files | set(names)
+    if new != files or not (out / SWEEP_MANIFEST).exists():
+        write_text(out / SWEEP_MANIFEST, json.dumps({"command": "sweep",
+                                                      "files": sorted(new)}, indent=2) + "\n")
+
+
+def check_sweep_folder(out: Path, fp: str, names: Iterable[str] = (),
+                       option: str = "--out") -> None:
+    """Raise :class:`InputError` unless the sweep of fingerprint ``fp`` may write into ``out``.
+
+    ``out`` may be absent, empty, or hold the same sweep (its journal, and
+    files its manifest lists) and nothing else; a single run's folder, a
+    user's file or a journal of another sweep is refused. ``names``: the
+    files this sweep writes, accepted beside its own journal when there is no
+    manifest yet (a folder of a version that wrote none).
+    """
+    if not out.is_dir():
+        return
+    if (out / MANIFEST).exists():
+        raise InputError(f"{option} {str(out)!r} holds a run of ecd-opt (not a sweep); a sweep "
+                         "never writes into a single run's folder: choose another folder")
+    journal = out / JOURNAL_NAME
+    SweepJournal.check_header(journal, fp)
+    allowed = {JOURNAL_NAME, SWEEP_MANIFEST, *sweep_files(out)}
+    if journal.is_file() and not (out / SWEEP_MANIFEST).exists():
+        allowed |= set(names)
+    bad = foreign_entries(out, allowed)
+    if bad:
+        more = f" and {len(bad) - 1} more" if len(bad) > 1 else ""
+        raise InputError(f"{option} {str(out)!r} holds {bad[0]!r}{more}, which no ecd-opt "
+                         "sweep there wrote (a sweep writes only beside its own files): move "
+                         "it away or choose another folder")
 
 
 def _line(row: dict[str, Any]) -> str:
