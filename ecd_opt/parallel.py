@@ -44,9 +44,11 @@ import contextlib
 import logging
 import multiprocessing
 import os
+import signal
 import socket
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -58,8 +60,8 @@ import numpy as np
 from . import _validate as v
 from .errors import InputError
 
-__all__ = ["SCHEDULERS", "Backend", "SerialExecutor", "dask_available", "in_worker",
-           "open_executor", "run_tasks", "task_seeds"]
+__all__ = ["MAX_WORKERS", "SCHEDULERS", "Backend", "SerialExecutor", "dask_available",
+           "in_worker", "open_executor", "run_tasks", "task_seeds"]
 
 logger = logging.getLogger(__name__)
 
@@ -71,6 +73,12 @@ START_METHOD = "spawn"
 
 #: set to "1" in the processes of the ``processes`` pool (see :func:`in_worker`)
 _WORKER_ENV = "ECD_OPT_WORKER"
+#: most worker processes of ``processes`` and ``local`` (``--workers``)
+MAX_WORKERS = 256
+#: seconds between two looks of a pool worker at its parent (it exits when the parent is gone)
+PARENT_POLL = 0.2
+#: the largest first message a Dask scheduler sends (its handshake is about 60 bytes)
+_HANDSHAKE_MAX = 1 << 20
 
 _T = TypeVar("_T")
 _R = TypeVar("_R")
@@ -108,8 +116,34 @@ class SerialExecutor(Executor):
             self._shutdown = True
 
 
-def _mark_worker() -> None:
+def _mark_worker(parent: int | None = None) -> None:
+    """Initializer of a pool worker: mark it, leave Ctrl-C to the parent, die with the parent.
+
+    ``SIGINT`` is ignored (a Ctrl-C reaches the whole process group; the
+    parent stops the workers itself), and a daemon thread ends the worker
+    when its parent process is gone (killed, even by ``kill -9``), so no
+    worker outlives the run holding the caller's terminal.
+    """
     os.environ[_WORKER_ENV] = "1"
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent is None:
+        return
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="ecd-opt-parent-watch", daemon=True).start()
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes now (their tasks are abandoned)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    logger.debug("stopped %d worker processes", len(procs))
 
 
 def in_worker() -> bool:
@@ -151,8 +185,9 @@ class Backend:
         ``"serial"``, ``"processes"``, ``"local"`` (a Dask ``LocalCluster``)
         or ``"tcp://HOST:PORT"`` (a running Dask scheduler).
     workers : int or None
-        Worker processes (>= 1) of ``processes`` and ``local``; ``None``
-        means one per core. Must be ``None`` or 1 for ``serial``; ignored
+        Worker processes (1 to :data:`MAX_WORKERS`) of ``processes`` and
+        ``local``; ``None`` means one per core. A sweep starts at most one
+        per point it solves. Must be ``None`` or 1 for ``serial``; ignored
         by ``tcp://`` (the cluster has its own workers).
     connect_timeout : float
         Seconds to wait for a ``tcp://`` scheduler (> 0).
@@ -176,7 +211,8 @@ class Backend:
         if s.startswith("tcp://"):
             _host_port(s)
         if self.workers is not None:
-            object.__setattr__(self, "workers", v.integer("--workers", self.workers, 1, 4096))
+            object.__setattr__(self, "workers",
+                               v.integer("--workers", self.workers, 1, MAX_WORKERS))
             if s == "serial" and self.workers != 1:
                 raise InputError(f"--workers must be 1 (or absent) with --scheduler serial, "
                                  f"got {self.workers}")
@@ -203,17 +239,49 @@ class Backend:
         return self.workers if self.workers is not None else (os.cpu_count() or 1)
 
     def check_reachable(self) -> None:
-        """For ``tcp://``: raise :class:`InputError` unless the port accepts a connection."""
+        """For ``tcp://``: raise :class:`InputError` unless a Dask scheduler answers there.
+
+        A Dask scheduler sends its handshake as soon as a connection is
+        accepted; a port that refuses, a peer that stays silent (or waits for
+        a request, like an HTTP server) for ``min(connect_timeout, 5)``
+        seconds, or one that sends anything else is refused in one line.
+        """
         if not self.scheduler.startswith("tcp://"):
             return
         host, port = _host_port(self.scheduler)
+        wait = min(self.connect_timeout, 5.0)
         try:
-            with socket.create_connection((host, port), timeout=min(self.connect_timeout, 5.0)):
-                pass
+            with socket.create_connection((host, port), timeout=wait) as sock:
+                sock.settimeout(wait)
+                head = _recv_exactly(sock, 8)
+                size = int.from_bytes(head, "little")
+                if not 0 < size <= _HANDSHAKE_MAX:
+                    raise _NotDask
+                _recv_exactly(sock, size)
+        except _NotDask:
+            raise InputError(f"--scheduler {self.scheduler}: the peer there does not speak "
+                             "Dask's protocol (is it a `dask scheduler`?)") from None
+        except TimeoutError:
+            raise InputError(f"--scheduler {self.scheduler}: no Dask scheduler answered within "
+                             f"{wait:g} s (is `dask scheduler` running there?)") from None
         except OSError as exc:
             raise InputError(f"--scheduler {self.scheduler} is unreachable: "
                              f"{exc.strerror or exc} (is `dask scheduler` running there?)"
                              ) from None
+
+
+class _NotDask(Exception):
+    """The peer of a ``tcp://`` address sent something that is not a Dask handshake."""
+
+
+def _recv_exactly(sock: socket.socket, n: int) -> bytes:
+    buf = b""
+    while len(buf) < n:
+        part = sock.recv(n - len(buf))
+        if not part:
+            raise _NotDask
+        buf += part
+    return buf
 
 
 def _host_port(address: str) -> tuple[str, int]:
@@ -257,10 +325,12 @@ def open_executor(backend: Backend | str = "serial", workers: int | None = None
         n = be.n_workers or 1
         logger.info("starting %d worker processes (%s)", n, START_METHOD)
         pool = ProcessPoolExecutor(max_workers=n, initializer=_mark_worker,
+                                   initargs=(os.getpid(),),
                                    mp_context=multiprocessing.get_context(START_METHOD))
         try:
             yield pool
-        except BaseException:
+        except BaseException:  # Ctrl-C, SIGTERM or an error: do not wait for running tasks
+            _stop_workers(pool)
             pool.shutdown(wait=True, cancel_futures=True)
             raise
         else:
@@ -279,22 +349,52 @@ def _dask_client(be: Backend) -> Iterator[Any]:
         logger.info("starting a Dask LocalCluster with %d workers", n)
         with _quiet_dask():
             # no dashboard; its HTTP server on a free port (8787 may be taken)
+            # the workers log errors only: their warnings when an interrupted run cancels
+            # its tasks are not the user's business
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                    dashboard_address=":0", scheduler_kwargs={"dashboard": False},
-                                   silence_logs=logging.WARNING)
+                                   silence_logs=logging.ERROR)
             try:
                 with Client(cluster) as client:
+                    client.run(_ignore_sigint)  # a Ctrl-C is the parent's to handle
                     yield client
-            finally:
+            except BaseException:  # interrupted: close without Dask's complaints on stderr
+                with _silent_dask():
+                    cluster.close()
+                raise
+            else:
                 cluster.close()
         return
     be.check_reachable()
     try:
         client = Client(be.scheduler, timeout=be.connect_timeout)
-    except (OSError, TimeoutError) as exc:
-        raise InputError(f"--scheduler {be.scheduler} is unreachable: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - whatever the peer did, one line
+        raise InputError(f"--scheduler {be.scheduler} is unreachable: "
+                         f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                         ) from None
     with client:
         yield client
+
+
+def _ignore_sigint() -> None:
+    """Run in each worker of a LocalCluster: ignore ``SIGINT`` (see :func:`_mark_worker`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _silent_dask() -> Iterator[None]:
+    """No log record of Dask's at all (its shutdown after a Ctrl-C logs errors)."""
+    logs = [logging.getLogger(n) for n in ("distributed", "tornado", "asyncio")]
+    old = [(lg.level, lg.propagate, lg.disabled) for lg in logs]
+    for lg in logs:
+        lg.disabled = True
+    try:
+        yield
+    finally:
+        for lg, (level, prop, disabled) in zip(logs, old):
+            lg.setLevel(level)
+            lg.propagate = prop
+            lg.disabled = disabled
 
 
 @contextlib.contextmanager
