@@ -11,6 +11,12 @@ instruction of ``f``'s SX algorithm becomes one operation on a GCC vector of
 generation evaluates one sample per call, with scalar arithmetic and scalar
 ``sin``/``cos`` calls, which is what this removes.
 
+Compiled kernels are cached in ``$ECD_OPT_CACHE_DIR`` (default: the user
+cache folder), each ``simd-<hash>.so`` beside its SHA-256 in
+``simd-<hash>.so.sha256``; a kernel is loaded from there only when the
+folder and both files are the user's own and writable by no one else and the
+digest matches, so a library planted in a shared folder never runs.
+
 ``sin`` and ``cos`` have no vector form in C, so the graph is first built with
 :func:`poly_sincos`: three-term Cody-Waite reduction by ``pi/2`` and Taylor polynomials
 of degree 15/16 on ``[-pi/4, pi/4]`` (max abs error 2.3e-16 for
@@ -29,6 +35,7 @@ import math
 import os
 import platform
 import shutil
+import stat
 import subprocess
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
@@ -149,7 +156,13 @@ class SimdKernel:
 
     @classmethod
     def compile(cls, f: ca.Function, compiler: str, lanes: int = LANES) -> SimdKernel | None:
-        """Generate, compile and load the kernel of ``f``; ``None`` (with a warning) on failure."""
+        """Generate, compile and load the kernel of ``f``; ``None`` (with a warning) on failure.
+
+        A cached kernel is loaded only when the cache folder and the file are
+        this user's and writable by no one else, and the file's SHA-256 matches
+        the digest stored beside it; a cached library without the ``block``
+        routine is rebuilt (see :func:`_cache_dir`).
+        """
         try:
             source = generate_c(f, lanes)
         except ValueError as exc:
@@ -158,8 +171,9 @@ class SimdKernel:
         flags = compiler_flags()
         text = "\0".join([source, compiler, *flags, _cpu_id()])
         key = hashlib.sha256(text.encode()).hexdigest()[:32]
-        cached = _cache_dir() / f"simd-{key}.so"
-        lib = _load(cached) if cached.is_file() else None
+        folder = _cache_dir()
+        cached = None if folder is None else folder / f"simd-{key}.so"
+        lib = None if cached is None else _load_cached(cached)
         if lib is None:
             lib = _build(source, compiler, flags, cached)
         if lib is None:
@@ -199,14 +213,91 @@ class SimdKernel:
             Y[full:] = res[: n - full]
 
 
-def _cache_dir() -> Path:
-    """Folder of compiled kernels: ``$ECD_OPT_CACHE_DIR`` or the user cache folder."""
+def _cache_dir() -> Path | None:
+    """Folder of compiled kernels, ``$ECD_OPT_CACHE_DIR`` or the user cache; ``None``: none.
+
+    The folder is created private (``0700``) when missing. A folder that is
+    not this user's, or that others may write to (or whose parent others may
+    write to without the sticky bit, so that they could swap the folder), is
+    not used: a warning is logged and kernels are compiled afresh.
+    """
     env = os.environ.get(CACHE_ENV)
     if env:
-        return Path(env)
-    import platformdirs
+        folder = Path(env)
+    else:
+        import platformdirs
 
-    return Path(platformdirs.user_cache_dir("ecd-opt", appauthor=False)) / "kernels"
+        folder = Path(platformdirs.user_cache_dir("ecd-opt", appauthor=False)) / "kernels"
+    try:
+        folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = os.stat(folder)
+        parent = os.stat(folder.parent)
+    except OSError as exc:
+        _log.info("kernel cache %s not usable (%s): kernels are not cached", folder, exc)
+        return None
+    problem = _unsafe(st, "folder")
+    if problem is None and parent.st_mode & 0o022 and not parent.st_mode & stat.S_ISVTX \
+            and parent.st_uid != os.geteuid():
+        problem = f"its parent {folder.parent} can be written by others"
+    if problem is not None:
+        _log.warning("kernel cache %s is not used: %s; kernels are compiled afresh (point %s "
+                     "at a folder only you can write)", folder, problem, CACHE_ENV)
+        return None
+    return folder
+
+
+def _unsafe(st: os.stat_result, what: str) -> str | None:
+    """Why a cache folder or file with this ``stat`` must not be trusted (``None``: it may)."""
+    if hasattr(os, "geteuid") and st.st_uid != os.geteuid():
+        return f"the {what} belongs to another user (uid {st.st_uid})"
+    if st.st_mode & 0o022:
+        return f"the {what} can be written by others (mode {stat.S_IMODE(st.st_mode):o})"
+    return None
+
+
+def _digest_path(cached: Path) -> Path:
+    return cached.with_name(cached.name + ".sha256")
+
+
+def _load_cached(cached: Path) -> Any:
+    """The cached kernel ``cached`` if it may be trusted and works, else ``None``.
+
+    Trusted: a regular file (not a link) and its digest file, both this
+    user's and writable by no one else, the file's SHA-256 equal to the
+    digest. Works: it loads and has the ``block`` routine.
+    """
+    digest_file = _digest_path(cached)
+    try:
+        st = os.lstat(cached)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        _log.info("cached SIMD kernel %s not readable (%s): rebuilding", cached, exc)
+        return None
+    try:
+        dst = os.lstat(digest_file)
+        want = digest_file.read_text(encoding="ascii").strip()
+        data = cached.read_bytes()
+    except (OSError, UnicodeDecodeError) as exc:
+        _log.info("cached SIMD kernel %s has no readable digest (%s): rebuilding", cached, exc)
+        return None
+    problem = None
+    for s, what in ((st, "file"), (dst, "digest file")):
+        if not stat.S_ISREG(s.st_mode):
+            problem = f"the {what} is not a regular file"
+        problem = problem or _unsafe(s, what)
+    if problem is None and hashlib.sha256(data).hexdigest() != want:
+        problem = "its SHA-256 differs from the digest stored beside it"
+    if problem is not None:
+        _log.warning("cached SIMD kernel %s is not loaded: %s; rebuilding", cached, problem)
+        return None
+    try:
+        lib = ctypes.CDLL(str(cached))
+        lib.block  # noqa: B018 - the routine must be there
+    except (OSError, AttributeError) as exc:  # a damaged entry: rebuild it
+        _log.info("cached SIMD kernel %s not usable (%s): rebuilding", cached, exc)
+        return None
+    return lib
 
 
 def _cpu_id() -> str:
@@ -220,19 +311,14 @@ def _cpu_id() -> str:
     return f"{platform.machine()} {flags}"
 
 
-def _load(path: Path) -> Any:
-    try:
-        return ctypes.CDLL(str(path))
-    except OSError as exc:  # a damaged cache entry: rebuild it
-        _log.info("cached SIMD kernel %s not loadable (%s): rebuilding", path, exc)
-        return None
+def _build(source: str, compiler: str, flags: list[str], cached: Path | None) -> Any:
+    """Compile ``source`` and load it; keep the library in the cache when there is one.
 
-
-def _build(source: str, compiler: str, flags: list[str], cached: Path) -> Any:
-    """Compile ``source``; keep the library in the cache when it is writable.
-
-    Any failure (no writable temporary folder, compiler error, load error)
-    logs a warning and returns ``None``: the caller falls back to CasADi.
+    The library is loaded from the private build folder (a fresh path, never
+    one the process has loaded before); the cached copy and its digest are
+    written atomically, the digest last. Any failure (no writable temporary
+    folder, compiler error, load error, no ``block`` routine) logs a warning
+    and returns ``None``: the caller falls back to CasADi.
     """
     tmp: Path | None = None
     try:
@@ -245,18 +331,30 @@ def _build(source: str, compiler: str, flags: list[str], cached: Path) -> Any:
             _log.warning("SIMD kernel did not compile: %s",
                          (proc.stderr.strip().splitlines() or ["(no message)"])[-1])
             return None
-        try:  # atomic: a concurrent process sees the old entry or the whole new one
-            cached.parent.mkdir(parents=True, exist_ok=True)
-            part = cached.with_name(f".{cached.name}.{os.getpid()}.part")
-            shutil.copyfile(tmp / "kernel.so", part)
-            os.replace(part, cached)
-            return ctypes.CDLL(str(cached))
-        except OSError as exc:
-            _log.info("SIMD kernel not cached (%s)", exc)
-        return ctypes.CDLL(str(tmp / "kernel.so"))
-    except OSError as exc:
+        lib = ctypes.CDLL(str(tmp / "kernel.so"))
+        lib.block  # noqa: B018 - the routine must be there
+        if cached is not None:
+            _store(tmp / "kernel.so", cached)
+        return lib
+    except (OSError, AttributeError) as exc:
         _log.warning("SIMD kernel could not be built or loaded: %s", exc)
         return None
     finally:  # the loaded library stays mapped after its file is removed
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _store(built: Path, cached: Path) -> None:
+    """Copy ``built`` to ``cached`` with its digest (each atomically, private, digest last)."""
+    data = built.read_bytes()
+    try:  # atomic: a concurrent process sees the old entry or the whole new one
+        for path, payload in ((cached, data),
+                              (_digest_path(cached), hashlib.sha256(data).hexdigest().encode())):
+            part = path.with_name(f".{path.name}.{os.getpid()}.part")
+            fd = os.open(part, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(payload)
+            os.chmod(part, 0o700 if path == cached else 0o600)
+            os.replace(part, path)
+    except OSError as exc:
+        _log.info("SIMD kernel not cached (%s)", exc)
