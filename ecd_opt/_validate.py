@@ -64,9 +64,13 @@ def _digits(value: Any) -> int:
     return int(abs(int(value)).bit_length() * math.log10(2)) + 1
 
 
-def _show(value: Any) -> str:
+def show(value: Any) -> str:
+    """``repr(value)`` cut to 60 characters, for messages."""
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+_show = show
 
 
 def period(name: str, value: Any) -> float:

@@ -22,7 +22,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _validate as v
 from .config.core import Config
+from .config.springs import ANGLE_MAX, STIFFNESS_MAX
 from .errors import InputError
 from .fourier import FourierTrajectory
 
@@ -115,6 +117,12 @@ def stored_trajectory(data: Any, which: Which = "with_ecd",
     -------
     FourierTrajectory
         From the stored full coefficients ``c`` and period ``T``.
+
+    Raises
+    ------
+    InputError
+        Unless ``T`` is a period in ``[1e-3, 1e4]`` s and ``c`` a list of
+        ``2 (2m + 1)`` numbers in ``[-1e3, 1e3]`` rad, as in a trajectory file.
     """
     if which not in OPTIMA:
         raise InputError(f"--which must be one of {', '.join(OPTIMA)}, got {which!r}")
@@ -122,9 +130,16 @@ def stored_trajectory(data: Any, which: Which = "with_ecd",
     if not isinstance(opt, dict) or "c" not in opt or "T" not in opt:
         raise InputError(f"{source}: {which} has no stored trajectory (T and c)")
     try:
-        return FourierTrajectory.from_coefficients(opt["c"], float(opt["T"]))
+        T = v.period(f"{which}.T", opt["T"])
+        raw = opt["c"]
+        n = len(raw) if isinstance(raw, list) else -1
+        if n < 10 or n % 4 != 2:
+            raise InputError(f"{which}.c must be a list of 2 (2m + 1) numbers with m >= 2 "
+                             f"[rad], got {v.show(raw)}")
+        c = v.array(f"{which}.c", raw, (n,), v.COEFFICIENT_MAX)
+        return FourierTrajectory.from_coefficients(c, T)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"{source}: {which}: {exc}") from None
+        raise InputError(f"{source}: {exc}") from None
 
 
 def stored_spring(data: Any, which: Which = "with_ecd",
@@ -137,17 +152,27 @@ def stored_spring(data: Any, which: Which = "with_ecd",
     Raises
     ------
     InputError
-        If the stored spring is not four finite numbers.
+        If the stored spring is not four finite numbers within the ranges of
+        a ``[springs]`` table (``0 <= k <= 1e6`` N m/rad, ``|q0| <= 1e3`` rad).
     """
     opt = data.get(which) if isinstance(data, dict) else None
     raw = opt.get("spring") if isinstance(opt, dict) else None
     if raw is None:
         return None
+    name = f"{which}.spring"
     try:
-        sp = np.asarray(raw, dtype=float)
-    except (TypeError, ValueError):
-        sp = np.full(0, np.nan)
-    if sp.shape != (4,) or not np.all(np.isfinite(sp)):
-        raise InputError(f"{source}: {which}.spring must be 4 finite numbers "
-                         f"(k1, k2, k1 q01, k2 q02), got {raw!r}")
+        sp = v.array(name, raw, (4,))
+    except InputError:
+        raise InputError(f"{source}: {name} must be 4 finite numbers (k1, k2, k1 q01, k2 q02) "
+                         f"[N m/rad, N m], got {v.show(raw)}") from None
+    for i in range(2):  # as in a [springs] table: 0 <= k <= STIFFNESS_MAX, |q0| <= ANGLE_MAX
+        k, kq = float(sp[i]), float(sp[2 + i])
+        try:
+            v.nonnegative(f"{name}[{i}] (k{i + 1})", k, STIFFNESS_MAX)
+        except InputError as exc:
+            raise InputError(f"{source}: {exc}") from None
+        if abs(kq) > k * ANGLE_MAX * (1 + 1e-12):
+            raise InputError(f"{source}: {name}[{2 + i}] (k{i + 1} q0{i + 1}) = {kq!r} means a "
+                             f"rest angle beyond +-{ANGLE_MAX:g} rad (or a spring of zero "
+                             "stiffness with a torque)")
     return sp

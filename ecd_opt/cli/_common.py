@@ -8,6 +8,8 @@ import sys
 from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
+import numpy as np
+
 from .._io import dumps
 from ..config.core import Config, load_config
 from ..errors import NonFiniteResultError
@@ -66,12 +68,19 @@ def _nonfinite(obj: Any, name: str) -> Iterator[str]:
     elif isinstance(obj, (list, tuple)):
         for i, x in enumerate(obj):
             yield from _nonfinite(x, f"{name}[{i}]")
-    elif isinstance(obj, float) and not math.isfinite(obj):
+    elif isinstance(obj, np.ndarray) and obj.dtype.kind in "fc":
+        for where in np.argwhere(~np.isfinite(obj)):
+            yield f"{name}[{', '.join(str(int(j)) for j in where)}]"
+    elif isinstance(obj, (float, np.floating)) and not math.isfinite(obj):
         yield name
 
 
 def require_finite(result: Mapping[str, Any]) -> None:
-    """Raise :class:`NonFiniteResultError` naming every inf/NaN number of ``result``."""
+    """Raise :class:`NonFiniteResultError` naming every inf/NaN number of ``result``.
+
+    Give it the raw values (floats, numpy arrays): a ``to_dict()`` has already
+    turned a non-finite number into ``null``.
+    """
     bad = list(_nonfinite(result, ""))
     if bad:
         raise NonFiniteResultError(

@@ -42,6 +42,9 @@ from ._common import (
 
 NAME = "evaluate"
 HELP = "cycle averages, efficiency and checks of one trajectory"
+#: the printed averages that must be finite numbers for a result (``eta = W_out / E_in`` may
+#: be infinite: a motion that takes no energy in)
+REQUIRED_FINITE = ("T", "E1_avg", "E2_avg", "phi12_avg", "work_net", "work_pos", "E_in")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -68,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
         ev = Evaluator.from_config(config_from(args))
         traj = parse_trajectory(data, ev.averages.bmap, ev.qA, ev.qB)
     res = ev.evaluate(traj, spring=_spring(ev, traj, data, args))
-    require_finite(res.to_dict())  # an overflowed quantity is never a result: exit 1
+    # an overflowed quantity is never a result: exit 1 (the raw numbers: to_dict makes NaN null)
+    require_finite({k: getattr(res, k) for k in REQUIRED_FINITE})
     if args.json:
         emit_json(res.to_dict())
     else:
