@@ -14,7 +14,8 @@ optimum ``eta = W_out / E_in`` [-] of the default task.
 
 :func:`reproduce` runs every step (classification, gamma, witness, second
 variation, the efficiency job) and returns a :class:`Reproduction`;
-:func:`write_reproduction` writes ``reproduction.md`` and its figures.
+:func:`write_reproduction` writes ``reproduction.md`` and its figures (as one
+unit, like every run of the package).
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ from .variation.static_point import PAPER_P, PAPER_Q, StaticPointAnalysis, analy
 from .witness import Gamma12Witness, gamma12_witness
 
 __all__ = ["ReproductionRow", "Reproduction", "reproduce", "write_reproduction",
-           "PAPER_SAMPLES", "PAPER_EPS", "REPRODUCTION_FIGURES", "COMPILE_MIN_SAMPLES"]
+           "write_reproduction_files", "PAPER_SAMPLES", "PAPER_EPS", "REPRODUCTION_FIGURES",
+           "REPRODUCE_COMMAND", "COMPILE_MIN_SAMPLES"]
 
 logger = logging.getLogger(__name__)
 
@@ -50,6 +52,8 @@ PAPER_EPS = 4.0
 #: below this many samples the classification skips compiling its batch kernel
 #: (building it takes longer than evaluating a small dataset without it)
 COMPILE_MIN_SAMPLES = 200_000
+#: the command recorded in the manifest of a reproduction's folder
+REPRODUCE_COMMAND = "reproduce"
 #: figures written beside ``reproduction.md``
 REPRODUCTION_FIGURES: tuple[str, ...] = ("band.png", "coverage.png", "witness.png",
                                          "det_h.png", "path.png")
@@ -343,7 +347,12 @@ def _rows(cfg: Config, cls: ClassificationResult, g: GammaResult, wit: Gamma12Wi
 
 
 def write_reproduction(rep: Reproduction, out_dir: str | Path) -> list[Path]:
-    """Write ``reproduction.md`` and its figures into ``out_dir``.
+    """Write ``reproduction.md`` and its figures into ``out_dir``, as one unit.
+
+    Written like every run of the package (:mod:`ecd_opt._rundir`): the
+    folder is checked first (an earlier reproduction there is replaced,
+    anything else refused), locked, the files are written into a stage
+    and moved in whole, with their manifest.
 
     Parameters
     ----------
@@ -356,11 +365,43 @@ def write_reproduction(rep: Reproduction, out_dir: str | Path) -> list[Path]:
     -------
     list of Path
         The written files, ``reproduction.md`` first.
+
+    Raises
+    ------
+    InputError
+        For a folder that cannot be written, holds other files, or is in use.
+    """
+    from ._rundir import run_folder
+
+    with run_folder(out_dir, option="out_dir", command=REPRODUCE_COMMAND) as stage:
+        staged = write_reproduction_files(rep, stage)
+        final = Path(out_dir).absolute()
+        paths = [final / p.relative_to(stage) for p in staged]
+    return paths
+
+
+def write_reproduction_files(rep: Reproduction, folder: str | Path) -> list[Path]:
+    """Write ``reproduction.md`` and its figures into ``folder`` as they are (no staging).
+
+    For a folder the caller has prepared (the stage of a run folder);
+    :func:`write_reproduction` is the safe way to write a reproduction.
+
+    Parameters
+    ----------
+    rep : Reproduction
+        From :func:`reproduce`.
+    folder : str or Path
+        Destination folder (created).
+
+    Returns
+    -------
+    list of Path
+        The written files, ``reproduction.md`` first.
     """
     from .plotting import plot_arm_path, save_and_close
     from .series import trajectory_series
 
-    out = Path(out_dir)
+    out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     paths = [write_text(out / "reproduction.md", rep.markdown())]
     axes = {

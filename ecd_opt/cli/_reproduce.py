@@ -4,8 +4,10 @@ Runs the classification (default 2,000,000 samples, the ``eps = 4``
 figure), ``gamma_21`` and the ``gamma_12`` witness, the static extremum,
 ``P``, ``Q``, the Jacobi test and the efficiency optimum of the default
 task; writes ``reproduction.md`` with its figures into ``--out`` (default
-``reproduction/``) and prints the comparison table (``--json``: ``{"rows":
-[{quantity, paper, ours, abs_diff, note}, ...]}``). Exit 0 when every
+``reproduction/``; checked before the work, locked while it runs, written
+into a stage and moved in whole like ``solve``) and prints the comparison
+table (``--json``: ``{"rows": [{quantity, paper, ours, abs_diff, note},
+...]}``). Exit 0 when every
 solve converged, 1 otherwise (the report still says what happened).
 """
 
@@ -14,7 +16,13 @@ from __future__ import annotations
 import argparse
 
 from .. import _validate as v
-from ..reproduce import PAPER_SAMPLES, reproduce, write_reproduction
+from .._rundir import run_folder
+from ..reproduce import (
+    PAPER_SAMPLES,
+    REPRODUCE_COMMAND,
+    reproduce,
+    write_reproduction_files,
+)
 from ._common import (
     add_config_argument,
     add_json_argument,
@@ -51,8 +59,10 @@ def run(args: argparse.Namespace) -> int:
     starts = None if args.starts is None else v.integer("--starts", args.starts, 1, 1000)
     config = config_from(args)
     progress = progress_printer(args)
-    rep = reproduce(config, samples=samples, starts=starts, progress=progress)
-    paths = write_reproduction(rep, args.out)
+    # like solve: --out checked and locked before the work, written into a stage, moved in whole
+    with run_folder(args.out, command=REPRODUCE_COMMAND) as stage:
+        rep = reproduce(config, samples=samples, starts=starts, progress=progress)
+        paths = write_reproduction_files(rep, stage)
     if args.json:
         emit_json(rep.to_dict())
     else:
