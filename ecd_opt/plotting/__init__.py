@@ -2,9 +2,17 @@
 
 Every function takes data (or a result) and ``ax=None``, draws, and returns
 the axes (or figure); none calls ``plt.show()``. One sub-module per topic.
+An ``MPLBACKEND`` that names no matplotlib backend falls back to Agg with a
+warning (:func:`ecd_opt.plotting._backend.ensure_backend`), before any
+sub-module imports matplotlib.
 """
 
+# ruff: noqa: E402 - the sub-modules are imported after the backend is settled
 from __future__ import annotations
+
+from ._backend import ensure_backend as _ensure_backend
+
+_ensure_backend()
 
 from ._animation import (
     animate_cycle,
