@@ -231,10 +231,18 @@ def _read_manifest(path: Path, option: str, out: Path) -> dict[str, Any] | None:
     except (OSError, UnicodeDecodeError, ValueError):
         man = None
     if (not isinstance(man, dict) or not isinstance(man.get("files"), dict)
-            or not all(isinstance(k, str) for k in man["files"])):
+            or not all(_is_inside(k) for k in man["files"])):
         raise InputError(f"{option} {str(out)!r}: its {path.name} is damaged, so which files "
                          "are an ecd-opt run's is unknown; choose another folder")
     return man
+
+
+def _is_inside(rel: Any) -> bool:
+    """A manifest entry: a relative ``/``-path inside the folder (no ``..``, not absolute)."""
+    if not isinstance(rel, str) or not rel or rel.startswith("/") or "\\" in rel:
+        return False
+    parts = rel.split("/")
+    return all(p not in ("", ".", "..") for p in parts) and parts[0] != MANIFEST
 
 
 def _stages(out: Path) -> list[Path]:
@@ -359,17 +367,24 @@ def _remove_stale_files(out: Path) -> None:
 
 
 def _recover(out: Path, keep: Path | None, option: str) -> None:
-    """Under the lock: finish or remove the stages of runs whose owner is gone."""
+    """Under the lock: finish or remove the stages of runs whose owner is gone.
+
+    A stage with a (readable) manifest was complete and being moved in: the
+    move is finished. Any other stage is removed. A move that cannot be
+    finished (a user's folder where a file goes) raises :class:`InputError`
+    and leaves the stage.
+    """
     _remove_stale_files(out)
     for stage in _stages(out):
         if stage == keep:
             continue
-        if (stage / MANIFEST).is_file():  # complete: it was being moved in when it stopped
-            with contextlib.suppress(InputError):
-                _read_manifest(stage / MANIFEST, option, out)
-                _install(stage, out)
-                continue
-        shutil.rmtree(stage, ignore_errors=True)
+        complete = False
+        with contextlib.suppress(InputError):
+            complete = _read_manifest(stage / MANIFEST, option, out) is not None
+        if complete:
+            _install(stage, out)
+        else:
+            shutil.rmtree(stage, ignore_errors=True)
 
 
 @contextlib.contextmanager
@@ -468,20 +483,26 @@ def _install(stage: Path, out: Path) -> None:
     that the new one lacks are removed before the new manifest arrives. A
     file already moved (a stage whose move was cut short) is skipped.
     """
-    new = json.loads((stage / MANIFEST).read_text(encoding="utf-8"))["files"]
+    new = [r for r in json.loads((stage / MANIFEST).read_text(encoding="utf-8"))["files"]
+           if _is_inside(r)]
     try:
         old = json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"]
+        old = {r for r in old if _is_inside(r)}
     except (OSError, ValueError, KeyError, TypeError):
-        old = {}
+        old = set()
     for rel in new:
         src, dst = stage / rel, out / rel
         if not src.is_file() or src.is_symlink():
             continue  # moved before the interruption
         dst.parent.mkdir(parents=True, exist_ok=True)
-        if dst.is_dir() and not dst.is_symlink():  # a folder of the earlier run (all its)
+        if dst.is_dir() and not dst.is_symlink():  # a folder of the earlier run: only if all its
+            inside = {p.relative_to(out).as_posix() for p in dst.rglob("*") if not p.is_dir()}
+            if not inside <= old:
+                raise InputError(f"{str(dst)!r} holds files that no ecd-opt run there wrote; "
+                                 "the new run's files were not moved in")
             shutil.rmtree(dst)
         os.replace(src, dst)
-    for rel in sorted(set(old) - set(new) - {MANIFEST}):
+    for rel in sorted(old - set(new)):
         target = out / rel
         with contextlib.suppress(FileNotFoundError, IsADirectoryError, NotADirectoryError):
             target.unlink()

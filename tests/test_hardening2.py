@@ -1118,3 +1118,27 @@ def test_the_solve_size_limits_agree_with_the_solve_command():
 
     assert (size.SIZE_DEFAULT, size.SIZE_WARN, size.SIZE_MAX) == \
         (_solve.SIZE_DEFAULT, _solve.SIZE_WARN, _solve.SIZE_MAX)
+
+
+@pytest.mark.parametrize("entry", ["../outside.txt", "/etc/passwd", "a/../../x", "", "."])
+def test_a_manifest_naming_files_outside_its_folder_is_damaged(tmp_path, capsys, entry):
+    victim = _write(tmp_path / "outside.txt", "mine")
+    d = tmp_path / "D"
+    _write(d / MANIFEST, json.dumps({"command": "solve", "files": {entry: "0"}}))
+    with pytest.raises(InputError, match="damaged"), run_folder(d, command="solve"):
+        pass
+    assert victim.read_text() == "mine"
+
+
+def test_an_unfinished_move_never_removes_a_users_folder(tmp_path):
+    d = tmp_path / "D"
+    with run_folder(d, command="solve") as stage:
+        _write(stage / "result.json", "old")
+    stale = d / ".ecd-opt-stage-killed"
+    _write(stale / "figs", "a file where the user now has a folder")
+    _write(stale / MANIFEST, json.dumps({"command": "solve", "files": {"figs": "x"}}))
+    _write(d / "figs" / "mine.txt", "mine")
+    with pytest.raises(InputError, match="no ecd-opt run there wrote"), \
+            run_folder(d, command="solve"):
+        pass
+    assert (d / "figs" / "mine.txt").read_text() == "mine" and stale.is_dir()
