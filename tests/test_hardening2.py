@@ -529,9 +529,9 @@ def test_an_interrupted_row_from_a_worker_is_not_journalled(tmp_path, monkeypatc
 
     monkeypatch.setattr(_worker, "solve_point", point)
     d = tmp_path / "D"
-    with pytest.raises(KeyboardInterrupt):
-        run_sweep(load_config(_sweep_cfg(tmp_path, '"arm.m2" = [1.0]')), out=d)
-    assert (d / JOURNAL_NAME).read_text().count("\n") == 1  # the header only
+    res = run_sweep(load_config(_sweep_cfg(tmp_path, '"arm.m2" = [1.0]')), out=d, plots=False)
+    assert not res.success and "KeyboardInterrupt" in res.rows[0]["message"]
+    assert (d / JOURNAL_NAME).read_text().count("\n") == 1  # the header only: not a result
 
 
 def test_sigterm_is_an_interrupt_with_exit_143(tmp_path, monkeypatch, capsys):

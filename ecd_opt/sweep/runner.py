@@ -14,7 +14,8 @@ files, or a journal of another sweep), so bad input raises
 :class:`~ecd_opt.errors.InputError` before any solve and before anything is
 written. A point interrupted by Ctrl-C (or SIGTERM), even one whose
 interrupt a CasADi call turned into an error, is not a result: nothing is
-journalled for it and the interrupt is raised. At most one worker per
+journalled for it and the interrupt is raised; the error row of an
+interrupt in a worker alone is not journalled either (a rerun solves it). At most one worker per
 point to solve is started. Each worker process solves its points with the main
 job (:func:`ecd_opt.job.run_job`), reusing the NLPs it built for the same
 harmonics, nodes and ``tb_fraction`` (:mod:`ecd_opt._worker`); points are
@@ -241,9 +242,8 @@ def _task_config(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]
 
 
 def _interrupted(row: dict[str, Any]) -> bool:
-    """Whether a point's row stands for a Ctrl-C or SIGTERM (a CasADi call swallowed it)."""
-    return _interrupt.requested() or (
-        row.get("status") == "error" and "KeyboardInterrupt" in str(row.get("message")))
+    """Whether a point's row is the error of an interrupt in its worker (not a result)."""
+    return row.get("status") == "error" and "KeyboardInterrupt" in str(row.get("message"))
 
 
 def _run(points: list[SweepPoint], todo: list[SweepPoint],
@@ -263,12 +263,12 @@ def _run(points: list[SweepPoint], todo: list[SweepPoint],
                                config=_task_config(base, p.values)) for p in todo]
 
     def finished(i: int, row: dict[str, Any]) -> None:
-        if _interrupted(row):  # an interrupted point is not a result: nothing is journalled
-            _interrupt.check()
-            raise KeyboardInterrupt
+        # an interrupted point is not a result: after a Ctrl-C or SIGTERM here (perhaps one
+        # that a CasADi call turned into an error row) nothing more is journalled
+        _interrupt.check()
         rows[todo[i].key] = row
-        if journal is not None:
-            journal.append(row)
+        if journal is not None and not _interrupted(row):  # a worker's own interrupt: the
+            journal.append(row)  # row is shown in this run's tables, the rerun solves it
         n_now = len(rows) - reused
         elapsed = time.perf_counter() - t_run
         left = len(points) - len(rows)
