@@ -26,9 +26,9 @@ from .._io import dumps
 from .._rundir import run_folder
 from .._side import SideProcess, side_process_pays
 from ..config.core import Config
+from ..config.size import check_solve_size
 from ..efficiency.pair import warm_problem
 from ..efficiency.problem import EfficiencyProblem
-from ..errors import InputError
 from ..job import run_job
 from ..model import build_arm_model
 from ..reports import FIGURE_NAMES, import_plotting, write_job_outputs
@@ -40,24 +40,7 @@ HELP = "the most efficient cycle with and without the ECD constraints (the main 
 DEFAULT_OUT = "ecd-results"
 #: every file a run writes: an existing folder of only these is an earlier run
 OUTPUT_NAMES = ("result.json", "trajectory.npz", *FIGURE_NAMES)
-#: ``harmonics x points`` of the default config, and the sizes that warn / are refused: the
-#: NLP's unrolled nodes grow with the product, its run time faster (50 x 256 took > 500 s)
-SIZE_DEFAULT, SIZE_WARN, SIZE_MAX = 4 * 64, 2048, 16384
-
 _log = logging.getLogger(__name__)
-
-
-def check_problem_size(config: Config) -> None:
-    """Refuse ``harmonics x points`` above :data:`SIZE_MAX`; warn above :data:`SIZE_WARN`."""
-    m, n = config.fourier.harmonics, config.quadrature.points
-    size = m * n
-    if size > SIZE_MAX:
-        raise InputError(
-            f"fourier.harmonics x quadrature.points = {m} x {n} = {size} is more than solve "
-            f"handles in reasonable time (at most {SIZE_MAX}; the default is 4 x 64)")
-    if size > SIZE_WARN:
-        _log.warning("fourier.harmonics x quadrature.points = %d x %d is %.0f times the "
-                     "default size: expect a run of many minutes", m, n, size / SIZE_DEFAULT)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -75,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the job, write the files, print the table; return the exit code."""
     starts = None if args.starts is None else v.integer("--starts", _int(args.starts), 1, 1000)
     config = config_from(args)
-    check_problem_size(config)
+    check_solve_size(config)
     plots = not args.no_plots
     with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage, \
             job_side_process(config, plots=plots, started=getattr(args, "started_side", None)) \
