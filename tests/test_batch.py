@@ -112,7 +112,6 @@ def test_matches_closed_form_dynamics(compiled, evaluator):
     assert _rel(compiled.evaluate_array(X), ref) < TOL_CLOSED_FORM
 
 
-@pytest.mark.slow
 def test_random_subset_agrees_with_single_sample_evaluation(compiled, evaluator):
     X = _samples(5000, seed=4)
     res = compiled.evaluate(X)

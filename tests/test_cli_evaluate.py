@@ -74,7 +74,6 @@ def test_usage_errors_exit_2(capsys):
     assert main(["no-such-command"]) == 2
 
 
-@pytest.mark.slow
 def test_python_dash_m(tmp_path):
     path = write(tmp_path, "t.json", {"T": 1.5, "z": [0] * 10})
     r = subprocess.run([sys.executable, "-m", "ecd_opt", "evaluate", "--trajectory", path,
@@ -83,7 +82,6 @@ def test_python_dash_m(tmp_path):
     assert json.loads(r.stdout)["T"] == 1.5
 
 
-@pytest.mark.slow
 def test_config_changes_the_answer(tmp_path, capsys):
     traj = write(tmp_path, "t.json", {"T": 1.5, "z": [0] * 10})
     cfg = write(tmp_path, "c.toml", "[arm]\nm2 = 2.0\n")

@@ -23,7 +23,6 @@ def write(tmp_path, text: str) -> str:
     return str(p)
 
 
-@pytest.mark.slow
 def test_solve_default_json(tmp_path, capsys):
     out = tmp_path / "res"
     assert main(["solve", "--out", str(out), "--starts", "2", "--json", "--no-plots"]) == 0
@@ -35,7 +34,6 @@ def test_solve_default_json(tmp_path, capsys):
     assert not (out / "cycle.gif").exists()
 
 
-@pytest.mark.slow
 def test_solve_table_and_figures(tmp_path, capsys):
     out = tmp_path / "res"
     cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\n")
@@ -46,7 +44,6 @@ def test_solve_table_and_figures(tmp_path, capsys):
         assert (out / name).is_file()
 
 
-@pytest.mark.slow
 def test_infeasible_torque_limit_exits_1_and_says_so(tmp_path, capsys):
     out = tmp_path / "res"
     # the local start only, so the status is Ipopt's own verdict (not a screened start that

@@ -74,7 +74,6 @@ def dense_eta(model, res, cfg: Config, points: int = DENSE_POINTS) -> tuple[floa
 
 # -- the reported optimum ------------------------------------------------------------------
 
-@pytest.mark.slow
 def test_optimum_verified_and_boundary_conditions(optimum, problem):
     assert optimum.success and optimum.status in (SolveStatus.SOLVED, SolveStatus.ACCEPTABLE)
     assert optimum.verification is not None and optimum.verification.passed
@@ -111,7 +110,6 @@ def test_optimum_constraints_hold_on_fine_grid(optimum):
     assert optimum.constraint_slacks["ecd_class"] == pytest.approx(optimum.phi12_avg)
 
 
-@pytest.mark.slow
 def test_ecd_optimum_never_better_than_unconstrained(optimum, optimum_free):
     assert optimum_free.success
     assert optimum_free.eta >= optimum.eta * (1 - ETA_RTOL)
@@ -134,7 +132,6 @@ def test_starts_are_kept_and_spread(optimum):
 
 # -- independent references ----------------------------------------------------------------
 
-@pytest.mark.slow
 def test_reduced_problem_matches_brute_force(problem):
     """One free coefficient (a12), T fixed: Ipopt vs a grid search of the fine-grid eta."""
     names = problem.evaluator.averages.bmap.free_names()
@@ -181,7 +178,6 @@ def test_electrical_drive_optimum(problem, model):
     assert res.phi12_avg >= -CONSTR_ATOL
 
 
-@pytest.mark.slow
 def test_gamma_below_gamma21_binds_or_is_infeasible(problem, optimum):
     """gamma = 1 < E1_avg / E2_avg at the optimum: the second law must act."""
     assert optimum.energy_ratio > 1.0
@@ -244,7 +240,6 @@ def test_torque_limit_below_holding_torque_is_infeasible(problem, model):
         problem.solve(GAMMA_21, config=bad, starts=1, strict=True, screen="none")
 
 
-@pytest.mark.slow
 def test_feasible_torque_limit_holds_on_fine_grid(problem, optimum):
     peak = optimum.verification.max_abs_tau
     limits = (0.9 * peak[0], 1.5 * peak[1])

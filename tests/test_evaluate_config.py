@@ -29,7 +29,6 @@ def test_default_evaluation(evaluator):
     assert "eta" in res.summary()
 
 
-@pytest.mark.slow
 def test_fine_grid_e_in_is_exact(model):
     """E_in from located zero crossings: grid-independent, equal to a Richardson-extrapolated
     piecewise-linear integral on 2^16 and 2^17 samples (an O(h^2) rule)."""

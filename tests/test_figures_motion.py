@@ -210,7 +210,6 @@ def test_animation_axes_in_metres_with_power_panel(cycle):
     plt.close(fig)
 
 
-@pytest.mark.slow
 def test_eta_along_period_peaks_at_the_optimum(model):
     """At the optimal T the fixed-T optimum is the free one; elsewhere it is not better."""
     from ecd_opt.efficiency.fixed_period import default_periods, eta_along_period

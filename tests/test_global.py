@@ -371,7 +371,6 @@ def test_bad_limits_screen_workers_exit_2_nothing_written(tmp_path, capsys, toml
     assert not out.exists()
 
 
-@pytest.mark.slow
 def test_result_json_lists_local_optima(tmp_path, capsys):
     cfg = tmp_path / "c.toml"
     cfg.write_text("[solve]\nstarts = 1\ngamma = 2.5\nscreen_budget = 300\npolish = 1\n")

@@ -271,7 +271,6 @@ def test_two_concurrent_runs_one_fails_at_once(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["D", "c.toml"]
 
 
-@pytest.mark.slow
 def test_interrupt_exits_130_and_leaves_no_run(tmp_path):
     proc = _spawn(["solve", "-q", "--starts", "2", "--out", "D", "--no-plots"], tmp_path)
     t0 = time.monotonic()
@@ -291,7 +290,6 @@ def test_interrupt_exits_130_and_leaves_no_run(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # no folder, no stage, no lock
 
 
-@pytest.mark.slow
 def test_bad_mplbackend_still_writes_figures(tmp_path):
     env = {**os.environ, "MPLBACKEND": "nosuchbackend"}
     proc = subprocess.run([sys.executable, "-m", "ecd_opt", "variation", "--horizon", "1",

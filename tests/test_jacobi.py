@@ -141,7 +141,6 @@ def test_verdicts_by_definiteness_of_P():
     assert r.conjugate_point is None and r.verdict == "weak minimum"
 
 
-@pytest.mark.slow
 def test_long_horizon_renormalisation_keeps_the_zero():
     P, Q = np.diag([1.0, 1.0]), np.diag([25.0, -1.0])  # e^{5t} growth and a sin t zero
     r = jacobi_test(P, Q, 60.0)
@@ -169,7 +168,6 @@ def test_closed_form_bad_input():
         closed_form_jacobi(np.eye(2), np.eye(3))
 
 
-@pytest.mark.slow
 def test_samples_end_at_the_conjugate_point_and_plot():
     import matplotlib
 

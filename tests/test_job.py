@@ -39,7 +39,6 @@ def outdir(job, tmp_path_factory):
     return out
 
 
-@pytest.mark.slow
 def test_job_succeeds_with_computed_gamma(job):
     assert job.success, job.summary()
     assert job.gamma_source == "computed"
@@ -60,7 +59,6 @@ def test_price_of_second_law(job):
     assert "with ECD" in text and "without ECD" in text and "price" in text
 
 
-@pytest.mark.slow
 def test_result_json_has_every_field(outdir, job):
     d = json.loads((outdir / "result.json").read_text())
     assert d["success"] is True and d["gamma_21"] == pytest.approx(GAMMA_21, rel=GAMMA_RTOL)
@@ -112,7 +110,6 @@ def test_figures_and_gif(outdir):
     assert total / 1000 == pytest.approx(float(data["T"]), rel=0.02)
 
 
-@pytest.mark.slow
 def test_side_process_writes_the_same_figures(outdir, job, tmp_path):
     """The cycle figures drawn in a second process are the serial ones, byte for byte."""
     out = tmp_path / "side"
@@ -125,7 +122,6 @@ def test_side_process_writes_the_same_figures(outdir, job, tmp_path):
         b"", (outdir / "cycle.html").read_bytes())
 
 
-@pytest.mark.slow
 def test_given_gamma_skips_gamma_solve(model):
     cfg = Config.from_dict({"solve": {"gamma": 3.0, "starts": 1}})
     res = run_job(cfg, model=model)

@@ -39,7 +39,6 @@ def test_readme_config_is_the_default(tmp_path):
                 assert got[table][key] == val, (table, key)
 
 
-@pytest.mark.slow
 def test_readme_python_snippet_runs(capsys):
     (code,) = blocks("python")
     exec(compile(code, "README.md", "exec"), {})

@@ -33,7 +33,6 @@ def reproduced(tmp_path_factory):
     return rc, json.loads(buf.getvalue()), out
 
 
-@pytest.mark.slow
 def test_exit_and_every_row_filled(reproduced):
     rc, doc, _ = reproduced
     assert rc == 0
@@ -48,7 +47,6 @@ def test_exit_and_every_row_filled(reproduced):
             assert r["note"]
 
 
-@pytest.mark.slow
 def test_gamma_P_Q_agree_to_printed_digits(reproduced):
     rows = {r["quantity"]: r for r in reproduced[1]["rows"]}
     g = rows["gamma_21 = sup avg(E1)/avg(E2)"]
@@ -64,7 +62,6 @@ def test_gamma_P_Q_agree_to_printed_digits(reproduced):
     assert "sinh" in rows["conjugate point of t = 0 (Jacobi test)"]["note"]
 
 
-@pytest.mark.slow
 def test_markdown_and_figures_written(reproduced):
     _, doc, out = reproduced
     text = (out / "reproduction.md").read_text()

@@ -203,7 +203,6 @@ def test_strict_raises_instead_of_warning(model):
         assert jacobi_test(np.eye(2), np.eye(2), 1.0, strict=True).success
 
 
-@pytest.mark.slow
 def test_run_job_strict_raises_on_failure(model):
     from ecd_opt.job import run_job
 
@@ -215,7 +214,6 @@ def test_run_job_strict_raises_on_failure(model):
 # -- the efficiency result as the hub (acceptance) ---------------------------------------
 
 
-@pytest.mark.slow
 def test_solve_efficiency_default_plot_and_pandas(tmp_path):
     pd = pytest.importorskip("pandas")
     from ecd_opt import solve_efficiency

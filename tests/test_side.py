@@ -26,7 +26,22 @@ from ecd_opt._side import SideLost, SideProcess
 from ecd_opt.config.core import Config
 from ecd_opt.efficiency.pair import warm_problem
 from ecd_opt.job import run_job
-from ecd_opt.reports import write_job_outputs
+from ecd_opt.reports import write_cycle_files, write_job_outputs
+from ecd_opt.series import trajectory_series
+
+#: a small but complete main job (screen, starts, landscape, refinement, cross-seeding)
+QUICK = {"solve": {"starts": 1, "screen_budget": 600, "polish": 1, "gamma": 2.2}}
+
+
+@pytest.fixture(scope="module")
+def quick_config():
+    return Config.from_dict(QUICK)
+
+
+@pytest.fixture(scope="module")
+def serial_job(quick_config, model):
+    """The reference: the quick job in this process alone."""
+    return run_job(quick_config, model=model)
 
 
 def _gone(pid: int, seconds: float = 10.0) -> bool:
@@ -125,39 +140,39 @@ def test_the_worker_dies_with_a_killed_parent(tmp_path):
         proc.stdout.close()
 
 
-@pytest.mark.slow
-def test_job_with_a_second_process_gives_the_serial_answers_bit_for_bit(default_job, model,
-                                                                         tmp_path):
+def test_job_with_a_second_process_gives_the_serial_answers_bit_for_bit(
+        serial_job, quick_config, model, tmp_path):
     """The relaxed solve in the second process: the same optima, landscape and re-solves;
     the cycle figures drawn there are the serial ones."""
-    cfg = Config()
     with SideProcess() as s:
-        s.submit(warm_problem, cfg)
-        job = run_job(cfg, starts=2, model=model, side=s)
+        s.submit(warm_problem, quick_config)
+        job = run_job(quick_config, model=model, side=s)
         write_job_outputs(job, tmp_path / "h", model=model, side=s)
     assert "without_ecd_wait_seconds" in job.stats
-    for a, b in ((job.with_ecd, default_job.with_ecd),
-                 (job.without_ecd, default_job.without_ecd)):
+    for a, b in ((job.with_ecd, serial_job.with_ecd),
+                 (job.without_ecd, serial_job.without_ecd)):
         assert a.success and b.success
         assert np.array_equal(a.z, b.z) and a.T == b.T and a.eta == b.eta
         assert [o.eta for o in a.local_optima] == [o.eta for o in b.local_optima]
-    assert job.stats["cross_seed_rounds"] == default_job.stats["cross_seed_rounds"]
-    write_job_outputs(default_job, tmp_path / "s", model=model)
-    for name in ("joints.png", "path.png", "cycle.gif"):
+    assert job.stats["cross_seed_rounds"] == serial_job.stats["cross_seed_rounds"]
+    series = trajectory_series(serial_job.with_ecd, model=model)  # drawn here, for reference
+    free = trajectory_series(serial_job.without_ecd, model=model)
+    write_cycle_files(tmp_path / "s", series, free=free, W_out=serial_job.with_ecd.W_out,
+                      names=("joints", "path"), animations=False)
+    for name in ("joints.png", "path.png"):
         assert (tmp_path / "h" / name).read_bytes() == (tmp_path / "s" / name).read_bytes()
 
 
-@pytest.mark.slow
-def test_job_solves_here_when_the_process_is_lost(default_job, model, caplog):
+def test_job_solves_here_when_the_process_is_lost(serial_job, quick_config, model, caplog):
     s = SideProcess()
     os.kill(s.pid, signal.SIGKILL)
     assert _gone(s.pid)
     time.sleep(0.2)
     with caplog.at_level(logging.WARNING), s:
-        job = run_job(Config(), starts=2, model=model, side=s)
+        job = run_job(quick_config, model=model, side=s)
     assert any("solving without ECD in this process" in r.getMessage() for r in caplog.records)
-    assert np.array_equal(job.without_ecd.z, default_job.without_ecd.z)
-    assert job.without_ecd.eta == default_job.without_ecd.eta
+    assert np.array_equal(job.without_ecd.z, serial_job.without_ecd.z)
+    assert job.without_ecd.eta == serial_job.without_ecd.eta
 
 
 def test_the_script_finds_its_command():

@@ -67,7 +67,6 @@ def test_broken_compiler_gives_none(caplog):
     assert caplog.records
 
 
-@pytest.mark.slow
 @needs_cc
 def test_backends_agree(model):
     rng = np.random.default_rng(4)
@@ -86,7 +85,6 @@ def test_backends_agree(model):
     assert np.max(np.abs(simd.evaluate_array(X) - own) / scale) < TOL_SAME_GRAPH
 
 
-@pytest.mark.slow
 def test_simd_falls_back_to_jit(model, monkeypatch, caplog):
     monkeypatch.setattr(SimdKernel, "compile", classmethod(lambda cls, f, cc, lanes=16: None))
     with caplog.at_level(logging.WARNING, logger="ecd_opt.batch"):

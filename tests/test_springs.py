@@ -176,7 +176,6 @@ def test_write_spring_figures(evaluator, tmp_path):
     assert all(p.stat().st_size > 0 for p in paths)
 
 
-@pytest.mark.slow
 def test_springs_never_lose_and_zero_stiffness_is_rigid(model):
     rigid_cfg = config(SpringSettings())
     with warnings.catch_warnings():
@@ -225,7 +224,6 @@ def test_springs_modes_and_round_trip():
     np.testing.assert_allclose(cfg.springs.fixed_vector(), [3.0, 0.0, 0.3, 0.0])
 
 
-@pytest.mark.slow
 def test_cli_solve_prints_spring_and_saving(tmp_path, capsys):
     import json
 
@@ -280,7 +278,6 @@ def test_a_stored_spring_that_is_not_four_numbers_is_an_input_error():
             stored_spring({"with_ecd": {"spring": bad}})
 
 
-@pytest.mark.slow
 def test_screen_short_list_ranked_with_best_springs(model):
     from ecd_opt.efficiency.screen import ScreenBounds
 

@@ -176,7 +176,6 @@ def test_grid_is_the_full_product_last_key_fastest(tmp_path):
 
 # -- a failing point is a row ---------------------------------------------------------------
 
-@pytest.mark.slow
 def test_an_infeasible_point_is_a_row_and_exit_1(tmp_path, capsys):
     cfg = _config(tmp_path, SMALL_FIXED_GAMMA + '[sweep]\n"solve.tau_max" = [100.0, 0.05]\n')
     out = tmp_path / "out"
@@ -211,7 +210,6 @@ def test_a_point_that_raises_is_an_error_row(tmp_path, monkeypatch):
 
 # -- kill and rerun: only the missing points are solved -----------------------------------
 
-@pytest.mark.slow
 def test_killed_sweep_resumes_and_solves_only_missing_points(tmp_path, monkeypatch):
     cfg = load_config(_config(tmp_path, SMALL_FIXED_GAMMA
                               + '[sweep]\n"arm.m2" = [0.5, 1.0, 2.0]\n'))
@@ -262,7 +260,6 @@ def test_a_journal_of_another_sweep_is_refused(tmp_path, no_solves):
 
 # -- every backend gives the same table and the same dataset -------------------------------
 
-@pytest.mark.slow
 def test_serial_sweep_builds_each_nlp_once_and_writes_figures(tmp_path, counted):
     _cache.clear_cache()
     out = tmp_path / "out"
@@ -349,7 +346,6 @@ def test_classify_bad_backend_exit_2_nothing_written(tmp_path, capsys, args, mat
     assert code == 2 and match in err and not out.exists()
 
 
-@pytest.mark.slow
 def test_reused_nlps_give_the_answer_of_a_fresh_solve(tmp_path, model):
     """A point solved on a worker's cached NLPs (refined levels built by an earlier
     point included) is bitwise the point solved by a fresh ``run_job``."""
@@ -375,7 +371,6 @@ def test_reused_nlps_give_the_answer_of_a_fresh_solve(tmp_path, model):
     assert refined[0] >= 1  # the second point ran on a level the first one built
 
 
-@pytest.mark.slow
 def test_a_spring_sweep_reports_the_spring_and_the_saving(tmp_path):
     spec = SMALL_FIXED_GAMMA + """[drive]
 model = "electrical"

@@ -220,8 +220,10 @@ def run_sweep(
                       key=lambda p: efficiency_key(p.config))
         logger.info("sweep: %d points, %d done earlier, %d to solve on %s", len(points),
                     len(done), len(todo), be.scheduler)
-        return _run(points, todo, done, _fewer_workers(be, len(todo)), keys, base, fp,
-                    out_dir, plots, on_point, executor, t0)
+        plan = _Plan(points=tuple(points), todo=tuple(todo), done=done,
+                     backend=_fewer_workers(be, len(todo)), keys=keys, base=base,
+                     fingerprint=fp, out_dir=out_dir, plots=plots)
+        return _run(plan, on_point, executor, t0)
 
 
 def _fewer_workers(be: Backend, tasks: int) -> Backend:
@@ -248,11 +250,26 @@ def _interrupted(row: dict[str, Any]) -> bool:
     return row.get("status") == "error" and "KeyboardInterrupt" in str(row.get("message"))
 
 
-def _run(points: list[SweepPoint], todo: list[SweepPoint],
-         done: dict[str, dict[str, Any]], be: Backend, keys: tuple[str, ...],
-         base: dict[str, Any], fp: str, out_dir: Path | None, plots: bool,
-         on_point: Callable[[SweepProgress], None] | None, executor: Executor | None,
-         t0: float) -> SweepResult:
+@dataclass(frozen=True)
+class _Plan:
+    """What a validated sweep will do: every point, the ones to solve, where and into where."""
+
+    points: tuple[SweepPoint, ...]
+    todo: tuple[SweepPoint, ...]
+    done: dict[str, dict[str, Any]]  # rows of the journal, by point key
+    backend: Backend
+    keys: tuple[str, ...]
+    base: dict[str, Any]  # the base config (no [sweep] table)
+    fingerprint: str
+    out_dir: Path | None
+    plots: bool
+
+
+def _run(plan: _Plan, on_point: Callable[[SweepProgress], None] | None,
+         executor: Executor | None, t0: float) -> SweepResult:
+    points, todo, done, be = plan.points, plan.todo, plan.done, plan.backend
+    keys, base, fp, out_dir, plots = (plan.keys, plan.base, plan.fingerprint, plan.out_dir,
+                                      plan.plots)
     reused = len(done)
     journal = None
     if out_dir is not None:
