@@ -27,6 +27,8 @@ class SolveStatus(str, Enum):
     """The solver converged but the independent fine-grid check failed."""
     FAILED = "failed"
     """Any other failure (restoration failure, NaN, invalid option ...)."""
+    NOT_APPLICABLE = "not_applicable"
+    """The test's premise does not hold (e.g. Jacobi's test off an extremal): no verdict."""
 
 
 _IPOPT = {

@@ -268,3 +268,29 @@ def test_package_paper_values_are_the_references():
 
     assert np.array_equal(static_point.PAPER_P, PAPER_P)
     assert np.array_equal(static_point.PAPER_Q, PAPER_Q)
+
+
+@pytest.mark.parametrize("as_json", [False, True])
+def test_variation_off_an_extremal_does_not_apply(capsys, as_json):
+    """(0.3, 0.5) has an Euler-Lagrange residual of 0.41: no verdict, exit 1, one line."""
+    argv = ["variation", "--at", "0.3", "0.5"] + (["--json"] if as_json else [])
+    assert main(argv) == 1
+    out = capsys.readouterr().out
+    if as_json:
+        d = json.loads(out)
+        assert d["is_extremal"] is False and d["status"] == "not_applicable"
+        assert d["verdict"] == "not applicable (not an extremal)" and d["success"] is False
+    else:
+        assert out.strip().count("\n") == 0
+        assert "does not apply" in out and "not a static extremal" in out
+        assert "verdict: neither" not in out
+
+
+def test_extremal_tolerance_separates_rounded_points_from_others():
+    from ecd_opt.variation.static_point import EL_ATOL
+
+    near = analyse_static_point((-1.5708, 0.0))  # rounded to 4 decimals: 3.7e-6 rad off
+    far = analyse_static_point((-1.5708 + 1e-3, 0.0))
+    assert near.is_extremal and near.verdict == "weak minimum" and near.success
+    assert not far.is_extremal and not far.success
+    assert np.max(np.abs(far.el_residual)) > EL_ATOL >= np.max(np.abs(near.el_residual))

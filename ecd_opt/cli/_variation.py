@@ -56,7 +56,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Analyse and print; 0 on success, 1 if the integration failed."""
+    """Analyse and print; 0 on success, 1 if the integration failed or ``--at`` is not a
+    static extremal (then one line says that the test does not apply)."""
     config = config_from(args)
     q = None if args.at is None else _point(args.at)
     if args.plot is not None:
@@ -67,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
         save_figure(ax.figure, args.plot)
     if args.json:
         emit_json(res.to_dict())
+    elif not res.is_extremal:
+        emit(f"ecd-opt variation: {res.message}")
     else:
         emit(res.summary())
-    return 0 if res.jacobi.success else 1
+    return 0 if res.success else 1

@@ -5,7 +5,10 @@ Notation
 A static state ``q`` [rad] with ``dq = ddq = 0``; ``F = E2 / E1`` the
 integrand of the ``1/J`` bound; ``P = 1/2 F_dqdq``, ``Q = 1/2 (F_qq - d/dt
 F_qdq)`` (:mod:`ecd_opt.variation.second_variation`), constant along the static extremal;
-the Jacobi test on ``[0, horizon]`` [s] (:mod:`ecd_opt.variation.jacobi`). The
+the Jacobi test on ``[0, horizon]`` [s] (:mod:`ecd_opt.variation.jacobi`). Jacobi's
+condition speaks of an extremal only: a point whose Euler-Lagrange residual
+``d/dt F_dq - F_q = -F_q`` exceeds :data:`EL_ATOL` [1/rad] in a component is
+not one, and its analysis has the status ``not_applicable`` and no verdict. The
 paper's printed values at ``q = (-pi/2, 0)`` are :data:`PAPER_P` and
 :data:`PAPER_Q` (``docs/conventions.md`` section 6; its ``P12 = 0.040`` is a rounding
 slip of the exact ``1.2625 / (2 * 16.0884) = 0.0392``).
@@ -35,7 +38,7 @@ from .second_variation import (
 )
 
 __all__ = ["StaticPointAnalysis", "analyse_static_point", "PAPER_P", "PAPER_Q",
-           "DEFAULT_HORIZON"]
+           "DEFAULT_HORIZON", "EL_ATOL", "NOT_APPLICABLE"]
 
 #: the paper's printed P and Q at q = (-pi/2, 0) (three decimals)
 PAPER_P: tuple[tuple[float, float], ...] = ((0.051, 0.040), (0.040, 0.033))
@@ -43,6 +46,13 @@ PAPER_Q: tuple[tuple[float, float], ...] = ((0.298, 0.076), (0.076, 0.076))
 #: distance [rad] within which ``q`` counts as the paper's point ``(-pi/2, 0)``
 PAPER_POINT_ATOL = 1e-6
 _log = logging.getLogger(__name__)
+
+#: largest Euler-Lagrange residual [1/rad] of a static extremal: on the paper's arm a point
+#: within about 2e-5 rad of one (its residual grows like Q times the distance); a point a
+#: user rounds to 4 decimals, e.g. q1 = -1.5708, has 2.2e-6
+EL_ATOL = 1e-5
+#: the verdict of a point that is not an extremal
+NOT_APPLICABLE = "not applicable (not an extremal)"
 
 #: default Jacobi horizon [s] (the default upper period bound)
 DEFAULT_HORIZON = 10.0
@@ -81,7 +91,9 @@ class StaticPointAnalysis(ResultContract):
         The arm analysed.
 
     ``success``, ``status``, ``message`` and ``stats`` are those of the
-    Jacobi integration.
+    Jacobi integration, except at a point that is not an extremal
+    (:attr:`is_extremal`): then ``success`` is False, ``status`` is
+    ``not_applicable`` and ``verdict`` says so.
     """
 
     q: NDArray[np.float64]
@@ -101,22 +113,32 @@ class StaticPointAnalysis(ResultContract):
     _headline: ClassVar[tuple[str, ...]] = ("q", "ratio", "P", "Q", "conjugate_point",
                                             "verdict")
     _json_properties: ClassVar[tuple[str, ...]] = ("conjugate_point", "verdict", "horizon",
-                                                   "paper_P", "paper_Q")
+                                                   "paper_P", "paper_Q", "is_extremal")
+
+    @property
+    def is_extremal(self) -> bool:
+        """Whether ``q`` is a static extremal: every Euler-Lagrange residual <= :data:`EL_ATOL`."""
+        return bool(np.max(np.abs(self.el_residual)) <= EL_ATOL)
 
     @property
     def success(self) -> bool:
-        """The Jacobi integration succeeded."""
-        return self.jacobi.success
+        """The Jacobi integration succeeded at an extremal."""
+        return self.is_extremal and self.jacobi.success
 
     @property
     def status(self) -> SolveStatus:
-        """Of the Jacobi integration."""
-        return self.jacobi.status
+        """Of the Jacobi integration (``not_applicable`` off an extremal)."""
+        return self.jacobi.status if self.is_extremal else SolveStatus.NOT_APPLICABLE
 
     @property
     def message(self) -> str:
-        """Of the Jacobi integration."""
-        return self.jacobi.message
+        """Of the Jacobi integration, or why the test does not apply."""
+        if self.is_extremal:
+            return self.jacobi.message
+        r = float(np.max(np.abs(self.el_residual)))
+        return (f"the Jacobi test does not apply at q = ({self.q[0]:.6g}, {self.q[1]:.6g}) "
+                f"rad: it is not a static extremal (Euler-Lagrange residual {r:.3g} > "
+                f"{EL_ATOL:g} 1/rad)")
 
     @property
     def stats(self) -> dict[str, Any]:
@@ -151,8 +173,8 @@ class StaticPointAnalysis(ResultContract):
 
     @property
     def verdict(self) -> str:
-        """Jacobi's verdict (``weak minimum`` ...)."""
-        return self.jacobi.verdict
+        """Jacobi's verdict (``weak minimum`` ...), :data:`NOT_APPLICABLE` off an extremal."""
+        return self.jacobi.verdict if self.is_extremal else NOT_APPLICABLE
 
     def summary(self) -> str:
         """Readable report."""
@@ -169,7 +191,7 @@ class StaticPointAnalysis(ResultContract):
                f"1.2625 / (2 * 16.0884) = 0.0392"] if self.at_paper_point else []),
             f"eigenvalues of P^-1 Q: {_real_or_pairs(self.PinvQ_eigenvalues)}",
             f"Euler-Lagrange residual {np.array2string(self.el_residual, precision=3)}",
-            self.jacobi.summary(),
+            self.jacobi.summary() if self.is_extremal else f"verdict: {self.message}",
         ]
         if self.extremals:
             lines.append("static extremals (grad (V2/V1) = 0):")
