@@ -113,3 +113,30 @@ def test_drive_validation():
         DriveParams(gear=-3.0)
     with pytest.raises(InputError, match=r"drive.regen must be in \[0.0, 1.0\]"):
         DriveParams(regen=1.5)
+
+
+def test_full_regeneration_needs_a_copper_loss_that_can_be_told_from_zero(model):
+    """regen = 1 with R = 1e-300 is an input error naming drive.R; just above the limit the
+    input energy is the copper loss oint sum_i R_i (tau_i / (n_i k_i))^2 dt (a conservative
+    cycle's joint work is zero), positive and resolved to 1e-6."""
+    from ecd_opt.config.core import Config
+    from ecd_opt.config.drive import COPPER_MIN
+    from ecd_opt.evaluate import Evaluator
+
+    with pytest.raises(InputError, match=r"drive.R\[0\].*cannot be told from zero"):
+        DriveParams(model="electrical", R=1e-300, regen=1.0)
+    gear, k = 50.0, 0.1
+    R = 10 * COPPER_MIN * (gear * k) ** 2
+    cfg = Config.from_dict({"drive": {"model": "electrical", "R": R, "k": k, "gear": gear,
+                                      "regen": 1.0}})
+    ev = Evaluator.from_config(cfg, model=model)
+    traj = ev.trajectory(np.array([0.05, 0.0, 0.02, 0.0, 0.0, -0.03, 0.0, 0.0, 0.01, 0.0]),
+                         2.0)
+    res = ev.evaluate(traj)
+    fine = ev.fine
+    nd = dict(zip(fine.nodes.name_out(), fine.nodes(
+        traj.c, traj.T, np.asarray(cfg.task.force), cfg.arm.to_vector(), ev.drive_vector())))
+    tau = np.asarray(nd["motor_torque"])
+    copper = float(np.sum(R * (tau / (gear * k)) ** 2) * traj.T / tau.shape[1])
+    assert res.E_in > 0 and res.eta > 0
+    assert res.E_in == pytest.approx(copper, rel=1e-6)

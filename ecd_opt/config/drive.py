@@ -47,7 +47,7 @@ from numpy.typing import NDArray
 from .. import _validate as v
 from ..errors import InputError
 
-__all__ = ["DriveParams", "DRIVE_MODELS", "BUS_KINDS", "DRIVE_VECTOR", "DRIVE_INDEX",
+__all__ = ["DriveParams", "DRIVE_MODELS", "BUS_KINDS", "DRIVE_VECTOR", "DRIVE_INDEX", "COPPER_MIN",
            "DEFAULT_V_S", "DRIVE_SIZE"]
 
 DRIVE_MODELS: tuple[str, ...] = ("mechanical", "electrical")
@@ -75,6 +75,12 @@ def _index() -> dict[str, slice]:
 DRIVE_INDEX: dict[str, slice] = _index()
 #: length of the drive vector
 DRIVE_SIZE: int = sum(n for _, n in DRIVE_VECTOR)
+
+
+#: smallest copper-loss coefficient ``R / (gear k)^2`` [W/(N m)^2] with ``regen = 1``: the
+#: loss of a 1 N m torque must stay above the rounding of a cycle's joint work (1e-16 of
+#: it) by six orders of magnitude at joint speeds up to 1e2 rad/s
+COPPER_MIN = 1e-10
 
 
 @dataclass(frozen=True)
@@ -109,8 +115,13 @@ class DriveParams:
     ------
     InputError
         For an unknown model, a value out of range, or the degenerate
-        electrical set-up ``R = 0`` with ``rho = 1`` (a conservative cycle
-        would then cost nothing).
+        electrical set-up ``rho = 1`` with a copper loss that vanishes
+        (``R = 0``) or cannot be told from zero: a loss coefficient
+        ``R_i / (gear_i k_i)^2`` below :data:`COPPER_MIN` W/(N m)^2 on a
+        motor. With full regeneration a conservative cycle then costs only
+        that loss, which drowns in the rounding of ``oint tau dq = 0``
+        (relative 1e-16), so ``E_in`` and ``eta`` would be noise (even
+        negative).
     """
 
     model: Literal["mechanical", "electrical"] = "mechanical"
@@ -137,11 +148,21 @@ class DriveParams:
             v.number(f"drive.k[{i}]", k[i], 1e-6, 1e3)
             v.number(f"drive.gear[{i}]", gear[i], 1e-3, 1e5)
         rho = v.in_closed("drive.regen", self.regen, 0.0, 1.0)
-        if self.model == "electrical" and rho == 1.0 and min(R) == 0.0:
-            raise InputError(
-                "drive: R = 0 with regen = 1 is degenerate (a conservative cycle costs "
-                "no energy); use R > 0 on both motors or regen < 1"
-            )
+        if self.model == "electrical" and rho == 1.0:
+            copper = [R[i] / (gear[i] * k[i]) ** 2 for i in range(2)]
+            if min(R) == 0.0:
+                raise InputError(
+                    "drive: R = 0 with regen = 1 is degenerate (a conservative cycle costs "
+                    "no energy); use R > 0 on both motors or regen < 1"
+                )
+            if min(copper) < COPPER_MIN:
+                i = int(np.argmin(copper))
+                raise InputError(
+                    f"drive.R[{i}]: with regen = 1 the copper loss R/(gear k)^2 = "
+                    f"{copper[i]:.3g} W/(N m)^2 cannot be told from zero (it must be >= "
+                    f"{COPPER_MIN:g}; the cycle's input energy would be rounding error); "
+                    "use a larger R or regen < 1"
+                )
         if self.bus not in BUS_KINDS:
             raise InputError(
                 f"drive.bus must be one of {', '.join(BUS_KINDS)}, got {self.bus!r}"
