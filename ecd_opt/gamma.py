@@ -27,6 +27,7 @@ arm then rests at ``q = (a_10, a_20)`` and ``T`` is immaterial.
 from __future__ import annotations
 
 import logging
+import os
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -38,7 +39,7 @@ from . import _validate as v
 from ._cache import cached
 from ._nlp import NlpSolver
 from ._nodes import node_states
-from .config.core import Config
+from .config.core import Config, resolve_config
 from .config.gamma import GammaSettings, t_bounds
 from .errors import InputError
 from .fourier import BoundaryMap, FourierBasis
@@ -369,7 +370,7 @@ class GammaProblem:
 
 
 def solve_gamma(
-    config: Config | None = None,
+    config: Config | str | os.PathLike[str] | None = None,
     *,
     task_constrained: bool = False,
     starts: int | None = None,
@@ -383,10 +384,11 @@ def solve_gamma(
 
     Parameters
     ----------
-    config : Config, optional
-        Arm, Fourier, quadrature and task settings (default: embedded). Its
-        ``[gamma]`` table supplies the defaults of ``starts``, ``seed`` and
-        ``T_bounds``, and ``amplitude`` and ``coefficient_bound``.
+    config : Config, path-like or None
+        Arm, Fourier, quadrature and task settings (a config, a TOML file, or
+        ``None`` for the embedded default). Its ``[gamma]`` table supplies the
+        defaults of ``starts``, ``seed`` and ``T_bounds``, and ``amplitude``
+        and ``coefficient_bound``.
     task_constrained : bool
         Force the trajectories through the task's A and B.
     starts : int, optional
@@ -407,8 +409,7 @@ def solve_gamma(
     -------
     GammaResult
     """
-
-    config = Config() if config is None else config
+    config = resolve_config(config)
     base = config.gamma
     lo, hi = (base.T_min, base.T_max) if T_bounds is None else t_bounds("T_bounds", T_bounds)
     settings = GammaSettings(starts=base.starts if starts is None else starts,

@@ -14,7 +14,7 @@ the wall time of building the evaluator, making the dataset and fitting.
 
 from __future__ import annotations
 
-import dataclasses
+import os
 import time
 from collections.abc import Sequence
 from concurrent.futures import Executor
@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from .._memory import check_fits
 from ..batch import BatchEvaluator
 from ..config.classify import CLASSIFIER_MODELS
-from ..config.core import Config
+from ..config.core import Config, resolve_config
 from ..errors import InputError
 from ..result import ResultContract
 from ..status import SolveStatus
@@ -210,7 +210,7 @@ def fit_classifier(
 
 
 def classify_phi12(
-    config: Config | None = None,
+    config: Config | str | os.PathLike[str] | None = None,
     *,
     samples: int | None = None,
     seed: int | None = None,
@@ -225,9 +225,10 @@ def classify_phi12(
 
     Parameters
     ----------
-    config : Config, optional
-        Run configuration; ``[classify]`` gives the defaults of the
-        keywords below.
+    config : Config, path-like or None
+        Run configuration (a config, a TOML file, or ``None`` for the
+        embedded default); ``[classify]`` gives the defaults of the keywords
+        below.
     samples, seed, eps, model
         Override ``config.classify``.
     evaluator : BatchEvaluator, optional
@@ -247,13 +248,9 @@ def classify_phi12(
         Polynomial, held-out metrics per ``eps``, the dataset and timings.
     """
     t0 = time.perf_counter()
-    cfg = Config() if config is None else config
-    changes: dict[str, Any] = {}
-    for key, val in (("samples", samples), ("seed", seed), ("eps", eps), ("model", model)):
-        if val is not None:
-            changes[key] = val
-    settings = dataclasses.replace(cfg.classify, **changes) if changes else cfg.classify
-    cfg = dataclasses.replace(cfg, classify=settings)
+    cfg = resolve_config(config, table="classify", samples=samples, seed=seed,
+                         eps=None if eps is None else list(eps), model=model)
+    settings = cfg.classify
     check_sample_size(cfg)
     ev = None
     if executor is None:

@@ -30,9 +30,10 @@ Unknown tables and keys are errors naming them.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import os
 import sys
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -62,7 +63,7 @@ DEFAULT_POINTS = 64
 FINE_MAX = 1 << 16
 
 __all__ = ["DEFAULT_POINTS", "FINE_MAX", "TABLE_TYPES", "Config", "FourierSettings",
-           "QuadratureSettings", "build_table", "load_config"]
+           "QuadratureSettings", "build_table", "load_config", "resolve_config", "did_you_mean"]
 
 
 @dataclass(frozen=True)
@@ -176,7 +177,8 @@ class Config:
         unknown = sorted(set(tables) - set(TABLE_TYPES))
         if unknown:
             raise InputError(f"unknown config table(s): {', '.join(unknown)}; "
-                             f"allowed: {', '.join(sorted(TABLE_TYPES))}")
+                             f"allowed: {', '.join(sorted(TABLE_TYPES))}"
+                             f"{did_you_mean(unknown, TABLE_TYPES)}")
         changes: dict[str, Any] = {}
         for name, keys in tables.items():
             if not isinstance(keys, Mapping):
@@ -214,7 +216,7 @@ class Config:
         if unknown:
             raise InputError(
                 f"unknown config table(s): {', '.join(unknown)}; "
-                f"allowed: {', '.join(TABLE_TYPES)}"
+                f"allowed: {', '.join(TABLE_TYPES)}{did_you_mean(unknown, TABLE_TYPES)}"
             )
         kwargs: dict[str, Any] = {}
         for name, table in data.items():
@@ -256,7 +258,52 @@ def _check_keys(name: str, table: Mapping[str, Any]) -> None:
     if bad:
         raise InputError(
             f"unknown key(s) in [{name}]: {', '.join(bad)}; allowed: {', '.join(allowed)}"
+            f"{did_you_mean(bad, allowed)}"
         )
+
+
+def did_you_mean(bad: Iterable[str], allowed: Iterable[str]) -> str:
+    """``"; did you mean 'phi_min'?"`` for the closest allowed name of each bad one ('' if none)."""
+    choices = list(allowed)
+    pairs = [(b, m[0]) for b in bad if (m := difflib.get_close_matches(str(b), choices, 1, 0.6))]
+    if not pairs:
+        return ""
+    return "; did you mean " + ", ".join(f"{m!r} for {b!r}" if len(pairs) > 1 else repr(m)
+                                         for b, m in pairs) + "?"
+
+
+def resolve_config(config: Config | str | os.PathLike[str] | None = None, *,
+                   table: str = "solve", **overrides: Any) -> Config:
+    """The config a Python solve function works on: given, read from a path, or the default,
+    with keyword ``overrides`` of the keys of one ``table`` (validated like a file).
+
+    Parameters
+    ----------
+    config : Config, path-like or None
+        A config, a TOML file (read with :func:`load_config`) or ``None`` (the default).
+    table : str
+        The table the overrides change (``"solve"``, ``"gamma"``, ``"classify"`` ...).
+    **overrides
+        Keys of that table, e.g. ``starts=2, T_max=6.0`` for ``[solve]``; ``None`` values
+        are ignored.
+
+    Raises
+    ------
+    InputError
+        For a value that is none of these, an unreadable file, or an unknown or out-of-range
+        key (the message the command line prints, with the closest allowed key).
+    """
+    if config is None:
+        cfg = Config()
+    elif isinstance(config, Config):
+        cfg = config
+    elif isinstance(config, (str, os.PathLike)):
+        cfg = load_config(config)
+    else:
+        raise InputError(f"config must be a Config, the path of a TOML file or None, got "
+                         f"{type(config).__name__}")
+    given = {k: x for k, x in overrides.items() if x is not None}
+    return cfg.updated(**{table: given}) if given else cfg
 
 
 def build_table(name: str, table: Mapping[str, Any]) -> Any:
@@ -280,7 +327,8 @@ def build_table(name: str, table: Mapping[str, Any]) -> Any:
         For an unknown table or key, or a value out of range.
     """
     if name not in TABLE_TYPES:
-        raise InputError(f"unknown config table {name!r}; allowed: {', '.join(TABLE_TYPES)}")
+        raise InputError(f"unknown config table {name!r}; allowed: {', '.join(TABLE_TYPES)}"
+                         f"{did_you_mean([name], TABLE_TYPES)}")
     kind = TABLE_TYPES[name]
     if kind is SweepSettings:  # its keys are dotted config keys, not fields
         return SweepSettings.from_table(table)
