@@ -5,13 +5,14 @@ Notation
 ``q_i(t) = a_i0 + sum_{j=1}^m a_ij cos(j w t) + b_ij sin(j w t)`` with
 ``w = 2 pi / T`` [rad/s] and phase ``theta = w t``. The coefficients of one
 joint are laid out ``(a_i0, a_i1..a_im, b_i1..b_im)`` (``2m + 1`` numbers);
-the full vector ``c`` stacks joint 1 then joint 2 (``2 (2m + 1)`` numbers).
+the full vector ``c`` stacks joint 1, joint 2, ... joint ``n`` (``n (2m + 1)``
+numbers; ``n = 2`` for the two-link arm, 2 to 6 for a chain).
 
-The eight boundary constraints ``q(0) = qA``, ``dq(0) = 0``,
+The ``4 n`` boundary constraints ``q(0) = qA``, ``dq(0) = 0``,
 ``q(t_b) = qB``, ``dq(t_b) = 0`` with ``t_b = f T`` are linear in ``c`` and,
 written in the phase, independent of ``T``. They are eliminated exactly as an
 affine map ``c = S (qA, qB) + N_s z`` with ``z`` the free coefficients
-(``2 (2m + 1) - 8`` numbers). The dependent coefficients are
+(``n (2m + 1) - 4 n`` numbers). The dependent coefficients are
 ``(a_i0, a_i1, b_i1, b_i2)``, which for ``f = 1/2`` gives the closed form of
 ``docs/conventions.md`` section 5 (``z_i = (a_i2..a_im, b_i3..b_im)``); at fractions
 where that choice is singular (``f = 1/4, 3/4``) a pivoted QR picks another.
@@ -30,19 +31,25 @@ from numpy.typing import ArrayLike, NDArray
 from . import _validate as v
 from .errors import InputError
 
-__all__ = ["FourierBasis", "BoundaryMap", "FourierTrajectory"]
+__all__ = ["FourierBasis", "BoundaryMap", "FourierTrajectory", "JOINTS_MAX"]
 
 _COND_MAX = 1e8
 
 
+#: joints of a chain: 2 (the two-link arm) to 6
+JOINTS_MAX = 6
+
+
 @dataclass(frozen=True)
 class FourierBasis:
-    """The real Fourier basis of one joint with ``harmonics`` harmonics (m >= 2)."""
+    """The real Fourier basis with ``harmonics`` harmonics (m >= 2) of ``joints`` joints."""
 
     harmonics: int = 4
+    joints: int = 2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "harmonics", v.integer("fourier.harmonics", self.harmonics, 2, 64))
+        object.__setattr__(self, "joints", v.integer("joints", self.joints, 2, JOINTS_MAX))
 
     @property
     def n_joint(self) -> int:
@@ -51,14 +58,14 @@ class FourierBasis:
 
     @property
     def n_coeffs(self) -> int:
-        """Coefficients of both joints, ``2 (2m + 1)``."""
-        return 2 * self.n_joint
+        """Coefficients of all joints, ``n (2m + 1)``."""
+        return self.joints * self.n_joint
 
     def names(self) -> list[str]:
         """Coefficient names in layout order (``a10 .. a1m, b11 .. b1m, a20 ..``)."""
         m = self.harmonics
         out: list[str] = []
-        for i in (1, 2):
+        for i in range(1, self.joints + 1):
             out += [f"a{i}{j}" for j in range(m + 1)] + [f"b{i}{j}" for j in range(1, m + 1)]
         return out
 
@@ -86,7 +93,7 @@ class FourierBasis:
 
 @dataclass(frozen=True)
 class BoundaryMap:
-    """Exact elimination of the 8 boundary constraints: ``c = S qAB + N_s z``.
+    """Exact elimination of the ``4 n`` boundary constraints: ``c = S qAB + N_s z``.
 
     Parameters
     ----------
@@ -97,8 +104,8 @@ class BoundaryMap:
 
     Attributes
     ----------
-    S : ndarray, shape (n_coeffs, 4)
-        Maps ``qAB = (qA1, qA2, qB1, qB2)`` to the particular coefficients.
+    S : ndarray, shape (n_coeffs, 2 n)
+        Maps ``qAB = (qA1 .. qAn, qB1 .. qBn)`` to the particular coefficients.
     Ns : ndarray, shape (n_coeffs, n_free)
         Selects the free coefficients into ``c``; columns are unit vectors
         of the free indices corrected by the dependent ones.
@@ -136,23 +143,30 @@ class BoundaryMap:
         Nj = np.zeros((nj, len(free)))
         Nj[free, :] = np.eye(len(free))
         Nj[dep, :] = -inv @ Aj[:, free]
-        n, nf = self.basis.n_coeffs, 2 * len(free)
-        S = np.zeros((n, 4))
+        joints = self.basis.joints
+        n, nf = self.basis.n_coeffs, joints * len(free)
+        S = np.zeros((n, 2 * joints))
         Ns = np.zeros((n, nf))
-        A_eq = np.zeros((8, n))
-        for i in range(2):
+        A_eq = np.zeros((4 * joints, n))
+        for i in range(joints):
             rows = slice(i * nj, (i + 1) * nj)
-            S[rows, [i, 2 + i]] = Sj
+            S[rows, [i, joints + i]] = Sj
             Ns[rows, i * len(free) : (i + 1) * len(free)] = Nj
             A_eq[4 * i : 4 * i + 4, rows] = Aj
         object.__setattr__(self, "S", S)
         object.__setattr__(self, "Ns", Ns)
         object.__setattr__(self, "A_eq", A_eq)
-        object.__setattr__(self, "free_index", tuple(i * nj + k for i in range(2) for k in free))
+        object.__setattr__(self, "free_index",
+                           tuple(i * nj + k for i in range(joints) for k in free))
+
+    @property
+    def joints(self) -> int:
+        """Number of joints ``n``."""
+        return self.basis.joints
 
     @property
     def n_free(self) -> int:
-        """Number of free coefficients, ``2 (2m + 1) - 8``."""
+        """Number of free coefficients, ``n (2m + 1) - 4 n``."""
         return len(self.free_index)
 
     @property
@@ -184,9 +198,9 @@ class BoundaryMap:
         return np.asarray(c, dtype=float)[..., list(self.free_index)]
 
     def residual(self, c: ArrayLike, qA: ArrayLike, qB: ArrayLike) -> NDArray[np.float64]:
-        """Residual of the 8 boundary constraints, phase-form (``dq`` as ``dq/dtheta``)."""
+        """Residual of the ``4 n`` boundary constraints, phase-form (``dq`` as ``dq/dtheta``)."""
         a, b = np.asarray(qA, dtype=float), np.asarray(qB, dtype=float)
-        d = np.array([a[0], 0.0, b[0], 0.0, a[1], 0.0, b[1], 0.0])
+        d = np.array([x for i in range(self.joints) for x in (a[i], 0.0, b[i], 0.0)])
         return self.A_eq @ np.asarray(c, dtype=float) - d
 
     def features(self, z: ArrayLike, T: float) -> NDArray[np.float64]:
@@ -207,9 +221,10 @@ class FourierTrajectory:
 
     Parameters
     ----------
-    a : array, shape (2, m + 1)
-        Cosine coefficients ``a_ij`` [rad], ``a_i0`` first.
-    b : array, shape (2, m)
+    a : array, shape (n, m + 1)
+        Cosine coefficients ``a_ij`` [rad], ``a_i0`` first, one row per joint
+        (``n = 2`` to 6).
+    b : array, shape (n, m)
         Sine coefficients ``b_ij`` [rad], ``b_i1`` first.
     T : float
         Period [s], > 0.
@@ -221,11 +236,13 @@ class FourierTrajectory:
 
     def __post_init__(self) -> None:
         a = np.asarray(self.a, dtype=float) if _is_numeric(self.a) else None
-        if a is None or a.ndim != 2 or a.shape[0] != 2 or a.shape[1] < 3:
-            raise InputError("a must be 2 rows of m + 1 finite numbers (m >= 2 harmonics)")
-        m = a.shape[1] - 1
-        object.__setattr__(self, "a", v.array("a", a, (2, m + 1)))
-        object.__setattr__(self, "b", v.array("b", self.b, (2, m)))
+        if (a is None or a.ndim != 2 or not 2 <= a.shape[0] <= JOINTS_MAX
+                or a.shape[1] < 3):
+            raise InputError(f"a must be 2 to {JOINTS_MAX} rows (one per joint) of m + 1 "
+                             "finite numbers (m >= 2 harmonics)")
+        n, m = a.shape[0], a.shape[1] - 1
+        object.__setattr__(self, "a", v.array("a", a, (n, m + 1)))
+        object.__setattr__(self, "b", v.array("b", self.b, (n, m)))
         object.__setattr__(self, "T", v.positive("T", self.T))
 
     @property
@@ -234,24 +251,31 @@ class FourierTrajectory:
         return self.b.shape[1]
 
     @property
+    def joints(self) -> int:
+        """Number of joints ``n``."""
+        return self.a.shape[0]
+
+    @property
     def basis(self) -> FourierBasis:
         """The matching :class:`FourierBasis`."""
-        return FourierBasis(self.harmonics)
+        return FourierBasis(self.harmonics, self.joints)
 
     @property
     def c(self) -> NDArray[np.float64]:
         """Full coefficient vector in the layout of the module docstring."""
-        return np.concatenate([np.concatenate([self.a[i], self.b[i]]) for i in range(2)])
+        return np.concatenate([np.concatenate([self.a[i], self.b[i]])
+                               for i in range(self.joints)])
 
     @classmethod
-    def from_coefficients(cls, c: ArrayLike, T: float) -> FourierTrajectory:
-        """Build from a full coefficient vector ``c``."""
+    def from_coefficients(cls, c: ArrayLike, T: float, joints: int = 2) -> FourierTrajectory:
+        """Build from a full coefficient vector ``c`` of ``joints`` joints."""
         c = np.asarray(c, dtype=float)
-        if c.ndim != 1 or c.size % 2 or (c.size // 2) % 2 == 0 or c.size < 10:
-            raise InputError(f"c must have 2 (2m + 1) entries with m >= 2, got {c.size}")
-        nj = c.size // 2
+        n = v.integer("joints", joints, 2, JOINTS_MAX)
+        if c.ndim != 1 or c.size % n or (c.size // n) % 2 == 0 or c.size < 5 * n:
+            raise InputError(f"c must have {n} (2m + 1) entries with m >= 2, got {c.size}")
+        nj = c.size // n
         m = (nj - 1) // 2
-        cj = c.reshape(2, nj)
+        cj = c.reshape(n, nj)
         return cls(a=cj[:, : m + 1], b=cj[:, m + 1 :], T=T)
 
     @classmethod
@@ -259,13 +283,13 @@ class FourierTrajectory:
         cls, bmap: BoundaryMap, z: ArrayLike, T: float, qA: ArrayLike, qB: ArrayLike
     ) -> FourierTrajectory:
         """Build from free coefficients ``z`` through a :class:`BoundaryMap`."""
-        return cls.from_coefficients(bmap.coefficients(z, qA, qB), T)
+        return cls.from_coefficients(bmap.coefficients(z, qA, qB), T, bmap.joints)
 
     def evaluate(self, t: ArrayLike) -> tuple[NDArray[np.float64], ...]:
-        """Joint angles, velocities, accelerations at times ``t`` [s], each ``(2, len(t))``."""
+        """Joint angles, velocities, accelerations at times ``t`` [s], each ``(n, len(t))``."""
         w = 2.0 * np.pi / self.T
         B0, B1, B2 = self.basis.rows(w * np.atleast_1d(np.asarray(t, dtype=float)))
-        cj = self.c.reshape(2, -1)
+        cj = self.c.reshape(self.joints, -1)
         return (B0 @ cj.T).T, w * (B1 @ cj.T).T, w**2 * (B2 @ cj.T).T
 
     def to_dict(self) -> dict[str, Any]:

@@ -106,3 +106,41 @@ def test_bad_trajectories():
         BoundaryMap().coefficients(np.zeros(9), [0, 0], [1, 1])
     with pytest.raises(InputError, match="tb_fraction"):
         BoundaryMap(tb_fraction=0.0)
+
+
+@pytest.mark.parametrize("joints,m,f", [(3, 4, 0.5), (4, 3, 0.4), (6, 2, 0.5), (5, 5, 0.3)])
+def test_chain_boundary_map_meets_every_constraint(joints, m, f):
+    """n joints: the 4 n constraints hold to machine precision for any z and end postures,
+    at rest at 0 and t_b (checked on the trajectory itself), and each joint's block is the
+    two-link block."""
+    rng = np.random.default_rng(joints)
+    bm = BoundaryMap(FourierBasis(m, joints), f)
+    assert bm.joints == joints and bm.n_free == joints * (2 * m + 1) - 4 * joints
+    two = BoundaryMap(FourierBasis(m), f)
+    nj, nf = 2 * m + 1, two.n_free // 2
+    for i in range(joints):  # joint i's block equals joint 1's of the two-link map
+        np.testing.assert_array_equal(bm.Ns[i * nj:(i + 1) * nj, i * nf:(i + 1) * nf],
+                                      two.Ns[:nj, :nf])
+    for _ in range(5):
+        z = rng.normal(0, 0.3, bm.n_free)
+        qA, qB = rng.uniform(-2, 2, joints), rng.uniform(-2, 2, joints)
+        c = bm.coefficients(z, qA, qB)
+        assert np.max(np.abs(bm.residual(c, qA, qB))) < 1e-12
+        T = 1.7
+        traj = FourierTrajectory.from_coefficients(c, T, joints)
+        q, dq, _ = traj.evaluate([0.0, f * T])
+        np.testing.assert_allclose(q[:, 0], qA, atol=1e-12)
+        np.testing.assert_allclose(q[:, 1], qB, atol=1e-12)
+        np.testing.assert_allclose(dq, 0.0, atol=1e-11)
+        np.testing.assert_allclose(bm.free(c), z, atol=1e-15)
+    assert len(bm.free_names()) == bm.n_free and bm.free_names()[-1][1] == str(joints)
+
+
+def test_trajectory_rows_are_joints():
+    c = np.arange(3 * 9, dtype=float) / 10
+    traj = FourierTrajectory.from_coefficients(c, 2.0, joints=3)
+    assert traj.joints == 3 and traj.harmonics == 4 and np.array_equal(traj.c, c)
+    with pytest.raises(InputError, match="c must have 3"):
+        FourierTrajectory.from_coefficients(c[:-1], 2.0, joints=3)
+    with pytest.raises(InputError, match="joints"):
+        FourierBasis(4, 7)
