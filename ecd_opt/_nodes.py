@@ -38,7 +38,7 @@ def node_states(
     G: NDArray[np.float64] | None = None,
     paired: bool = False,
 ) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """``(q, dq, ddq)`` at the ``points`` nodes, each ``2 x N`` SX.
+    """``(q, dq, ddq)`` at the ``points`` nodes, each ``n x N`` SX (``n`` joints).
 
     Parameters
     ----------
@@ -65,7 +65,7 @@ def node_states(
     _, B0, B1, B2 = basis.nodes(points)
     w = 2 * np.pi / T
     if not paired and c0 is None and G is None:
-        C = ca.reshape(x, nj, 2)  # column i: coefficients of joint i
+        C = ca.reshape(x, nj, basis.joints)  # column i: coefficients of joint i
         q, dq, ddq = (ca.mtimes(ca.DM(B), C).T for B in (B0, B1, B2))
         return q, w * dq, w**2 * ddq
     Gm = np.eye(basis.n_coeffs) if G is None else np.asarray(G, dtype=float)
@@ -80,10 +80,10 @@ def node_states(
 def _paired_rows(
     B: NDArray[np.float64], G: NDArray[np.float64], c0: NDArray[np.float64], nj: int, x: ca.SX
 ) -> ca.SX:
-    """``B c`` per joint (a ``2 x N`` SX) with ``c = c0 + G x``, nodes paired ``k, N - k``."""
+    """``B c`` per joint (an ``n x N`` SX) with ``c = c0 + G x``, nodes paired ``k, N - k``."""
     N = B.shape[0]
     rows = []
-    for i in range(2):
+    for i in range(G.shape[0] // nj):
         sl = slice(i * nj, (i + 1) * nj)
         Gi, g = B @ G[sl], B @ c0[sl]
         tiny = _CHOP * max(1.0, float(np.abs(Gi).max()), float(np.abs(g).max()))
