@@ -120,8 +120,11 @@ def _cases() -> list[tuple[str, dict[str, str], list[str], int, str]]:
         ("extreme-arm", {"c.toml": ("[arm]\nm1 = 1e4\nm2 = 1e-3\nI1 = 1e-9\ng = 250.0\n"
                                     "[task]\nforce = [1e6, -1e6]\n"),
                          "t.json": t(T=1e-3, z=[1e3] * 10)}, ev, 0, ""),
-        ("at-negative-comma", {}, ["variation", "--at", "-1.57,0", "--horizon", "1"], 0, ""),
-        ("at-negative-pair", {}, ["variation", "--at", "-1.57", "0", "--horizon", "1"], 0, ""),
+        # negative angles parse (the hanging extremal, to the residual tolerance EL_ATOL)
+        ("at-negative-comma", {}, ["variation", "--at", "-1.570796,0", "--horizon", "1"], 0, ""),
+        ("at-negative-pair", {}, ["variation", "--at", "-1.570796", "0", "--horizon", "1"], 0,
+         ""),
+
     ]
     return rows + ok
 
