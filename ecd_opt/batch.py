@@ -55,7 +55,7 @@ from . import _validate as v
 from ._nodes import node_states
 from ._simd import SimdKernel, poly_sincos
 from .averages import CycleAverages, build_cycle_averages, bus_input_energy
-from .config.core import Config
+from .config.core import Config, require_two_links
 from .config.drive import DRIVE_INDEX, DRIVE_SIZE
 from .errors import InputError
 from .model import ArmModel, build_arm_model
@@ -214,6 +214,7 @@ class BatchEvaluator:
             (max abs error 2.3e-16).
         """
         cfg = Config() if config is None else config
+        require_two_links(cfg, "BatchEvaluator.from_config")
         chunk = v.integer("classify.chunk", chunk, 256, 1 << 20)
         n_thr = min(os.cpu_count() or 1, 64) if threads is None else threads
         n_thr = v.integer("threads", n_thr, 1, 1024)

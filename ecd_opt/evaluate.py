@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
 from .averages import CycleAverages, build_cycle_averages
-from .config.core import Config
+from .config.core import Config, require_two_links
 from .config.springs import rest_angles
 from .errors import InputError
 from .fourier import FourierTrajectory
@@ -193,6 +193,7 @@ class Evaluator:
     ) -> Evaluator:
         """Build the model (unless given), the averages at N and 2N, and the fine grid."""
         config = Config() if config is None else config
+        require_two_links(config, "Evaluator.from_config")
         model = build_arm_model() if model is None else model
         fine_factor = v.integer("fine_factor", fine_factor, 1, 256)
         m, N, f = config.fourier.harmonics, config.quadrature.points, config.task.tb_fraction

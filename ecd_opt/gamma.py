@@ -39,12 +39,12 @@ from . import _validate as v
 from ._cache import cached
 from ._nlp import NlpSolver
 from ._nodes import node_states
-from .config.core import Config, resolve_config
+from .config.core import Config, require_two_links, resolve_config
 from .config.gamma import GammaSettings, t_bounds
 from .errors import InputError
 from .fourier import BoundaryMap, FourierBasis
 from .model import ArmModel, build_arm_model, shared_arm_model
-from .params import ArmParams
+from .params import ArmParams, ChainParams, two_link_arm
 from .result import ResultContract, StartRecord, raise_or_warn
 from .status import SolveStatus
 
@@ -284,7 +284,7 @@ class GammaProblem:
 
     def solve(
         self,
-        arm: ArmParams | None = None,
+        arm: ArmParams | ChainParams | None = None,
         *,
         settings: GammaSettings | None = None,
         qAB: NDArray[np.float64] | None = None,
@@ -303,7 +303,7 @@ class GammaProblem:
         strict : bool
             Raise :class:`SolverError` instead of warning when no start converges.
         """
-        arm = ArmParams() if arm is None else arm
+        arm = two_link_arm(arm, "GammaProblem.solve")
         settings = GammaSettings() if settings is None else settings
         p = arm.to_vector()
         if self.task_constrained:
@@ -410,6 +410,7 @@ def solve_gamma(
     GammaResult
     """
     config = resolve_config(config)
+    require_two_links(config, "solve_gamma")
     base = config.gamma
     lo, hi = (base.T_min, base.T_max) if T_bounds is None else t_bounds("T_bounds", T_bounds)
     settings = GammaSettings(starts=base.starts if starts is None else starts,

@@ -30,7 +30,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._side import SideProcess
-from .config.core import Config
+from .config.core import Config, require_two_links
 from .efficiency.limits import diagnose_limits
 from .efficiency.pair import price_of_second_law, solve_pair
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
@@ -221,6 +221,7 @@ def run_job(
     """
     t0 = time.perf_counter()
     config = Config() if config is None else config
+    require_two_links(config, "run_job")
     check_efficiency_task(config)
     model = build_arm_model() if model is None else model
     stats: dict[str, Any] = {}

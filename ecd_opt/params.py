@@ -33,7 +33,8 @@ from numpy.typing import NDArray
 from . import _validate as v
 from .errors import InputError
 
-__all__ = ["ArmParams", "ChainParams", "LinkParams", "PARAM_NAMES", "chain_param_names"]
+__all__ = ["ArmParams", "ChainParams", "LinkParams", "PARAM_NAMES", "chain_param_names",
+           "two_link_arm"]
 
 PARAM_NAMES: tuple[str, ...] = ("m1", "m2", "I1", "I2", "l1", "l2", "lc1", "lc2", "H", "g")
 
@@ -387,3 +388,34 @@ class ChainParams:
         """``{"links": [{m, I, l, lc}, ...], "H": .., "g": ..}`` (the ``[arm]`` table)."""
         return {"links": [link.to_dict() for link in self.links],
                 "H": cast(float, self.H), "g": float(self.g)}
+
+
+def two_link_arm(arm: ArmParams | ChainParams | None, where: str) -> ArmParams:
+    """The arm of an entry point that takes the two-link arm only (until chains reach it).
+
+    Parameters
+    ----------
+    arm : ArmParams, ChainParams or None
+        The arm; ``None`` is the default two-link arm.
+    where : str
+        The entry point, for the message (``"ecd-opt solve"``, ``"run_job"``).
+
+    Returns
+    -------
+    ArmParams
+        ``arm`` itself, the default, or a chain of two links as the equal two-link arm.
+
+    Raises
+    ------
+    InputError
+        For a chain of 3 or more links: ``arm: a chain of 3 links is not supported by
+        ecd-opt solve yet (two links only)``.
+    """
+    if arm is None:
+        return ArmParams()
+    if isinstance(arm, ArmParams):
+        return arm
+    if arm.n_links == 2:
+        return arm.to_arm()
+    raise InputError(f"arm: a chain of {arm.n_links} links is not supported by {where} yet "
+                     "(two links only)")

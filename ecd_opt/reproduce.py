@@ -36,6 +36,7 @@ from .config.core import Config
 from .gamma import GammaResult, solve_gamma
 from .job import JobResult, run_job
 from .model import build_arm_model
+from .params import two_link_arm
 from .variation.static_point import PAPER_P, PAPER_Q, StaticPointAnalysis, analyse_static_point
 from .witness import Gamma12Witness, gamma12_witness
 
@@ -413,8 +414,9 @@ def write_reproduction_files(rep: Reproduction, folder: str | Path) -> list[Path
     cfg = rep.job.config
     series = trajectory_series(rep.job.with_ecd, config=cfg).as_dict()
     free = trajectory_series(rep.job.without_ecd, config=cfg).as_dict()
-    axes["path.png"] = plot_arm_path(series, cfg.task.A, cfg.task.B, l1=cfg.arm.l1,
-                                     l2=cfg.arm.l2, force=cfg.task.force,
+    arm = two_link_arm(cfg.arm, "the reproduction's figures")
+    axes["path.png"] = plot_arm_path(series, cfg.task.A, cfg.task.B, l1=arm.l1,
+                                     l2=arm.l2, force=cfg.task.force,
                                      free=free if rep.job.without_ecd.success else None)
     for name, ax in axes.items():
         paths.append(save_and_close(ax, out / name, dpi=110, bbox_inches="tight"))

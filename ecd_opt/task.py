@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
 from .errors import InputError
-from .params import ArmParams
+from .params import ArmParams, ChainParams, two_link_arm
 
 __all__ = ["Task", "inverse_kinematics", "forward_kinematics"]
 
@@ -126,8 +126,10 @@ class Task:
             self, "tb_fraction", v.in_open("task.tb_fraction", self.tb_fraction, 0.0, 1.0)
         )
 
-    def joint_endpoints(self, arm: ArmParams) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def joint_endpoints(self, arm: ArmParams | ChainParams
+                        ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(qA, qB)`` [rad] by inverse kinematics on the chosen elbow branch."""
+        arm = two_link_arm(arm, "the task's inverse kinematics")
         qA = inverse_kinematics(self.A, arm, self.elbow, name="task.A")
         qB = inverse_kinematics(self.B, arm, self.elbow, name="task.B")
         # take the shoulder angle of B nearest to A's: no needless full turn

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _validate as v
 from .errors import InputError
 from .model import ArmModel, build_arm_model
-from .params import ArmParams
+from .params import ArmParams, ChainParams, two_link_arm
 from .result import ResultContract
 from .status import SolveStatus
 
@@ -118,7 +118,7 @@ class Gamma12Witness(ResultContract):
 
 
 def gamma12_witness(
-    arm: ArmParams | None = None,
+    arm: ArmParams | ChainParams | None = None,
     omegas: ArrayLike = DEFAULT_SPIN_RATES,
     *,
     q1_hold: float = -np.pi / 2,
@@ -146,7 +146,7 @@ def gamma12_witness(
     Gamma12Witness
         Ratios ``avg(E2)/avg(E1)`` per spin rate.
     """
-    arm = ArmParams() if arm is None else arm
+    arm = two_link_arm(arm, "gamma12_witness")
     w = np.atleast_1d(np.asarray(omegas, dtype=float))
     if w.ndim != 1 or w.size == 0:
         raise InputError("omegas must be a non-empty list of spin rates [rad/s]")

@@ -22,7 +22,9 @@ ROOT = Path(ecd_opt.__file__).parent
 PLOTTING_MAY_IMPORT = {"ecd_opt._io", "ecd_opt.errors", "ecd_opt._validate"}
 #: the settings dataclasses import nothing computational (CasADi, the model, the analyses)
 CONFIG_MAY_IMPORT = {"ecd_opt.errors", "ecd_opt._validate", "ecd_opt.params", "ecd_opt.task",
-                     "ecd_opt._io"}
+                     "ecd_opt._io", "ecd_opt.urdf"}
+#: the URDF reader (which config may import) imports only these foundation modules
+URDF_MAY_IMPORT = {"ecd_opt.errors", "ecd_opt._validate", "ecd_opt.params"}
 
 
 def _modules() -> dict[str, tuple[Path, bool]]:
@@ -137,6 +139,10 @@ def test_config_imports_nothing_computational():
         if mod.startswith("ecd_opt.config"):
             bad = {d for d in deps if not d.startswith("ecd_opt.config")} - CONFIG_MAY_IMPORT
             assert not bad, f"{mod} imports {sorted(bad)}"
+
+
+def test_urdf_reader_imports_nothing_computational():
+    assert import_graph()["ecd_opt.urdf"] <= URDF_MAY_IMPORT
 
 
 def test_imports_flow_down_the_layers():

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from .._memory import check_fits
 from ..batch import BatchEvaluator
 from ..config.classify import CLASSIFIER_MODELS
-from ..config.core import Config, resolve_config
+from ..config.core import Config, require_two_links, resolve_config
 from ..errors import InputError
 from ..result import ResultContract
 from ..status import SolveStatus
@@ -250,6 +250,7 @@ def classify_phi12(
     t0 = time.perf_counter()
     cfg = resolve_config(config, table="classify", samples=samples, seed=seed,
                          eps=None if eps is None else list(eps), model=model)
+    require_two_links(cfg, "classify_phi12")
     settings = cfg.classify
     check_sample_size(cfg)
     ev = None

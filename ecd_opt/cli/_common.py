@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from .._io import dumps
-from ..config.core import Config, load_config
+from ..config.core import Config, load_config, require_two_links
 from ..errors import NonFiniteResultError
 from ..stored_result import read_json_file, stored_config
 
@@ -35,8 +35,11 @@ def config_from(args: argparse.Namespace) -> Config:
     stored config.
     """
     if args.config is not None and str(args.config).lower().endswith(".json"):
-        return stored_config(read_json_file(args.config, "config file"), args.config)
-    return load_config(args.config)
+        cfg = stored_config(read_json_file(args.config, "config file"), args.config)
+    else:
+        cfg = load_config(args.config)
+    require_two_links(cfg, f"ecd-opt {args.command}")  # chains: not yet past the config
+    return cfg
 
 
 def progress_printer(args: argparse.Namespace) -> Callable[[str], None] | None:

@@ -3,7 +3,14 @@
 Tables (every key optional; the defaults are the paper's arm and the default
 task of ``docs/conventions.md``):
 
-- ``[arm]``: ``m1 m2 I1 I2 l1 l2 lc1 lc2 H g`` (:class:`~ecd_opt.params.ArmParams`)
+- ``[arm]``: the two-link keys ``m1 m2 I1 I2 l1 l2 lc1 lc2 H g``
+  (:class:`~ecd_opt.params.ArmParams`); or a chain of 2 to 6 links,
+  ``links = [{m = .., I = .., l = .., lc = ..}, ...]`` with optional ``H``, ``g``
+  (:class:`~ecd_opt.params.ChainParams`); or ``urdf = "file.urdf"`` with
+  ``joints = [...]``, optional ``tip`` (a link name or a length [m]), ``H``, ``g``
+  (:func:`ecd_opt.urdf.read_urdf`; a relative path is relative to the TOML file's folder).
+  Two links given as ``links`` or ``urdf`` are the same :class:`~ecd_opt.params.ArmParams`
+  as the two-link keys; 3 to 6 give a :class:`~ecd_opt.params.ChainParams`
 - ``[task]``: ``A = [x, y]``, ``B = [x, y]``, ``force = [fx, fy]``, ``elbow``,
   ``tb_fraction`` (:class:`~ecd_opt.task.Task`)
 - ``[fourier]``: ``harmonics`` (:class:`FourierSettings`)
@@ -40,7 +47,7 @@ from typing import Any
 
 from .. import _validate as v
 from ..errors import InputError
-from ..params import ArmParams
+from ..params import ArmParams, ChainParams, two_link_arm
 from ..task import Task
 from .classify import ClassifySettings
 from .drive import DriveParams
@@ -62,8 +69,9 @@ DEFAULT_POINTS = 64
 #: largest grid the cycle averages are built on)
 FINE_MAX = 1 << 16
 
-__all__ = ["DEFAULT_POINTS", "FINE_MAX", "TABLE_TYPES", "Config", "FourierSettings",
-           "QuadratureSettings", "build_table", "load_config", "resolve_config", "did_you_mean"]
+__all__ = ["ARM_KEYS", "DEFAULT_POINTS", "FINE_MAX", "TABLE_TYPES", "Config", "FourierSettings",
+           "QuadratureSettings", "build_arm", "build_table", "load_config", "resolve_config",
+           "did_you_mean", "require_two_links"]
 
 
 @dataclass(frozen=True)
@@ -109,8 +117,10 @@ class Config:
 
     Attributes
     ----------
-    arm : ArmParams
-        ``[arm]``: masses, inertias, lengths, ``H``, ``g``.
+    arm : ArmParams or ChainParams
+        ``[arm]``: masses, inertias, lengths, ``H``, ``g``: the two-link arm, or a chain of
+        3 to 6 links (a :class:`~ecd_opt.params.ChainParams` of 2 links is stored as the
+        equal :class:`~ecd_opt.params.ArmParams`).
     task : Task
         ``[task]``: points ``A``, ``B``, force, elbow branch, ``tb_fraction``.
     fourier : FourierSettings
@@ -129,7 +139,7 @@ class Config:
         ``[sweep]``: the parameter sweep.
     """
 
-    arm: ArmParams = field(default_factory=ArmParams)
+    arm: ArmParams | ChainParams = field(default_factory=ArmParams)
     task: Task = field(default_factory=Task)
     fourier: FourierSettings = field(default_factory=FourierSettings)
     quadrature: QuadratureSettings = field(default_factory=QuadratureSettings)
@@ -141,14 +151,17 @@ class Config:
     springs: SpringSettings = field(default_factory=SpringSettings)
 
     def __post_init__(self) -> None:
+        if isinstance(self.arm, ChainParams) and self.arm.n_links == 2:
+            object.__setattr__(self, "arm", self.arm.to_arm())  # two links: the two-link arm
         for name, kind in TABLE_TYPES.items():
             value = getattr(self, name)
-            if isinstance(value, kind):
+            if isinstance(value, kind) or (name == "arm" and isinstance(value, ChainParams)):
                 continue
             if isinstance(value, Mapping):  # a table given as its keys, validated as in a file
                 object.__setattr__(self, name, build_table(name, value))
                 continue
-            raise InputError(f"Config.{name} must be an instance of {kind.__name__} or a "
+            kinds = "ArmParams or ChainParams" if name == "arm" else kind.__name__
+            raise InputError(f"Config.{name} must be an instance of {kinds} or a "
                              f"mapping of the keys of [{name}], got {_show(value)}")
         lo = 4 * self.fourier.harmonics + 1
         if self.quadrature.points < lo:
@@ -184,6 +197,9 @@ class Config:
             if not isinstance(keys, Mapping):
                 raise InputError(f"updated: {name} must be a mapping of the keys of [{name}] "
                                  f"to change, got {_show(keys)}")
+            if name == "arm" and (isinstance(self.arm, ChainParams) or set(keys) & _CHAIN_KEYS):
+                changes[name] = _updated_arm(self.arm, keys)
+                continue
             if TABLE_TYPES[name] is SweepSettings:
                 changes[name] = SweepSettings.from_table({**self.sweep.to_dict(), **keys})
                 continue
@@ -201,11 +217,19 @@ class Config:
         """The ``[drive]`` table under its old name."""
         return self.drive
 
+    @property
+    def n_links(self) -> int:
+        """Number of links of the arm (2 for the two-link arm)."""
+        return 2 if isinstance(self.arm, ArmParams) else self.arm.n_links
+
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Config:
+    def from_dict(cls, data: Mapping[str, Any], *,
+                  base: str | os.PathLike[str] | None = None) -> Config:
         """Build from a parsed TOML mapping; unknown tables or keys are errors.
 
         ``[efficiency]`` is read as ``[drive]`` (its old name); giving both is an error.
+        ``base`` is the folder a relative ``[arm] urdf`` path is read from (default: the
+        working directory; :func:`load_config` gives the TOML file's folder).
         """
         if _OLD_DRIVE in data:
             if "drive" in data:
@@ -222,7 +246,8 @@ class Config:
         for name, table in data.items():
             if not isinstance(table, Mapping):
                 raise InputError(f"config entry {name!r} must be a table [{name}]")
-            kwargs[name] = build_table(name, table)
+            kwargs[name] = (build_arm(table, base=base) if name == "arm"
+                            else build_table(name, table))
         return cls(**kwargs)
 
     def to_dict(self) -> dict[str, Any]:
@@ -332,6 +357,8 @@ def build_table(name: str, table: Mapping[str, Any]) -> Any:
     kind = TABLE_TYPES[name]
     if kind is SweepSettings:  # its keys are dotted config keys, not fields
         return SweepSettings.from_table(table)
+    if name == "arm":
+        return build_arm(table)
     _check_keys(name, table)
     try:
         return kind(**dict(table))
@@ -371,4 +398,120 @@ def load_config(path: str | os.PathLike[str] | None = None) -> Config:
         data = tomllib.loads(text.decode("utf-8"))
     except (ValueError, UnicodeDecodeError) as exc:  # also an integer over the digit limit
         raise InputError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
-    return Config.from_dict(data)
+    return Config.from_dict(data, base=p.parent)
+
+
+#: the keys of the two-link shorthand of ``[arm]`` (``H`` and ``g`` are shared by all forms)
+_TWO_LINK_KEYS = frozenset(ArmParams.field_names()) - {"H", "g"}
+#: the keys of ``[arm]`` that make a chain (``links``) or read one (``urdf`` ...)
+_CHAIN_KEYS = frozenset({"links", "urdf", "joints", "tip"})
+#: every key of ``[arm]``, in the order messages list them
+ARM_KEYS: tuple[str, ...] = (*ArmParams.field_names(), "links", "urdf", "joints", "tip")
+
+
+def build_arm(table: Mapping[str, Any], *, base: str | os.PathLike[str] | None = None
+              ) -> ArmParams | ChainParams:
+    """The ``[arm]`` table: the two-link keys, ``links``, or ``urdf`` with ``joints``.
+
+    Parameters
+    ----------
+    table : mapping
+        The keys of ``[arm]`` (see the module docstring); unknown keys are errors.
+    base : path-like, optional
+        The folder a relative ``urdf`` path is read from (default: the working directory).
+
+    Returns
+    -------
+    ArmParams or ChainParams
+        :class:`~ecd_opt.params.ArmParams` for the two-link keys and for a chain of two
+        links (the same numbers); :class:`~ecd_opt.params.ChainParams` for 3 to 6 links.
+
+    Raises
+    ------
+    InputError
+        For an unknown key, the two-link keys together with ``links`` or ``urdf``,
+        ``links`` and ``urdf`` together, ``joints`` or ``tip`` without ``urdf``, or any
+        value out of range (named, e.g. ``arm.links[2].lc``).
+    """
+    if not isinstance(table, Mapping):
+        raise InputError(f"[arm] must be a table of keys, got {_show(table)}")
+    bad = sorted(str(k) for k in set(table) - set(ARM_KEYS))
+    if bad:
+        raise InputError(f"unknown key(s) in [arm]: {', '.join(bad)}; allowed: "
+                         f"{', '.join(ARM_KEYS)}{did_you_mean(bad, ARM_KEYS)}")
+    given = set(table)
+    if "links" in given and "urdf" in given:
+        raise InputError("[arm]: give links or urdf, not both")
+    chain = given & {"links", "urdf"}
+    two = sorted(given & _TWO_LINK_KEYS)
+    if chain and two:
+        raise InputError(f"[arm]: the two-link keys ({', '.join(two)}) cannot be given with "
+                         f"{next(iter(chain))}; describe the arm one way")
+    if given & {"joints", "tip"} and "urdf" not in given:
+        raise InputError(f"[arm]: {' and '.join(sorted(given & {'joints', 'tip'}))} belong to "
+                         "urdf (the joints of the chain in a URDF file); add urdf = \"file.urdf\"")
+    shared = {k: table[k] for k in ("H", "g") if k in table}
+    try:
+        if "links" in given:
+            arm = ChainParams(links=_links(table["links"]), **shared)
+        elif "urdf" in given:
+            arm = _from_urdf(table, base, shared)
+        else:
+            return ArmParams(**dict(table))
+    except InputError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"[arm]: {exc}") from None
+    return arm.to_arm() if arm.n_links == 2 else arm
+
+
+def _links(links: Any) -> Any:
+    if isinstance(links, (str, bytes)) or not isinstance(links, (list, tuple)):
+        raise InputError(f"arm.links must be a list of 2 to 6 tables {{m, I, l, lc}}, got "
+                         f"{_show(links)}")
+    return tuple(links)
+
+
+def _from_urdf(table: Mapping[str, Any], base: str | os.PathLike[str] | None,
+               shared: Mapping[str, Any]) -> ChainParams:
+    from ..urdf import read_urdf  # the optional reader; imports no computational module
+
+    path = table["urdf"]
+    if not isinstance(path, str) or not path:
+        raise InputError(f"arm.urdf must be the path of a URDF file, got {_show(path)}")
+    if "joints" not in table:
+        raise InputError("[arm]: urdf needs joints = [...], the names of the chain's "
+                         "revolute joints from the base")
+    joints = table["joints"]
+    if isinstance(joints, (str, bytes)) or not isinstance(joints, (list, tuple)) or not all(
+            isinstance(j, str) for j in joints):
+        raise InputError(f"arm.joints must be a list of joint names, got {_show(joints)}")
+    full = Path(path) if base is None or Path(path).is_absolute() else Path(base) / path
+    return read_urdf(full, list(joints), table.get("tip"), **shared)
+
+
+def _updated_arm(arm: ArmParams | ChainParams, keys: Mapping[str, Any]) -> ArmParams | ChainParams:
+    """``[arm]`` with ``keys`` changed: a new ``links`` or ``urdf`` replaces the geometry."""
+    merged = dict(arm.to_dict())
+    if set(keys) & {"links", "urdf"}:
+        merged = {k: x for k, x in merged.items() if k == "g"}
+    return build_arm({**merged, **keys})
+
+
+def require_two_links(config: Config | ArmParams | ChainParams | None, where: str) -> None:
+    """Refuse a chain of more than two links at an entry point that takes two only.
+
+    Parameters
+    ----------
+    config : Config, ArmParams, ChainParams or None
+        The run's config (or its arm); ``None`` is the default two-link arm.
+    where : str
+        The entry point, for the message (``"ecd-opt solve"``, ``"run_job"``).
+
+    Raises
+    ------
+    InputError
+        ``arm: a chain of 3 links is not supported by ecd-opt solve yet (two links only)``
+        (:func:`~ecd_opt.params.two_link_arm`).
+    """
+    two_link_arm(config.arm if isinstance(config, Config) else config, where)

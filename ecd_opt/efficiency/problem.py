@@ -59,7 +59,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _validate as v
 from .._cache import cached
 from ..batch import ScreenEvaluator
-from ..config.core import Config, FourierSettings
+from ..config.core import Config, FourierSettings, require_two_links
 from ..config.solve import SCREENS
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
@@ -135,6 +135,7 @@ class EfficiencyProblem:
             option.
         """
         config = Config() if config is None else config
+        require_two_links(config, "EfficiencyProblem.build")
         check_efficiency_task(config)
         st = config.solve
         if st.fine_factor < 2 ** (st.max_refinements + 1):

@@ -37,7 +37,7 @@ from typing import Any, ClassVar
 from .. import _interrupt
 from .._io import save_figure
 from .._rundir import check_out_dir, lock_folder
-from ..config.core import Config
+from ..config.core import Config, require_two_links
 from ..efficiency.problem import efficiency_key
 from ..parallel import Backend, open_executor, run_tasks
 from ..result import ResultContract
@@ -195,6 +195,7 @@ def run_sweep(
         For a bad grid, backend or output folder, before any work.
     """
     t0 = time.perf_counter()
+    require_two_links(config, "run_sweep")
     points = expand_grid(config)
     be = backend if isinstance(backend, Backend) else Backend(backend, workers)
     be.check_reachable()

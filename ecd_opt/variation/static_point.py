@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _validate as v
 from ..errors import InputError
 from ..model import ArmModel
-from ..params import ArmParams
+from ..params import ArmParams, ChainParams, two_link_arm
 from ..result import ResultContract
 from ..status import SolveStatus
 from .jacobi import JacobiResult, jacobi_test
@@ -213,7 +213,7 @@ def _real_or_pairs(eig: NDArray[Any]) -> list[Any]:
 
 def analyse_static_point(
     q: ArrayLike | None = None,
-    arm: ArmParams | None = None,
+    arm: ArmParams | ChainParams | None = None,
     *,
     horizon: float = DEFAULT_HORIZON,
     with_extremals: bool = False,
@@ -249,7 +249,7 @@ def analyse_static_point(
     StaticPointAnalysis
         ``P``, ``Q``, their eigenvalues, the residual and the Jacobi verdict.
     """
-    arm = ArmParams() if arm is None else arm
+    arm = two_link_arm(arm, "analyse_static_point")
     horizon = v.positive("horizon", horizon, HORIZON_MAX)
     if horizon > HORIZON_WARN:
         _log.warning("a Jacobi horizon of %g s takes roughly %.0f s to integrate",
