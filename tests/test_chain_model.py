@@ -303,3 +303,57 @@ def test_build_chain_model_rejects_a_bad_n():
     for bad in (1, 7, 2.5, "3"):
         with pytest.raises(InputError, match="number of links"):
             build_chain_model(bad)  # type: ignore[arg-type]
+
+
+def joint_force_powers(n: int, seed: int):
+    """``t -> (phi, p, tau, omega)`` along a random trajectory: our interface powers and
+    the joint-force powers ``p_{i,i+1} = -F_{i+1} . v_{J,i+1}`` of biomechanics, with
+    ``F_{i+1} = sum_{k>i} m_k (a_ck + g y) - F`` the force of link i on link i+1 by
+    Newton's law for links i+1..n (accelerations by AD in t)."""
+    rng = np.random.default_rng(seed)
+    model = build_chain_model(n)
+    chain = random_chain(rng, n)
+    t, q, dq, ddq, period = trajectory(n, rng)
+    F = rng.normal(0, 10, 2)
+    theta = ca.vertcat(*(ca.sum1(q[:i + 1]) for i in range(n)))
+    joint, com = [ca.SX.zeros(2)], []
+    for i, link in enumerate(chain.links):
+        axis = ca.vertcat(ca.cos(theta[i]), ca.sin(theta[i]))
+        com.append(joint[-1] + link.lc * axis)
+        joint.append(joint[-1] + link.l * axis)
+    gy = ca.vertcat(0.0, chain.g)
+    acc = [ca.jacobian(ca.jacobian(c, t), t) for c in com]
+    p_bio = []
+    for i in range(n - 1):  # joint i+2 in 1-based numbers: between links i+1 and i+2
+        force = sum((chain.links[k].m * (acc[k] + gy) for k in range(i + 1, n)),
+                    ca.SX.zeros(2)) - F
+        p_bio.append(-ca.dot(force, ca.jacobian(joint[i + 1], t)))
+    tau, _jp, phi, *_ = model.power_flow(q, dq, ddq, F, chain.to_vector())
+    f = ca.Function("bio", [t], [phi, ca.vertcat(*p_bio), tau, ca.jacobian(theta, t)])
+    return f, period
+
+
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_joint_force_booking_relation(n):
+    """``phi_{i,i+1} = p_{i,i+1} - tau_{i+1} omega_i`` (``docs/conventions.md``, chains):
+    our interface power is the joint force's power plus the power of motor i+1's
+    reaction torque on link i."""
+    f, period = joint_force_powers(n, 500 + n)
+    for t in np.linspace(0.0, period, 9):
+        phi, p_bio, tau, omega = (col(x) for x in f(t))
+        rhs = p_bio - tau[1:] * omega[:-1]
+        scale = np.abs(p_bio).max() + np.abs(tau[1:] * omega[:-1]).max()
+        np.testing.assert_array_less(np.abs(phi - rhs), RTOL_BALANCE * scale)
+
+
+def test_the_two_bookings_average_signs_need_not_agree():
+    """On a periodic two-link motion ``avg phi12 < 0 < avg p12``: the ECD class depends on
+    the booking. The averages obey ``avg phi = avg p - avg(tau_{i+1} omega_i)``."""
+    f, period = joint_force_powers(2, 0)
+    nodes = 256
+    phi, p_bio, tau, omega = (np.asarray(x) for x in f.map(nodes)(
+        np.arange(nodes) * period / nodes))
+    a_phi, a_p = float(phi.mean()), float(p_bio.mean())
+    a_reaction = float((tau[1] * omega[0]).mean())
+    assert abs(a_phi - (a_p - a_reaction)) < RTOL_AVERAGE * np.abs(phi).mean()
+    assert a_phi < 0 < a_p, (a_phi, a_p)
