@@ -249,7 +249,7 @@ def shared_chain_model(n: int) -> ChainModel:
 
 
 def _chain_geometry(q: ca.SX, p: ca.SX, n: int) -> tuple[list[ca.SX], list[ca.SX]]:
-    """The absolute angles ``theta_i`` and, per link, its centre of mass; then the link ends."""
+    """Per link its centre of mass ``c_i`` and its end (joint ``i + 1``, or the tip) [m]."""
     length, lc = p[2 * n:3 * n], p[3 * n:4 * n]
     theta = [ca.sum1(q[:i + 1]) for i in range(n)]
     start = ca.SX.zeros(2)
