@@ -15,12 +15,18 @@ trajectory itself: every zero of each joint power is located on a grid of
 Gauss-Legendre quadrature (:func:`ecd_opt.quadrature.cycle_positive_integral_exact`),
 accurate to near machine precision. The difference to the plain ``N``-node
 value is reported too.
+
+A :class:`CycleEvaluation` keeps the motion's full coefficients ``c``, its
+spring and its config, so any motion, not only an optimum, has the time
+series (:meth:`CycleEvaluation.series`) and the figures
+(:meth:`CycleEvaluation.plot`) of ``ecd-opt solve``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -35,6 +41,9 @@ from .model import ArmModel, build_arm_model
 from .quadrature import cycle_integral, cycle_positive_integral_exact
 from .result import ResultContract
 from .status import SolveStatus
+
+if TYPE_CHECKING:
+    from .series import TrajectorySeries
 
 __all__ = ["Evaluator", "CycleEvaluation", "DEFAULT_TRAJECTORY_T"]
 
@@ -78,6 +87,12 @@ class CycleEvaluation(ResultContract):
     spring : ndarray (4,)
         The parallel spring ``(k1, k2, k1 q01, k2 q02)`` [N m/rad, N m]
         evaluated with (zeros: the rigid arm).
+    c : ndarray
+        Full Fourier coefficients of the motion [rad]
+        (:class:`~ecd_opt.fourier.FourierTrajectory` layout).
+    config : Config or None
+        The configuration evaluated with (not written by :meth:`to_dict`);
+        :meth:`series` and :meth:`plot` need it.
     """
 
     T: float
@@ -98,9 +113,39 @@ class CycleEvaluation(ResultContract):
     boundary_residual: float
     quadrature: dict[str, Any] = field(default_factory=dict)
     spring: NDArray[np.float64] = field(default_factory=lambda: np.zeros(4))
+    c: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    config: Config | None = field(default=None, compare=False)
 
     _headline: ClassVar[tuple[str, ...]] = ("T", "E1_avg", "E2_avg", "phi12_avg", "E_in",
                                             "eta", "boundary_residual")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("config",)
+
+    @property
+    def trajectory(self) -> FourierTrajectory:
+        """The evaluated motion."""
+        return FourierTrajectory.from_coefficients(self.c, self.T)
+
+    def series(self, points: int | None = None) -> TrajectorySeries:
+        """Fine-grid time series of the motion (the arrays of ``trajectory.npz``).
+
+        The same columns as an optimum's
+        (:meth:`ecd_opt.efficiency.result.EfficiencyResult.series`), with
+        ``to_pandas()`` and ``to_csv()``; ``points`` samples per cycle
+        (default: the verification grid ``solve.fine_factor * quadrature.points``).
+        """
+        from .series import trajectory_series
+
+        return trajectory_series(self, points=points)
+
+    def plot(self, names: Collection[str] | None = None) -> dict[str, Any]:
+        """The cycle figures of ``ecd-opt solve`` for this motion, by name.
+
+        ``joints``, ``torques``, ``powers``, ``energies``, ``path`` (the arm at
+        A and B, the direction of travel, the force), ``torque_speed`` and
+        ``input_energy`` (:meth:`ecd_opt.series.TrajectorySeries.plot`);
+        ``names`` draws only some.
+        """
+        return self.series().plot(W_out=self.W_out, names=names)
 
     @property
     def success(self) -> bool:
@@ -302,7 +347,7 @@ class Evaluator:
             quadrature={"points": self.averages.points, "fine_points": self.fine.points,
                         "N_vs_2N": n_vs_2n, "E_in_nodes": E_nodes,
                         "E_in_nodes_vs_fine": abs(E_nodes - E_in) / max(abs(E_in), 1e-300)},
-            spring=self.spring_vector(spring),
+            spring=self.spring_vector(spring), c=np.array(c, dtype=float), config=self.config,
         )
 
     def powers(

@@ -22,7 +22,7 @@ import functools
 import logging
 import os
 import time
-from collections.abc import Callable, Collection, Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,10 +30,11 @@ import numpy as np
 
 from ._io import write_json, write_npz
 from ._side import SideLost, SideProcess
+from .cycle_files import write_cycle_files  # moved there: `ecd-opt evaluate` writes them too
 from .efficiency.problem import EfficiencyProblem
 from .job import JobResult
 from .model import ArmModel, build_arm_model
-from .series import TrajectorySeries, trajectory_series
+from .series import trajectory_series
 
 __all__ = ["write_job_outputs", "import_plotting", "FIGURE_NAMES"]
 
@@ -207,49 +208,3 @@ def write_landscape_file(path: str | os.PathLike[str], result: JobResult) -> Pat
     return write_landscape_figure(Path(path),
                                   [o.to_dict() for o in result.with_ecd.local_optima],
                                   [o.to_dict() for o in result.without_ecd.local_optima])
-
-
-def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,
-                      free: TrajectorySeries | None = None,
-                      W_out: float | None = None, names: Collection[str] | None = None,
-                      animations: bool = True) -> list[Path]:
-    """The figures of one cycle as ``<name>.png``, ``cycle.gif`` and ``cycle.html`` in ``out``.
-
-    Parameters
-    ----------
-    out : path-like
-        Output folder.
-    series : TrajectorySeries
-        The optimum drawn.
-    free : TrajectorySeries, optional
-        The optimum without ECD, overlaid on the path, torque-speed and
-        energy figures.
-    W_out : float, optional
-        Useful work per cycle [J], a level on the input-energy figure.
-    names : collection of str, optional
-        The figures to draw, by file stem (default: all).
-    animations : bool
-        Also write ``cycle.gif`` and ``cycle.html``.
-
-    Returns
-    -------
-    list of Path
-        The written files.
-    """
-    from .plotting import write_cycle_animations, write_cycle_figures
-
-    cfg = series.config
-    electrical = cfg.drive.model == "electrical"
-    paths = write_cycle_figures(
-        out, series.as_dict(), cfg.task.A, cfg.task.B, tau_max=cfg.solve.tau_max,
-        arm=(cfg.arm.l1, cfg.arm.l2), force=cfg.task.force,
-        free=None if free is None else free.as_dict(), speed_max=cfg.solve.speed_max,
-        W_out=W_out, power_key="electrical_power" if electrical else "joint_power",
-        regen=cfg.drive.regen if electrical else 0.0, names=names)
-    if not animations:
-        return paths
-    power = series.as_dict()["joint_power"]
-    args = (series.t, series.q, cfg.arm.l1, cfg.arm.l2, cfg.task.A, cfg.task.B)
-    paths += write_cycle_animations(Path(out) / "cycle.gif", Path(out) / "cycle.html", *args,
-                                    power=power)
-    return paths

@@ -15,13 +15,16 @@ effector and ``P_ext = F . v_ee`` [W] the power of the external force.
 which carries its config. :class:`TrajectorySeries` holds them, converts
 them to a tidy ``pandas.DataFrame`` (one row per sample, one column per
 quantity; pandas is the optional extra ``ecd_opt[pandas]``), writes CSV,
-and draws the standard figures.
+and draws the figures of ``ecd-opt solve`` (:data:`CYCLE_FIGURES`: the arm
+and the force in ``path``, the config's limits in ``torques`` and
+``torque_speed``, its drive in ``input_energy``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
@@ -38,13 +41,16 @@ if TYPE_CHECKING:
     from .config.core import Config
     from .model import ArmModel
 
-__all__ = ["TrajectorySeries", "trajectory_series", "SERIES_NAMES", "Motion"]
+__all__ = ["TrajectorySeries", "trajectory_series", "SERIES_NAMES", "CYCLE_FIGURES", "Motion"]
 
 #: the arrays of a series (and of ``trajectory.npz``), in order
 SERIES_NAMES: tuple[str, ...] = (
     "t", "q", "dq", "ddq", "tau", "joint_power", "electrical_power", "phi12", "E1", "E2",
     "ee", "P_ext",
 )
+#: the figures of :meth:`TrajectorySeries.plot`, by name (the ``<name>.png`` of ``ecd-opt solve``)
+CYCLE_FIGURES: tuple[str, ...] = ("joints", "torques", "powers", "energies", "path",
+                                  "torque_speed", "input_energy")
 #: per-joint arrays and the column prefix of each joint row in :meth:`TrajectorySeries.columns`
 _JOINT_COLUMNS: dict[str, str] = {
     "q": "q", "dq": "dq", "ddq": "ddq", "tau": "tau", "joint_power": "P",
@@ -146,19 +152,62 @@ class TrajectorySeries:
         lines += [",".join(f"{x:.17g}" for x in row) for row in data]
         return write_text(path, "\n".join(lines) + "\n")
 
-    def plot(self, ax: Any = None) -> Any:
-        """The standard figures (``joints``, ``torques``, ``powers``, ``energies``, ``path``).
+    def figure_options(self) -> dict[str, Any]:
+        """What the figures take from the config: the task points ``A``, ``B``, the torque
+        and speed limits, the link lengths, the force, the drive's input power and ``t_b / T``
+        (keywords of :func:`ecd_opt.plotting.cycle_figures`)."""
+        cfg = self.config
+        electrical = cfg.drive.model == "electrical"
+        return {"A": cfg.task.A, "B": cfg.task.B, "tau_max": cfg.solve.tau_max,
+                "arm": (cfg.arm.l1, cfg.arm.l2), "force": cfg.task.force,
+                "speed_max": cfg.solve.speed_max,
+                "power_key": "electrical_power" if electrical else "joint_power",
+                "regen": cfg.drive.regen if electrical else 0.0,
+                "tb_fraction": cfg.task.tb_fraction}
 
-        Without ``ax``: a dict of matplotlib figures by name
-        (:func:`ecd_opt.plotting.cycle_figures`). With ``ax``: the end-effector
-        path drawn into it, and the axes returned.
+    def plot(self, *, free: TrajectorySeries | None = None, W_out: float | None = None,
+             label: str = "motion", names: Collection[str] | None = None) -> dict[str, Any]:
+        """The cycle figures of ``ecd-opt solve``, as a dict of matplotlib figures by name.
+
+        Parameters
+        ----------
+        free : TrajectorySeries, optional
+            A second motion overlaid dashed (``ecd-opt solve``: the optimum without ECD).
+        W_out : float, optional
+            Useful work per cycle [J], a level on ``input_energy``.
+        label : str
+            Name of this motion in the legends.
+        names : collection of str, optional
+            Draw only these (default: all of :data:`CYCLE_FIGURES`).
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            ``joints`` (angles and speeds), ``torques``, ``powers``, ``energies`` (``E1``,
+            ``E2`` and ``phi12``), ``path`` (the arm at A, at B and between, the direction
+            of travel, the force), ``torque_speed``, ``input_energy``
+            (:func:`ecd_opt.plotting.cycle_figures`). One figure into given axes:
+            :meth:`plot_path`, or the functions of :mod:`ecd_opt.plotting`.
         """
-        from .plotting import cycle_figures, plot_ee_path
+        from .plotting import cycle_figures
 
-        task = self.config.task
-        if ax is not None:
-            return plot_ee_path(self.as_dict(), task.A, task.B, ax)
-        return cycle_figures(self.as_dict(), task.A, task.B, tau_max=self.config.solve.tau_max)
+        return cycle_figures(self.as_dict(), free=None if free is None else free.as_dict(),
+                             W_out=W_out, label=label, names=names, **self.figure_options())
+
+    def plot_path(self, ax: Any = None, *, label: str = "motion") -> Any:
+        """The ``path`` figure (arm, path, force) drawn into ``ax`` (default: a new figure).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+            The axes (:func:`ecd_opt.plotting.plot_arm_path`).
+        """
+        from .plotting import plot_arm_path
+
+        o = self.figure_options()
+        return plot_arm_path(self.as_dict(), o["A"], o["B"], l1=o["arm"][0], l2=o["arm"][1],
+                             force=o["force"], ax=ax, label=label,
+                             tb_fraction=o["tb_fraction"])
 
 
 def trajectory_series(

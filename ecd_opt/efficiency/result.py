@@ -17,6 +17,7 @@ statistics, start records, landscape and screen report, as one result.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -167,13 +168,37 @@ class EfficiencyResult(ResultContract):
         """
         return trajectory_series(self, points=points)
 
-    def plot(self, ax: Any = None) -> Any:
-        """The standard figure set (joints, torques, powers, energies, path).
+    def plot(self, names: Collection[str] | None = None) -> dict[str, Any]:
+        """The figures ``ecd-opt solve`` draws of this optimum, as a dict of figures by name.
 
-        Returns a dict of figures by name; with ``ax`` only the end-effector
-        path is drawn into it (see :mod:`ecd_opt.plotting`).
+        Parameters
+        ----------
+        names : collection of str, optional
+            Draw only these (default: all).
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            The cycle figures of :meth:`ecd_opt.series.TrajectorySeries.plot`
+            (``joints``, ``torques``, ``powers``, ``energies``, ``path`` with the arm and
+            the force, ``torque_speed``, ``input_energy``) and ``landscape`` (the distinct
+            local optima the starts reached, :func:`ecd_opt.plotting.plot_landscape`).
+            ``eta_T`` needs re-solves at fixed periods:
+            :func:`ecd_opt.efficiency.fixed_period.eta_along_period`.
         """
-        return self.series().plot(ax=ax)
+        wanted = None if names is None else set(names)
+        cycle = None if wanted is None else wanted - {"landscape"}
+        figs: dict[str, Any] = {}
+        if cycle is None or cycle:
+            figs = self.series().plot(W_out=self.W_out, names=cycle,
+                                      label="with ECD" if self.ecd else "without ECD")
+        if wanted is None or "landscape" in wanted:
+            from ..plotting import plot_landscape
+
+            rows = [o.to_dict() for o in self.local_optima]
+            ax = plot_landscape(rows if self.ecd else [], [] if self.ecd else rows)
+            figs["landscape"] = ax.figure
+        return figs
 
     local_optima: tuple[LocalOptimum, ...] = ()
     screen: ScreenReport | None = None

@@ -96,6 +96,8 @@ def plot_arm_path(
     free: Mapping[str, Any] | None = None,
     ghosts: int = 4,
     ax: Axes | None = None,
+    label: str = "with ECD",
+    tb_fraction: float = 0.5,
 ) -> Axes:
     """The end-effector path with the arm drawn at A, at B and at ghost poses.
 
@@ -120,6 +122,10 @@ def plot_arm_path(
         Number of faint poses between A and B on the way out and back.
     ax : matplotlib.axes.Axes, optional
         Axes to draw into (default: a new figure).
+    label : str
+        Name of the drawn motion in the legend.
+    tb_fraction : float
+        ``t_b / T``: the sample nearest ``t_b`` is drawn as the arm at B.
 
     Returns
     -------
@@ -130,12 +136,13 @@ def plot_arm_path(
     q = np.atleast_2d(np.asarray(series["q"], dtype=float))
     ee = np.atleast_2d(np.asarray(series["ee"], dtype=float))
     M = q.shape[1]
-    half = M // 2
+    half = M // 2 if tb_fraction == 0.5 else min(max(int(round(tb_fraction * M)), 1), M - 1)
     ax.plot(ee[0, :half + 1], ee[1, :half + 1], color="tab:blue", lw=2,
-            label="with ECD: out A -> B")
+            label=f"{label}: out A -> B")
     ax.plot(np.r_[ee[0, half:], ee[0, 0]], np.r_[ee[1, half:], ee[1, 0]], color="tab:cyan",
-            lw=2, label="with ECD: back B -> A")
-    for k, col in ((half // 2, "tab:blue"), (half + half // 2, "tab:cyan")):
+            lw=2, label=f"{label}: back B -> A")
+    back = half + half // 2 if tb_fraction == 0.5 else (half + M) // 2
+    for k, col in ((half // 2, "tab:blue"), (back, "tab:cyan")):
         _arrow_along(ax, ee, k, col)
     if free is not None:
         fe = np.atleast_2d(np.asarray(free["ee"], dtype=float))
@@ -180,6 +187,7 @@ def plot_torque_speed(
     speed_max: Sequence[float] | None = None,
     free: Mapping[str, Any] | None = None,
     ax: Axes | None = None,
+    label: str = "with ECD",
 ) -> Axes:
     """Torque against speed of one joint over the cycle (the motor's operating curve).
 
@@ -195,6 +203,8 @@ def plot_torque_speed(
         The optimum without ECD, overlaid dashed.
     ax : matplotlib.axes.Axes, optional
         Axes to draw into.
+    label : str
+        Name of the drawn motion in the legend.
 
     Returns
     -------
@@ -203,13 +213,13 @@ def plot_torque_speed(
     """
     ax = _ax(ax, (6.0, 4.0))
     j = int(joint)
-    for s, label, style in ((series, "with ECD", {"color": "tab:blue", "lw": 1.8}),
-                            (free, "without ECD", _FREE_STYLE)):
+    for s, name, style in ((series, label, {"color": "tab:blue", "lw": 1.8}),
+                           (free, "without ECD", _FREE_STYLE)):
         if s is None:
             continue
         dq = np.atleast_2d(np.asarray(s["dq"], dtype=float))[j]
         tau = np.atleast_2d(np.asarray(s["tau"], dtype=float))[j]
-        ax.plot(np.r_[dq, dq[0]], np.r_[tau, tau[0]], label=label, **style)  # type: ignore[arg-type]
+        ax.plot(np.r_[dq, dq[0]], np.r_[tau, tau[0]], label=name, **style)  # type: ignore[arg-type]
     ax.axhline(0.0, color="0.7", lw=0.6)
     ax.axvline(0.0, color="0.7", lw=0.6)
     if tau_max is not None:
@@ -261,6 +271,7 @@ def plot_cumulative_energy(
     W_out: float | None = None,
     free: Mapping[str, Any] | None = None,
     ax: Axes | None = None,
+    label: str = "with ECD",
 ) -> Axes:
     """Cumulative input energy ``E_in(t)`` [J] over one cycle.
 
@@ -279,6 +290,8 @@ def plot_cumulative_energy(
         The optimum without ECD, overlaid dashed.
     ax : matplotlib.axes.Axes, optional
         Axes to draw into.
+    label : str
+        Name of the drawn motion in the legend.
 
     Returns
     -------
@@ -286,14 +299,14 @@ def plot_cumulative_energy(
         ``t [s]`` against ``input energy [J]``.
     """
     ax = _ax(ax)
-    for s, label, style in ((series, "with ECD", {"color": "tab:blue", "lw": 1.8}),
-                            (free, "without ECD", _FREE_STYLE)):
+    for s, name, style in ((series, label, {"color": "tab:blue", "lw": 1.8}),
+                           (free, "without ECD", _FREE_STYLE)):
         if s is None:
             continue
         t = np.asarray(s["t"], dtype=float)
         E = cumulative_input_energy(t, s[power_key], regen=regen)
         tt = np.r_[t, t[-1] + (t[1] - t[0])]
-        ax.plot(tt, E, label=f"{label}: E_in = {E[-1]:.4g} J", **style)  # type: ignore[arg-type]
+        ax.plot(tt, E, label=f"{name}: E_in = {E[-1]:.4g} J", **style)  # type: ignore[arg-type]
     if W_out is not None:
         ax.axhline(W_out, color="tab:green", ls=":", label=f"W_out = {W_out:.4g} J")
     ax.set_xlabel("t [s]")

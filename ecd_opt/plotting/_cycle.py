@@ -229,6 +229,7 @@ def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[flo
                   speed_max: Sequence[float] | None = None,
                   W_out: float | None = None,
                   power_key: str = "joint_power", regen: float = 0.0,
+                  label: str = "with ECD", tb_fraction: float = 0.5,
                   names: Collection[str] | None = None) -> dict[str, Figure]:
     """All cycle figures by file stem.
 
@@ -253,6 +254,10 @@ def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[flo
         Useful work per cycle [J] on ``input_energy``.
     power_key, regen
         Input power series and regeneration share of ``input_energy``.
+    label : str
+        Name of the drawn motion in the legends (``free`` is "without ECD").
+    tb_fraction : float
+        ``t_b / T``: where ``path`` draws the arm at B.
     names : collection of str, optional
         Draw only these figures (default: all).
 
@@ -264,7 +269,7 @@ def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[flo
     """
     drawers = _cycle_drawers(series, A, B, tau_max, arm=arm, force=force, free=free,
                              speed_max=speed_max, W_out=W_out, power_key=power_key,
-                             regen=regen)
+                             regen=regen, label=label, tb_fraction=tb_fraction)
     _check_names(names, drawers)
     return {name: draw() for name, draw in drawers.items() if names is None or name in names}
 
@@ -277,14 +282,16 @@ def _check_names(names: Collection[str] | None, drawers: Mapping[str, Any]) -> N
 
 
 _DRAW_DEFAULTS: dict[str, Any] = {"arm": None, "force": None, "free": None, "speed_max": None,
-                                  "W_out": None, "power_key": "joint_power", "regen": 0.0}
+                                  "W_out": None, "power_key": "joint_power", "regen": 0.0,
+                                  "label": "with ECD", "tb_fraction": 0.5}
 
 
 def _cycle_drawers(series: Mapping[str, Any], A: Sequence[float], B: Sequence[float],
                    tau_max: Sequence[float] | None, *, arm: tuple[float, float] | None,
                    force: Sequence[float] | None, free: Mapping[str, Any] | None,
                    speed_max: Sequence[float] | None, W_out: float | None,
-                   power_key: str, regen: float) -> dict[str, Callable[[], Figure]]:
+                   power_key: str, regen: float, label: str = "with ECD",
+                   tb_fraction: float = 0.5) -> dict[str, Callable[[], Figure]]:
     """One callable per figure of :func:`cycle_figures` (by file stem), drawing it when called."""
 
     def joints() -> Figure:
@@ -306,7 +313,7 @@ def _cycle_drawers(series: Mapping[str, Any], A: Sequence[float], B: Sequence[fl
         fig, axs = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
         for j in (0, 1):
             plot_torque_speed(series, j, tau_max=tau_max, speed_max=speed_max, free=free,
-                              ax=axs[j])
+                              ax=axs[j], label=label)
         return fig
 
     drawers: dict[str, Callable[[], Figure]] = {
@@ -319,10 +326,12 @@ def _cycle_drawers(series: Mapping[str, Any], A: Sequence[float], B: Sequence[fl
         drawers["path"] = one(lambda ax: plot_ee_path(series, A, B, ax), (6, 5))
         return drawers
     drawers["path"] = one(lambda ax: plot_arm_path(series, A, B, l1=arm[0], l2=arm[1],
-                                                   force=force, free=free, ax=ax), (8, 5.5))
+                                                   force=force, free=free, ax=ax, label=label,
+                                                   tb_fraction=tb_fraction), (8, 5.5))
     drawers["torque_speed"] = torque_speed
     drawers["input_energy"] = one(lambda ax: plot_cumulative_energy(
-        series, power_key=power_key, regen=regen, W_out=W_out, free=free, ax=ax))
+        series, power_key=power_key, regen=regen, W_out=W_out, free=free, ax=ax,
+        label=label))
     return drawers
 
 
