@@ -137,14 +137,19 @@ class CycleEvaluation(ResultContract):
 
         return trajectory_series(self, points=points)
 
-    def plot(self, names: Collection[str] | None = None) -> dict[str, Any]:
-        """The cycle figures of ``ecd-opt solve`` for this motion, by name.
+    def plot(self, names: Collection[str] | None = None, *, ax: None = None) -> dict[str, Any]:
+        """The cycle figures of ``ecd-opt solve`` for this motion, as a dict by name.
 
         ``joints``, ``torques``, ``powers``, ``energies``, ``path`` (the arm at
         A and B, the direction of travel, the force), ``torque_speed`` and
         ``input_energy`` (:meth:`ecd_opt.series.TrajectorySeries.plot`);
-        ``names`` draws only some.
+        ``names`` draws only some. ``ax`` is not taken (one figure into given
+        axes: ``self.series().plot_path(ax=ax)``).
         """
+        if ax is not None:
+            from .series import no_axes
+
+            no_axes(ax)
         return self.series().plot(W_out=self.W_out, names=names)
 
     @property

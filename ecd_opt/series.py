@@ -166,7 +166,8 @@ class TrajectorySeries:
                 "tb_fraction": cfg.task.tb_fraction}
 
     def plot(self, *, free: TrajectorySeries | None = None, W_out: float | None = None,
-             label: str = "motion", names: Collection[str] | None = None) -> dict[str, Any]:
+             label: str = "motion", names: Collection[str] | None = None,
+             ax: None = None) -> dict[str, Any]:
         """The cycle figures of ``ecd-opt solve``, as a dict of matplotlib figures by name.
 
         Parameters
@@ -179,6 +180,9 @@ class TrajectorySeries:
             Name of this motion in the legends.
         names : collection of str, optional
             Draw only these (default: all of :data:`CYCLE_FIGURES`).
+        ax : None
+            Not taken (a ``TypeError`` says what to use instead): :meth:`plot_path`
+            draws one figure into given axes.
 
         Returns
         -------
@@ -191,6 +195,7 @@ class TrajectorySeries:
         """
         from .plotting import cycle_figures
 
+        no_axes(ax)
         return cycle_figures(self.as_dict(), free=None if free is None else free.as_dict(),
                              W_out=W_out, label=label, names=names, **self.figure_options())
 
@@ -208,6 +213,14 @@ class TrajectorySeries:
         return plot_arm_path(self.as_dict(), o["A"], o["B"], l1=o["arm"][0], l2=o["arm"][1],
                              force=o["force"], ax=ax, label=label,
                              tb_fraction=o["tb_fraction"])
+
+
+def no_axes(ax: Any) -> None:
+    """Raise ``TypeError`` for an ``ax`` given to a ``plot()`` that draws several figures."""
+    if ax is not None:
+        raise TypeError("plot() draws several figures and returns them as a dict by name; it "
+                        "takes no ax. One figure into given axes: series().plot_path(ax=ax), "
+                        "or the functions of ecd_opt.plotting")
 
 
 def trajectory_series(

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from ..config.core import Config
 from ..fourier import FourierTrajectory
 from ..result import ResultContract, StartRecord
-from ..series import TrajectorySeries, trajectory_series
+from ..series import TrajectorySeries, no_axes, trajectory_series
 from ..status import SolveStatus
 from .instance import Candidate, SolveInstance
 from .landscape import LocalOptimum
@@ -168,13 +168,17 @@ class EfficiencyResult(ResultContract):
         """
         return trajectory_series(self, points=points)
 
-    def plot(self, names: Collection[str] | None = None) -> dict[str, Any]:
+    def plot(self, names: Collection[str] | None = None, *, ax: None = None) -> dict[str, Any]:
         """The figures ``ecd-opt solve`` draws of this optimum, as a dict of figures by name.
 
         Parameters
         ----------
         names : collection of str, optional
             Draw only these (default: all).
+        ax : None
+            Not taken (a ``TypeError`` names what to use): one figure into given
+            axes is ``self.series().plot_path(ax=ax)`` or a function of
+            :mod:`ecd_opt.plotting`.
 
         Returns
         -------
@@ -186,6 +190,7 @@ class EfficiencyResult(ResultContract):
             ``eta_T`` needs re-solves at fixed periods:
             :func:`ecd_opt.efficiency.fixed_period.eta_along_period`.
         """
+        no_axes(ax)
         wanted = None if names is None else set(names)
         cycle = None if wanted is None else wanted - {"landscape"}
         figs: dict[str, Any] = {}
@@ -196,8 +201,8 @@ class EfficiencyResult(ResultContract):
             from ..plotting import plot_landscape
 
             rows = [o.to_dict() for o in self.local_optima]
-            ax = plot_landscape(rows if self.ecd else [], [] if self.ecd else rows)
-            figs["landscape"] = ax.figure
+            drawn = plot_landscape(rows if self.ecd else [], [] if self.ecd else rows)
+            figs["landscape"] = drawn.figure
         return figs
 
     local_optima: tuple[LocalOptimum, ...] = ()

@@ -44,6 +44,7 @@ from ._cycle import (
 )
 from ._files import save_and_close
 from ._landscape import plot_landscape, write_landscape_figure
+from ._samples import plot_sample_fit, plot_torque_mismatch
 from ._springs import (
     SPRING_FIGURE_NAMES,
     plot_spring_energy,
@@ -66,3 +67,4 @@ __all__ += ["SPRING_FIGURE_NAMES", "plot_spring_energy", "plot_spring_torques",
             "write_spring_figures"]
 __all__ += ["plot_landscape", "write_landscape_figure"]
 __all__ += ["plot_sweep_eta", "plot_sweep_heatmap"]
+__all__ += ["plot_sample_fit", "plot_torque_mismatch"]

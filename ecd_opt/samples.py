@@ -1,0 +1,665 @@
+"""Measured joint samples: the CSV reader and the periodic Fourier fit.
+
+Notation
+--------
+``K`` samples ``(t_k, q_k)``: times ``t`` [s], strictly increasing, and the
+angles of ``n`` joints ``q`` [rad] (shape ``(n, K)``); optionally measured
+joint torques ``tau`` [N m] (``(n, K)``). ``S = t_{K-1} - t_0`` is the span
+and ``dt`` the median sample interval: the samples hold ``S + dt`` seconds,
+``(S + dt) / T`` cycles of a period ``T``.
+
+The fit is, per joint ``i``,
+``q_i(t) = a_i0 + sum_{j=1}^m a_ij cos(j w (t - t0)) + b_ij sin(j w (t - t0))``
+with ``w = 2 pi / T`` [rad/s] and ``t0`` the time of the posture A (default:
+the first sample), in the coefficient layout of
+:class:`~ecd_opt.fourier.FourierTrajectory` (``a_i0..a_im, b_i1..b_im`` per
+joint). ``B`` is the posture at ``t0 + t_b``, ``t_b = f T`` with ``f`` the
+task's ``tb_fraction``. ``RSS_i`` is joint ``i``'s residual sum of squares.
+
+Method
+------
+For a period ``T`` the coefficients are the linear least-squares fit. An
+unknown period is found in two steps: a grid over the frequency ``1 / T``
+(steps of ``1 / (4 m_s (S + dt))`` with ``m_s = min(4, max_harmonics)``
+harmonics, periods between ``(S + dt) / 50`` and ``S + dt``, or
+``period_range``) of the least-squares residual (each joint scaled by its
+variance), then Gauss-Newton on ``T`` from the three best grid minima with
+the coefficients eliminated (variable projection, Golub & Pereyra 1973,
+with Kaufman's Jacobian), to machine precision on exact samples. The number
+of harmonics ``m`` (and among the candidates the period) minimises the
+Bayesian information criterion (Schwarz 1978)
+
+``BIC(T, m) = K sum_i ln(max(RSS_i / K, floor_i)) + n (2m + 1) ln K``
+
+where ``floor_i = (1e-12 r_i)^2`` with ``r_i`` joint ``i``'s peak-to-peak
+range (a residual below it is round-off, not signal), over ``m = 1`` to
+``min(max_harmonics, (T / dt - 1) / 2, 64)`` (each period holds at least
+``2m + 1`` samples). A period found must leave each joint's residual
+within 5% of its standard deviation (:data:`EXPLAINED`), else no period is
+said to be found.
+
+Files
+-----
+:func:`read_samples` reads CSV: one header row naming the columns ``t``,
+``q1`` ... ``qn`` and optionally ``tau1`` ... ``taun`` (any order, no other
+columns), then one row per sample, numbers separated by commas; blank lines
+and lines starting with ``#`` are skipped.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _validate as v
+from .errors import InputError
+from .fourier import FourierTrajectory
+from .result import ResultContract
+from .status import SolveStatus
+
+__all__ = ["Samples", "SampleFit", "read_samples", "parse_samples", "fit_samples",
+           "EXPLAINED", "ROUND_OFF", "MAX_CYCLES"]
+
+logger = logging.getLogger(__name__)
+
+#: an estimated period must leave each joint's residual RMS within this share of its std
+EXPLAINED = 0.05
+#: residuals below this share of a joint's range count as round-off in the criterion
+ROUND_OFF = 1e-12
+#: the period search's default range holds from 1 to this many cycles
+MAX_CYCLES = 50
+#: harmonics of the period grid search
+_SEARCH_HARMONICS = 4
+#: most samples of the grid search (evenly thinned; the refinement uses all)
+_SEARCH_SAMPLES = 2000
+#: grid minima refined by Gauss-Newton
+_CANDIDATES = 3
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Measured samples of ``n`` joints (units in the module docstring).
+
+    Attributes
+    ----------
+    t : ndarray (K,)
+        Times [s], strictly increasing.
+    q : ndarray (n, K)
+        Joint angles [rad].
+    tau : ndarray (n, K) or None
+        Measured joint torques [N m].
+    source : str
+        Where they came from (a file name), for messages.
+    """
+
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    tau: NDArray[np.float64] | None = None
+    source: str = "samples"
+
+    def __repr__(self) -> str:
+        extra = ", with torques" if self.tau is not None else ""
+        return (f"Samples({self.q.shape[0]} joints, {self.t.size} samples over "
+                f"{self.t[-1] - self.t[0]:.6g} s{extra})")
+
+
+def read_samples(path: str | os.PathLike[str], *, joints: int | None = None) -> Samples:
+    """Read a samples CSV file (format in the module docstring).
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file.
+    joints : int, optional
+        The number of joints expected (``q1`` ... ``q<joints>`` must all be
+        there); default: as many as the header names.
+
+    Raises
+    ------
+    InputError
+        Naming the file and the problem: unreadable, a missing or unknown
+        column, a value that is not a finite number (row and column), ``t``
+        not strictly increasing.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"samples file {str(p)!r} cannot be read: {exc}") from None
+    return parse_samples(text, source=str(p), joints=joints)
+
+
+def parse_samples(text: str, *, source: str = "samples", joints: int | None = None) -> Samples:
+    """Parse the text of a samples CSV file (see :func:`read_samples`)."""
+    rows = [(k + 1, line) for k, line in enumerate(text.splitlines())
+            if line.strip() and not line.lstrip().startswith("#")]
+    if not rows:
+        raise InputError(f"{source}: no header row (t, q1, q2, ...)")
+    header = [h.strip() for h in rows[0][1].split(",")]
+    index = _columns(header, source, joints)
+    n = sum(1 for h in header if h.startswith("q"))
+    data = np.empty((len(rows) - 1, len(header)))
+    for r, (lineno, line) in enumerate(rows[1:]):
+        cells = line.split(",")
+        if len(cells) != len(header):
+            raise InputError(f"{source}, line {lineno}: {len(cells)} values, the header "
+                             f"names {len(header)} columns")
+        for c, cell in enumerate(cells):
+            try:
+                x = float(cell)
+            except ValueError:
+                raise InputError(f"{source}, line {lineno}, column {header[c]}: "
+                                 f"{cell.strip()!r} is not a number") from None
+            if not math.isfinite(x):
+                raise InputError(f"{source}, line {lineno}, column {header[c]}: "
+                                 f"{cell.strip()} (every value must be a finite number)")
+            data[r, c] = x
+    t = data[:, index["t"]]
+    q = np.stack([data[:, index[f"q{i}"]] for i in range(1, n + 1)])
+    tau = (np.stack([data[:, index[f"tau{i}"]] for i in range(1, n + 1)])
+           if "tau1" in index else None)
+    return Samples(t=_times(t, source, [lineno for lineno, _ in rows[1:]]), q=q, tau=tau,
+                   source=source)
+
+
+def _columns(header: list[str], source: str, joints: int | None) -> dict[str, int]:
+    """Column index by name; raises naming a missing, repeated or unknown column."""
+    seen: dict[str, int] = {}
+    for c, h in enumerate(header):
+        if h in seen:
+            raise InputError(f"{source}: column {h!r} appears twice in the header")
+        seen[h] = c
+    n_q = sum(1 for h in header if h.startswith("q") and h[1:].isdigit())
+    n = n_q if joints is None else joints
+    allowed = ["t", *(f"q{i}" for i in range(1, n + 1)), *(f"tau{i}" for i in range(1, n + 1))]
+    unknown = [h for h in header if h not in allowed]
+    if unknown:
+        raise InputError(f"{source}: unknown column {unknown[0]!r}; the columns are t, "
+                         f"q1 .. q{max(n, 1)} [rad] and optionally tau1 .. tau{max(n, 1)} [N m]")
+    needed = ["t", *(f"q{i}" for i in range(1, max(n, 1) + 1))]
+    if any(h.startswith("tau") for h in header):
+        needed += [f"tau{i}" for i in range(1, n + 1)]
+    missing = [h for h in needed if h not in seen]
+    if missing:
+        raise InputError(f"{source}: missing column {missing[0]} (the header has "
+                         f"{', '.join(header)}; needed: {', '.join(needed)})")
+    return seen
+
+
+def _times(t: NDArray[np.float64], source: str, lines: list[int]) -> NDArray[np.float64]:
+    if t.size < 4:
+        raise InputError(f"{source}: {t.size} samples; at least 4 are needed")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise InputError(f"{source}, line {lines[k]}: t = {t[k]:.17g} s after "
+                         f"{t[k - 1]:.17g} s; t must increase strictly")
+    return t
+
+
+@dataclass(frozen=True, repr=False)
+class SampleFit(ResultContract):
+    """A periodic Fourier series fitted to samples (notation in the module docstring).
+
+    Attributes
+    ----------
+    T : float
+        Period [s].
+    period_estimated : bool
+        ``T`` was estimated (else given).
+    harmonics : int
+        ``m``.
+    criterion : str
+        How ``m`` was chosen: ``"bic"``, or ``"given"``.
+    bic : tuple of (int, float)
+        ``(m, BIC)`` of every ``m`` tried at ``T``.
+    a, b : ndarray (n, m + 1), (n, m)
+        Cosine and sine coefficients [rad], ``a_i0`` first.
+    t0 : float
+        Time of the posture A on the samples' clock [s].
+    tb_fraction : float
+        ``t_b / T``.
+    residual_rms, residual_max : ndarray (n,)
+        RMS and largest absolute residual of each joint at the samples [rad].
+    samples : int
+        ``K``.
+    cycles : float
+        ``(S + dt) / T``: cycles the samples hold.
+    qA, qB : ndarray (n,)
+        The fit's postures at ``t0`` and ``t0 + t_b`` [rad].
+    dqA, dqB : ndarray (n,)
+        The fit's joint speeds there [rad/s].
+    rest_tol : ndarray (n,)
+        Speed below which a joint counts as at rest [rad/s]: ``rest_fraction``
+        times its peak speed over the cycle.
+    at_rest_A, at_rest_B : bool
+        Every joint's speed at A (at B) is within ``rest_tol``.
+    seconds : float
+        Wall time of the fit [s].
+    t, q : ndarray
+        The samples fitted (not written by :meth:`to_dict`).
+    """
+
+    T: float
+    period_estimated: bool
+    harmonics: int
+    criterion: str
+    bic: tuple[tuple[int, float], ...]
+    a: NDArray[np.float64]
+    b: NDArray[np.float64]
+    t0: float
+    tb_fraction: float
+    residual_rms: NDArray[np.float64]
+    residual_max: NDArray[np.float64]
+    samples: int
+    cycles: float
+    qA: NDArray[np.float64]
+    qB: NDArray[np.float64]
+    dqA: NDArray[np.float64]
+    dqB: NDArray[np.float64]
+    rest_tol: NDArray[np.float64]
+    at_rest_A: bool
+    at_rest_B: bool
+    seconds: float = 0.0
+    t: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0), compare=False)
+    q: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)), compare=False)
+
+    _headline: ClassVar[tuple[str, ...]] = ("T", "harmonics", "residual_rms", "cycles",
+                                            "at_rest_A", "at_rest_B")
+    _json_exclude: ClassVar[tuple[str, ...]] = ("t", "q")
+    _json_properties: ClassVar[tuple[str, ...]] = ("c",)
+
+    @property
+    def success(self) -> bool:
+        """The coefficients and residuals are finite."""
+        return bool(np.all(np.isfinite(self.a)) and np.all(np.isfinite(self.b))
+                    and np.all(np.isfinite(self.residual_rms)))
+
+    @property
+    def status(self) -> SolveStatus:
+        """``SOLVED`` when :attr:`success`, else ``FAILED``."""
+        return SolveStatus.SOLVED if self.success else SolveStatus.FAILED
+
+    @property
+    def message(self) -> str:
+        """How the period and the harmonics were chosen."""
+        how = "estimated" if self.period_estimated else "given"
+        crit = "by BIC" if self.criterion == "bic" else "given"
+        return (f"period {how}, {self.harmonics} harmonics {crit}, {self.samples} samples "
+                f"over {self.cycles:.3g} cycles")
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """``seconds``, ``samples``, ``cycles``."""
+        return {"seconds": self.seconds, "samples": self.samples, "cycles": self.cycles}
+
+    @property
+    def joints(self) -> int:
+        """``n``."""
+        return int(self.a.shape[0])
+
+    @property
+    def c(self) -> NDArray[np.float64]:
+        """Full coefficients, joint after joint (``a_i0..a_im, b_i1..b_im``) [rad]."""
+        return np.concatenate([np.concatenate([self.a[i], self.b[i]])
+                               for i in range(self.joints)])
+
+    @property
+    def trajectory(self) -> FourierTrajectory:
+        """The fit as a two-joint :class:`~ecd_opt.fourier.FourierTrajectory` (time from
+        ``t0``; padded with zero coefficients to 2 harmonics when ``m = 1``)."""
+        if self.joints != 2:
+            raise InputError(f"the arm model has 2 joints, the samples {self.joints}")
+        m = max(self.harmonics, 2)
+        a = np.zeros((2, m + 1))
+        b = np.zeros((2, m))
+        a[:, : self.harmonics + 1] = self.a
+        b[:, : self.harmonics] = self.b
+        return FourierTrajectory(a=a, b=b, T=self.T)
+
+    def evaluate(self, t: ArrayLike) -> tuple[NDArray[np.float64], ...]:
+        """The fit's angles [rad], speeds [rad/s] and accelerations [rad/s^2] at times ``t``
+        on the samples' clock, each ``(n, len(t))``."""
+        return _evaluate(self.a, self.b, self.T, np.asarray(t, dtype=float) - self.t0)
+
+    def residuals(self) -> NDArray[np.float64]:
+        """Samples minus fit at the samples [rad], ``(n, K)``."""
+        return self.q - self.evaluate(self.t)[0]
+
+    def summary(self) -> str:
+        """A short human-readable report."""
+        n = self.joints
+        rms = ", ".join(f"{x:.3g}" for x in self.residual_rms)
+        peak = ", ".join(f"{x:.3g}" for x in self.residual_max)
+
+        def state(name: str, q: NDArray[np.float64], dq: NDArray[np.float64],
+                  rest: bool) -> str:
+            qs = ", ".join(f"{x:.6g}" for x in q)
+            ds = ", ".join(f"{x:.3g}" for x in dq)
+            return (f"{name} q = ({qs}) rad, dq = ({ds}) rad/s: "
+                    f"{'at rest' if rest else 'moving'}")
+
+        how = "estimated" if self.period_estimated else "given"
+        crit = "BIC" if self.criterion == "bic" else "given"
+        return "\n".join([
+            f"fit of {self.samples} samples of {n} joints ({self.cycles:.4g} cycles)",
+            f"T                 {self.T:.9g} s ({how})",
+            f"harmonics         {self.harmonics} ({crit})",
+            f"residual RMS      {rms} rad (per joint)",
+            f"residual max      {peak} rad",
+            state(f"A (t = {self.t0:.6g} s)", self.qA, self.dqA, self.at_rest_A),
+            state(f"B (t_b = {self.tb_fraction * self.T:.6g} s)", self.qB, self.dqB,
+                  self.at_rest_B),
+        ])
+
+    def plot(self, *, tau: ArrayLike | None = None,
+             tau_model: ArrayLike | None = None) -> dict[str, Any]:
+        """``fit``: the samples, the fit and the residuals per joint; with ``tau`` and
+        ``tau_model`` (``(n, K)`` [N m] at the samples) also ``torque_mismatch``.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+        """
+        from .plotting import plot_sample_fit, plot_torque_mismatch
+
+        tt = np.linspace(self.t[0], self.t[-1], max(2000, 4 * self.t.size))
+        figs = {"fit": plot_sample_fit(self.t, self.q, tt, self.evaluate(tt)[0],
+                                       self.residuals(), T=self.T, t0=self.t0)}
+        if tau is not None and tau_model is not None:
+            figs["torque_mismatch"] = plot_torque_mismatch(self.t, tau, tau_model)
+        return figs
+
+
+def fit_samples(
+    t: ArrayLike,
+    q: ArrayLike,
+    *,
+    T: float | None = None,
+    harmonics: int | None = None,
+    max_harmonics: int = 20,
+    t0: float | None = None,
+    tb_fraction: float = 0.5,
+    period_range: tuple[float, float] | None = None,
+    rest_fraction: float = 0.01,
+) -> SampleFit:
+    """Fit a periodic Fourier series to samples of one or more cycles (module docstring).
+
+    Parameters
+    ----------
+    t : array_like (K,)
+        Sample times [s], strictly increasing (any spacing).
+    q : array_like (n, K)
+        Joint angles [rad], one row per joint (a ``(K, n)`` array of columns
+        is accepted too).
+    T : float, optional
+        The period [s]; estimated when absent. The samples must hold at least
+        one: ``S + dt >= T``.
+    harmonics : int, optional
+        ``m``; chosen by BIC when absent.
+    max_harmonics : int
+        Largest ``m`` the criterion tries (1 to 64).
+    t0 : float, optional
+        Time of the posture A [s] (default: the first sample).
+    tb_fraction : float
+        ``t_b / T`` of the posture B, in ``(0, 1)`` (the task's ``tb_fraction``).
+    period_range : (float, float), optional
+        Periods searched [s] (default from ``(S + dt) / 50`` to ``S + dt``).
+    rest_fraction : float
+        A joint is at rest where its speed is within this share of its peak
+        speed over the cycle.
+
+    Returns
+    -------
+    SampleFit
+
+    Raises
+    ------
+    InputError
+        Bad arrays (shape, non-finite values, ``t`` not increasing), less
+        than one cycle of the given ``T``, too few samples for the harmonics,
+        or no period found.
+    """
+    start = time.perf_counter()
+    tt, Q = _arrays(t, q)
+    dt = float(np.median(np.diff(tt)))
+    span = float(tt[-1] - tt[0] + dt)
+    origin = float(tt[0]) if t0 is None else v.finite("t0", t0)
+    f = v.in_open("tb_fraction", tb_fraction, 0.0, 1.0)
+    rest = v.in_closed("rest_fraction", rest_fraction, 0.0, 1.0)
+    m_cap = v.integer("max_harmonics", max_harmonics, 1, 64)
+    m_fixed = None if harmonics is None else v.integer("harmonics", harmonics, 1, 64)
+    tau = tt - origin
+    w = 1.0 / (np.var(Q, axis=1) + 1e-300)  # joints weighed by their variance
+    floor = (ROUND_OFF * np.maximum(np.ptp(Q, axis=1), 1e-12)) ** 2
+    lo, hi = (0.0, math.inf) if T is not None else _period_range(period_range, span, dt)
+    if T is not None:
+        T_fit = v.period("T", T)
+        if span < T_fit * (1 - 1e-9):
+            raise InputError(
+                f"samples: they span {span:.6g} s (t = {tt[0]:.6g} .. {tt[-1]:.6g} s and one "
+                f"sample interval), less than one cycle of T = {T_fit:.6g} s")
+        periods = [T_fit]
+    else:
+        periods = _candidates(tau, Q, w, lo, hi, min(_SEARCH_HARMONICS, m_cap), span)
+    best: tuple[float, float, int, list[tuple[int, float]]] | None = None
+    for T_c in periods:  # per candidate: refine T at m, choose m at T, until m settles
+        m_sel = m_fixed if m_fixed is not None else min(_SEARCH_HARMONICS, m_cap)
+        T_m = T_c
+        for _ in range(4):
+            if T is None:
+                T_m = _refine_period(tau, Q, w, m_sel, T_m, lo, hi)
+            table = _bic_table(tau, Q, T_m, dt, floor,
+                               [m_fixed] if m_fixed is not None else
+                               range(1, _max_harmonics(T_m, dt, tt.size, m_cap) + 1))
+            m_new = min(table, key=lambda row: row[1])[0]
+            if m_new == m_sel:
+                break
+            m_sel = m_new
+        bic = dict(table)[m_sel]
+        if best is None or bic < best[0]:
+            best = (bic, T_m, m_sel, table)
+    assert best is not None
+    _, T_best, m_best, table = best
+    coef, rss = _fit(tau, Q, m_best, T_best)
+    a, b = coef[:, : m_best + 1], coef[:, m_best + 1:]
+    res = Q - _evaluate(a, b, T_best, tau)[0]
+    rms = np.sqrt(np.mean(res**2, axis=1))
+    if T is None:
+        std = np.std(Q, axis=1)
+        bad = np.flatnonzero(rms > EXPLAINED * std + 1e-12 * np.ptp(Q, axis=1))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(
+                f"samples: no period found between {lo:.4g} and {hi:.4g} s (the best, "
+                f"T = {T_best:.6g} s, leaves a residual of {rms[i] / std[i]:.0%} of q{i + 1}'s "
+                f"spread): the samples may hold less than one cycle; give the period")
+    return _make_fit(a, b, T_best, T is None, m_best, "given" if m_fixed else "bic", table,
+                     origin, f, res, span, tt, Q, rest, time.perf_counter() - start)
+
+
+def _make_fit(a: NDArray[np.float64], b: NDArray[np.float64], T: float, estimated: bool,
+              m: int, criterion: str, table: list[tuple[int, float]], t0: float, f: float,
+              res: NDArray[np.float64], span: float, t: NDArray[np.float64],
+              Q: NDArray[np.float64], rest: float, seconds: float) -> SampleFit:
+    qs, dqs, _ = _evaluate(a, b, T, np.array([0.0, f * T]))
+    grid = np.linspace(0.0, T, max(64 * m, 256), endpoint=False)
+    peak = np.max(np.abs(_evaluate(a, b, T, grid)[1]), axis=1)
+    tol = rest * peak
+    fit = SampleFit(
+        T=float(T), period_estimated=estimated, harmonics=m, criterion=criterion,
+        bic=tuple(table), a=a, b=b, t0=t0, tb_fraction=f,
+        residual_rms=np.sqrt(np.mean(res**2, axis=1)), residual_max=np.max(np.abs(res), axis=1),
+        samples=int(t.size), cycles=span / T, qA=qs[:, 0], qB=qs[:, 1], dqA=dqs[:, 0],
+        dqB=dqs[:, 1], rest_tol=tol, at_rest_A=bool(np.all(np.abs(dqs[:, 0]) <= tol)),
+        at_rest_B=bool(np.all(np.abs(dqs[:, 1]) <= tol)), seconds=seconds, t=t, q=Q)
+    logger.info("samples: %s", fit.message)
+    return fit
+
+
+def _arrays(t: ArrayLike, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    tt = np.asarray(t, dtype=float)
+    if tt.ndim != 1 or tt.size < 4:
+        raise InputError(f"t must be a 1-d array of at least 4 times, got shape {tt.shape}")
+    Q = np.asarray(q, dtype=float)
+    if Q.ndim == 1:
+        Q = Q[None, :]
+    if Q.ndim != 2 or tt.size not in Q.shape:
+        raise InputError(f"q must have shape (joints, {tt.size}), got {Q.shape}")
+    if Q.shape[1] != tt.size:
+        Q = Q.T
+    if not (np.all(np.isfinite(tt)) and np.all(np.isfinite(Q))):
+        raise InputError("t and q must contain only finite numbers")
+    bad = np.flatnonzero(np.diff(tt) <= 0)
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise InputError(f"t must increase strictly: t[{k}] = {tt[k]!r} s after "
+                         f"t[{k - 1}] = {tt[k - 1]!r} s")
+    return tt, np.ascontiguousarray(Q)
+
+
+def _period_range(period_range: tuple[float, float] | None, span: float,
+                  dt: float) -> tuple[float, float]:
+    """The periods searched [s]: ``period_range``, else ``(S + dt) / 50`` to ``S + dt``."""
+    if period_range is None:
+        return min(max(span / MAX_CYCLES, 2 * (2 * _SEARCH_HARMONICS + 1) * dt), span), span
+    lo, hi = v.vector("period_range", period_range, 2)
+    lo, hi = v.period("period_range[0]", lo), v.period("period_range[1]", hi)
+    if not lo < hi:
+        raise InputError(f"period_range must be (lo, hi) with lo < hi, got ({lo}, {hi})")
+    if lo > span * (1 + 1e-9):
+        raise InputError(f"samples: they span {span:.6g} s, less than one cycle of the "
+                         f"shortest period searched ({lo:.6g} s)")
+    return lo, min(hi, span)
+
+
+def _bic_table(tau: NDArray[np.float64], Q: NDArray[np.float64], T: float, dt: float,
+               floor: NDArray[np.float64], ms: Iterable[int]) -> list[tuple[int, float]]:
+    """``(m, BIC(T, m))`` for each ``m`` (module docstring)."""
+    K = tau.size
+    out = []
+    for m in ms:
+        if 2 * m + 1 > min(K - 1, T / dt):
+            raise InputError(f"harmonics: {m} harmonics need at least {2 * m + 1} samples per "
+                             f"period and more in all; there are {T / dt:.3g} per period, "
+                             f"{K} in all")
+        rss = _fit(tau, Q, m, T)[1]
+        out.append((m, float(K * np.sum(np.log(np.maximum(rss / K, floor)))
+                             + Q.shape[0] * (2 * m + 1) * math.log(K))))
+    return out
+
+
+def _max_harmonics(T: float, dt: float, K: int, cap: int) -> int:
+    return int(max(1, min(cap, (T / dt - 1) // 2, (K - 2) // 2, 64)))
+
+
+def _rows(m: int, theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """Basis rows at phases ``theta`` and their first two phase derivatives, any ``m >= 1``
+    (the layout of :meth:`ecd_opt.fourier.FourierBasis.rows`, which needs ``m >= 2``)."""
+    th = np.atleast_1d(theta)[:, None]
+    j = np.arange(1, m + 1)[None, :]
+    c, s = np.cos(j * th), np.sin(j * th)
+    one, zero = np.ones_like(th), np.zeros_like(th)
+    return (np.hstack([one, c, s]), np.hstack([zero, -j * s, j * c]),
+            np.hstack([zero, -(j**2) * c, -(j**2) * s]))
+
+
+def _basis(m: int, tau: NDArray[np.float64], T: float
+           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    B0, B1, _ = _rows(m, 2.0 * np.pi * tau / T)
+    return B0, B1
+
+
+def _fit(tau: NDArray[np.float64], Q: NDArray[np.float64], m: int, T: float
+         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Least-squares coefficients ``(n, 2m + 1)`` and each joint's RSS at period ``T``."""
+    B0, _ = _basis(m, tau, T)
+    coef, *_ = np.linalg.lstsq(B0, Q.T, rcond=None)
+    r = Q.T - B0 @ coef
+    return np.asarray(coef.T, dtype=float), np.asarray(np.sum(r**2, axis=0), dtype=float)
+
+
+def _evaluate(a: NDArray[np.float64], b: NDArray[np.float64], T: float,
+              tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    m = b.shape[1]
+    w = 2.0 * np.pi / T
+    B0, B1, B2 = _rows(m, w * np.atleast_1d(tau))
+    c = np.hstack([a, b])
+    return (B0 @ c.T).T, w * (B1 @ c.T).T, w**2 * (B2 @ c.T).T
+
+
+def _score(tau: NDArray[np.float64], Q: NDArray[np.float64], w: NDArray[np.float64], m: int,
+           T: float) -> float:
+    return float(np.dot(w, _fit(tau, Q, m, T)[1]))
+
+
+def _candidates(tau: NDArray[np.float64], Q: NDArray[np.float64], w: NDArray[np.float64],
+                lo: float, hi: float, m: int, span: float) -> list[float]:
+    """The best local minima of the variance-weighted residual over a frequency grid."""
+    stride = max(1, tau.size // _SEARCH_SAMPLES)
+    ts, Qs = tau[::stride], Q[:, ::stride]
+    df = 1.0 / (4 * m * span)
+    freqs = np.arange(1.0 / hi, 1.0 / lo + df, df)
+    qq = np.sum(Qs**2, axis=1)
+    score = np.empty(freqs.size)
+    for k, fr in enumerate(freqs):  # normal equations: 2m + 1 unknowns, enough for a grid
+        B0 = _rows(m, 2.0 * np.pi * fr * ts)[0]
+        P = B0.T @ Qs.T
+        try:
+            x = np.linalg.solve(B0.T @ B0, P)
+        except np.linalg.LinAlgError:
+            score[k] = np.inf
+            continue
+        score[k] = float(np.dot(w, qq - np.sum(P * x, axis=0)))
+    inner = [k for k in range(freqs.size)
+             if (k == 0 or score[k] <= score[k - 1]) and
+             (k == freqs.size - 1 or score[k] <= score[k + 1])]
+    inner.sort(key=lambda k: score[k])
+    out: list[float] = []
+    for k in inner[:_CANDIDATES]:
+        T = _refine_period(tau, Q, w, m, 1.0 / freqs[k], lo, hi)
+        if all(abs(T - x) > 1e-9 * x for x in out):
+            out.append(T)
+    return out
+
+
+def _refine_period(tau: NDArray[np.float64], Q: NDArray[np.float64], w: NDArray[np.float64],
+                   m: int, T0: float, lo: float, hi: float, iters: int = 60) -> float:
+    """Gauss-Newton on ``T`` with the coefficients projected out (Kaufman's Jacobian)."""
+    T = float(np.clip(T0, lo, hi))
+    current = _score(tau, Q, w, m, T)
+    for _ in range(iters):
+        B0, B1 = _basis(m, tau, T)
+        Qm, Rm = np.linalg.qr(B0)
+        coef = np.linalg.solve(Rm, Qm.T @ Q.T)
+        R = Q.T - B0 @ coef
+        D = (B1 @ coef) * (-2.0 * np.pi * tau / T**2)[:, None]  # d q_fit / dT
+        Dp = D - Qm @ (Qm.T @ D)
+        den = float(np.sum(w * np.sum(Dp**2, axis=0)))
+        if den <= 0.0:
+            break
+        step = float(np.sum(w * np.sum(Dp * R, axis=0))) / den
+        if abs(step) <= 4e-16 * T:
+            break
+        for _ in range(12):  # backtrack until the residual does not grow
+            T_new = float(np.clip(T + step, lo, hi))
+            new = _score(tau, Q, w, m, T_new)
+            if new <= current:
+                break
+            step /= 2.0
+        else:
+            break
+        done = abs(T_new - T) <= 4e-16 * T
+        T, current = T_new, new
+        if done:
+            break
+    return T
