@@ -36,7 +36,11 @@ range (a residual below it is round-off, not signal), over ``m = 1`` to
 ``min(max_harmonics, (T / dt - 1) / 2, 64)`` (each period holds at least
 ``2m + 1`` samples). A period found must leave each joint's residual
 within 5% of its standard deviation (:data:`EXPLAINED`), else no period is
-said to be found.
+said to be found; a period equal to the whole record (the samples hold one
+cycle exactly) must leave no more than 3 times (:data:`NOISE_RATIO`) the
+noise estimated from the samples' second differences
+(``std(q_{k+1} - 2 q_k + q_{k-1}) / sqrt(6)``), else the record does not
+close up: it holds less than one cycle.
 
 Files
 -----
@@ -67,7 +71,7 @@ from .result import ResultContract
 from .status import SolveStatus
 
 __all__ = ["Samples", "SampleFit", "read_samples", "parse_samples", "fit_samples",
-           "EXPLAINED", "ROUND_OFF", "MAX_CYCLES"]
+           "EXPLAINED", "ROUND_OFF", "MAX_CYCLES", "NOISE_RATIO"]
 
 logger = logging.getLogger(__name__)
 
@@ -75,6 +79,8 @@ logger = logging.getLogger(__name__)
 EXPLAINED = 0.05
 #: residuals below this share of a joint's range count as round-off in the criterion
 ROUND_OFF = 1e-12
+#: a period that is the whole record may leave at most this many times the noise estimate
+NOISE_RATIO = 3.0
 #: the period search's default range holds from 1 to this many cycles
 MAX_CYCLES = 50
 #: harmonics of the period grid search
@@ -475,16 +481,35 @@ def fit_samples(
     res = Q - _evaluate(a, b, T_best, tau)[0]
     rms = np.sqrt(np.mean(res**2, axis=1))
     if T is None:
-        std = np.std(Q, axis=1)
-        bad = np.flatnonzero(rms > EXPLAINED * std + 1e-12 * np.ptp(Q, axis=1))
-        if bad.size:
-            i = int(bad[0])
-            raise InputError(
-                f"samples: no period found between {lo:.4g} and {hi:.4g} s (the best, "
-                f"T = {T_best:.6g} s, leaves a residual of {rms[i] / std[i]:.0%} of q{i + 1}'s "
-                f"spread): the samples may hold less than one cycle; give the period")
+        _check_estimate(Q, rms, T_best, lo, hi)
     return _make_fit(a, b, T_best, T is None, m_best, "given" if m_fixed else "bic", table,
                      origin, f, res, span, tt, Q, rest, time.perf_counter() - start)
+
+
+def _check_estimate(Q: NDArray[np.float64], rms: NDArray[np.float64], T: float, lo: float,
+                    hi: float) -> None:
+    """An estimated period must explain the motion (:data:`EXPLAINED`); one at the top of
+    the range (the record is one cycle) must leave no more than the noise (:data:`NOISE_RATIO`
+    times the estimate from second differences), else the record does not close up."""
+    std = np.std(Q, axis=1)
+    eps = ROUND_OFF * np.ptp(Q, axis=1)
+    bad = np.flatnonzero(rms > EXPLAINED * std + eps)
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(
+            f"samples: no period found between {lo:.4g} and {hi:.4g} s (the best, "
+            f"T = {T:.6g} s, leaves a residual of {rms[i] / std[i]:.0%} of q{i + 1}'s "
+            f"spread): the samples may hold less than one cycle; give the period")
+    if T < hi * (1 - 1e-6):
+        return
+    noise = np.std(np.diff(Q, 2, axis=1), axis=1) / math.sqrt(6.0)
+    bad = np.flatnonzero(rms > NOISE_RATIO * noise + eps)
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(
+            f"samples: the best period is the whole record, T = {T:.6g} s, but the record does "
+            f"not close up (the fit of q{i + 1} leaves {rms[i]:.3g} rad, the noise is about "
+            f"{noise[i]:.2g} rad): the samples hold less than one cycle, or give the period")
 
 
 def _make_fit(a: NDArray[np.float64], b: NDArray[np.float64], T: float, estimated: bool,

@@ -29,6 +29,7 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
 from .._io import atomic_path
+from ._offline import offline_page
 
 __all__ = ["animate_cycle", "save_gif", "write_cycle_gif", "write_cycle_html",
            "write_cycle_animations",
@@ -331,7 +332,8 @@ def write_cycle_html(
     power: ArrayLike | None = None,
     dpi: int = 80,
 ) -> Path:
-    """Save the cycle animation as a self-contained HTML page (matplotlib's jshtml player).
+    """Save the cycle animation as a self-contained HTML page (matplotlib's jshtml player,
+    its icons inline: it plays offline).
 
     Parameters
     ----------
@@ -365,7 +367,7 @@ def _save_html(path: str | os.PathLike[str], fig: Figure, images: list[Any], del
             im.save(buf, format="PNG", compress_level=3)
             writer.add_png(buf.getvalue())
         writer.finish()
-        body = tmp.read_text(encoding="utf-8")
+        body = offline_page(tmp.read_text(encoding="utf-8"))  # plays without a network
         tmp.write_text("<!DOCTYPE html>\n<html>\n<head><meta charset=\"utf-8\">"
                        "<title>ecd-opt: one cycle</title></head>\n<body>\n"
                        f"{body}\n</body>\n</html>\n", encoding="utf-8")
