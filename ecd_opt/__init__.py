@@ -12,7 +12,7 @@ corrections to the paper: ``docs/conventions.md``.
 
 The top level holds the curated names of :data:`__all__`, grouped by the
 data flow (model, task, evaluate, gamma, variation, classify, efficiency,
-job). They are imported on first use (PEP 562), so ``import ecd_opt`` does
+job, measured samples). They are imported on first use (PEP 562), so ``import ecd_opt`` does
 not load CasADi. Everything else lives in the subpackages and modules:
 ``ecd_opt.config``, ``ecd_opt.classify``, ``ecd_opt.efficiency``,
 ``ecd_opt.variation``, ``ecd_opt.result``, ``ecd_opt.plotting``...
@@ -33,6 +33,8 @@ _NAMES: dict[str, str] = {
     "Task": "task", "Config": "config.core", "load_config": "config.core",
     # evaluate one trajectory
     "FourierTrajectory": "fourier", "Evaluator": "evaluate",
+    # measured samples
+    "fit_samples": "samples", "evaluate_samples": "measured",
     # gamma
     "solve_gamma": "gamma", "gamma12_witness": "witness",
     # second variation
@@ -51,13 +53,15 @@ _NAMES: dict[str, str] = {
 _SUBMODULES = frozenset({
     "config", "classify", "efficiency", "variation", "plotting", "cli", "result", "reports",
     "params", "task", "model", "fourier", "averages", "quadrature", "evaluate", "batch",
-    "gamma", "witness", "job", "trajectory_file", "errors", "status",
+    "gamma", "witness", "job", "trajectory_file", "errors", "status", "samples", "measured",
+    "series",
 })
 
 __all__ = [
     "ArmParams", "build_arm_model",                      # model
     "Task", "Config", "load_config",                     # task and configuration
     "FourierTrajectory", "Evaluator",                    # evaluate
+    "fit_samples", "evaluate_samples",                   # measured samples
     "solve_gamma", "gamma12_witness",                    # gamma
     "analyse_static_point", "jacobi_test",               # variation
     "classify_phi12", "BatchEvaluator",                  # classify
@@ -76,8 +80,10 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .fourier import FourierTrajectory
     from .gamma import solve_gamma
     from .job import run_job
+    from .measured import evaluate_samples
     from .model import build_arm_model
     from .params import ArmParams
+    from .samples import fit_samples
     from .status import SolveStatus
     from .task import Task
     from .variation.jacobi import jacobi_test
@@ -97,4 +103,5 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+    """The public names only (the curated ones, the version and the public submodules)."""
+    return sorted({*__all__, "__version__", *_SUBMODULES})

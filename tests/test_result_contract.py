@@ -223,7 +223,8 @@ def test_solve_efficiency_default_plot_and_pandas(tmp_path):
     r = solve_efficiency()  # gamma_21 computed, as the CLI does
     assert r.success and r.gamma == pytest.approx(1.64 / 0.75, rel=1e-6)
     figs = r.plot()
-    assert set(figs) == {"joints", "torques", "powers", "energies", "path"}
+    assert set(figs) == {"joints", "torques", "powers", "energies", "path", "torque_speed",
+                         "input_energy", "landscape"}  # the figures of ecd-opt solve (issue 22)
     plt.close("all")
     s = r.series()
     df = s.to_pandas()
