@@ -23,6 +23,8 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax from _static/: the pages work offline
+    "sphinx_gallery.gen_gallery",
     "numpydoc",
     "config_reference",
 ]
@@ -38,6 +40,24 @@ numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 numpydoc_validation_checks: set[str] = set()
+
+#: the examples run when the docs are built (a few seconds each); the others are shown as code
+GALLERY_RUN = ("evaluate_own_motion", "measured_samples", "model_and_energies")
+sphinx_gallery_conf = {
+    "examples_dirs": "../examples",
+    "gallery_dirs": "auto_examples",  # generated (ignored by git)
+    "filename_pattern": "/(" + "|".join(GALLERY_RUN) + r")\.py$",
+    "within_subsection_order": "FileNameSortKey",
+    "download_all_examples": False,
+    "abort_on_example_error": True,
+    "image_scrapers": ("matplotlib",),
+    "reset_modules": ("matplotlib",),
+    "capture_repr": (),
+    "min_reported_time": 1.0,
+    "show_signature": False,
+    "show_memory": False,
+    "write_computation_times": False,  # its page loads tables from a CDN
+}
 
 html_theme = "furo"
 html_title = f"ecd_opt {release}"

@@ -28,6 +28,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
+from ._repr import RoundedRepr
 from .errors import InputError
 
 __all__ = ["FourierBasis", "BoundaryMap", "FourierTrajectory"]
@@ -201,8 +202,8 @@ class BoundaryMap:
         return X[..., :-1], X[..., -1]
 
 
-@dataclass(frozen=True)
-class FourierTrajectory:
+@dataclass(frozen=True, repr=False)
+class FourierTrajectory(RoundedRepr):
     """A periodic joint trajectory given by full Fourier coefficients.
 
     Parameters

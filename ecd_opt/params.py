@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _validate as v
+from ._repr import RoundedRepr
 from .errors import InputError
 
 __all__ = ["ArmParams", "PARAM_NAMES"]
@@ -39,8 +40,8 @@ RANGES: dict[str, tuple[float, float]] = {
 H_SPAN = 100.0
 
 
-@dataclass(frozen=True)
-class ArmParams:
+@dataclass(frozen=True, repr=False)
+class ArmParams(RoundedRepr):
     """Physical parameters of the arm; the default is the paper's arm.
 
     Parameters

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._io import to_jsonable
+from ._repr import rounded
 from .errors import ConvergenceWarning, SolverError
 from .status import SolveStatus
 
@@ -72,7 +73,7 @@ def _short(x: Any) -> str:
         return f"array(shape={x.shape})"
     if isinstance(x, (tuple, list)) and len(x) > 4:
         return f"{type(x).__name__} of {len(x)}"
-    s = x if isinstance(x, str) else repr(x)
+    s = x if isinstance(x, str) else rounded(x)
     s = " ".join(s.split())
     return s if len(s) <= 70 else s[:67] + "..."
 

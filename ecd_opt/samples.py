@@ -527,7 +527,7 @@ def _make_fit(a: NDArray[np.float64], b: NDArray[np.float64], T: float, estimate
         samples=int(t.size), cycles=span / T, qA=qs[:, 0], qB=qs[:, 1], dqA=dqs[:, 0],
         dqB=dqs[:, 1], rest_tol=tol, at_rest_A=bool(np.all(np.abs(dqs[:, 0]) <= tol)),
         at_rest_B=bool(np.all(np.abs(dqs[:, 1]) <= tol)), seconds=seconds, t=t, q=Q)
-    logger.info("samples: %s", fit.message)
+    logger.debug("samples: %s", fit.message)
     return fit
 
 

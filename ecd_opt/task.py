@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
+from ._repr import RoundedRepr
 from .errors import InputError
 from .params import ArmParams
 
@@ -87,8 +88,8 @@ def inverse_kinematics(
     return np.array([q1, q2])
 
 
-@dataclass(frozen=True)
-class Task:
+@dataclass(frozen=True, repr=False)
+class Task(RoundedRepr):
     """A cyclic point-to-point task A -> B -> A against a constant force.
 
     Parameters

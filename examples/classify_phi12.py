@@ -1,4 +1,6 @@
-"""Sign classification of avg(phi12) with the paper's quadratic discriminant.
+"""
+Sign classification of avg(phi12) with the paper's quadratic discriminant
+=========================================================================
 
 Run as a script (``python examples/classify_phi12.py [SAMPLES]``) or cell by
 cell. The default of 50,000 samples takes a few seconds; the paper's

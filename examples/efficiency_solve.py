@@ -1,4 +1,6 @@
-"""One efficiency solve on the default task, with its figures.
+"""
+One efficiency solve on the default task, with its figures
+==========================================================
 
 Computes gamma_21, the most efficient A -> B -> A cycle with the ECD
 constraints, verifies it on the fine grid and draws the cycle. Figures go to

@@ -1,4 +1,6 @@
-"""A small sweep of the force F: how eta and the price of the second law change.
+"""
+A small sweep of the force F: how eta and the price of the second law change
+============================================================================
 
 One EfficiencyProblem is built once; each force is a new config passed to
 ``solve`` (the force is an NLP parameter, nothing is rebuilt). For each F the

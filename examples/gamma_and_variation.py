@@ -1,4 +1,6 @@
-"""gamma_21, the gamma_12 witness and Jacobi's condition, from one energy graph.
+"""
+gamma_21, the gamma_12 witness and Jacobi's condition, from one energy graph
+============================================================================
 
 Run: ``MPLBACKEND=Agg python examples/gamma_and_variation.py`` (figures are
 written next to this file's working directory as PNG).

@@ -1,4 +1,6 @@
-"""The symbolic two-link arm: dynamics, link energies and the power flow phi12.
+"""
+The symbolic two-link arm: dynamics, link energies and the power flow phi12
+===========================================================================
 
 Run: ``python examples/model_and_energies.py`` (writes PNG figures to
 ``ecd-examples/``). Each ``# %%`` cell can also be run on its own in an editor.

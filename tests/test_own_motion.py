@@ -127,3 +127,17 @@ def test_evaluate_out_is_checked_before_the_work(tmp_path, capsys):
     assert not out.exists()
     assert main(["evaluate", "--trajectory", str(traj), "--no-plots"]) == 2
     assert capsys.readouterr().err.count("\n") == 2
+
+
+def test_reprs_round_floats_as_the_summary_does(evaluator):
+    from ecd_opt import ArmParams, Task
+    from ecd_opt._repr import rounded
+
+    assert "lc1=0.16," in repr(ArmParams())  # the default is 0.2 * 0.8 = 0.16000000000000003
+    assert repr(Task()).startswith("Task(A=(1.0, -0.8), B=(1.0, 0.4)")
+    traj = evaluator.trajectory(np.linspace(-0.1, 0.1, 10) / 3, 2.0)
+    numbers = re.findall(r"-?\d+\.\d+(?:e-?\d+)?", repr(traj))
+    assert numbers and all(len(x.lstrip("-").split("e")[0].replace(".", "").lstrip("0")) <= 6
+                           for x in numbers), repr(traj)
+    assert rounded({"a": (1 / 3, [2 / 3])}) == "{'a': (0.333333, [0.666667])}"
+    assert rounded(np.array([1 / 3, np.inf])) == "array([0.333333, inf])"
