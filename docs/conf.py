@@ -56,6 +56,7 @@ sphinx_gallery_conf = {
     "min_reported_time": 1.0,
     "show_signature": False,
     "show_memory": False,
+    "remove_config_comments": True,
     "write_computation_times": False,  # its page loads tables from a CDN
 }
 

@@ -207,8 +207,8 @@ def _times(t: NDArray[np.float64], source: str, lines: list[int]) -> NDArray[np.
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
         k = int(bad[0]) + 1
-        raise InputError(f"{source}, line {lines[k]}: t = {t[k]:.17g} s after "
-                         f"{t[k - 1]:.17g} s; t must increase strictly")
+        raise InputError(f"{source}, line {lines[k]}: t = {float(t[k])!r} s after "
+                         f"{float(t[k - 1])!r} s; t must increase strictly")
     return t
 
 
@@ -547,8 +547,8 @@ def _arrays(t: ArrayLike, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np
     bad = np.flatnonzero(np.diff(tt) <= 0)
     if bad.size:
         k = int(bad[0]) + 1
-        raise InputError(f"t must increase strictly: t[{k}] = {tt[k]!r} s after "
-                         f"t[{k - 1}] = {tt[k - 1]!r} s")
+        raise InputError(f"t must increase strictly: t[{k}] = {float(tt[k])!r} s after "
+                         f"t[{k - 1}] = {float(tt[k - 1])!r} s")
     return tt, np.ascontiguousarray(Q)
 
 

@@ -51,3 +51,5 @@ for name, ax in (("band.png", qda.plot_band(eps=4.0)), ("coverage.png", qda.plot
     ax.figure.tight_layout()
     ax.figure.savefig(OUT / name, dpi=120)
 print(f"figures and model in {OUT}")
+
+# sphinx_gallery_thumbnail_path = '_static/band.png'

@@ -43,3 +43,5 @@ series.to_csv(out / "trajectory.csv")
 # %% Figures of the optimal cycle (result.plot() returns them as a dict of figures)
 paths = write_cycle_files(out, series)
 print("wrote", ", ".join(p.name for p in paths), "to", out)
+
+# sphinx_gallery_thumbnail_path = '_static/path.png'

@@ -69,3 +69,5 @@ print(f"max |tau1| = {np.max(np.abs(series.tau[0])):.3f} N m, "
 # torque_speed and input_energy.
 figures = res.plot()
 print(", ".join(figures))
+
+# sphinx_gallery_thumbnail_number = 5

@@ -55,3 +55,5 @@ print(jacobi_test([[1.0]], [[-1.0]], 10.0).conjugate_point, np.pi)
 # %% Another arm: the free sup is still the best static extremal
 arm = ArmParams(m1=1.3, m2=0.8, I1=0.6, I2=0.9, l1=0.7, l2=0.9)
 print(static_extremals(arm, variation=sv)[0].ratio)
+
+# sphinx_gallery_thumbnail_path = '_static/det_h.png'

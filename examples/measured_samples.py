@@ -73,3 +73,5 @@ print(", ".join(figures))
 # ecd-examples/measured_samples/run`` prints these reports and writes
 # ``evaluation.json``, ``trajectory.npz``, the figures of ``ecd-opt solve``,
 # ``fit.png`` and ``torque_mismatch.png``.
+
+# sphinx_gallery_thumbnail_number = 3

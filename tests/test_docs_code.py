@@ -1,4 +1,5 @@
-"""Every Python code block of the README and of the documentation runs (issue 22).
+"""Every Python code block of the documentation runs (issue 22; the README's:
+``tests/test_readme.py``).
 
 Each page's ``python`` blocks run in order in one namespace, in a scratch
 folder (the files they write stay there), with figures on Agg. Pages whose
@@ -14,7 +15,8 @@ import matplotlib.pyplot as plt
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+#: the documentation's pages (the README's blocks: tests/test_readme.py)
+PAGES = sorted((ROOT / "docs").glob("*.md"))
 #: pages whose blocks run in a second or two
 QUICK = {"measured_data.md"}
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
@@ -37,7 +39,7 @@ def _params() -> list[object]:
 def test_the_block_finder():
     page = "text\n```python\nx = 1\n```\n\n```bash\nls\n```\n```python\ny = x\n```\n"
     assert BLOCK.findall(page) == ["x = 1\n", "y = x\n"]
-    assert {"tutorial.md", "measured_data.md", "README.md"} <= {
+    assert {"tutorial.md", "measured_data.md"} <= {
         p.values[0].name for p in _params()}  # type: ignore[attr-defined]
 
 

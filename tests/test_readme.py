@@ -1,4 +1,4 @@
-"""The README's examples work: its TOML config loads, its Python snippet runs."""
+"""The README's examples work: its TOML config loads, its Python snippets run."""
 
 from __future__ import annotations
 
@@ -40,8 +40,17 @@ def test_readme_config_is_the_default(tmp_path):
 
 
 @pytest.mark.slow
-def test_readme_python_snippet_runs(capsys):
-    (code,) = blocks("python")
-    exec(compile(code, "README.md", "exec"), {})
+def test_readme_python_snippets_run(capsys, tmp_path, monkeypatch):
+    """Every ``python`` block of the README, in order, in one namespace (the docs' blocks:
+    ``tests/test_docs_code.py``)."""
+    monkeypatch.chdir(tmp_path)
+    codes = blocks("python")
+    assert codes
+    namespace: dict[str, object] = {}
+    for k, code in enumerate(codes):
+        exec(compile(code, f"README.md block {k + 1}", "exec"), namespace)
     out = capsys.readouterr().out
     assert "eta" in out
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
