@@ -15,7 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from ecd_opt import Config, EfficiencyProblem, solve_gamma  # noqa: E402
-from ecd_opt.reports import write_cycle_files  # noqa: E402
+from ecd_opt.cycle_files import write_cycle_files  # noqa: E402
 
 out = Path("ecd-examples") / "efficiency_solve"
 config = Config()

@@ -141,3 +141,14 @@ def test_reprs_round_floats_as_the_summary_does(evaluator):
                            for x in numbers), repr(traj)
     assert rounded({"a": (1 / 3, [2 / 3])}) == "{'a': (0.333333, [0.666667])}"
     assert rounded(np.array([1 / 3, np.inf])) == "array([0.333333, inf])"
+
+
+def test_an_optimum_plots_with_the_free_optimum_overlaid(default_job):
+    job = default_job
+    figs = job.with_ecd.plot(names=["path", "landscape"], free=job.without_ecd)
+    labels = [t.get_text() for t in figs["path"].axes[0].get_legend().get_texts()]
+    assert "without ECD" in labels and "with ECD: out A -> B" in labels
+    labels = [t.get_text() for t in figs["landscape"].axes[0].get_legend().get_texts()]
+    assert "with ECD" in labels and "without ECD" in labels
+    assert list(job.plot()) == [*CYCLE_FIGURES, "landscape"]  # the job's: its ECD optimum's
+    plt.close("all")

@@ -168,13 +168,18 @@ class EfficiencyResult(ResultContract):
         """
         return trajectory_series(self, points=points)
 
-    def plot(self, names: Collection[str] | None = None, *, ax: None = None) -> dict[str, Any]:
+    def plot(self, names: Collection[str] | None = None, *,
+             free: EfficiencyResult | None = None, ax: None = None) -> dict[str, Any]:
         """The figures ``ecd-opt solve`` draws of this optimum, as a dict of figures by name.
 
         Parameters
         ----------
         names : collection of str, optional
             Draw only these (default: all).
+        free : EfficiencyResult, optional
+            The optimum without ECD of the same job, overlaid as ``ecd-opt solve`` draws
+            it (dashed on ``path``, ``torque_speed``, ``input_energy``; its optima on
+            ``landscape``), when it succeeded.
         ax : None
             Not taken (a ``TypeError`` names what to use): one figure into given
             axes is ``self.series().plot_path(ax=ax)`` or a function of
@@ -195,13 +200,15 @@ class EfficiencyResult(ResultContract):
         cycle = None if wanted is None else wanted - {"landscape"}
         figs: dict[str, Any] = {}
         if cycle is None or cycle:
-            figs = self.series().plot(W_out=self.W_out, names=cycle,
+            other = free.series() if free is not None and free.success else None
+            figs = self.series().plot(W_out=self.W_out, names=cycle, free=other,
                                       label="with ECD" if self.ecd else "without ECD")
         if wanted is None or "landscape" in wanted:
             from ..plotting import plot_landscape
 
             rows = [o.to_dict() for o in self.local_optima]
-            drawn = plot_landscape(rows if self.ecd else [], [] if self.ecd else rows)
+            extra = [] if free is None else [o.to_dict() for o in free.local_optima]
+            drawn = plot_landscape(rows if self.ecd else extra, extra if self.ecd else rows)
             figs["landscape"] = drawn.figure
         return figs
 
