@@ -42,32 +42,28 @@ noise estimated from the samples' second differences
 (``std(q_{k+1} - 2 q_k + q_{k-1}) / sqrt(6)``), else the record does not
 close up: it holds less than one cycle.
 
-Files
------
-:func:`read_samples` reads CSV: one header row naming the columns ``t``,
-``q1`` ... ``qn`` and optionally ``tau1`` ... ``taun`` (any order, no other
-columns), then one row per sample, numbers separated by commas; blank lines
-and lines starting with ``#`` are skipped.
+The samples file (CSV) is read by :func:`read_samples`
+(:mod:`ecd_opt.sample_file`); the numerics live in the private
+``ecd_opt._harmonic_fit``.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-import os
 import time
-from collections.abc import Iterable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _harmonic_fit as hf
 from . import _validate as v
 from .errors import InputError
 from .fourier import FourierTrajectory
 from .result import ResultContract
+from .sample_file import Samples, parse_samples, read_samples
 from .status import SolveStatus
 
 __all__ = ["Samples", "SampleFit", "read_samples", "parse_samples", "fit_samples",
@@ -85,131 +81,6 @@ NOISE_RATIO = 3.0
 MAX_CYCLES = 50
 #: harmonics of the period grid search
 _SEARCH_HARMONICS = 4
-#: most samples of the grid search (evenly thinned; the refinement uses all)
-_SEARCH_SAMPLES = 2000
-#: grid minima refined by Gauss-Newton
-_CANDIDATES = 3
-
-
-@dataclass(frozen=True)
-class Samples:
-    """Measured samples of ``n`` joints (units in the module docstring).
-
-    Attributes
-    ----------
-    t : ndarray (K,)
-        Times [s], strictly increasing.
-    q : ndarray (n, K)
-        Joint angles [rad].
-    tau : ndarray (n, K) or None
-        Measured joint torques [N m].
-    source : str
-        Where they came from (a file name), for messages.
-    """
-
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
-    tau: NDArray[np.float64] | None = None
-    source: str = "samples"
-
-    def __repr__(self) -> str:
-        extra = ", with torques" if self.tau is not None else ""
-        return (f"Samples({self.q.shape[0]} joints, {self.t.size} samples over "
-                f"{self.t[-1] - self.t[0]:.6g} s{extra})")
-
-
-def read_samples(path: str | os.PathLike[str], *, joints: int | None = None) -> Samples:
-    """Read a samples CSV file (format in the module docstring).
-
-    Parameters
-    ----------
-    path : path-like
-        The CSV file.
-    joints : int, optional
-        The number of joints expected (``q1`` ... ``q<joints>`` must all be
-        there); default: as many as the header names.
-
-    Raises
-    ------
-    InputError
-        Naming the file and the problem: unreadable, a missing or unknown
-        column, a value that is not a finite number (row and column), ``t``
-        not strictly increasing.
-    """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"samples file {str(p)!r} cannot be read: {exc}") from None
-    return parse_samples(text, source=str(p), joints=joints)
-
-
-def parse_samples(text: str, *, source: str = "samples", joints: int | None = None) -> Samples:
-    """Parse the text of a samples CSV file (see :func:`read_samples`)."""
-    rows = [(k + 1, line) for k, line in enumerate(text.splitlines())
-            if line.strip() and not line.lstrip().startswith("#")]
-    if not rows:
-        raise InputError(f"{source}: no header row (t, q1, q2, ...)")
-    header = [h.strip() for h in rows[0][1].split(",")]
-    index = _columns(header, source, joints)
-    n = sum(1 for h in header if h.startswith("q"))
-    data = np.empty((len(rows) - 1, len(header)))
-    for r, (lineno, line) in enumerate(rows[1:]):
-        cells = line.split(",")
-        if len(cells) != len(header):
-            raise InputError(f"{source}, line {lineno}: {len(cells)} values, the header "
-                             f"names {len(header)} columns")
-        for c, cell in enumerate(cells):
-            try:
-                x = float(cell)
-            except ValueError:
-                raise InputError(f"{source}, line {lineno}, column {header[c]}: "
-                                 f"{cell.strip()!r} is not a number") from None
-            if not math.isfinite(x):
-                raise InputError(f"{source}, line {lineno}, column {header[c]}: "
-                                 f"{cell.strip()} (every value must be a finite number)")
-            data[r, c] = x
-    t = data[:, index["t"]]
-    q = np.stack([data[:, index[f"q{i}"]] for i in range(1, n + 1)])
-    tau = (np.stack([data[:, index[f"tau{i}"]] for i in range(1, n + 1)])
-           if "tau1" in index else None)
-    return Samples(t=_times(t, source, [lineno for lineno, _ in rows[1:]]), q=q, tau=tau,
-                   source=source)
-
-
-def _columns(header: list[str], source: str, joints: int | None) -> dict[str, int]:
-    """Column index by name; raises naming a missing, repeated or unknown column."""
-    seen: dict[str, int] = {}
-    for c, h in enumerate(header):
-        if h in seen:
-            raise InputError(f"{source}: column {h!r} appears twice in the header")
-        seen[h] = c
-    n_q = sum(1 for h in header if h.startswith("q") and h[1:].isdigit())
-    n = n_q if joints is None else joints
-    allowed = ["t", *(f"q{i}" for i in range(1, n + 1)), *(f"tau{i}" for i in range(1, n + 1))]
-    unknown = [h for h in header if h not in allowed]
-    if unknown:
-        raise InputError(f"{source}: unknown column {unknown[0]!r}; the columns are t, "
-                         f"q1 .. q{max(n, 1)} [rad] and optionally tau1 .. tau{max(n, 1)} [N m]")
-    needed = ["t", *(f"q{i}" for i in range(1, max(n, 1) + 1))]
-    if any(h.startswith("tau") for h in header):
-        needed += [f"tau{i}" for i in range(1, n + 1)]
-    missing = [h for h in needed if h not in seen]
-    if missing:
-        raise InputError(f"{source}: missing column {missing[0]} (the header has "
-                         f"{', '.join(header)}; needed: {', '.join(needed)})")
-    return seen
-
-
-def _times(t: NDArray[np.float64], source: str, lines: list[int]) -> NDArray[np.float64]:
-    if t.size < 4:
-        raise InputError(f"{source}: {t.size} samples; at least 4 are needed")
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        k = int(bad[0]) + 1
-        raise InputError(f"{source}, line {lines[k]}: t = {float(t[k])!r} s after "
-                         f"{float(t[k - 1])!r} s; t must increase strictly")
-    return t
 
 
 @dataclass(frozen=True, repr=False)
@@ -335,7 +206,7 @@ class SampleFit(ResultContract):
     def evaluate(self, t: ArrayLike) -> tuple[NDArray[np.float64], ...]:
         """The fit's angles [rad], speeds [rad/s] and accelerations [rad/s^2] at times ``t``
         on the samples' clock, each ``(n, len(t))``."""
-        return _evaluate(self.a, self.b, self.T, np.asarray(t, dtype=float) - self.t0)
+        return hf.evaluate(self.a, self.b, self.T, np.asarray(t, dtype=float) - self.t0)
 
     def residuals(self) -> NDArray[np.float64]:
         """Samples minus fit at the samples [rad], ``(n, K)``."""
@@ -456,17 +327,17 @@ def fit_samples(
                 f"sample interval), less than one cycle of T = {T_fit:.6g} s")
         periods = [T_fit]
     else:
-        periods = _candidates(tau, Q, w, lo, hi, min(_SEARCH_HARMONICS, m_cap), span)
+        periods = hf.candidates(tau, Q, w, lo, hi, min(_SEARCH_HARMONICS, m_cap), span)
     best: tuple[float, float, int, list[tuple[int, float]]] | None = None
     for T_c in periods:  # per candidate: refine T at m, choose m at T, until m settles
         m_sel = m_fixed if m_fixed is not None else min(_SEARCH_HARMONICS, m_cap)
         T_m = T_c
         for _ in range(4):
             if T is None:
-                T_m = _refine_period(tau, Q, w, m_sel, T_m, lo, hi)
-            table = _bic_table(tau, Q, T_m, dt, floor,
+                T_m = hf.refine_period(tau, Q, w, m_sel, T_m, lo, hi)
+            table = hf.bic_table(tau, Q, T_m, dt, floor,
                                [m_fixed] if m_fixed is not None else
-                               range(1, _max_harmonics(T_m, dt, tt.size, m_cap) + 1))
+                               range(1, hf.max_harmonics(T_m, dt, tt.size, m_cap) + 1))
             m_new = min(table, key=lambda row: row[1])[0]
             if m_new == m_sel:
                 break
@@ -476,9 +347,9 @@ def fit_samples(
             best = (bic, T_m, m_sel, table)
     assert best is not None
     _, T_best, m_best, table = best
-    coef, rss = _fit(tau, Q, m_best, T_best)
+    coef, rss = hf.fit(tau, Q, m_best, T_best)
     a, b = coef[:, : m_best + 1], coef[:, m_best + 1:]
-    res = Q - _evaluate(a, b, T_best, tau)[0]
+    res = Q - hf.evaluate(a, b, T_best, tau)[0]
     rms = np.sqrt(np.mean(res**2, axis=1))
     if T is None:
         _check_estimate(Q, rms, T_best, lo, hi)
@@ -516,9 +387,9 @@ def _make_fit(a: NDArray[np.float64], b: NDArray[np.float64], T: float, estimate
               m: int, criterion: str, table: list[tuple[int, float]], t0: float, f: float,
               res: NDArray[np.float64], span: float, t: NDArray[np.float64],
               Q: NDArray[np.float64], rest: float, seconds: float) -> SampleFit:
-    qs, dqs, _ = _evaluate(a, b, T, np.array([0.0, f * T]))
+    qs, dqs, _ = hf.evaluate(a, b, T, np.array([0.0, f * T]))
     grid = np.linspace(0.0, T, max(64 * m, 256), endpoint=False)
-    peak = np.max(np.abs(_evaluate(a, b, T, grid)[1]), axis=1)
+    peak = np.max(np.abs(hf.evaluate(a, b, T, grid)[1]), axis=1)
     tol = rest * peak
     fit = SampleFit(
         T=float(T), period_estimated=estimated, harmonics=m, criterion=criterion,
@@ -565,126 +436,3 @@ def _period_range(period_range: tuple[float, float] | None, span: float,
         raise InputError(f"samples: they span {span:.6g} s, less than one cycle of the "
                          f"shortest period searched ({lo:.6g} s)")
     return lo, min(hi, span)
-
-
-def _bic_table(tau: NDArray[np.float64], Q: NDArray[np.float64], T: float, dt: float,
-               floor: NDArray[np.float64], ms: Iterable[int]) -> list[tuple[int, float]]:
-    """``(m, BIC(T, m))`` for each ``m`` (module docstring)."""
-    K = tau.size
-    out = []
-    for m in ms:
-        if 2 * m + 1 > min(K - 1, T / dt):
-            raise InputError(f"harmonics: {m} harmonics need at least {2 * m + 1} samples per "
-                             f"period and more in all; there are {T / dt:.3g} per period, "
-                             f"{K} in all")
-        rss = _fit(tau, Q, m, T)[1]
-        out.append((m, float(K * np.sum(np.log(np.maximum(rss / K, floor)))
-                             + Q.shape[0] * (2 * m + 1) * math.log(K))))
-    return out
-
-
-def _max_harmonics(T: float, dt: float, K: int, cap: int) -> int:
-    return int(max(1, min(cap, (T / dt - 1) // 2, (K - 2) // 2, 64)))
-
-
-def _rows(m: int, theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-    """Basis rows at phases ``theta`` and their first two phase derivatives, any ``m >= 1``
-    (the layout of :meth:`ecd_opt.fourier.FourierBasis.rows`, which needs ``m >= 2``)."""
-    th = np.atleast_1d(theta)[:, None]
-    j = np.arange(1, m + 1)[None, :]
-    c, s = np.cos(j * th), np.sin(j * th)
-    one, zero = np.ones_like(th), np.zeros_like(th)
-    return (np.hstack([one, c, s]), np.hstack([zero, -j * s, j * c]),
-            np.hstack([zero, -(j**2) * c, -(j**2) * s]))
-
-
-def _basis(m: int, tau: NDArray[np.float64], T: float
-           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    B0, B1, _ = _rows(m, 2.0 * np.pi * tau / T)
-    return B0, B1
-
-
-def _fit(tau: NDArray[np.float64], Q: NDArray[np.float64], m: int, T: float
-         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Least-squares coefficients ``(n, 2m + 1)`` and each joint's RSS at period ``T``."""
-    B0, _ = _basis(m, tau, T)
-    coef, *_ = np.linalg.lstsq(B0, Q.T, rcond=None)
-    r = Q.T - B0 @ coef
-    return np.asarray(coef.T, dtype=float), np.asarray(np.sum(r**2, axis=0), dtype=float)
-
-
-def _evaluate(a: NDArray[np.float64], b: NDArray[np.float64], T: float,
-              tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-    m = b.shape[1]
-    w = 2.0 * np.pi / T
-    B0, B1, B2 = _rows(m, w * np.atleast_1d(tau))
-    c = np.hstack([a, b])
-    return (B0 @ c.T).T, w * (B1 @ c.T).T, w**2 * (B2 @ c.T).T
-
-
-def _score(tau: NDArray[np.float64], Q: NDArray[np.float64], w: NDArray[np.float64], m: int,
-           T: float) -> float:
-    return float(np.dot(w, _fit(tau, Q, m, T)[1]))
-
-
-def _candidates(tau: NDArray[np.float64], Q: NDArray[np.float64], w: NDArray[np.float64],
-                lo: float, hi: float, m: int, span: float) -> list[float]:
-    """The best local minima of the variance-weighted residual over a frequency grid."""
-    stride = max(1, tau.size // _SEARCH_SAMPLES)
-    ts, Qs = tau[::stride], Q[:, ::stride]
-    df = 1.0 / (4 * m * span)
-    freqs = np.arange(1.0 / hi, 1.0 / lo + df, df)
-    qq = np.sum(Qs**2, axis=1)
-    score = np.empty(freqs.size)
-    for k, fr in enumerate(freqs):  # normal equations: 2m + 1 unknowns, enough for a grid
-        B0 = _rows(m, 2.0 * np.pi * fr * ts)[0]
-        P = B0.T @ Qs.T
-        try:
-            x = np.linalg.solve(B0.T @ B0, P)
-        except np.linalg.LinAlgError:
-            score[k] = np.inf
-            continue
-        score[k] = float(np.dot(w, qq - np.sum(P * x, axis=0)))
-    inner = [k for k in range(freqs.size)
-             if (k == 0 or score[k] <= score[k - 1]) and
-             (k == freqs.size - 1 or score[k] <= score[k + 1])]
-    inner.sort(key=lambda k: score[k])
-    out: list[float] = []
-    for k in inner[:_CANDIDATES]:
-        T = _refine_period(tau, Q, w, m, 1.0 / freqs[k], lo, hi)
-        if all(abs(T - x) > 1e-9 * x for x in out):
-            out.append(T)
-    return out
-
-
-def _refine_period(tau: NDArray[np.float64], Q: NDArray[np.float64], w: NDArray[np.float64],
-                   m: int, T0: float, lo: float, hi: float, iters: int = 60) -> float:
-    """Gauss-Newton on ``T`` with the coefficients projected out (Kaufman's Jacobian)."""
-    T = float(np.clip(T0, lo, hi))
-    current = _score(tau, Q, w, m, T)
-    for _ in range(iters):
-        B0, B1 = _basis(m, tau, T)
-        Qm, Rm = np.linalg.qr(B0)
-        coef = np.linalg.solve(Rm, Qm.T @ Q.T)
-        R = Q.T - B0 @ coef
-        D = (B1 @ coef) * (-2.0 * np.pi * tau / T**2)[:, None]  # d q_fit / dT
-        Dp = D - Qm @ (Qm.T @ D)
-        den = float(np.sum(w * np.sum(Dp**2, axis=0)))
-        if den <= 0.0:
-            break
-        step = float(np.sum(w * np.sum(Dp * R, axis=0))) / den
-        if abs(step) <= 4e-16 * T:
-            break
-        for _ in range(12):  # backtrack until the residual does not grow
-            T_new = float(np.clip(T + step, lo, hi))
-            new = _score(tau, Q, w, m, T_new)
-            if new <= current:
-                break
-            step /= 2.0
-        else:
-            break
-        done = abs(T_new - T) <= 4e-16 * T
-        T, current = T_new, new
-        if done:
-            break
-    return T
