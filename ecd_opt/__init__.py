@@ -54,7 +54,7 @@ _SUBMODULES = frozenset({
     "config", "classify", "efficiency", "variation", "plotting", "cli", "result", "reports",
     "params", "task", "model", "fourier", "averages", "quadrature", "evaluate", "batch",
     "gamma", "witness", "job", "trajectory_file", "errors", "status", "samples", "measured",
-    "series",
+    "series", "sample_file",
 })
 
 __all__ = [
