@@ -19,13 +19,16 @@ task's ``tb_fraction``. ``RSS_i`` is joint ``i``'s residual sum of squares.
 Method
 ------
 For a period ``T`` the coefficients are the linear least-squares fit. An
-unknown period is found in two steps: a grid over the frequency ``1 / T``
-(steps of ``1 / (4 m_s (S + dt))`` with ``m_s = min(4, max_harmonics)``
-harmonics, periods between ``(S + dt) / 50`` and ``S + dt``, or
-``period_range``) of the least-squares residual (each joint scaled by its
-variance), then Gauss-Newton on ``T`` from the three best grid minima with
-the coefficients eliminated (variable projection, Golub & Pereyra 1973,
-with Kaufman's Jacobian), to machine precision on exact samples. The number
+unknown period (between ``18 dt`` and ``S + dt``, or in ``period_range``) is
+found in three steps: candidates from the spectrum (the samples resampled at
+``dt``, each joint scaled by its standard deviation, zero-padded to 8 times
+their length; the peaks of the harmonic sum ``H(f) = sum_{j <= 4} P(j f)`` of
+the power ``P``, which peaks at a motion's fundamental, and the whole record
+``1 / (S + dt)``); each polished by a scan of the least-squares residual of
+``m_s = min(4, max_harmonics)`` harmonics around it; then the best candidate
+by the criterion below, refined by Gauss-Newton on ``T`` with the
+coefficients eliminated (variable projection, Golub & Pereyra 1973, with
+Kaufman's Jacobian), to machine precision on exact samples. The number
 of harmonics ``m`` (and among the candidates the period) minimises the
 Bayesian information criterion (Schwarz 1978)
 
@@ -67,7 +70,7 @@ from .sample_file import Samples, parse_samples, read_samples
 from .status import SolveStatus
 
 __all__ = ["Samples", "SampleFit", "read_samples", "parse_samples", "fit_samples",
-           "EXPLAINED", "ROUND_OFF", "MAX_CYCLES", "NOISE_RATIO"]
+           "EXPLAINED", "ROUND_OFF", "NOISE_RATIO"]
 
 logger = logging.getLogger(__name__)
 
@@ -77,8 +80,6 @@ EXPLAINED = 0.05
 ROUND_OFF = 1e-12
 #: a period that is the whole record may leave at most this many times the noise estimate
 NOISE_RATIO = 3.0
-#: the period search's default range holds from 1 to this many cycles
-MAX_CYCLES = 50
 #: harmonics of the period grid search
 _SEARCH_HARMONICS = 4
 
@@ -325,28 +326,19 @@ def fit_samples(
             raise InputError(
                 f"samples: they span {span:.6g} s (t = {tt[0]:.6g} .. {tt[-1]:.6g} s and one "
                 f"sample interval), less than one cycle of T = {T_fit:.6g} s")
-        periods = [T_fit]
-    else:
-        periods = hf.candidates(tau, Q, w, lo, hi, min(_SEARCH_HARMONICS, m_cap), span)
-    best: tuple[float, float, int, list[tuple[int, float]]] | None = None
-    for T_c in periods:  # per candidate: refine T at m, choose m at T, until m settles
-        m_sel = m_fixed if m_fixed is not None else min(_SEARCH_HARMONICS, m_cap)
-        T_m = T_c
+        T_best = T_fit
+        _, m_best, table = _choose(tau, Q, T_fit, dt, floor, m_fixed, m_cap)
+    else:  # the best candidate by BIC, then T refined on every sample until m settles
+        m_s = min(_SEARCH_HARMONICS, m_cap)
+        scored = [(_choose(tau, Q, T_c, dt, floor, m_fixed, m_cap), T_c)
+                  for T_c in hf.candidates(tau, Q, w, lo, hi, m_s, span, dt)]
+        (_, m_best, table), T_best = min(scored, key=lambda x: x[0][0])
         for _ in range(4):
-            if T is None:
-                T_m = hf.refine_period(tau, Q, w, m_sel, T_m, lo, hi)
-            table = hf.bic_table(tau, Q, T_m, dt, floor,
-                               [m_fixed] if m_fixed is not None else
-                               range(1, hf.max_harmonics(T_m, dt, tt.size, m_cap) + 1))
-            m_new = min(table, key=lambda row: row[1])[0]
-            if m_new == m_sel:
+            T_best = hf.refine_period(tau, Q, w, m_best, T_best, lo, hi)
+            _, m_new, table = _choose(tau, Q, T_best, dt, floor, m_fixed, m_cap)
+            if m_new == m_best:
                 break
-            m_sel = m_new
-        bic = dict(table)[m_sel]
-        if best is None or bic < best[0]:
-            best = (bic, T_m, m_sel, table)
-    assert best is not None
-    _, T_best, m_best, table = best
+            m_best = m_new
     coef, rss = hf.fit(tau, Q, m_best, T_best)
     a, b = coef[:, : m_best + 1], coef[:, m_best + 1:]
     res = Q - hf.evaluate(a, b, T_best, tau)[0]
@@ -355,6 +347,17 @@ def fit_samples(
         _check_estimate(Q, rms, T_best, lo, hi)
     return _make_fit(a, b, T_best, T is None, m_best, "given" if m_fixed else "bic", table,
                      origin, f, res, span, tt, Q, rest, time.perf_counter() - start)
+
+
+def _choose(tau: NDArray[np.float64], Q: NDArray[np.float64], T: float, dt: float,
+            floor: NDArray[np.float64], m_fixed: int | None, m_cap: int
+            ) -> tuple[float, int, list[tuple[int, float]]]:
+    """The harmonics at period ``T``: ``(BIC, m, table of (m, BIC))``, ``m`` given or best."""
+    ms = ([m_fixed] if m_fixed is not None
+          else range(1, hf.max_harmonics(T, dt, tau.size, m_cap) + 1))
+    table = hf.bic_table(tau, Q, T, dt, floor, ms)
+    bic, m = min((b, m) for m, b in table)
+    return bic, m, table
 
 
 def _check_estimate(Q: NDArray[np.float64], rms: NDArray[np.float64], T: float, lo: float,
@@ -425,9 +428,9 @@ def _arrays(t: ArrayLike, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np
 
 def _period_range(period_range: tuple[float, float] | None, span: float,
                   dt: float) -> tuple[float, float]:
-    """The periods searched [s]: ``period_range``, else ``(S + dt) / 50`` to ``S + dt``."""
+    """The periods searched [s]: ``period_range``, else ``18 dt`` to ``S + dt``."""
     if period_range is None:
-        return min(max(span / MAX_CYCLES, 2 * (2 * _SEARCH_HARMONICS + 1) * dt), span), span
+        return min(2 * (2 * _SEARCH_HARMONICS + 1) * dt, span), span
     lo, hi = v.vector("period_range", period_range, 2)
     lo, hi = v.period("period_range[0]", lo), v.period("period_range[1]", hi)
     if not lo < hi:

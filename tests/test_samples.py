@@ -216,3 +216,16 @@ def test_cli_samples_json_and_files(tmp_path, capsys, motion, evaluator):
     assert main(["evaluate", "--samples", path, "--harmonics", "3", "--period", "1.8"]) == 0
     text = capsys.readouterr().out
     assert "harmonics         3 (given)" in text and "1.8 s (given)" in text
+
+
+def test_a_long_log_with_a_weak_fundamental():
+    """60 cycles (the search reaches periods of 18 samples), the second harmonic ten times
+    the first: the period is the fundamental's, not half of it."""
+    t = np.arange(24_000) * 0.005
+    w = 2 * np.pi / 2.0
+    q = np.stack([0.04 * np.cos(w * t) + 0.4 * np.cos(2 * w * t + 0.3),
+                  1.0 + 0.3 * np.sin(2 * w * t) + 0.03 * np.cos(5 * w * t)])
+    q = q + 1e-3 * np.random.default_rng(2).standard_normal(q.shape)
+    fit = fit_samples(t, q)
+    assert abs(fit.T - 2.0) < 1e-5 and fit.harmonics == 5 and fit.cycles == pytest.approx(60)
+    assert np.all(np.abs(fit.residual_rms - 1e-3) < 5e-5)
