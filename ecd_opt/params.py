@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _validate as v
+from ._repr import RoundedRepr
 from .errors import InputError
 
 __all__ = ["ArmParams", "ChainParams", "LinkParams", "PARAM_NAMES", "chain_param_names",
@@ -56,8 +57,8 @@ MIN_LINKS, MAX_LINKS = 2, 6
 LINK_KEYS: tuple[str, ...] = ("m", "I", "l", "lc")
 
 
-@dataclass(frozen=True)
-class ArmParams:
+@dataclass(frozen=True, repr=False)
+class ArmParams(RoundedRepr):
     """Physical parameters of the arm; the default is the paper's arm.
 
     Parameters

@@ -1,4 +1,6 @@
-"""Sign classification of avg(phi12) with the paper's quadratic discriminant.
+"""
+Sign classification of avg(phi12) with the paper's quadratic discriminant
+=========================================================================
 
 Run as a script (``python examples/classify_phi12.py [SAMPLES]``) or cell by
 cell. The default of 50,000 samples takes a few seconds; the paper's
@@ -49,3 +51,5 @@ for name, ax in (("band.png", qda.plot_band(eps=4.0)), ("coverage.png", qda.plot
     ax.figure.tight_layout()
     ax.figure.savefig(OUT / name, dpi=120)
 print(f"figures and model in {OUT}")
+
+# sphinx_gallery_thumbnail_path = '_static/band.png'

@@ -1,4 +1,6 @@
-"""One efficiency solve on the default task, with its figures.
+"""
+One efficiency solve on the default task, with its figures
+==========================================================
 
 Computes gamma_21, the most efficient A -> B -> A cycle with the ECD
 constraints, verifies it on the fine grid and draws the cycle. Figures go to
@@ -13,7 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from ecd_opt import Config, EfficiencyProblem, solve_gamma  # noqa: E402
-from ecd_opt.reports import write_cycle_files  # noqa: E402
+from ecd_opt.cycle_files import write_cycle_files  # noqa: E402
 
 out = Path("ecd-examples") / "efficiency_solve"
 config = Config()
@@ -41,3 +43,5 @@ series.to_csv(out / "trajectory.csv")
 # %% Figures of the optimal cycle (result.plot() returns them as a dict of figures)
 paths = write_cycle_files(out, series)
 print("wrote", ", ".join(p.name for p in paths), "to", out)
+
+# sphinx_gallery_thumbnail_path = '_static/path.png'
