@@ -235,3 +235,39 @@ def pair(
     for label, x in zip(labels, (a, b)):
         number(label, x, lo, hi)
     return a, b
+
+
+#: joints of a chain: 2 to this many (a per-joint setting has one entry per joint)
+JOINTS_MAX = 6
+
+
+def per_joint(name: str, value: Any, lo: float | None = None,
+              hi: float | None = None) -> tuple[float, ...]:
+    """A per-joint setting: one number for every joint, or a list of 2 to 6 numbers.
+
+    One number is returned as a pair (the two-link arm's); :func:`fit_joints`
+    spreads it over a chain. Each entry must lie in ``[lo, hi]``.
+    """
+    if np.isscalar(value) and not isinstance(value, (str, bytes)):
+        value = (value, value)
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise InputError(f"{name} must be a number or a list of 2 to {JOINTS_MAX} finite "
+                         f"numbers (one per joint), got {_show(value)}")
+    if not 2 <= len(value) <= JOINTS_MAX:
+        raise InputError(f"{name} must have 2 to {JOINTS_MAX} entries (one per joint), "
+                         f"got {len(value)}")
+    return tuple(number(f"{name}[{i}]", x, lo, hi) for i, x in enumerate(value))
+
+
+def fit_joints(name: str, values: Sequence[Any], n: int, against: str = "") -> tuple[Any, ...]:
+    """``values`` for ``n`` joints: as given when there are ``n``; one value for all when
+    every entry is the same (one number, or a default); else an error naming the field
+    (``against`` says where ``n`` comes from; default: the arm)."""
+    vals = tuple(values)
+    if len(vals) == n:
+        return vals
+    if vals and all(x == vals[0] for x in vals):
+        return (vals[0],) * n
+    where = against or f"the arm has {n} joints"
+    raise InputError(f"{name} has {len(vals)} entries but {where}: give one value per joint, "
+                     f"or one value for all")

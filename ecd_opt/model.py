@@ -61,15 +61,19 @@ class ArmModel:
     inverse_dynamics : casadi.Function
         ``(q, dq, ddq, F, p) -> tau`` [N m].
     kinematics : casadi.Function
-        ``(q, p) -> (elbow, ee, J)``: positions [m] and the end-effector
-        Jacobian ``d ee / d q`` [m].
+        ``(q, p) -> (elbow, ee, J, joints)``: positions [m], the end-effector
+        Jacobian ``d ee / d q`` [m] and ``joints = [elbow, ee]`` (2 x 2, the
+        chain model's layout).
     ee_velocity : casadi.Function
         ``(q, dq, p) -> v_ee`` [m/s].
     power_flow : casadi.Function
         ``(q, dq, ddq, F, p) -> (tau, joint_power, phi12, phi21, dE1, dE2,
-        P_ext, E1, E2)``: torques [N m], joint powers ``tau_i dq_i`` [W],
-        inter-link powers [W], energy rates [W], the force's power
-        ``F . v_ee`` [W] and the link energies [J].
+        P_ext, E1, E2, phi, dE, E)``: torques [N m], joint powers ``tau_i
+        dq_i`` [W], inter-link powers [W], energy rates [W], the force's power
+        ``F . v_ee`` [W] and the link energies [J]; ``phi`` (1), ``dE`` and
+        ``E`` (2) are the same numbers in the chain model's vector layout.
+    n_links : int
+        2.
     """
 
     energies: ca.Function
@@ -81,6 +85,7 @@ class ArmModel:
     kinematics: ca.Function
     ee_velocity: ca.Function
     power_flow: ca.Function
+    n_links: int = 2
 
 
 def _energy_expressions(q: ca.SX, dq: ca.SX, p: ca.SX) -> tuple[ca.SX, ...]:
@@ -166,15 +171,18 @@ def build_arm_model() -> ArmModel:
             ["q", "dq", "ddq", "F", "p"], ["tau"],
         ),
         kinematics=ca.Function(
-            "kinematics", [q, p], [elbow, ee, J], ["q", "p"], ["elbow", "ee", "J"]
+            "kinematics", [q, p], [elbow, ee, J, ca.horzcat(elbow, ee)], ["q", "p"],
+            ["elbow", "ee", "J", "joints"]
         ),
         ee_velocity=ca.Function("ee_velocity", [q, dq, p], [v_ee], names_qdp, ["v_ee"]),
         power_flow=ca.Function(
             "power_flow",
             [q, dq, ddq, F, p],
-            [tau, joint_power, phi12, phi21, dE1, dE2, P_ext, E1, E2],
+            [tau, joint_power, phi12, phi21, dE1, dE2, P_ext, E1, E2, phi12,
+             ca.vertcat(dE1, dE2), ca.vertcat(E1, E2)],
             ["q", "dq", "ddq", "F", "p"],
-            ["tau", "joint_power", "phi12", "phi21", "dE1", "dE2", "P_ext", "E1", "E2"],
+            ["tau", "joint_power", "phi12", "phi21", "dE1", "dE2", "P_ext", "E1", "E2", "phi",
+             "dE", "E"],
         ),
     )
 

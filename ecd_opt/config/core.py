@@ -163,6 +163,9 @@ class Config:
             kinds = "ArmParams or ChainParams" if name == "arm" else kind.__name__
             raise InputError(f"Config.{name} must be an instance of {kinds} or a "
                              f"mapping of the keys of [{name}], got {_show(value)}")
+        n = self.n_links  # per-joint settings: one value for all joints or one per joint
+        object.__setattr__(self, "drive", self.drive.for_joints(n))
+        object.__setattr__(self, "springs", self.springs.for_joints(n))
         lo = 4 * self.fourier.harmonics + 1
         if self.quadrature.points < lo:
             raise InputError(

@@ -38,6 +38,7 @@ shared, and the parallel spring's stiffness ``ks_i`` [N m/rad] and
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -48,6 +49,7 @@ from .. import _validate as v
 from ..errors import InputError
 
 __all__ = ["DriveParams", "DRIVE_MODELS", "BUS_KINDS", "DRIVE_VECTOR", "DRIVE_INDEX", "COPPER_MIN",
+           "drive_layout", "PER_JOINT",
            "DEFAULT_V_S", "DRIVE_SIZE"]
 
 DRIVE_MODELS: tuple[str, ...] = ("mechanical", "electrical")
@@ -63,18 +65,30 @@ DRIVE_VECTOR: tuple[tuple[str, int], ...] = (
 )
 
 
-def _index() -> dict[str, slice]:
+#: the per-joint fields of :class:`DriveParams`
+_JOINT_FIELDS: tuple[str, ...] = ("R", "k", "gear", "rotor_inertia", "viscous", "coulomb")
+#: the per-joint entries of the drive vector (the others are one number)
+PER_JOINT: tuple[str, ...] = ("R", "k", "gear", "rotor_inertia", "viscous", "coulomb",
+                              "spring_k", "spring_kq0")
+
+
+def drive_layout(joints: int = 2) -> tuple[dict[str, slice], int]:
+    """The drive vector of ``joints`` joints: name -> slice, and its length ``8 n + 3``.
+
+    The order is that of :data:`DRIVE_VECTOR`, each per-joint entry with ``n`` numbers.
+    """
     out, i = {}, 0
-    for name, n in DRIVE_VECTOR:
-        out[name] = slice(i, i + n)
-        i += n
-    return out
+    for name, size in DRIVE_VECTOR:
+        k = joints if name in PER_JOINT else size
+        out[name] = slice(i, i + k)
+        i += k
+    return out, i
 
 
-#: name -> slice into the drive vector
-DRIVE_INDEX: dict[str, slice] = _index()
-#: length of the drive vector
-DRIVE_SIZE: int = sum(n for _, n in DRIVE_VECTOR)
+#: name -> slice into the drive vector (two joints)
+DRIVE_INDEX: dict[str, slice] = drive_layout(2)[0]
+#: length of the drive vector (two joints)
+DRIVE_SIZE: int = drive_layout(2)[1]
 
 
 #: smallest copper-loss coefficient ``R / (gear k)^2`` [W/(N m)^2] with ``regen = 1``: the
@@ -91,20 +105,22 @@ class DriveParams:
     ----------
     model : {"mechanical", "electrical"}
         Efficiency model, see the module docstring.
-    R : float or pair of float
-        Winding resistance per motor [ohm], in ``[0, 1e6]`` (a scalar applies
-        to both).
-    k : float or pair of float
+    R : float or list of float
+        Winding resistance per motor [ohm], in ``[0, 1e6]``. Every per-joint
+        setting takes one number for all joints or a list with one per
+        joint (2 to 6; a list of equal entries counts as one number, so the
+        defaults fit any chain: :meth:`for_joints`).
+    k : float or list of float
         Torque constant per motor [N m/A], in ``[1e-6, 1e3]``.
-    gear : float or pair of float
+    gear : float or list of float
         Gear ratio per joint (motor turns per joint turn), in ``[1e-3, 1e5]``.
     regen : float
         Regeneration efficiency ``rho`` in ``[0, 1]``.
-    rotor_inertia : float or pair of float
+    rotor_inertia : float or list of float
         Rotor inertia ``J_i`` per motor [kg m^2, motor side], in ``[0, 1e3]``.
-    viscous : float or pair of float
+    viscous : float or list of float
         Viscous friction ``b_i`` [N m s/rad], in ``[0, 1e6]``.
-    coulomb : float or pair of float
+    coulomb : float or list of float
         Coulomb friction ``c_i`` [N m], in ``[0, 1e6]``.
     v_s : float
         Smoothing speed of the Coulomb term [rad/s], in ``(0, 1e3]``.
@@ -125,13 +141,13 @@ class DriveParams:
     """
 
     model: Literal["mechanical", "electrical"] = "mechanical"
-    R: tuple[float, float] = (1.0, 1.0)
-    k: tuple[float, float] = (0.1, 0.1)
-    gear: tuple[float, float] = (50.0, 50.0)
+    R: tuple[float, ...] = (1.0, 1.0)
+    k: tuple[float, ...] = (0.1, 0.1)
+    gear: tuple[float, ...] = (50.0, 50.0)
     regen: float = 0.0
-    rotor_inertia: tuple[float, float] = (0.0, 0.0)
-    viscous: tuple[float, float] = (0.0, 0.0)
-    coulomb: tuple[float, float] = (0.0, 0.0)
+    rotor_inertia: tuple[float, ...] = (0.0, 0.0)
+    viscous: tuple[float, ...] = (0.0, 0.0)
+    coulomb: tuple[float, ...] = (0.0, 0.0)
     v_s: float = DEFAULT_V_S
     bus: Literal["per_axis", "shared"] = "per_axis"
 
@@ -140,16 +156,15 @@ class DriveParams:
             raise InputError(
                 f"drive.model must be one of {', '.join(DRIVE_MODELS)}, got {self.model!r}"
             )
-        R = v.pair("drive.R", self.R, broadcast=True)
-        k = v.pair("drive.k", self.k, broadcast=True)
-        gear = v.pair("drive.gear", self.gear, broadcast=True)
-        for i in range(2):
-            v.nonnegative(f"drive.R[{i}]", R[i], 1e6)
-            v.number(f"drive.k[{i}]", k[i], 1e-6, 1e3)
-            v.number(f"drive.gear[{i}]", gear[i], 1e-3, 1e5)
+        R = v.per_joint("drive.R", self.R, 0.0, 1e6)
+        k = v.per_joint("drive.k", self.k, 1e-6, 1e3)
+        gear = v.per_joint("drive.gear", self.gear, 1e-3, 1e5)
+        n = max(len(R), len(k), len(gear))  # lists of one length; one value fits any
+        R, k, gear = (v.fit_joints(f"drive.{name}", x, n, f"another per-joint value has {n}")
+                      for name, x in (("R", R), ("k", k), ("gear", gear)))
         rho = v.in_closed("drive.regen", self.regen, 0.0, 1.0)
         if self.model == "electrical" and rho == 1.0:
-            copper = [R[i] / (gear[i] * k[i]) ** 2 for i in range(2)]
+            copper = [R[i] / (gear[i] * k[i]) ** 2 for i in range(len(R))]
             if min(R) == 0.0:
                 raise InputError(
                     "drive: R = 0 with regen = 1 is degenerate (a conservative cycle costs "
@@ -169,15 +184,26 @@ class DriveParams:
             )
         for name, hi in (("rotor_inertia", TERM_MAX["rotor_inertia"]),
                          ("viscous", TERM_MAX["viscous"]), ("coulomb", TERM_MAX["coulomb"])):
-            pair = v.pair(f"drive.{name}", getattr(self, name), broadcast=True)
-            for i in range(2):
-                v.nonnegative(f"drive.{name}[{i}]", pair[i], hi)
-            object.__setattr__(self, name, pair)
+            object.__setattr__(self, name, v.per_joint(f"drive.{name}", getattr(self, name),
+                                                       0.0, hi))
         object.__setattr__(self, "v_s", v.positive("drive.v_s", self.v_s, TERM_MAX["v_s"]))
         object.__setattr__(self, "R", R)
         object.__setattr__(self, "k", k)
         object.__setattr__(self, "gear", gear)
         object.__setattr__(self, "regen", rho)
+
+    @property
+    def joints(self) -> int:
+        """Number of joints the per-joint values are given for (2 unless fitted to a chain)."""
+        return len(self.R)
+
+    def for_joints(self, n: int) -> DriveParams:
+        """These settings for ``n`` joints (:func:`ecd_opt._validate.fit_joints` per key)."""
+        if all(len(getattr(self, f)) == n for f in _JOINT_FIELDS):
+            return self
+        fitted: dict[str, Any] = {f: v.fit_joints(f"drive.{f}", getattr(self, f), n)
+                                  for f in _JOINT_FIELDS}
+        return dataclasses.replace(self, **fitted)
 
     @property
     def has_terms(self) -> bool:
@@ -188,12 +214,13 @@ class DriveParams:
     def to_vector(self, spring: Any = None) -> NDArray[np.float64]:
         """The drive vector of :data:`DRIVE_VECTOR`.
 
-        ``spring`` is ``(ks1, ks2, kq1, kq2)`` [N m/rad, N m] of a parallel
-        spring (default none: zeros).
+        ``spring`` is ``(ks1 .. ksn, kq1 .. kqn)`` [N m/rad, N m] of a parallel
+        spring (default none: zeros); ``n`` = :attr:`joints`.
         """
-        sp = np.zeros(4) if spring is None else np.asarray(spring, dtype=float).ravel()
-        if sp.shape != (4,):
-            raise InputError(f"spring must be (ks1, ks2, kq1, kq2), got shape {sp.shape}")
+        n = self.joints
+        sp = np.zeros(2 * n) if spring is None else np.asarray(spring, dtype=float).ravel()
+        if sp.shape != (2 * n,):
+            raise InputError(f"spring must be (ks1..ks{n}, kq1..kq{n}), got shape {sp.shape}")
         return np.array([*self.R, *self.k, *self.gear, self.regen, *self.rotor_inertia,
                          *self.viscous, *self.coulomb, self.v_s,
                          float(self.bus == "shared"), *sp], dtype=float)

@@ -40,17 +40,16 @@ _DEFAULT_RANGE = ((-math.pi, math.pi), (-math.pi, math.pi))
 STIFFNESS_MAX, ANGLE_MAX = 1e6, 1e3
 
 
-def _pair(name: str, value: Any) -> tuple[float, float]:
-    a, b = v.pair(name, value, broadcast=True)
-    return (v.nonnegative(f"{name}[0]", a, STIFFNESS_MAX),
-            v.nonnegative(f"{name}[1]", b, STIFFNESS_MAX))
+def _stiffness(name: str, value: Any) -> tuple[float, ...]:
+    return v.per_joint(name, value, 0.0, STIFFNESS_MAX)
 
 
-def _ranges(value: Any) -> tuple[tuple[float, float], tuple[float, float]]:
+def _ranges(value: Any) -> tuple[tuple[float, float], ...]:
     name = "springs.rest_range"
     if (isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray))
-            or len(value) != 2):
-        raise InputError(f"{name} must be [[lo1, hi1], [lo2, hi2]] [rad], got {value!r}")
+            or not 2 <= len(value) <= v.JOINTS_MAX):
+        raise InputError(f"{name} must be [[lo1, hi1], [lo2, hi2], ...] [rad], one pair per "
+                         f"joint (2 to {v.JOINTS_MAX}), got {value!r}")
     out = []
     for i, r in enumerate(value):
         if isinstance(r, (Sequence, np.ndarray)) and len(r) == 0:
@@ -60,7 +59,7 @@ def _ranges(value: Any) -> tuple[tuple[float, float], tuple[float, float]]:
             raise InputError(f"{name}[{i}] = [{lo}, {hi}] is empty or inverted; "
                              "need lo < hi [rad]")
         out.append((lo, hi))
-    return out[0], out[1]
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -85,10 +84,10 @@ class SpringSettings:
         co-design keys mixed.
     """
 
-    stiffness: tuple[float, float] | None = None
-    rest: tuple[float, float] | None = None
-    stiffness_max: tuple[float, float] | None = None
-    rest_range: tuple[tuple[float, float], tuple[float, float]] | None = None
+    stiffness: tuple[float, ...] | None = None
+    rest: tuple[float, ...] | None = None
+    stiffness_max: tuple[float, ...] | None = None
+    rest_range: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         fixed = self.stiffness is not None or self.rest is not None
@@ -101,15 +100,32 @@ class SpringSettings:
         if self.rest_range is not None and self.stiffness_max is None:
             raise InputError("springs.rest_range needs springs.stiffness_max")
         if self.stiffness is not None:
-            object.__setattr__(self, "stiffness", _pair("springs.stiffness", self.stiffness))
-            rest = ((0.0, 0.0) if self.rest is None
-                    else v.vector("springs.rest", self.rest, 2, -ANGLE_MAX, ANGLE_MAX))
-            object.__setattr__(self, "rest", tuple(rest))
+            k = _stiffness("springs.stiffness", self.stiffness)
+            rest = ((0.0,) * len(k) if self.rest is None
+                    else v.per_joint("springs.rest", self.rest, -ANGLE_MAX, ANGLE_MAX))
+            if len(rest) != len(k):
+                raise InputError(f"springs.rest must have as many entries as "
+                                 f"springs.stiffness ({len(k)}), got {len(rest)}")
+            object.__setattr__(self, "stiffness", k)
+            object.__setattr__(self, "rest", rest)
         if self.stiffness_max is not None:
-            object.__setattr__(self, "stiffness_max",
-                               _pair("springs.stiffness_max", self.stiffness_max))
-            rr = _DEFAULT_RANGE if self.rest_range is None else _ranges(self.rest_range)
+            k_max = _stiffness("springs.stiffness_max", self.stiffness_max)
+            rr = ((_DEFAULT_RANGE[0],) * len(k_max) if self.rest_range is None
+                  else _ranges(self.rest_range))
+            if len(rr) != len(k_max) and len(set(k_max)) > 1 and len(set(rr)) > 1:
+                raise InputError(f"springs.rest_range must have one pair per joint, as "
+                                 f"springs.stiffness_max ({len(k_max)}), got {len(rr)}")
+            object.__setattr__(self, "stiffness_max", k_max)
             object.__setattr__(self, "rest_range", rr)
+
+    def for_joints(self, n: int) -> SpringSettings:
+        """These settings for ``n`` joints (one value for all, or one per joint)."""
+        fields = ("stiffness", "rest", "stiffness_max", "rest_range")
+        if all(getattr(self, f) is None or len(getattr(self, f)) == n for f in fields):
+            return self
+        return SpringSettings(**{f: None if getattr(self, f) is None else
+                                 v.fit_joints(f"springs.{f}", getattr(self, f), n)
+                                 for f in fields})
 
     @property
     def mode(self) -> str:
@@ -125,10 +141,10 @@ class SpringSettings:
         """True unless :attr:`mode` is ``"off"``."""
         return self.mode != "off"
 
-    def fixed_vector(self) -> NDArray[np.float64]:
-        """``(k1, k2, k1 q01, k2 q02)`` of a fixed spring, zeros otherwise."""
+    def fixed_vector(self, joints: int = 2) -> NDArray[np.float64]:
+        """``(k1..kn, k1 q01..kn q0n)`` of a fixed spring, zeros otherwise."""
         if self.stiffness is None or self.rest is None:
-            return np.zeros(4)
+            return np.zeros(2 * joints)
         k, q0 = np.asarray(self.stiffness), np.asarray(self.rest)
         return np.concatenate([k, k * q0])
 
@@ -145,7 +161,12 @@ class SpringSettings:
 
 
 def rest_angles(spring: ArrayLike) -> NDArray[np.float64]:
-    """``q0_i = kq_i / k_i`` [rad] (NaN where ``k_i = 0``: no spring, no rest angle)."""
+    """``q0_i = kq_i / k_i`` [rad] (NaN where ``k_i = 0``: no spring, no rest angle).
+
+    ``spring`` is ``(k1..kn, kq1..kqn)``.
+    """
     sp = np.asarray(spring, float)
+    n = sp.size // 2
+    k, kq = sp[:n], sp[n:2 * n]
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(sp[0:2] > 0, sp[2:4] / np.where(sp[0:2] > 0, sp[0:2], 1.0), np.nan)
+        return np.where(k > 0, kq / np.where(k > 0, k, 1.0), np.nan)
