@@ -29,7 +29,7 @@ from typing import Any
 
 import casadi as ca
 
-from .config.drive import DRIVE_INDEX, DRIVE_SIZE
+from .config.drive import DRIVE_INDEX, drive_layout
 
 __all__ = ["motor_terms", "build_actuator", "ACTUATOR_NAMES"]
 
@@ -37,14 +37,32 @@ ACTUATOR_NAMES: tuple[str, ...] = ("motor_torque", "motor_power", "electrical_po
                                    "spring_torque")
 
 
-def motor_terms(q: Any, dq: Any, ddq: Any, tau: Any, d: Any) -> tuple[Any, Any, Any, Any]:
-    """``(tau_m, tau_m dq, P, tau_s)`` for one column ``2 x 1`` of SX/MX symbols."""
-    R, k, n = d[DRIVE_INDEX["R"]], d[DRIVE_INDEX["k"]], d[DRIVE_INDEX["gear"]]
-    J, b, c = d[DRIVE_INDEX["rotor_inertia"]], d[DRIVE_INDEX["viscous"]], d[DRIVE_INDEX["coulomb"]]
-    v_s = d[DRIVE_INDEX["v_s"]]
-    ks, kq = d[DRIVE_INDEX["spring_k"]], d[DRIVE_INDEX["spring_kq0"]]
-    rotor = ca.vertcat((J[0] * n[0] ** 2 + J[1]) * ddq[0] + J[1] * n[1] * ddq[1],
-                       J[1] * n[1] * ddq[0] + J[1] * n[1] ** 2 * ddq[1])
+def motor_terms(q: Any, dq: Any, ddq: Any, tau: Any, d: Any,
+                joints: int = 2) -> tuple[Any, Any, Any, Any]:
+    """``(tau_m, tau_m dq, P, tau_s)`` for one column ``n x 1`` of SX/MX symbols.
+
+    The drive vector ``d`` has the layout of :func:`ecd_opt.config.drive.drive_layout`
+    for ``joints`` joints. Motor ``i`` rides on link ``i - 1``: its rotor turns at
+    ``theta_{i-1}' + n_i q_i'`` (``theta_0' = 0``), so the rotors add
+    ``M_r = sum_i J_i u_i u_i^T`` with ``u_i = (1, .., 1, n_i, 0, ..)`` (ones up to
+    ``i - 1``) to the joint torques (for two joints the matrix of the module notes).
+    """
+    idx = DRIVE_INDEX if joints == 2 else drive_layout(joints)[0]
+    R, k, n = d[idx["R"]], d[idx["k"]], d[idx["gear"]]
+    J, b, c = d[idx["rotor_inertia"]], d[idx["viscous"]], d[idx["coulomb"]]
+    v_s = d[idx["v_s"]]
+    ks, kq = d[idx["spring_k"]], d[idx["spring_kq0"]]
+    if joints == 2:
+        rotor = ca.vertcat((J[0] * n[0] ** 2 + J[1]) * ddq[0] + J[1] * n[1] * ddq[1],
+                           J[1] * n[1] * ddq[0] + J[1] * n[1] ** 2 * ddq[1])
+    else:
+        rows = [0] * joints
+        for i in range(joints):  # motor i's rotor acceleration, then its torque on joints
+            u = [1.0] * i + [n[i]] + [0.0] * (joints - i - 1)
+            acc = sum(u[j] * ddq[j] for j in range(i + 1))
+            for j in range(i + 1):
+                rows[j] = rows[j] + J[i] * u[j] * acc
+        rotor = ca.vertcat(*rows)
     tau_s = kq - ks * q
     tau_m = tau + rotor + b * dq + c * ca.tanh(dq / v_s) - tau_s
     P_m = tau_m * dq
@@ -52,14 +70,14 @@ def motor_terms(q: Any, dq: Any, ddq: Any, tau: Any, d: Any) -> tuple[Any, Any, 
     return tau_m, P_m, P_el, tau_s
 
 
-def build_actuator() -> ca.Function:
+def build_actuator(joints: int = 2) -> ca.Function:
     """``(q, dq, ddq, tau, drive) ->`` :data:`ACTUATOR_NAMES`, one column each.
 
-    Call it with ``2 x n`` arrays to evaluate ``n`` instants at once, or
-    ``.map(n)`` it into a graph.
+    ``q``.. are ``joints x 1`` (call it with ``joints x K`` arrays to evaluate
+    ``K`` instants at once, or ``.map(K)`` it into a graph).
     """
-    q, dq, ddq, tau = (ca.SX.sym(s, 2) for s in ("q", "dq", "ddq", "tau"))
-    d = ca.SX.sym("drive", DRIVE_SIZE)
-    outs = motor_terms(q, dq, ddq, tau, d)
+    q, dq, ddq, tau = (ca.SX.sym(s, joints) for s in ("q", "dq", "ddq", "tau"))
+    d = ca.SX.sym("drive", drive_layout(joints)[1])
+    outs = motor_terms(q, dq, ddq, tau, d, joints)
     return ca.Function("actuator", [q, dq, ddq, tau, d], list(outs),
                        ["q", "dq", "ddq", "tau", "drive"], list(ACTUATOR_NAMES))

@@ -50,23 +50,41 @@ from . import _validate as v
 from ._nodes import node_states
 from .actuator import build_actuator
 from .config.core import DEFAULT_POINTS
-from .config.drive import DRIVE_INDEX, DRIVE_SIZE
+from .config.drive import DRIVE_INDEX, DRIVE_SIZE, drive_layout
 from .errors import InputError
 from .fourier import BoundaryMap, FourierBasis
-from .model import ArmModel
+from .model import Model
 
 __all__ = ["CycleAverages", "build_cycle_averages", "AVERAGE_NAMES", "NODE_NAMES",
-           "DEFAULT_POINTS"]
+           "DEFAULT_POINTS", "average_names", "node_names_of", "state_names"]
 
 
-AVERAGE_NAMES: tuple[str, ...] = (
-    "E1_avg", "E2_avg", "phi12_avg", "work_net", "work_pos", "E_in_mechanical",
-    "E_in_electrical", "W_out", "eta_mechanical", "eta_electrical", "W_ext",
+#: the outputs of every arm: ``E_avg`` (n) and ``phi_avg`` (n - 1) are the link energies'
+#: and the interface powers' averages, ``phi_avg[i - 1]`` that of ``phi_{i,i+1}``
+_COMMON_AVERAGES: tuple[str, ...] = (
+    "work_net", "work_pos", "E_in_mechanical", "E_in_electrical", "W_out", "eta_mechanical",
+    "eta_electrical", "W_ext", "E_avg", "phi_avg",
 )
+#: the averages of the two-link arm (its named ones first, then those of every arm)
+AVERAGE_NAMES: tuple[str, ...] = ("E1_avg", "E2_avg", "phi12_avg", *_COMMON_AVERAGES)
+_CHAIN_NODES: tuple[str, ...] = ("phi", "E", "joints")
+#: the node series of the two-link arm; ``joints`` (2 n x N) stacks the positions of
+#: joints 2..n and of the tip, ``phi`` (n - 1 x N) and ``E`` (n x N) the chain's layout
 NODE_NAMES: tuple[str, ...] = (
     "t", "q", "dq", "ddq", "tau", "joint_power", "electrical_power", "phi12", "E1", "E2",
-    "ee", "P_ext", "motor_torque", "motor_power", "spring_torque",
+    "ee", "P_ext", "motor_torque", "motor_power", "spring_torque", *_CHAIN_NODES,
 )
+_COMMON_NODES: tuple[str, ...] = tuple(k for k in NODE_NAMES if k not in ("phi12", "E1", "E2"))
+
+
+def average_names(n_links: int = 2) -> tuple[str, ...]:
+    """The outputs of :attr:`CycleAverages.of_coefficients` for ``n_links`` links."""
+    return AVERAGE_NAMES if n_links == 2 else _COMMON_AVERAGES
+
+
+def node_names_of(n_links: int = 2) -> tuple[str, ...]:
+    """The outputs of :attr:`CycleAverages.nodes` for ``n_links`` links."""
+    return NODE_NAMES if n_links == 2 else _COMMON_NODES
 INPUT_NAMES_C: tuple[str, ...] = ("c", "T", "F", "p", "drive")
 #: outputs of :attr:`CycleAverages.state_node` (one node)
 NODE_FUNCTION_NAMES: tuple[str, ...] = ("electrical_power", "phi12", "E1", "E2",
@@ -137,35 +155,53 @@ class CycleAverages:
 
 
 def _node_expressions(
-    model: ArmModel, actuator: ca.Function, basis: FourierBasis, points: int,
+    model: Model, actuator: ca.Function, basis: FourierBasis, points: int,
     c: ca.SX, T: ca.SX, F: ca.SX, p: ca.SX, drive: ca.SX,
 ) -> dict[str, ca.SX]:
     q, dq, ddq = node_states(basis, points, c, T)
     pf = model.power_flow.map(points).call({"q": q, "dq": dq, "ddq": ddq, "F": F, "p": p})
     tau, jp = pf["tau"], pf["joint_power"]
     tau_m, P_m, P_el, tau_s = actuator.map(points)(q, dq, ddq, tau, drive)
-    ee = model.kinematics.map(points).call({"q": q, "p": p})["ee"]
+    kin = model.kinematics.map(points).call({"q": q, "p": p})
     t = T * ca.DM(np.arange(points) / points).T
-    return {"t": t, "q": q, "dq": dq, "ddq": ddq, "tau": tau, "joint_power": jp,
-            "electrical_power": P_el, "phi12": pf["phi12"], "E1": pf["E1"], "E2": pf["E2"],
-            "ee": ee, "P_ext": pf["P_ext"], "motor_torque": tau_m, "motor_power": P_m,
-            "spring_torque": tau_s}
+    out = {"t": t, "q": q, "dq": dq, "ddq": ddq, "tau": tau, "joint_power": jp,
+           "electrical_power": P_el, "ee": kin["ee"], "P_ext": pf["P_ext"],
+           "motor_torque": tau_m, "motor_power": P_m, "spring_torque": tau_s,
+           "phi": pf["phi"], "E": pf["E"], "joints": kin["joints"]}
+    if model.n_links == 2:
+        out.update(_two_link_names(pf))
+    return out
+
+
+def _two_link_names(pf: dict[str, Any]) -> dict[str, Any]:
+    """``phi12``, ``E1``, ``E2`` of two links (the two-link model's own, or the chain's rows)."""
+    if "phi12" in pf:
+        return {"phi12": pf["phi12"], "E1": pf["E1"], "E2": pf["E2"]}
+    return {"phi12": pf["phi"][0, :], "E1": pf["E"][0, :], "E2": pf["E"][1, :]}
 
 
 def bus_input_energy(P: ca.SX, rho: ca.SX | float, drive: ca.SX, pos: Any, cyc: Any) -> ca.SX:
     """``oint (1 - rho) [.]^+ + rho P dt`` per axis or on the shared bus.
 
-    ``P`` is ``2 x N``; ``beta = drive[bus]`` is 0 (per axis: rows ``P1``,
-    ``P2``) or 1 (shared: rows ``P1 + P2`` and 0), so
-    ``[P]^+ - rho [P]^- = (1 - rho) [P]^+ + rho P`` applies to each row.
+    ``P`` is ``n x N`` (one row per motor); ``beta = drive[bus]`` is 0 (per
+    axis: rows ``P1 .. Pn``) or 1 (shared: rows ``P1 + .. + Pn``, 0, .., 0),
+    so ``[P]^+ - rho [P]^- = (1 - rho) [P]^+ + rho P`` applies to each row.
     """
-    beta = drive[DRIVE_INDEX["bus"]][0]
-    rows = ca.vertcat(P[0, :] + beta * P[1, :], (1 - beta) * P[1, :])
+    n = P.shape[0]
+    idx = DRIVE_INDEX if n == 2 else drive_layout(n)[0]
+    beta = drive[idx["bus"]][0]
+    if n == 2:
+        rows = ca.vertcat(P[0, :] + beta * P[1, :], (1 - beta) * P[1, :])
+    else:
+        rest = P[1, :]
+        for i in range(2, n):
+            rest = rest + P[i, :]
+        rows = ca.vertcat(P[0, :] + beta * rest, *((1 - beta) * P[i, :] for i in range(1, n)))
     return ca.sum1(cyc((1 - rho) * pos(rows) + rho * P))
 
 
 def build_cycle_averages(
-    model: ArmModel,
+    model: Model,
     *,
     harmonics: int = 4,
     points: int = DEFAULT_POINTS,
@@ -178,8 +214,9 @@ def build_cycle_averages(
 
     Parameters
     ----------
-    model : ArmModel
-        From :func:`ecd_opt.model.build_arm_model`.
+    model : ArmModel or ChainModel
+        From :func:`ecd_opt.model.build_arm_model` (two links) or
+        :func:`ecd_opt.model.build_chain_model`; the averages are those of its links.
     harmonics : int
         Fourier harmonics ``m`` (>= 2).
     points : int
@@ -201,7 +238,8 @@ def build_cycle_averages(
     -------
     CycleAverages
     """
-    basis = FourierBasis(harmonics)
+    n_links = model.n_links
+    basis = FourierBasis(harmonics, n_links)
     bmap = BoundaryMap(basis, tb_fraction)
     points = v.integer("quadrature.points", points, max(8, 4 * basis.harmonics + 1), 1 << 16)
     if positive_part not in ("exact", "smooth"):
@@ -219,9 +257,10 @@ def build_cycle_averages(
     c = sym("c", basis.n_coeffs)
     T = sym("T")
     F = sym("F", 2)
-    p = sym("p", 10)
-    drive = sym("drive", DRIVE_SIZE)
-    actuator = build_actuator()
+    p = sym("p", 4 * n_links + 2)
+    idx, drive_size = drive_layout(n_links)
+    drive = sym("drive", drive_size)
+    actuator = build_actuator(n_links)
     nd = _node_expressions(model, actuator, basis, points, c, T, F, p, drive)
 
     def avg(row: ca.SX) -> ca.SX:
@@ -231,10 +270,10 @@ def build_cycle_averages(
         return T * ca.sum2(row) / points
 
     jp, Pm, Pel = nd["joint_power"], nd["motor_power"], nd["electrical_power"]
-    rho = drive[DRIVE_INDEX["regen"]][0]
+    rho = drive[idx["regen"]][0]
     E_in_mech = bus_input_energy(Pm, 0.0, drive, pos, cyc)
     E_in_el = bus_input_energy(Pel, rho, drive, pos, cyc)
-    C = ca.reshape(c, basis.n_joint, 2)
+    C = ca.reshape(c, basis.n_joint, n_links)
     B0a, _, _ = basis.rows([0.0])
     B0b, _, _ = basis.rows([2 * np.pi * bmap.tb_fraction])
     qa = ca.mtimes(ca.DM(B0a), C).T
@@ -242,35 +281,58 @@ def build_cycle_averages(
     ee_a = model.kinematics.call({"q": qa, "p": p})["ee"]
     ee_b = model.kinematics.call({"q": qb, "p": p})["ee"]
     W_out = -ca.dot(F, ee_b - ee_a)
-    outs = [
-        avg(nd["E1"]), avg(nd["E2"]), avg(nd["phi12"]), cyc(jp), cyc(pos(Pm)),
-        E_in_mech, E_in_el, W_out, W_out / E_in_mech, W_out / E_in_el, cyc(nd["P_ext"]),
-    ]
+    common = [cyc(jp), cyc(pos(Pm)), E_in_mech, E_in_el, W_out, W_out / E_in_mech,
+              W_out / E_in_el, cyc(nd["P_ext"]), avg(nd["E"]), avg(nd["phi"])]
+    if n_links == 2:
+        outs = [avg(nd["E1"]), avg(nd["E2"]), avg(nd["phi12"]), *common]
+    else:
+        outs = common
+    avg_names, node_names = average_names(n_links), node_names_of(n_links)
     of_c = ca.Function("cycle_averages", [c, T, F, p, drive], outs,
-                       list(INPUT_NAMES_C), list(AVERAGE_NAMES))
-    nodes = ca.Function("cycle_nodes", [c, T, F, p, drive], [nd[k] for k in NODE_NAMES],
-                        list(INPUT_NAMES_C), list(NODE_NAMES))
+                       list(INPUT_NAMES_C), list(avg_names))
+    nodes = ca.Function("cycle_nodes", [c, T, F, p, drive], [nd[k] for k in node_names],
+                        list(INPUT_NAMES_C), list(node_names))
     z = sym("z", bmap.n_free)
-    qAB = sym("qAB", 4)
+    qAB = sym("qAB", 2 * n_links)
     cz = ca.mtimes(ca.DM(bmap.S), qAB) + ca.mtimes(ca.DM(bmap.Ns), z)
     of_z = ca.Function("cycle_averages_free", [z, T, qAB, F, p, drive],
-                       list(of_c(cz, T, F, p, drive)), list(INPUT_NAMES_Z), list(AVERAGE_NAMES))
+                       list(of_c(cz, T, F, p, drive)), list(INPUT_NAMES_Z), list(avg_names))
     state_node = _state_node_function(model, actuator)
     return CycleAverages(basis=basis, bmap=bmap, points=points, positive_part=positive_part,
                          smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes,
                          actuator=actuator, state_node=state_node)
 
 
-def _state_node_function(model: ArmModel, actuator: ca.Function) -> ca.Function:
-    """:attr:`CycleAverages.state_node`: the node quantities from ``y = (q, q', q'', T)``."""
-    y = ca.SX.sym("y", len(STATE_NAMES))
+def state_names(n_links: int = 2) -> tuple[str, ...]:
+    """The states ``y = (q, q', q'', T)`` of one node of ``n_links`` links (:data:`STATE_NAMES`
+    for two)."""
+    if n_links == 2:
+        return STATE_NAMES
+    r = range(1, n_links + 1)
+    return (*(f"q{i}" for i in r), *(f"q{i}'" for i in r), *(f"q{i}''" for i in r), "T")
+
+
+def _state_node_function(model: Model, actuator: ca.Function) -> ca.Function:
+    """:attr:`CycleAverages.state_node`: the node quantities from ``y = (q, q', q'', T)``.
+
+    Two links: :data:`NODE_FUNCTION_NAMES`; a chain: ``phi`` (n - 1) and ``E`` (n) in
+    place of ``phi12``, ``E1``, ``E2``.
+    """
+    n = model.n_links
+    names = state_names(n)
+    y = ca.SX.sym("y", len(names))
     F = ca.SX.sym("F", 2)
-    p = ca.SX.sym("p", 10)
-    drive = ca.SX.sym("drive", DRIVE_SIZE)
-    w = 2 * np.pi / y[STATE_NAMES.index("T")]
-    q, dq, ddq = y[0:2], w * y[2:4], w**2 * y[4:6]
+    p = ca.SX.sym("p", 4 * n + 2)
+    drive = ca.SX.sym("drive", DRIVE_SIZE if n == 2 else drive_layout(n)[1])
+    w = 2 * np.pi / y[names.index("T")]
+    q, dq, ddq = y[0:n], w * y[n:2 * n], w**2 * y[2 * n:3 * n]
     pf = model.power_flow.call({"q": q, "dq": dq, "ddq": ddq, "F": F, "p": p})
     tau_m, _, P_el, _ = actuator(q, dq, ddq, pf["tau"], drive)
+    if n == 2:
+        two = _two_link_names(pf)
+        return ca.Function("cycle_state_node", [y, F, p, drive],
+                           [P_el, two["phi12"], two["E1"], two["E2"], tau_m, dq, q],
+                           ["y", "F", "p", "drive"], list(NODE_FUNCTION_NAMES))
     return ca.Function("cycle_state_node", [y, F, p, drive],
-                       [P_el, pf["phi12"], pf["E1"], pf["E2"], tau_m, dq, q],
-                       ["y", "F", "p", "drive"], list(NODE_FUNCTION_NAMES))
+                       [P_el, pf["phi"], pf["E"], tau_m, dq, q], ["y", "F", "p", "drive"],
+                       ["electrical_power", "phi", "E", "motor_torque", "dq", "q"])

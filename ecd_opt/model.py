@@ -38,8 +38,8 @@ from . import _validate as v
 from ._cache import cached
 from .params import MAX_LINKS, MIN_LINKS
 
-__all__ = ["ArmModel", "ChainModel", "build_arm_model", "build_chain_model",
-           "shared_arm_model", "shared_chain_model"]
+__all__ = ["ArmModel", "ChainModel", "Model", "build_arm_model", "build_chain_model",
+           "build_model", "shared_arm_model", "shared_chain_model", "shared_model"]
 
 
 @dataclass(frozen=True)
@@ -385,3 +385,18 @@ def build_chain_model(n: int) -> ChainModel:
             ["tau", "joint_power", "phi", "dE", "P_ext", "E"],
         ),
     )
+
+
+#: the Functions of an arm: the two-link model or a chain's (the same names and layouts)
+Model = ArmModel | ChainModel
+
+
+def build_model(n_links: int = 2) -> Model:
+    """The arm's Functions for ``n_links`` links: the two-link model for two (the paper's
+    graph, whose numbers the package reproduces), the chain model otherwise."""
+    return build_arm_model() if n_links == 2 else build_chain_model(n_links)
+
+
+def shared_model(n_links: int = 2) -> Model:
+    """:func:`build_model` once per process (:mod:`ecd_opt._cache`; for worker tasks)."""
+    return shared_arm_model() if n_links == 2 else shared_chain_model(n_links)
