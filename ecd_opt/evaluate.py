@@ -33,11 +33,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
 from .averages import CycleAverages, build_cycle_averages
-from .config.core import Config, require_two_links
+from .config.core import Config
 from .config.springs import rest_angles
 from .errors import InputError
 from .fourier import FourierTrajectory
-from .model import ArmModel, build_arm_model
+from .model import Model, build_model
 from .quadrature import cycle_integral, cycle_positive_integral_exact
 from .result import ResultContract
 from .status import SolveStatus
@@ -50,6 +50,7 @@ __all__ = ["Evaluator", "CycleEvaluation", "DEFAULT_TRAJECTORY_T"]
 #: period [s] of the built-in default trajectory (``z = 0``)
 DEFAULT_TRAJECTORY_T = 2.0
 _SMOOTH = ("E1_avg", "E2_avg", "phi12_avg", "work_net", "W_ext")
+_SMOOTH_CHAIN = ("E_avg", "phi_avg", "work_net", "W_ext")
 
 
 @dataclass(frozen=True, repr=False)
@@ -61,12 +62,12 @@ class CycleEvaluation(ResultContract):
     T : float
         Period [s].
     E1_avg, E2_avg : float
-        Average link energies [J].
+        Average energies of links 1 and 2 [J].
     phi12_avg : float
         Average power from link 2 into link 1 [W] (``= -avg(tau1 dq1)``).
-    work_net : ndarray (2,)
+    work_net : ndarray (n,)
         Net work of each joint motor per cycle [J].
-    work_pos : ndarray (2,)
+    work_pos : ndarray (n,)
         Positive work of each joint motor per cycle [J] (fine grid).
     W_ext : float
         ``oint F . v_ee dt`` [J], zero for any periodic motion.
@@ -84,8 +85,8 @@ class CycleEvaluation(ResultContract):
         the smooth averages from N to 2N, relative to the energy scale),
         ``E_in_nodes`` (the plain N-node value [J]) and
         ``E_in_nodes_vs_fine`` (its relative difference to ``E_in``).
-    spring : ndarray (4,)
-        The parallel spring ``(k1, k2, k1 q01, k2 q02)`` [N m/rad, N m]
+    spring : ndarray (2 n,)
+        The parallel spring ``(k1..kn, k1 q01..kn q0n)`` [N m/rad, N m]
         evaluated with (zeros: the rigid arm).
     c : ndarray
         Full Fourier coefficients of the motion [rad]
@@ -93,6 +94,13 @@ class CycleEvaluation(ResultContract):
     config : Config or None
         The configuration evaluated with (not written by :meth:`to_dict`);
         :meth:`series` and :meth:`plot` need it.
+    E_avg : ndarray (n,)
+        Average energy of every link [J] (a chain of ``n`` links; ``E1_avg``,
+        ``E2_avg`` are its first two).
+    phi_avg : ndarray (n - 1,)
+        Average interface powers ``phi_{i,i+1}`` [W], from link ``i + 1``
+        into link ``i`` (``phi12_avg`` is the first):
+        ``avg phi_{i,i+1} = -avg sum_{k<=i} tau_k dq_k``.
     """
 
     T: float
@@ -115,15 +123,22 @@ class CycleEvaluation(ResultContract):
     spring: NDArray[np.float64] = field(default_factory=lambda: np.zeros(4))
     c: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     config: Config | None = field(default=None, compare=False)
+    E_avg: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    phi_avg: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
     _headline: ClassVar[tuple[str, ...]] = ("T", "E1_avg", "E2_avg", "phi12_avg", "E_in",
                                             "eta", "boundary_residual")
     _json_exclude: ClassVar[tuple[str, ...]] = ("config",)
 
     @property
+    def n_links(self) -> int:
+        """Number of links of the arm evaluated."""
+        return int(self.E_avg.size) if self.E_avg.size else 2
+
+    @property
     def trajectory(self) -> FourierTrajectory:
         """The evaluated motion."""
-        return FourierTrajectory.from_coefficients(self.c, self.T)
+        return FourierTrajectory.from_coefficients(self.c, self.T, self.n_links)
 
     def series(self, points: int | None = None) -> TrajectorySeries:
         """Fine-grid time series of the motion (the arrays of ``trajectory.npz``).
@@ -215,21 +230,21 @@ class Evaluator:
     ----------
     config : Config
         The configuration evaluated.
-    model : ArmModel
-        The arm's CasADi Functions.
+    model : ArmModel or ChainModel
+        The arm's CasADi Functions (:func:`ecd_opt.model.build_model`).
     averages, averages_2n, fine : CycleAverages
         Cycle averages at ``N``, ``2N`` and ``fine_factor * N`` nodes; the
         ``N`` ones as scalar (SX) graphs, which the efficiency NLP and the
         screen's kernel are built from, the others mapped (MX) graphs,
         evaluated only.
-    qA, qB : ndarray (2,)
+    qA, qB : ndarray (n,)
         Joint angles [rad] at the task points.
     fine_factor : int
         Ratio of the fine grid to ``N``.
     """
 
     config: Config
-    model: ArmModel
+    model: Model
     averages: CycleAverages
     averages_2n: CycleAverages
     fine: CycleAverages
@@ -239,12 +254,17 @@ class Evaluator:
 
     @classmethod
     def from_config(
-        cls, config: Config | None = None, *, model: ArmModel | None = None, fine_factor: int = 16
+        cls, config: Config | None = None, *, model: Model | None = None, fine_factor: int = 16
     ) -> Evaluator:
-        """Build the model (unless given), the averages at N and 2N, and the fine grid."""
+        """Build the model (unless given), the averages at N and 2N, and the fine grid.
+
+        A chain's postures at A and B come from its task (:mod:`ecd_opt.task`).
+        """
         config = Config() if config is None else config
-        require_two_links(config, "Evaluator.from_config")
-        model = build_arm_model() if model is None else model
+        model = build_model(config.n_links) if model is None else model
+        if model.n_links != config.n_links:
+            raise InputError(f"model: {model.n_links} links, but the config's arm has "
+                             f"{config.n_links}")
         fine_factor = v.integer("fine_factor", fine_factor, 1, 256)
         m, N, f = config.fourier.harmonics, config.quadrature.points, config.task.tb_fraction
 
@@ -260,15 +280,21 @@ class Evaluator:
                    fine_factor=fine_factor)
 
     @property
+    def n_links(self) -> int:
+        """Number of links ``n``."""
+        return self.model.n_links
+
+    @property
     def qAB(self) -> NDArray[np.float64]:
-        """``(qA1, qA2, qB1, qB2)`` [rad]."""
+        """``(qA1 .. qAn, qB1 .. qBn)`` [rad]."""
         return np.concatenate([self.qA, self.qB])
 
     def spring_vector(self, spring: ArrayLike | None = None) -> NDArray[np.float64]:
-        """``(ks1, ks2, kq1, kq2)`` of ``spring``, else of the config's fixed spring."""
+        """``(ks1..ksn, kq1..kqn)`` of ``spring``, else of the config's fixed spring."""
+        n = self.n_links
         if spring is not None:
-            return v.array("spring", spring, (4,))
-        return self.config.springs.fixed_vector()
+            return v.array("spring", spring, (2 * n,))
+        return self.config.springs.fixed_vector(n)
 
     def drive_vector(self, spring: ArrayLike | None = None) -> NDArray[np.float64]:
         """The drive vector (:data:`ecd_opt.config.drive.DRIVE_VECTOR`) with ``spring``."""
@@ -312,10 +338,16 @@ class Evaluator:
             dict(zip(("c", "T", "F", "p", "drive"), args))).items()}
         out2 = {k: np.asarray(x).ravel() for k, x in self.averages_2n.of_coefficients.call(
             dict(zip(("c", "T", "F", "p", "drive"), args))).items()}
-        e_scale = abs(out["E1_avg"][0]) + abs(out["E2_avg"][0])
+        n = self.n_links
+        if n == 2:
+            e_scale = abs(out["E1_avg"][0]) + abs(out["E2_avg"][0])
+        else:
+            e_scale = float(np.abs(out["E_avg"]).sum())
         scale = {"E1_avg": e_scale, "E2_avg": e_scale, "phi12_avg": e_scale / T,
-                 "work_net": e_scale, "W_ext": e_scale}
-        n_vs_2n = max(float(np.max(np.abs(out[k] - out2[k]))) / scale[k] for k in _SMOOTH)
+                 "work_net": e_scale, "W_ext": e_scale, "E_avg": e_scale,
+                 "phi_avg": e_scale / T}
+        smooth = _SMOOTH if n == 2 else _SMOOTH_CHAIN
+        n_vs_2n = max(float(np.max(np.abs(out[k] - out2[k]))) / scale[k] for k in smooth)
 
         nodes = self.fine.nodes(*args)
         nd = dict(zip(self.fine.nodes.name_out(), (np.asarray(x) for x in nodes)))
@@ -329,10 +361,10 @@ class Evaluator:
             return np.vstack([Pm, Pel, Pm.sum(axis=0), Pel.sum(axis=0)])
 
         pos = cycle_positive_integral_exact(powers, T, samples)
-        work_pos = pos[:2]
+        work_pos = pos[:n]
         shared = drive.bus == "shared"
-        E_mech = float(pos[4] if shared else work_pos.sum())
-        E_el_pos = float(pos[5] if shared else pos[2:4].sum())
+        E_mech = float(pos[2 * n] if shared else work_pos.sum())
+        E_el_pos = float(pos[2 * n + 1] if shared else pos[n:2 * n].sum())
         E_el = float((1 - rho) * E_el_pos
                      + rho * cycle_integral(nd["electrical_power"], T).sum())
         W_out = float(out["W_out"][0])
@@ -341,10 +373,13 @@ class Evaluator:
         E_nodes = float(out[f"E_in_{model}"][0])
         with np.errstate(divide="ignore", invalid="ignore"):
             eta_m, eta_e = W_out / E_mech if E_mech else np.inf, W_out / E_el if E_el else np.inf
+        E_avg, phi_avg = out["E_avg"], out["phi_avg"]
         return CycleEvaluation(
             T=T, model=model,
-            E1_avg=float(out["E1_avg"][0]), E2_avg=float(out["E2_avg"][0]),
-            phi12_avg=float(out["phi12_avg"][0]), work_net=out["work_net"],
+            E1_avg=float(out["E1_avg"][0]) if n == 2 else float(E_avg[0]),
+            E2_avg=float(out["E2_avg"][0]) if n == 2 else float(E_avg[1]),
+            phi12_avg=float(out["phi12_avg"][0]) if n == 2 else float(phi_avg[0]),
+            work_net=out["work_net"],
             work_pos=work_pos, W_ext=float(cycle_integral(nd["P_ext"], T)[0]), W_out=W_out,
             E_in=E_in, eta=eta_m if model == "mechanical" else eta_e,
             E_in_mechanical=E_mech, E_in_electrical=E_el,
@@ -354,6 +389,7 @@ class Evaluator:
                         "N_vs_2N": n_vs_2n, "E_in_nodes": E_nodes,
                         "E_in_nodes_vs_fine": abs(E_nodes - E_in) / max(abs(E_in), 1e-300)},
             spring=self.spring_vector(spring), c=np.array(c, dtype=float), config=self.config,
+            E_avg=np.asarray(E_avg, float), phi_avg=np.asarray(phi_avg, float),
         )
 
     def powers(
@@ -387,7 +423,7 @@ class Evaluator:
         return series
 
     def boundary_residual(self, traj: FourierTrajectory) -> float:
-        """Max abs residual of the 8 boundary conditions in time units."""
+        """Max abs residual of the ``4 n`` boundary conditions in time units."""
         tb = self.config.task.tb_fraction * traj.T
         q, dq, _ = traj.evaluate([0.0, tb])
         res = np.concatenate([q[:, 0] - self.qA, q[:, 1] - self.qB, dq[:, 0], dq[:, 1]])

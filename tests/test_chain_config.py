@@ -199,7 +199,6 @@ def test_every_two_link_entry_point_refuses_a_chain(chain3):
     from ecd_opt.batch import BatchEvaluator
     from ecd_opt.classify.pipeline import classify_phi12
     from ecd_opt.efficiency.problem import EfficiencyProblem
-    from ecd_opt.evaluate import Evaluator
     from ecd_opt.gamma import solve_gamma
     from ecd_opt.job import run_job
     from ecd_opt.sweep.runner import run_sweep
@@ -209,14 +208,12 @@ def test_every_two_link_entry_point_refuses_a_chain(chain3):
     calls = {
         "run_job": lambda: run_job(chain3),
         "EfficiencyProblem.build": lambda: EfficiencyProblem.build(chain3),
-        "Evaluator.from_config": lambda: Evaluator.from_config(chain3),
         "BatchEvaluator.from_config": lambda: BatchEvaluator.from_config(chain3),
         "solve_gamma": lambda: solve_gamma(chain3),
         "classify_phi12": lambda: classify_phi12(chain3),
         "run_sweep": lambda: run_sweep(chain3.updated(sweep={"arm.g": [9.0, 9.81]})),
         "analyse_static_point": lambda: analyse_static_point(None, chain3.arm),
         "gamma12_witness": lambda: gamma12_witness(chain3.arm),
-        "the task's inverse kinematics": lambda: chain3.task.joint_endpoints(chain3.arm),
     }
     for where, call in calls.items():
         with pytest.raises(InputError, match=MESSAGE.format(where)):
