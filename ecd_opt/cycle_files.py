@@ -2,10 +2,11 @@
 
 Notation
 --------
-A cycle is a :class:`~ecd_opt.series.TrajectorySeries` (``t`` [s], ``q``
-[rad], ``dq`` [rad/s], ``tau`` [N m], powers [W], energies [J], ``ee`` [m]
-on ``M`` samples of one period), drawn with what its config says (task
-points ``A``, ``B``, force, link lengths, limits, drive:
+A cycle is a :class:`~ecd_opt.series.TrajectorySeries` of an arm of ``n``
+links (``t`` [s], ``q`` [rad], ``dq`` [rad/s], ``tau`` [N m], powers [W]
+per joint, energies [J] per link, interface powers [W], ``ee`` [m] on ``M``
+samples of one period), drawn with what its config says (task points
+``A``, ``B``, force, the ``n`` link lengths, limits, drive:
 :meth:`~ecd_opt.series.TrajectorySeries.figure_options`). ``ecd-opt solve``
 and ``ecd-opt evaluate --out`` write the same files through
 :func:`write_cycle_files`; the figures come from :mod:`ecd_opt.plotting`,
@@ -18,7 +19,6 @@ import os
 from collections.abc import Collection
 from pathlib import Path
 
-from .params import two_link_arm
 from .series import TrajectorySeries
 
 __all__ = ["write_cycle_files", "ANIMATION_NAMES"]
@@ -38,7 +38,8 @@ def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,
     out : path-like
         Output folder.
     series : TrajectorySeries
-        The motion drawn.
+        The motion drawn (any number of links: the figures and animations draw the
+        whole arm, one curve per joint, link and interface).
     free : TrajectorySeries, optional
         A second motion (the optimum without ECD), overlaid on the path,
         torque-speed and energy figures.
@@ -67,8 +68,7 @@ def write_cycle_files(out: str | os.PathLike[str], series: TrajectorySeries, *,
                                 names=names, label=label, **opts)
     if not animations:
         return paths
-    arm = two_link_arm(series.config.arm, "the cycle animations")
-    args = (series.t, series.q, arm.l1, arm.l2, A, B)
     paths += write_cycle_animations(Path(out) / ANIMATION_NAMES[0], Path(out) / ANIMATION_NAMES[1],
-                                    *args, power=series.joint_power)
+                                    series.t, series.q, A=A, B=B, lengths=opts["arm"],
+                                    power=series.joint_power)
     return paths

@@ -145,8 +145,10 @@ class CycleEvaluation(ResultContract):
 
         The same columns as an optimum's
         (:meth:`ecd_opt.efficiency.result.EfficiencyResult.series`), with
-        ``to_pandas()`` and ``to_csv()``; ``points`` samples per cycle
-        (default: the verification grid ``solve.fine_factor * quadrature.points``).
+        ``to_pandas()`` and ``to_csv()``, for every joint, link and interface of
+        the arm (a chain: ``E`` n x M, ``phi`` n - 1 x M, ``joints`` 2 n x M);
+        ``points`` samples per cycle (default: the verification grid
+        ``solve.fine_factor * quadrature.points``).
         """
         from .series import trajectory_series
 
@@ -155,9 +157,10 @@ class CycleEvaluation(ResultContract):
     def plot(self, names: Collection[str] | None = None, *, ax: None = None) -> dict[str, Any]:
         """The cycle figures of ``ecd-opt solve`` for this motion, as a dict by name.
 
-        ``joints``, ``torques``, ``powers``, ``energies``, ``path`` (the arm at
-        A and B, the direction of travel, the force), ``torque_speed`` and
-        ``input_energy`` (:meth:`ecd_opt.series.TrajectorySeries.plot`);
+        ``joints``, ``torques``, ``powers``, ``energies`` (one curve per link
+        and per interface), ``path`` (the whole arm at A and B, the direction
+        of travel, the force), ``torque_speed`` and ``input_energy``
+        (:meth:`ecd_opt.series.TrajectorySeries.plot`), for any number of links;
         ``names`` draws only some. ``ax`` is not taken (one figure into given
         axes: ``self.series().plot_path(ax=ax)``).
         """
@@ -191,15 +194,23 @@ class CycleEvaluation(ResultContract):
         return dict(self.quadrature)
 
     def summary(self) -> str:
-        """A short human-readable table."""
+        """A short human-readable table: every link's average energy, every interface's
+        average power, the joints' work, the efficiency and the checks."""
         q = self.quadrature
+        n = self.n_links
+        if n == 2:
+            energies = [("E1_avg", self.E1_avg), ("E2_avg", self.E2_avg)]
+            interfaces = [("phi12_avg", self.phi12_avg)]
+        else:
+            energies = [(f"E{i + 1}_avg", float(x)) for i, x in enumerate(self.E_avg)]
+            interfaces = [(f"phi{i + 1}{i + 2}_avg", float(x))
+                          for i, x in enumerate(self.phi_avg)]
         lines = [
             f"T                 {self.T:.6g} s",
-            f"E1_avg            {self.E1_avg:.9g} J",
-            f"E2_avg            {self.E2_avg:.9g} J",
-            f"phi12_avg         {self.phi12_avg:.9g} W",
-            f"work_net          {self.work_net[0]:.6g}, {self.work_net[1]:.6g} J",
-            f"work_pos          {self.work_pos[0]:.6g}, {self.work_pos[1]:.6g} J",
+            *(f"{name:<18}{x:.9g} J" for name, x in energies),
+            *(f"{name:<18}{x:.9g} W" for name, x in interfaces),
+            f"work_net          {_joined(self.work_net)} J",
+            f"work_pos          {_joined(self.work_pos)} J",
             f"W_out             {self.W_out:.6g} J",
             f"E_in ({self.model:10s}) {self.E_in:.6g} J",
             f"eta               {self.eta:.6g}",
@@ -214,9 +225,14 @@ class CycleEvaluation(ResultContract):
         sp = np.asarray(self.spring, float)
         if not np.any(sp):
             return []
-        q0 = rest_angles(sp)
-        return [f"spring k          {sp[0]:.6g}, {sp[1]:.6g} N m/rad; "
-                f"q0 {q0[0]:.6g}, {q0[1]:.6g} rad"]
+        n = sp.size // 2
+        return [f"spring k          {_joined(sp[:n])} N m/rad; "
+                f"q0 {_joined(rest_angles(sp))} rad"]
+
+
+def _joined(values: ArrayLike) -> str:
+    """``x1, x2, ...`` to 6 significant digits."""
+    return ", ".join(f"{float(x):.6g}" for x in np.ravel(values))
 
 
 @dataclass(frozen=True)

@@ -28,17 +28,20 @@ def add_json_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def config_from(args: argparse.Namespace) -> Config:
+def config_from(args: argparse.Namespace, *, chains: bool = False) -> Config:
     """The config named by ``--config`` (or the default).
 
     A ``.json`` file is read as a ``result.json`` of ``ecd-opt solve``: its
-    stored config.
+    stored config. A chain of more than two links is refused (exit 2) unless
+    ``chains`` says the command's path takes one (``ecd-opt evaluate
+    --trajectory``).
     """
     if args.config is not None and str(args.config).lower().endswith(".json"):
         cfg = stored_config(read_json_file(args.config, "config file"), args.config)
     else:
         cfg = load_config(args.config)
-    require_two_links(cfg, f"ecd-opt {args.command}")  # chains: not yet past the config
+    if not chains:  # chains: not yet past the config of the other commands
+        require_two_links(cfg, f"ecd-opt {args.command}")
     return cfg
 
 

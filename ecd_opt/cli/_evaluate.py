@@ -2,7 +2,11 @@
 
 ``--trajectory`` takes a trajectory JSON (``T`` and ``z``, or ``T``, ``a``
 and ``b``) or the ``result.json`` of ``ecd-opt solve`` (``--which`` picks
-the optimum; its stored config is used unless ``--config`` is given).
+the optimum; its stored config is used unless ``--config`` is given). A
+trajectory JSON may be of a chain of ``n`` links (``--config`` with ``[arm]
+links`` or ``urdf`` and the postures in ``[task]``): ``a`` and ``b`` then
+have ``n`` rows, and ``z`` is of the chain's boundary map; the summary
+lists every link's average energy and every interface's average power.
 ``--samples`` takes a CSV of measured joint angles (columns ``t, q1, q2``
 and optionally ``tau1, tau2``, :mod:`ecd_opt.samples`): a periodic Fourier
 series is fitted (``--period``, ``--harmonics`` fix what is otherwise
@@ -36,7 +40,7 @@ from numpy.typing import NDArray
 from .. import _validate as v
 from .._io import write_json, write_npz
 from .._rundir import run_folder
-from ..config.core import Config
+from ..config.core import Config, require_two_links
 from ..errors import InputError, SolverError
 from ..evaluate import CycleEvaluation, Evaluator
 from ..fourier import FourierTrajectory
@@ -63,7 +67,8 @@ NAME = "evaluate"
 HELP = "cycle averages, efficiency and checks of one trajectory or of measured samples"
 #: the printed averages that must be finite numbers for a result (``eta = W_out / E_in`` may
 #: be infinite: a motion that takes no energy in)
-REQUIRED_FINITE = ("T", "E1_avg", "E2_avg", "phi12_avg", "work_net", "work_pos", "E_in")
+REQUIRED_FINITE = ("T", "E1_avg", "E2_avg", "phi12_avg", "work_net", "work_pos", "E_in",
+                   "E_avg", "phi_avg")
 #: every file a run with ``--out`` may write
 OUTPUT_NAMES = ("evaluation.json", "trajectory.npz", *(f"{n}.png" for n in CYCLE_FIGURES),
                 "cycle.gif", "cycle.html", "fit.png", "torque_mismatch.png")
@@ -131,14 +136,16 @@ def _trajectory_work(args: argparse.Namespace) -> Any:
     """Read the trajectory (input errors now) and return the evaluation to run."""
     data = read_json_file(args.trajectory, "trajectory file")
     if is_result_document(data):
-        config = (config_from(args) if args.config is not None
+        config = (config_from(args, chains=True) if args.config is not None
                   else stored_config(data, args.trajectory))
+        # a result.json stores two-link optima (solve takes two links)
+        require_two_links(config, "ecd-opt evaluate of a result.json")
         ev = Evaluator.from_config(config, fine_factor=config.solve.fine_factor)
         traj = stored_trajectory(data, args.which or "with_ecd", args.trajectory)
     else:
         if args.which is not None:
             raise InputError("--which applies only to a result.json of ecd-opt solve")
-        ev = Evaluator.from_config(config_from(args))
+        ev = Evaluator.from_config(config_from(args, chains=True))
         traj = parse_trajectory(data, ev.averages.bmap, ev.qA, ev.qB)
 
     def work() -> _Outcome:
@@ -160,7 +167,8 @@ def _samples_work(args: argparse.Namespace) -> Any:
     period = None if args.period is None else v.period("--period", _number(args.period))
     harmonics = (None if args.harmonics is None
                  else v.integer("--harmonics", _number(args.harmonics), 1, 64))
-    config = config_from(args)
+    config = config_from(args, chains=True)
+    require_two_links(config, "ecd-opt evaluate --samples")  # the samples: two joints
     samples = read_samples(args.samples, joints=2)
 
     def work() -> _Outcome:

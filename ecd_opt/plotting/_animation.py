@@ -2,10 +2,13 @@
 
 Notation
 --------
-``q`` [rad] (2 x M) joint angles sampled over one period at equally spaced
-times ``t`` [s]; ``l1``, ``l2`` [m] link lengths; shoulder at the origin,
-elbow at ``l1 (cos q1, sin q1)``, end effector ``elbow + l2 (cos(q1+q2),
-sin(q1+q2))``; ``power`` [W] (2 x M) the joint powers ``tau_i dq_i``.
+``q`` [rad] (n x M) relative joint angles of ``n`` joints sampled over one
+period at equally spaced times ``t`` [s]; ``l1``, ``l2`` [m] the link
+lengths of two links, or ``lengths = (l_1, ..., l_n)`` of any arm; shoulder
+at the origin, the end of link ``i`` at ``p_(i-1) + l_i (cos s_i, sin s_i)``
+with ``s_i = q_1 + ... + q_i`` (two links: elbow at ``l1 (cos q1, sin q1)``,
+end effector ``elbow + l2 (cos(q1+q2), sin(q1+q2))``); ``power`` [W]
+(n x M) the joint powers ``tau_i dq_i``.
 Playback is real time: the frame count and delay are chosen so that
 ``frames * delay`` matches the period to within about 1% (GIF delays are
 whole multiples of 10 ms).
@@ -29,6 +32,8 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
 from .._io import atomic_path
+from ..errors import InputError
+from ._arm import arm_points, link_lengths
 from ._offline import offline_page
 
 __all__ = ["animate_cycle", "save_gif", "write_cycle_gif", "write_cycle_html",
@@ -41,6 +46,8 @@ GIF_SIZE_IN: tuple[float, float] = (8.0, 4.8)
 GIF_DPI = 100
 _DELAYS_MS = (40, 50, 80, 100)  # whole centiseconds with an exact fps = 1000 / delay
 _MAX_FRAMES = 150
+#: colours of the joints' power bars (the first two: those of the two-link arm)
+_BAR_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 
 def _period(t: np.ndarray) -> float:
@@ -73,14 +80,30 @@ def realtime_frames(period: float, max_frames: int = _MAX_FRAMES) -> tuple[int, 
     return best[1], best[2]
 
 
+def _drawing(q: ArrayLike, l1: float | None, l2: float | None,
+             lengths: Sequence[float] | None) -> tuple[np.ndarray, tuple[float, ...]]:
+    """The joint angles (n x M) and link lengths of an animation."""
+    qq = np.atleast_2d(np.asarray(q, dtype=float))
+    return qq, link_lengths(l1, l2, lengths, qq.shape[0])
+
+
+def _task_points(A: Sequence[float] | None, B: Sequence[float] | None
+                 ) -> tuple[Sequence[float], Sequence[float]]:
+    """``(A, B)``, both required."""
+    if A is None or B is None:
+        raise InputError("A, B: the task points [m] are required")
+    return A, B
+
+
 def animate_cycle(
     t: ArrayLike,
     q: ArrayLike,
-    l1: float,
-    l2: float,
-    A: Sequence[float],
-    B: Sequence[float],
+    l1: float | None = None,
+    l2: float | None = None,
+    A: Sequence[float] | None = None,
+    B: Sequence[float] | None = None,
     *,
+    lengths: Sequence[float] | None = None,
     power: ArrayLike | None = None,
     frames: int | None = None,
     interval_ms: float | None = None,
@@ -92,13 +115,16 @@ def animate_cycle(
     Parameters
     ----------
     t, q : array_like
-        Times [s] (M,) and joint angles [rad] (2, M) of one period.
-    l1, l2 : float
-        Link lengths [m].
+        Times [s] (M,) and joint angles [rad] (n, M) of one period.
+    l1, l2 : float, optional
+        Link lengths [m] of two links.
     A, B : pair of float
-        Task points [m], drawn as markers.
-    power : array_like (2, M), optional
-        Joint powers [W], shown as two bars beside the arm.
+        Task points [m], drawn as markers (required).
+    lengths : sequence of float, optional
+        Instead of ``l1``, ``l2``: one length per link [m], for any arm
+        (``animate_cycle(t, q, A=A, B=B, lengths=(l_1, ..., l_n))``).
+    power : array_like (n, M), optional
+        Joint powers [W], shown as one bar per joint beside the arm.
     frames : int, optional
         Number of frames (samples picked evenly from the M); default the
         real-time count of :func:`realtime_frames`.
@@ -116,23 +142,23 @@ def animate_cycle(
         The animation (axes in metres, the time in the corner).
     """
     t = np.asarray(t, dtype=float)
-    q = np.asarray(q, dtype=float)
+    qq, links = _drawing(q, l1, l2, lengths)
+    AB = _task_points(A, B)
     period = _period(t)
     n = realtime_frames(period)[0] if frames is None else int(frames)
-    fig, draw, _, _ = _scene(t, q, l1, l2, A, B, power, n, ax, power_ax)
+    fig, draw, _, _ = _scene(t, qq, links, AB, power, n, ax, power_ax)
     delay = 1000.0 * period / n if interval_ms is None else interval_ms
     return FuncAnimation(fig, draw, frames=n, interval=delay, blit=True)
 
 
-def _scene(t: np.ndarray, q: np.ndarray, l1: float, l2: float, A: Sequence[float],
-           B: Sequence[float], power: ArrayLike | None, n: int, ax: Axes | None,
-           power_ax: Axes | None) -> tuple[Figure, Any, list[Any], float]:
+def _scene(t: np.ndarray, q: np.ndarray, lengths: tuple[float, ...],
+           AB: tuple[Sequence[float], Sequence[float]], power: ArrayLike | None, n: int,
+           ax: Axes | None, power_ax: Axes | None) -> tuple[Figure, Any, list[Any], float]:
     """Figure, frame callback, animated artists and period of the cycle animation."""
+    A, B = AB
     period = _period(t)
     idx = np.linspace(0, t.size, n, endpoint=False).astype(int)
-    q1, q2 = q[0, idx], q[1, idx]
-    elbow = np.stack([l1 * np.cos(q1), l1 * np.sin(q1)])
-    ee = elbow + np.stack([l2 * np.cos(q1 + q2), l2 * np.sin(q1 + q2)])
+    pts = arm_points(q[:, idx], *lengths)  # (joints + 1, 2, frames)
     if ax is None:
         if power is not None:
             new, (ax, power_ax) = plt.subplots(1, 2, figsize=GIF_SIZE_IN, width_ratios=(3, 1.3))
@@ -142,16 +168,14 @@ def _scene(t: np.ndarray, q: np.ndarray, l1: float, l2: float, A: Sequence[float
             new.subplots_adjust(left=0.15, right=0.97, bottom=0.12, top=0.95)
     parent = ax.figure
     fig = parent if isinstance(parent, Figure) else parent.figure  # root of a sub-figure
-    r = 1.05 * (l1 + l2)
+    r = 1.05 * sum(lengths)
     ax.set_xlim(-r, r)
     ax.set_ylim(-r, r)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, lw=0.3, alpha=0.5)
-    full = np.asarray(q, dtype=float)
-    e_all = np.stack([l1 * np.cos(full[0]) + l2 * np.cos(full[0] + full[1]),
-                      l1 * np.sin(full[0]) + l2 * np.sin(full[0] + full[1])])
+    e_all = arm_points(q, *lengths)[-1]
     ax.plot(e_all[0], e_all[1], color="0.7", lw=0.8)
     ax.plot([A[0]], [A[1]], "o", color="tab:green")
     ax.plot([B[0]], [B[1]], "s", color="tab:red")
@@ -164,7 +188,9 @@ def _scene(t: np.ndarray, q: np.ndarray, l1: float, l2: float, A: Sequence[float
     if power is not None and power_ax is not None:
         P = np.atleast_2d(np.asarray(power, dtype=float))[:, idx]
         lim = 1.1 * max(float(np.max(np.abs(P))), 1e-9)
-        bars = power_ax.bar(["joint 1", "joint 2"], [0.0, 0.0], color=["tab:blue", "tab:orange"])
+        joints = P.shape[0]
+        bars = power_ax.bar([f"joint {i + 1}" for i in range(joints)], [0.0] * joints,
+                            color=[_BAR_COLORS[i % len(_BAR_COLORS)] for i in range(joints)])
         power_ax.set_ylim(-lim, lim)
         power_ax.axhline(0.0, color="0.5", lw=0.6)
         power_ax.set_ylabel("joint power tau dq [W]")
@@ -172,7 +198,7 @@ def _scene(t: np.ndarray, q: np.ndarray, l1: float, l2: float, A: Sequence[float
         artists += list(bars)
 
     def draw(k: int) -> tuple[Any, ...]:
-        arm.set_data([0.0, elbow[0, k], ee[0, k]], [0.0, elbow[1, k], ee[1, k]])
+        arm.set_data([0.0, *pts[1:, 0, k]], [0.0, *pts[1:, 1, k]])
         label.set_text(f"t = {t[idx[k]]:.2f} s of T = {period:.2f} s")
         if bars is not None:
             for b, h in zip(bars, P[:, k]):
@@ -253,11 +279,12 @@ def write_cycle_gif(
     path: str | os.PathLike[str],
     t: ArrayLike,
     q: ArrayLike,
-    l1: float,
-    l2: float,
-    A: Sequence[float],
-    B: Sequence[float],
+    l1: float | None = None,
+    l2: float | None = None,
+    A: Sequence[float] | None = None,
+    B: Sequence[float] | None = None,
     *,
+    lengths: Sequence[float] | None = None,
     power: ArrayLike | None = None,
     frames: int | None = None,
     dpi: int = GIF_DPI,
@@ -268,7 +295,7 @@ def write_cycle_gif(
     ----------
     path : path-like
         Target ``.gif``.
-    t, q, l1, l2, A, B, power
+    t, q, l1, l2, A, B, lengths, power
         As in :func:`animate_cycle`.
     frames : int, optional
         Frame count (default: real time, :func:`realtime_frames`).
@@ -280,14 +307,17 @@ def write_cycle_gif(
     Path
         ``path``. The GIF plays the cycle in real time (to about 1%).
     """
-    with _cycle_frames(t, q, l1, l2, A, B, power, dpi, frames) as (_, images, delay):
+    qq, links = _drawing(q, l1, l2, lengths)
+    AB = _task_points(A, B)
+    with _cycle_frames(t, qq, links, AB, power, dpi, frames) as (_, images, delay):
         return _save_gif(path, images, delay)
 
 
 @contextlib.contextmanager
-def _cycle_frames(t: ArrayLike, q: ArrayLike, l1: float, l2: float, A: Sequence[float],
-                  B: Sequence[float], power: ArrayLike | None, dpi: int,
-                  frames: int | None = None) -> Iterator[tuple[Figure, list[Any], int]]:
+def _cycle_frames(t: ArrayLike, q: np.ndarray, lengths: tuple[float, ...],
+                  AB: tuple[Sequence[float], Sequence[float]], power: ArrayLike | None,
+                  dpi: int, frames: int | None = None
+                  ) -> Iterator[tuple[Figure, list[Any], int]]:
     """The figure, the paletted frames and the delay [ms] of one cycle (figure closed after).
 
     Real time by default (:func:`realtime_frames`); ``frames`` sets the count.
@@ -297,8 +327,7 @@ def _cycle_frames(t: ArrayLike, q: ArrayLike, l1: float, l2: float, A: Sequence[
     n, delay = realtime_frames(period)
     if frames is not None:
         n, delay = int(frames), max(int(round(100.0 * period / int(frames))) * 10, 20)
-    fig, draw, artists, _ = _scene(tt, np.asarray(q, dtype=float), l1, l2, A, B, power, n,
-                                   None, None)
+    fig, draw, artists, _ = _scene(tt, q, lengths, AB, power, n, None, None)
     try:
         yield fig, _paletted(_render_frames(fig, draw, artists, n, dpi)), delay
     finally:
@@ -324,11 +353,12 @@ def write_cycle_html(
     path: str | os.PathLike[str],
     t: ArrayLike,
     q: ArrayLike,
-    l1: float,
-    l2: float,
-    A: Sequence[float],
-    B: Sequence[float],
+    l1: float | None = None,
+    l2: float | None = None,
+    A: Sequence[float] | None = None,
+    B: Sequence[float] | None = None,
     *,
+    lengths: Sequence[float] | None = None,
     power: ArrayLike | None = None,
     dpi: int = 80,
 ) -> Path:
@@ -339,7 +369,7 @@ def write_cycle_html(
     ----------
     path : path-like
         Target ``.html``.
-    t, q, l1, l2, A, B, power
+    t, q, l1, l2, A, B, lengths, power
         As in :func:`animate_cycle`.
     dpi : int
         Resolution of the embedded frames.
@@ -350,7 +380,9 @@ def write_cycle_html(
         ``path``; the page plays in real time (its frame interval is the
         period over the frame count).
     """
-    with _cycle_frames(t, q, l1, l2, A, B, power, dpi) as (fig, images, delay):
+    qq, links = _drawing(q, l1, l2, lengths)
+    AB = _task_points(A, B)
+    with _cycle_frames(t, qq, links, AB, power, dpi) as (fig, images, delay):
         return _save_html(path, fig, images, delay, dpi)
 
 
@@ -379,11 +411,12 @@ def write_cycle_animations(
     html_path: str | os.PathLike[str],
     t: ArrayLike,
     q: ArrayLike,
-    l1: float,
-    l2: float,
-    A: Sequence[float],
-    B: Sequence[float],
+    l1: float | None = None,
+    l2: float | None = None,
+    A: Sequence[float] | None = None,
+    B: Sequence[float] | None = None,
     *,
+    lengths: Sequence[float] | None = None,
     power: ArrayLike | None = None,
     dpi: int = GIF_DPI,
 ) -> tuple[Path, Path]:
@@ -396,7 +429,7 @@ def write_cycle_animations(
     ----------
     gif_path, html_path : path-like
         Targets ``.gif`` and ``.html``.
-    t, q, l1, l2, A, B, power
+    t, q, l1, l2, A, B, lengths, power
         As in :func:`animate_cycle`.
     dpi : int
         Resolution of both; the default gives 800 x 480 px with ``power``.
@@ -406,6 +439,8 @@ def write_cycle_animations(
     tuple of Path
         ``(gif_path, html_path)``.
     """
-    with _cycle_frames(t, q, l1, l2, A, B, power, dpi) as (fig, images, delay):
+    qq, links = _drawing(q, l1, l2, lengths)
+    AB = _task_points(A, B)
+    with _cycle_frames(t, qq, links, AB, power, dpi) as (fig, images, delay):
         return _save_gif(gif_path, images, delay), _save_html(html_path, fig, images, delay,
                                                               dpi)

@@ -4,9 +4,12 @@ Notation
 --------
 ``series`` as in ``trajectory.npz`` (:mod:`ecd_opt.plotting._cycle`): ``t``
 [s] (M,), ``q`` [rad], ``dq`` [rad/s], ``tau`` [N m], ``joint_power`` [W]
-(2 x M), ``ee`` [m] (2 x M). Shoulder at the origin, elbow at ``l1 (cos q1,
-sin q1)``, end effector ``elbow + l2 (cos(q1 + q2), sin(q1 + q2))``; ``A``
-and ``B`` the task points [m]; ``F_ext`` [N] the constant end-effector
+(n x M for ``n`` joints), ``ee`` [m] (2 x M). Shoulder (the base) at the
+origin; with relative joint angles the end of link ``i`` is
+``p_i = p_(i-1) + l_i (cos s_i, sin s_i)``, ``s_i = q_1 + ... + q_i``,
+``p_0 = 0``: two links have the elbow at ``l1 (cos q1, sin q1)`` and the
+end effector at ``elbow + l2 (cos(q1 + q2), sin(q1 + q2))``; ``A`` and
+``B`` the task points [m]; ``F_ext`` [N] the constant end-effector
 force. The input energy ``E_in(t) = int_0^t sum_i ([P_i]^+ - rho [P_i]^-)
 ds`` [J] with ``P_i`` a joint power and ``rho`` the regeneration share.
 Every legend sits outside the data (right of the axes).
@@ -22,10 +25,17 @@ import numpy as np
 from matplotlib.axes import Axes
 from numpy.typing import ArrayLike, NDArray
 
+from .. import _validate as v
+from ..errors import InputError
+
 __all__ = ["arm_points", "plot_arm_path", "plot_torque_speed", "plot_cumulative_energy",
-           "plot_eta_vs_T", "cumulative_input_energy", "legend_outside"]
+           "plot_eta_vs_T", "cumulative_input_energy", "legend_outside", "link_lengths",
+           "motor_torque"]
 
 _FREE_STYLE = {"color": "tab:orange", "ls": "--", "lw": 1.2}
+#: the motor torque counts as different from the link torque beyond this fraction of the
+#: largest link torque (a drive with rotor inertia, friction or a spring)
+_MOTOR_TORQUE_RTOL = 1e-12
 
 
 def legend_outside(ax: Axes, **kwargs: Any) -> Any:
@@ -55,26 +65,88 @@ def _ax(ax: Axes | None, size: tuple[float, float] = (7.0, 3.6)) -> Axes:
     return ax
 
 
-def arm_points(q: ArrayLike, l1: float, l2: float) -> NDArray[np.float64]:
-    """Shoulder, elbow and end-effector positions [m] of joint angles ``q``.
+def link_lengths(l1: float | None, l2: float | None, lengths: Sequence[float] | None,
+                 joints: int) -> tuple[float, ...]:
+    """The link lengths [m] of a drawing: ``(l1, l2)`` of two links or ``lengths`` of a chain.
 
     Parameters
     ----------
-    q : array_like (2,) or (2, M)
-        Joint angles [rad].
-    l1, l2 : float
-        Link lengths [m].
+    l1, l2 : float or None
+        The two-link arm's lengths [m] (both, or neither with ``lengths``).
+    lengths : sequence of float or None
+        One length per link [m] (any arm of 2 to 6 links).
+    joints : int
+        Rows of the joint angles drawn: the number of lengths needed.
 
     Returns
     -------
-    ndarray (3, 2) or (3, 2, M)
-        Rows shoulder, elbow, end effector; columns x, y [m].
+    tuple of float
+        ``joints`` positive lengths [m].
+
+    Raises
+    ------
+    InputError
+        When both or neither are given, or their number differs from ``joints``.
+    """
+    if lengths is None:
+        if l1 is None or l2 is None:
+            raise InputError("lengths: give the link lengths, l1 and l2 (two links) or "
+                             "lengths = (l_1, ..., l_n)")
+        lengths = (l1, l2)
+    elif l1 is not None or l2 is not None:
+        raise InputError("lengths: give l1 and l2 (two links) or lengths, not both")
+    if isinstance(lengths, (str, bytes)) or not isinstance(lengths, (Sequence, np.ndarray)):
+        raise InputError(f"lengths must be a list of link lengths [m], got {v.show(lengths)}")
+    if len(lengths) != joints:
+        raise InputError(f"lengths: {len(lengths)} link lengths for joint angles of "
+                         f"{joints} joints")
+    return tuple(v.positive(f"lengths[{i}]", x) for i, x in enumerate(lengths))
+
+
+def arm_points(q: ArrayLike, l1: float, l2: float, *more: float) -> NDArray[np.float64]:
+    """Shoulder, every joint and end-effector positions [m] of joint angles ``q``.
+
+    Parameters
+    ----------
+    q : array_like (n,) or (n, M)
+        Relative joint angles [rad] of ``n`` joints.
+    l1, l2, *more : float
+        Link lengths [m], one per joint (``arm_points(q, l1, l2)`` for two links,
+        ``arm_points(q, l1, l2, l3)`` for three...).
+
+    Returns
+    -------
+    ndarray (n + 1, 2) or (n + 1, 2, M)
+        Rows shoulder, joints 2..n, end effector; columns x, y [m] (two links:
+        shoulder, elbow, end effector).
     """
     qq = np.asarray(q, dtype=float)
-    q1, q12 = qq[0], qq[0] + qq[1]
-    elbow = np.stack([l1 * np.cos(q1), l1 * np.sin(q1)])
-    ee = elbow + np.stack([l2 * np.cos(q12), l2 * np.sin(q12)])
-    return np.stack([np.zeros_like(elbow), elbow, ee])
+    lengths = (l1, l2, *more)
+    if qq.shape[0] != len(lengths):
+        raise InputError(f"q: {qq.shape[0]} joint angles for {len(lengths)} link lengths")
+    angle = qq[0]
+    point = np.stack([lengths[0] * np.cos(angle), lengths[0] * np.sin(angle)])
+    points = [np.zeros_like(point), point]
+    for i in range(1, len(lengths)):
+        angle = angle + qq[i]
+        point = point + np.stack([lengths[i] * np.cos(angle), lengths[i] * np.sin(angle)])
+        points.append(point)
+    return np.stack(points)
+
+
+def motor_torque(series: Mapping[str, Any]) -> NDArray[np.float64] | None:
+    """The series' motor torque ``tau_m`` (n x M) [N m] where it differs from the link torque
+    ``tau``, else ``None`` (no ``motor_torque``, or a drive without rotor inertia, friction
+    and spring: the two are the same)."""
+    if "motor_torque" not in series:
+        return None
+    tau = np.atleast_2d(np.asarray(series["tau"], dtype=float))
+    motor = np.atleast_2d(np.asarray(series["motor_torque"], dtype=float))
+    scale = float(np.max(np.abs(tau), initial=0.0))
+    if motor.shape != tau.shape or float(np.max(np.abs(motor - tau), initial=0.0)) <= (
+            _MOTOR_TORQUE_RTOL * scale):
+        return None
+    return motor
 
 
 def _arrow_along(ax: Axes, xy: NDArray[np.float64], k: int, color: str) -> None:
@@ -90,20 +162,22 @@ def plot_arm_path(
     A: Sequence[float],
     B: Sequence[float],
     *,
-    l1: float,
-    l2: float,
+    l1: float | None = None,
+    l2: float | None = None,
     force: Sequence[float] | None = None,
     free: Mapping[str, Any] | None = None,
     ghosts: int = 4,
     ax: Axes | None = None,
     label: str = "with ECD",
     tb_fraction: float = 0.5,
+    lengths: Sequence[float] | None = None,
 ) -> Axes:
     """The end-effector path with the arm drawn at A, at B and at ghost poses.
 
-    Arrows give the direction of travel (out A -> B and back), a red arrow
-    at the end effector the external force, and the optimum without ECD
-    (``free``) is overlaid dashed.
+    The arm is drawn whole: the shoulder, every joint and the end effector
+    (``n + 1`` points per pose for ``n`` links). Arrows give the direction
+    of travel (out A -> B and back), a red arrow at the end effector the
+    external force, and the optimum without ECD (``free``) is overlaid dashed.
 
     Parameters
     ----------
@@ -111,8 +185,10 @@ def plot_arm_path(
         Fine-grid series of the optimum (``t``, ``q``, ``ee``).
     A, B : pair of float
         Task points [m].
-    l1, l2 : float
-        Link lengths [m].
+    l1, l2 : float, optional
+        Link lengths [m] of two links.
+    lengths : sequence of float, optional
+        Instead of ``l1``, ``l2``: one length per link [m] (a chain of ``n`` links).
     force : pair of float, optional
         External end-effector force [N]; drawn at A, scaled to 0.3 m for the
         largest component.
@@ -132,8 +208,9 @@ def plot_arm_path(
     matplotlib.axes.Axes
         The axes, ``x [m]`` and ``y [m]`` labelled, equal aspect.
     """
-    ax = _ax(ax, (7.5, 5.5))
     q = np.atleast_2d(np.asarray(series["q"], dtype=float))
+    links = link_lengths(l1, l2, lengths, q.shape[0])
+    ax = _ax(ax, (7.5, 5.5))
     ee = np.atleast_2d(np.asarray(series["ee"], dtype=float))
     M = q.shape[1]
     half = M // 2 if tb_fraction == 0.5 else min(max(int(round(tb_fraction * M)), 1), M - 1)
@@ -150,13 +227,13 @@ def plot_arm_path(
                 **_FREE_STYLE)  # type: ignore[arg-type]
     idx = [int(round(x)) % M for x in np.linspace(0, M, 2 * (ghosts + 1), endpoint=False)]
     for j, k in enumerate(idx):
-        pts = arm_points(q[:, k], l1, l2)
+        pts = arm_points(q[:, k], *links)
         if k in (0, half):
             continue
         ax.plot(pts[:, 0], pts[:, 1], "-", color="0.55", lw=2.5, alpha=0.3,
                 label="ghost poses" if j == 1 else None)
     for k, col, name in ((0, "tab:green", "arm at A"), (half, "tab:red", "arm at B")):
-        pts = arm_points(q[:, k], l1, l2)
+        pts = arm_points(q[:, k], *links)
         ax.plot(pts[:, 0], pts[:, 1], "o-", color=col, lw=3.5, ms=5, label=name)
     ax.plot([A[0]], [A[1]], "o", ms=10, mfc="none", mec="tab:green")
     ax.plot([B[0]], [B[1]], "s", ms=10, mfc="none", mec="tab:red")
@@ -191,14 +268,18 @@ def plot_torque_speed(
 ) -> Axes:
     """Torque against speed of one joint over the cycle (the motor's operating curve).
 
+    The torque is the motor torque ``tau_m`` (``motor_torque``, which the torque
+    limit bounds) where the series has one that differs from the link torque
+    ``tau``, else ``tau``.
+
     Parameters
     ----------
     series : mapping
-        Fine-grid series (``dq``, ``tau``).
-    joint : {0, 1}
-        Which joint.
-    tau_max, speed_max : pair of float, optional
-        Limits [N m], [rad/s]; drawn as a dashed box when given.
+        Fine-grid series (``dq``, ``tau``, optionally ``motor_torque``).
+    joint : int
+        Which joint, from 0.
+    tau_max, speed_max : sequence of float, optional
+        Limits [N m], [rad/s], one per joint; drawn as a dashed box when given.
     free : mapping, optional
         The optimum without ECD, overlaid dashed.
     ax : matplotlib.axes.Axes, optional
@@ -213,12 +294,14 @@ def plot_torque_speed(
     """
     ax = _ax(ax, (6.0, 4.0))
     j = int(joint)
+    motor = motor_torque(series) is not None
     for s, name, style in ((series, label, {"color": "tab:blue", "lw": 1.8}),
                            (free, "without ECD", _FREE_STYLE)):
         if s is None:
             continue
         dq = np.atleast_2d(np.asarray(s["dq"], dtype=float))[j]
-        tau = np.atleast_2d(np.asarray(s["tau"], dtype=float))[j]
+        key = "motor_torque" if motor and "motor_torque" in s else "tau"
+        tau = np.atleast_2d(np.asarray(s[key], dtype=float))[j]
         ax.plot(np.r_[dq, dq[0]], np.r_[tau, tau[0]], label=name, **style)  # type: ignore[arg-type]
     ax.axhline(0.0, color="0.7", lw=0.6)
     ax.axvline(0.0, color="0.7", lw=0.6)
@@ -231,7 +314,7 @@ def plot_torque_speed(
             ax.axvline(sgn * speed_max[j], color="k", ls="-.", lw=1.0,
                        label="speed limit" if sgn > 0 else None)
     ax.set_xlabel(f"speed dq{j + 1} [rad/s]")
-    ax.set_ylabel(f"torque tau{j + 1} [N m]")
+    ax.set_ylabel(f"motor torque tau_m{j + 1} [N m]" if motor else f"torque tau{j + 1} [N m]")
     ax.set_title(f"joint {j + 1}: torque against speed")
     legend_outside(ax)
     return ax
@@ -245,8 +328,8 @@ def cumulative_input_energy(t: ArrayLike, power: ArrayLike, *, regen: float = 0.
     ----------
     t : array_like (M,)
         Equally spaced times over one period, ``t[0] = 0`` [s].
-    power : array_like (2, M)
-        Joint (or electrical) powers [W].
+    power : array_like (n, M)
+        Joint (or electrical) powers [W] of the ``n`` joints.
     regen : float
         Share ``rho`` of negative power recovered, in [0, 1].
 

@@ -3,11 +3,15 @@
 Notation
 --------
 ``series`` is a mapping of fine-grid time series over one period, as in
-``trajectory.npz`` of ``ecd-opt solve``: ``t`` [s] (M,), ``q`` [rad],
-``dq`` [rad/s], ``tau`` [N m], ``joint_power`` [W] (each 2 x M), ``E1``,
-``E2`` [J] and ``phi12`` [W] (M,), ``ee`` [m] (2 x M). ``[P]^+`` is the
-positive part of a joint power (what the motors pay for without
-regeneration).
+``trajectory.npz`` of ``ecd-opt solve``, of an arm of ``n`` links: ``t``
+[s] (M,), ``q`` [rad], ``dq`` [rad/s], ``tau`` [N m] (the link torque),
+``joint_power`` [W] (each n x M, one row per joint), optionally
+``motor_torque`` [N m] (n x M, the drive's torque), ``ee`` [m] (2 x M);
+the link energies [J] and interface powers [W] as ``E`` (n x M) and
+``phi`` (n - 1 x M, row ``i`` the power ``phi_{i,i+1}`` from link ``i + 1``
+into link ``i``) or, for two links, ``E1``, ``E2`` and ``phi12`` (M,).
+``[P]^+`` is the positive part of a joint power (what the motors pay for
+without regeneration).
 """
 
 from __future__ import annotations
@@ -24,12 +28,22 @@ from matplotlib.figure import Figure
 
 from .._io import save_figure
 from ..errors import InputError
-from ._arm import legend_outside, plot_arm_path, plot_cumulative_energy, plot_torque_speed
+from ._arm import (
+    legend_outside,
+    motor_torque,
+    plot_arm_path,
+    plot_cumulative_energy,
+    plot_torque_speed,
+)
 
 __all__ = ["plot_joint_angles", "plot_joint_speeds", "plot_torques", "plot_joint_powers",
-           "plot_energies", "plot_ee_path", "cycle_figures", "write_cycle_figures"]
+           "plot_energies", "plot_ee_path", "cycle_figures", "write_cycle_figures",
+           "energy_rows"]
 
-_JOINTS = ("joint 1", "joint 2")
+#: colours of the link energies (the first two: matplotlib's first two) and of the
+#: interface powers (the first: that of the two-link ``phi12``)
+_ENERGY_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:cyan", "tab:olive", "tab:gray")
+_PHI_COLORS = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "darkred")
 
 
 def _ax(ax: Axes | None) -> Axes:
@@ -97,7 +111,12 @@ def plot_joint_speeds(series: Mapping[str, Any], ax: Axes | None = None) -> Axes
 
 def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
                  tau_max: Sequence[float] | None = None) -> Axes:
-    """Joint torques ``tau_i(t)`` [N m]; dashed limits when ``tau_max`` is given.
+    """Joint torques ``tau_i(t)`` [N m] of every joint; dashed limits when ``tau_max`` is given.
+
+    The link torque ``tau_i`` (rigid-body inverse dynamics) is drawn solid; the
+    motor torque ``tau_m,i`` (``motor_torque``, with the drive's rotor inertia,
+    friction and spring) dotted in the same colour where the series has it and
+    it differs from ``tau_i``.
 
     Parameters
     ----------
@@ -105,8 +124,8 @@ def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
         Fine-grid series over one period (see the module docstring).
     ax : matplotlib.axes.Axes, optional
         Axes to draw into (default: a new figure).
-    tau_max : pair of float, optional
-        Torque limits [N m], drawn dashed.
+    tau_max : sequence of float, optional
+        Torque limits [N m], one per joint, drawn dashed.
 
     Returns
     -------
@@ -115,8 +134,14 @@ def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
     """
     ax = _ax(ax)
     t, tau = np.asarray(series["t"]), _rows(series, "tau")
+    motor = motor_torque(series)
+    if tau_max is not None and len(tau_max) != tau.shape[0]:
+        raise InputError(f"tau_max: {len(tau_max)} limits for {tau.shape[0]} joints")
     for i in range(tau.shape[0]):
         (line,) = ax.plot(t, tau[i], label=f"tau{i + 1}")
+        if motor is not None:
+            ax.plot(t, motor[i], color=line.get_color(), ls=":", lw=1.4,
+                    label=f"tau_m{i + 1} (motor)")
         if tau_max is not None:
             for sgn in (1, -1):
                 ax.axhline(sgn * tau_max[i], color=line.get_color(), ls="--", lw=0.8)
@@ -156,8 +181,29 @@ def plot_joint_powers(series: Mapping[str, Any], ax: Axes | None = None) -> Axes
     return ax
 
 
+def energy_rows(series: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The link energies (n x M) [J] and interface powers (n - 1 x M) [W] of a series.
+
+    ``E1``, ``E2`` and ``phi12`` of two links when the series has them, else ``E``
+    and ``phi`` (see the module docstring).
+    """
+    if "E1" in series and "E2" in series and "phi12" in series:
+        E = np.vstack([np.ravel(series["E1"]), np.ravel(series["E2"])]).astype(float)
+        return E, np.atleast_2d(np.ravel(series["phi12"])).astype(float)
+    if "E" not in series or "phi" not in series:
+        raise InputError("series: the energies need E and phi (or E1, E2 and phi12)")
+    E, phi = _rows(series, "E"), _rows(series, "phi")
+    if phi.shape[0] != E.shape[0] - 1:
+        raise InputError(f"series: phi has {phi.shape[0]} rows for the {E.shape[0]} links "
+                         f"of E (one per interface: {E.shape[0] - 1})")
+    return E, phi
+
+
 def plot_energies(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
-    """Link energies ``E1, E2`` [J] and, on a twin axis, ``phi12(t)`` [W].
+    """Link energies ``E_i`` [J] and, on a twin axis, the interface powers [W].
+
+    One curve per link (``E1 .. En``) and one per interface (``phi12``,
+    ``phi23``, ...), each interface with its cycle average dotted.
 
     Parameters
     ----------
@@ -169,23 +215,35 @@ def plot_energies(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
     Returns
     -------
     matplotlib.axes.Axes
-        The axes (labelled with units).
+        The axes of the energies (labelled with units); the powers are on its
+        twin axis (the figure's next axes).
     """
     ax = _ax(ax)
     t = np.asarray(series["t"])
-    ax.plot(t, np.ravel(series["E1"]), label="E1")
-    ax.plot(t, np.ravel(series["E2"]), label="E2")
+    E, phi = energy_rows(series)
+    n = E.shape[0]
+    two = n == 2
+    for i in range(n):
+        if two:  # matplotlib's own colour cycle, as ever
+            ax.plot(t, E[i], label=f"E{i + 1}")
+        else:
+            ax.plot(t, E[i], color=_ENERGY_COLORS[i % len(_ENERGY_COLORS)], label=f"E{i + 1}")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("energy [J]")
     ax2 = ax.twinx()
-    phi = np.ravel(series["phi12"])
-    ax2.plot(t, phi, color="tab:red", lw=1.0, label="phi12")
-    ax2.axhline(float(np.mean(phi)), color="tab:red", ls=":", lw=1.0, label="avg(phi12)")
-    ax2.set_ylabel("phi12 [W]", color="tab:red")
+    for i in range(n - 1):
+        name, color = f"phi{i + 1}{i + 2}", _PHI_COLORS[i % len(_PHI_COLORS)]
+        ax2.plot(t, phi[i], color=color, lw=1.0, label=name)
+        ax2.axhline(float(np.mean(phi[i])), color=color, ls=":", lw=1.0, label=f"avg({name})")
+    if two:
+        ax2.set_ylabel("phi12 [W]", color="tab:red")
+    else:
+        ax2.set_ylabel("interface power phi_(i,i+1) [W]")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     legend_outside(ax, handles=h1 + h2, labels=l1 + l2, bbox_to_anchor=(1.12, 1.0))
-    ax.set_title("link energies and inter-link power")
+    ax.set_title("link energies and inter-link power" if two
+                 else "link energies and interface powers")
     return ax
 
 
@@ -223,7 +281,7 @@ def plot_ee_path(series: Mapping[str, Any], A: Sequence[float], B: Sequence[floa
 
 def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[float],
                   tau_max: Sequence[float] | None = None, *,
-                  arm: tuple[float, float] | None = None,
+                  arm: tuple[float, ...] | None = None,
                   force: Sequence[float] | None = None,
                   free: Mapping[str, Any] | None = None,
                   speed_max: Sequence[float] | None = None,
@@ -239,17 +297,18 @@ def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[flo
         Fine-grid series of the optimum (see the module docstring).
     A, B : pair of float
         Task points [m].
-    tau_max : pair of float, optional
-        Torque limits [N m], drawn when given.
-    arm : (l1, l2), optional
-        Link lengths [m]: ``path`` then draws the arm (:func:`plot_arm_path`)
-        and ``torque_speed`` and ``input_energy`` are added.
+    tau_max : sequence of float, optional
+        Torque limits [N m], one per joint, drawn when given.
+    arm : tuple of float, optional
+        Link lengths ``(l_1, ..., l_n)`` [m], one per joint (two links: ``(l1, l2)``):
+        ``path`` then draws the arm (:func:`plot_arm_path`) and ``torque_speed`` and
+        ``input_energy`` are added.
     force : pair of float, optional
         External force [N] (arrow on ``path``).
     free : mapping, optional
         Series of the optimum without ECD, overlaid.
-    speed_max : pair of float, optional
-        Speed limits [rad/s] of the torque-speed plots.
+    speed_max : sequence of float, optional
+        Speed limits [rad/s] of the torque-speed plots, one per joint.
     W_out : float, optional
         Useful work per cycle [J] on ``input_energy``.
     power_key, regen
@@ -265,7 +324,7 @@ def cycle_figures(series: Mapping[str, Any], A: Sequence[float], B: Sequence[flo
     -------
     dict of str to Figure
         ``joints``, ``torques``, ``powers``, ``energies``, ``path`` and, with
-        ``arm``, ``torque_speed`` and ``input_energy``.
+        ``arm``, ``torque_speed`` (one panel per joint) and ``input_energy``.
     """
     drawers = _cycle_drawers(series, A, B, tau_max, arm=arm, force=force, free=free,
                              speed_max=speed_max, W_out=W_out, power_key=power_key,
@@ -287,7 +346,7 @@ _DRAW_DEFAULTS: dict[str, Any] = {"arm": None, "force": None, "free": None, "spe
 
 
 def _cycle_drawers(series: Mapping[str, Any], A: Sequence[float], B: Sequence[float],
-                   tau_max: Sequence[float] | None, *, arm: tuple[float, float] | None,
+                   tau_max: Sequence[float] | None, *, arm: tuple[float, ...] | None,
                    force: Sequence[float] | None, free: Mapping[str, Any] | None,
                    speed_max: Sequence[float] | None, W_out: float | None,
                    power_key: str, regen: float, label: str = "with ECD",
@@ -310,10 +369,17 @@ def _cycle_drawers(series: Mapping[str, Any], A: Sequence[float], B: Sequence[fl
         return make
 
     def torque_speed() -> Figure:
-        fig, axs = plt.subplots(1, 2, figsize=(11, 4), layout="constrained")
-        for j in (0, 1):
-            plot_torque_speed(series, j, tau_max=tau_max, speed_max=speed_max, free=free,
-                              ax=axs[j], label=label)
+        n = _rows(series, "tau").shape[0]
+        cols = n if n <= 3 else (n + 1) // 2
+        rows = -(-n // cols)
+        fig, axs = plt.subplots(rows, cols, figsize=(5.5 * cols, 4 * rows), layout="constrained",
+                                squeeze=False)
+        for j, ax in enumerate(axs.flat):
+            if j < n:
+                plot_torque_speed(series, j, tau_max=tau_max, speed_max=speed_max, free=free,
+                                  ax=ax, label=label)
+            else:
+                ax.remove()
         return fig
 
     drawers: dict[str, Callable[[], Figure]] = {
@@ -325,8 +391,8 @@ def _cycle_drawers(series: Mapping[str, Any], A: Sequence[float], B: Sequence[fl
     if arm is None:
         drawers["path"] = one(lambda ax: plot_ee_path(series, A, B, ax), (6, 5))
         return drawers
-    drawers["path"] = one(lambda ax: plot_arm_path(series, A, B, l1=arm[0], l2=arm[1],
-                                                   force=force, free=free, ax=ax, label=label,
+    drawers["path"] = one(lambda ax: plot_arm_path(series, A, B, lengths=arm, force=force,
+                                                   free=free, ax=ax, label=label,
                                                    tb_fraction=tb_fraction), (8, 5.5))
     drawers["torque_speed"] = torque_speed
     drawers["input_energy"] = one(lambda ax: plot_cumulative_energy(
