@@ -2,20 +2,22 @@
 
 Notation
 --------
-As in :mod:`ecd_opt.samples`: ``K`` samples ``(t_k, q_k)`` of the two
-joints, the fitted period ``T`` [s], harmonics ``m``, postures ``A`` (at
-``t0``) and ``B`` (at ``t0 + t_b``) [rad]. ``tau`` [N m] are measured joint
-torques at the samples, ``tau_model`` the drive's joint torque along the fit
-at the same times (:meth:`ecd_opt.evaluate.Evaluator.motor_series`: the
-rigid-body inverse dynamics ``M(q) ddq + C(q, dq) dq + G(q) - J^T F_ext``
-plus rotor inertia, friction and spring of the configured drive; the
-rigid-body torque alone when the drive has none). ``d = tau - tau_model``.
+As in :mod:`ecd_opt.samples`: ``K`` samples ``(t_k, q_k)`` of the ``n``
+joints of the arm (two, or a chain's), the fitted period ``T`` [s],
+harmonics ``m``, postures ``A`` (at ``t0``) and ``B`` (at ``t0 + t_b``)
+[rad]. ``tau`` [N m] are measured joint torques at the samples,
+``tau_model`` the drive's joint torque along the fit at the same times
+(:meth:`ecd_opt.evaluate.Evaluator.motor_series`: the rigid-body inverse
+dynamics ``M(q) ddq + C(q, dq) dq + G(q) - J^T F_ext`` plus rotor inertia,
+friction and spring of the configured drive; the rigid-body torque alone
+when the drive has none). ``d = tau - tau_model``.
 
 :func:`evaluate_samples` evaluates the fit through the same
 :class:`~ecd_opt.evaluate.Evaluator` as any trajectory: the config's arm,
 force and drive, with the task taken from the motion (``A`` and ``B`` the
-end-effector points of the fit's postures, the elbow branch of ``A``,
-``tb_fraction`` of the fit), ``fourier.harmonics = max(m, 2)`` and at least
+end-effector points of the fit's postures, the elbow branch of ``A``; a
+chain's postures themselves as ``task.qA``, ``task.qB``; ``tb_fraction`` of
+the fit), ``fourier.harmonics = max(m, 2)`` and at least
 ``4 m + 2`` quadrature nodes. ``W_out = -F . (p_ee(t_b) - p_ee(0))`` and
 ``eta = W_out / E_in`` then mean what they mean for an optimum.
 """
@@ -33,13 +35,13 @@ from numpy.typing import ArrayLike, NDArray
 from .config.core import Config
 from .errors import InputError
 from .evaluate import CycleEvaluation, Evaluator
-from .model import ArmModel
+from .model import Model
 from .params import two_link_arm
 from .result import ResultContract
 from .samples import SampleFit
 from .series import TrajectorySeries
 from .status import SolveStatus
-from .task import forward_kinematics
+from .task import chain_tip, forward_kinematics
 
 __all__ = ["evaluate_samples", "motion_config", "MeasuredEvaluation", "TorqueMismatch"]
 
@@ -202,23 +204,33 @@ class MeasuredEvaluation(ResultContract):
 def motion_config(fit: SampleFit, config: Config | None = None) -> Config:
     """``config`` with the task, harmonics and nodes of the fitted motion (module docstring).
 
+    A chain of ``n > 2`` links takes the fit's postures as ``task.qA``, ``task.qB``
+    (their tips as ``A``, ``B``).
+
     Raises
     ------
     InputError
-        When the fit is not of two joints, or its postures give no task
+        When the fit's joints are not the arm's, or its postures give no task
         (``A`` and ``B`` the same point, or a stretched, singular arm).
     """
     cfg = Config() if config is None else config
-    if fit.joints != 2:
-        raise InputError(f"the arm model has 2 joints, the samples {fit.joints}")
+    n = cfg.n_links
+    if fit.joints != n:
+        raise InputError(f"the arm has {n} joints, the samples {fit.joints}")
     m = max(fit.harmonics, 2)
-    arm = two_link_arm(cfg.arm, "evaluate_samples")
-    A = forward_kinematics(fit.qA, arm)
-    B = forward_kinematics(fit.qB, arm)
+    if n == 2:
+        arm = two_link_arm(cfg.arm, "evaluate_samples")
+        A = forward_kinematics(fit.qA, arm)
+        B = forward_kinematics(fit.qB, arm)
+        task: dict[str, Any] = {"A": tuple(A), "B": tuple(B),
+                                "elbow": 1 if fit.qA[1] >= 0 else -1}
+    else:
+        lengths = cfg.arm.to_vector()[2 * n:3 * n]
+        task = {"A": tuple(chain_tip(fit.qA, lengths)), "B": tuple(chain_tip(fit.qB, lengths)),
+                "qA": tuple(fit.qA), "qB": tuple(fit.qB), "phi_A": None, "phi_B": None}
     try:
         out = cfg.updated(
-            task={"A": tuple(A), "B": tuple(B), "elbow": 1 if fit.qA[1] >= 0 else -1,
-                  "tb_fraction": fit.tb_fraction},
+            task={**task, "tb_fraction": fit.tb_fraction},
             fourier={"harmonics": m},
             quadrature={"points": max(cfg.quadrature.points, 4 * m + 2)})
         out.task.joint_endpoints(out.arm)
@@ -234,23 +246,24 @@ def evaluate_samples(
     *,
     tau: ArrayLike | None = None,
     spring: ArrayLike | None = None,
-    model: ArmModel | None = None,
+    model: Model | None = None,
 ) -> MeasuredEvaluation:
     """Evaluate a fitted measured motion like any motion; compare measured torques.
 
     Parameters
     ----------
     fit : SampleFit
-        From :func:`ecd_opt.samples.fit_samples` (two joints).
+        From :func:`ecd_opt.samples.fit_samples`, of the arm's ``n`` joints.
     config : Config, optional
-        Arm, force, drive, fixed spring and verification grid (default: the
-        embedded default); the task is the motion's (:func:`motion_config`).
-    tau : array_like (2, K), optional
+        Arm (two links or a chain), force, drive, fixed spring and verification
+        grid (default: the embedded default); the task is the motion's
+        (:func:`motion_config`).
+    tau : array_like (n, K), optional
         Measured joint torques [N m] at the fit's samples.
-    spring : array_like (4,), optional
-        ``(ks1, ks2, kq1, kq2)`` to evaluate with instead of the config's.
-    model : ArmModel, optional
-        Reuse a built arm model.
+    spring : array_like (2 n,), optional
+        ``(ks1..ksn, kq1..kqn)`` to evaluate with instead of the config's.
+    model : ArmModel or ChainModel, optional
+        Reuse a built model of the arm.
 
     Returns
     -------

@@ -193,13 +193,14 @@ class SampleFit(ResultContract):
 
     @property
     def trajectory(self) -> FourierTrajectory:
-        """The fit as a two-joint :class:`~ecd_opt.fourier.FourierTrajectory` (time from
-        ``t0``; padded with zero coefficients to 2 harmonics when ``m = 1``)."""
-        if self.joints != 2:
-            raise InputError(f"the arm model has 2 joints, the samples {self.joints}")
+        """The fit as a :class:`~ecd_opt.fourier.FourierTrajectory` of its ``n`` joints (time
+        from ``t0``; padded with zero coefficients to 2 harmonics when ``m = 1``)."""
+        n = self.joints
+        if not 2 <= n <= v.JOINTS_MAX:
+            raise InputError(f"the arm models have 2 to {v.JOINTS_MAX} joints, the samples {n}")
         m = max(self.harmonics, 2)
-        a = np.zeros((2, m + 1))
-        b = np.zeros((2, m))
+        a = np.zeros((n, m + 1))
+        b = np.zeros((n, m))
         a[:, : self.harmonics + 1] = self.a
         b[:, : self.harmonics] = self.b
         return FourierTrajectory(a=a, b=b, T=self.T)

@@ -229,23 +229,20 @@ def test_gamma_problem_solve_refuses_a_chain(chain3):
 
 
 @pytest.mark.parametrize("command", ["solve", "gamma", "variation", "classify", "reproduce",
-                                     "sweep", "evaluate --samples"])
+                                     "sweep"])
 def test_every_command_refuses_a_chain_with_exit_2(command, tmp_path, capsys):
-    """Every command but ``evaluate --trajectory`` (tests/test_chain_figures.py) refuses."""
+    """Every command but ``evaluate`` (tests/test_chain_figures.py) refuses."""
     from ecd_opt.cli.main import main
 
     rows = ", ".join("{ " + ", ".join(f"{k} = {x!r}" for k, x in link.items()) + " }"
                      for link in links(3))
     toml = tmp_path / "c.toml"
     toml.write_text(f"[arm]\nlinks = [{rows}]\n")
-    args = [command.split()[0], "--config", str(toml)]
-    if command == "evaluate --samples":
-        (tmp_path / "s.csv").write_text("t,q1,q2\n0,0,0\n")
-        args += ["--samples", str(tmp_path / "s.csv")]
+    args = [command, "--config", str(toml)]
     if command in ("solve", "classify", "reproduce", "sweep"):
         args += ["--out", str(tmp_path / "out")]
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert f"ecd-opt {command.split()[0]}: error: arm: a chain of 3 links is not supported " \
-           f"by ecd-opt {command} yet (two links only)" in err
+    assert f"ecd-opt {command}: error: arm: a chain of 3 links is not supported by " \
+           f"ecd-opt {command} yet (two links only)" in err
     assert not (tmp_path / "out").exists()

@@ -349,3 +349,60 @@ def test_cli_evaluate_a_chain(tmp_path, capsys):
     assert main(["evaluate", "--config", str(toml), "--trajectory",
                  str(tmp_path / "two.json")]) == 2
     assert "trajectory.a must have shape (3, 3)" in capsys.readouterr().err
+
+
+def test_measured_samples_of_a_chain_are_its_motion(chain3, tmp_path, capsys):
+    """Samples of a chain's motion (and its motor torques), fitted and evaluated, give the
+    motion's averages and efficiency (to 1e-9) and no torque mismatch; the CLI the same."""
+    from ecd_opt import evaluate_samples, fit_samples
+    from ecd_opt.cli.main import main
+
+    ev, res, _ = chain3
+    traj = res.trajectory
+    t = np.linspace(0.0, 3 * traj.T, 240, endpoint=False)
+    q, _, _ = traj.evaluate(t)
+    tau = ev.motor_series(traj, t)["motor_torque"]
+    fit = fit_samples(t, q, T=traj.T, t0=0.0, harmonics=2)
+    assert fit.joints == 3 and np.max(fit.residual_max) < 1e-12
+    got = evaluate_samples(fit, ev.config, tau=tau)
+    e = got.evaluation
+    assert e.n_links == 3 and e.config.task.qA == pytest.approx(tuple(ev.qA), abs=1e-12)
+    np.testing.assert_allclose(e.E_avg, res.E_avg, rtol=1e-9)
+    np.testing.assert_allclose(e.phi_avg, res.phi_avg, rtol=0, atol=1e-9 * np.abs(res.E_avg).sum())
+    assert e.eta == pytest.approx(res.eta, rel=1e-9)
+    assert np.all(got.torque.rms <= 1e-9 * got.torque.rms_model)
+    figs = got.plot(names=("fit", "torque_mismatch", "energies"))
+    assert len(figs["fit"].axes) == 2 * 3 and len(figs["torque_mismatch"].axes) == 3
+    plt.close("all")
+    rows = ["t,q1,q2,q3"] + [",".join(f"{x:.17g}" for x in (t[k], *q[:, k])) for k in
+                             range(t.size)]
+    (tmp_path / "s.csv").write_text("\n".join(rows) + "\n")
+    toml = three_link_toml(tmp_path)
+    assert main(["evaluate", "--config", str(toml), "--samples", str(tmp_path / "s.csv"),
+                 "--period", str(traj.T), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(doc["E_avg"], res.E_avg, rtol=1e-9)
+    # two columns of angles for three joints: exit 2 naming the missing column
+    (tmp_path / "two.csv").write_text("t,q1,q2\n0,0,0\n1,0,0\n")
+    assert main(["evaluate", "--config", str(toml), "--samples", str(tmp_path / "two.csv")]) == 2
+    assert "q3" in capsys.readouterr().err
+
+
+def test_chain_springs(tmp_path, capsys):
+    """A fixed spring of a chain is evaluated and listed; co-design bounds exit 2."""
+    from ecd_opt.cli.main import main
+
+    toml = three_link_toml(tmp_path)
+    (tmp_path / "z.json").write_text(json.dumps({"T": 1.8, "z": [0.0] * 3}))
+    fixed = tmp_path / "fixed.toml"
+    fixed.write_text(toml.read_text() + "[springs]\nstiffness = [5.0, 2.0, 1.0]\n"
+                     "rest = [0.1, 0.2, 0.3]\n")
+    assert main(["evaluate", "--config", str(fixed), "--trajectory",
+                 str(tmp_path / "z.json")]) == 0
+    assert "spring k          5, 2, 1 N m/rad; q0 0.1, 0.2, 0.3 rad" in capsys.readouterr().out
+    codesign = tmp_path / "codesign.toml"
+    codesign.write_text(toml.read_text() + "[springs]\nstiffness_max = [50.0, 50.0, 50.0]\n")
+    assert main(["evaluate", "--config", str(codesign), "--trajectory",
+                 str(tmp_path / "z.json")]) == 2
+    assert "springs: the best spring of a motion within co-design bounds" in \
+        capsys.readouterr().err

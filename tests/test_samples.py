@@ -84,8 +84,10 @@ def test_fit_of_n_joints():
     fit = fit_samples(t, q.T)  # columns are accepted too
     assert fit.joints == 3 and fit.harmonics == 3 and abs(fit.T - 2.0) < 1e-10
     assert fit.c.size == 3 * 7 and np.max(fit.residual_max) < 1e-12
-    with pytest.raises(InputError, match="2 joints"):
-        fit.trajectory  # noqa: B018 - the arm model has two
+    traj = fit.trajectory  # a motion of three joints (a chain's)
+    assert traj.joints == 3 and np.array_equal(traj.a, fit.a) and np.array_equal(traj.b, fit.b)
+    with pytest.raises(InputError, match="the arm has 2 joints, the samples 3"):
+        evaluate_samples(fit)  # the default arm has two
 
 
 def test_noisy_samples_give_the_averages_within_the_stated_tolerance(motion):

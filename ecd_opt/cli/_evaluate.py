@@ -7,10 +7,11 @@ trajectory JSON may be of a chain of ``n`` links (``--config`` with ``[arm]
 links`` or ``urdf`` and the postures in ``[task]``): ``a`` and ``b`` then
 have ``n`` rows, and ``z`` is of the chain's boundary map; the summary
 lists every link's average energy and every interface's average power.
-``--samples`` takes a CSV of measured joint angles (columns ``t, q1, q2``
-and optionally ``tau1, tau2``, :mod:`ecd_opt.samples`): a periodic Fourier
-series is fitted (``--period``, ``--harmonics`` fix what is otherwise
-estimated) and evaluated as a motion (:mod:`ecd_opt.measured`).
+``--samples`` takes a CSV of measured joint angles (columns ``t, q1 .. qn``
+for the arm's ``n`` joints and optionally ``tau1 .. taun``,
+:mod:`ecd_opt.samples`): a periodic Fourier series is fitted (``--period``,
+``--harmonics`` fix what is otherwise estimated) and evaluated as a motion
+(:mod:`ecd_opt.measured`; a chain's postures at A and B are the fit's).
 
 The parallel spring evaluated with: a fixed ``[springs]`` spring of
 ``--config`` when one is given; else the spring stored with the optimum of
@@ -81,7 +82,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--trajectory", metavar="FILE",
                       help="JSON with T and z, or T, a and b; or a result.json of solve")
     what.add_argument("--samples", metavar="FILE",
-                      help="CSV of measured samples: t, q1, q2 [, tau1, tau2]")
+                      help="CSV of measured samples: t, q1 .. qn [, tau1 .. taun]")
     parser.add_argument("--which", choices=OPTIMA, default=None,
                         help="optimum of a result.json (default: with_ecd)")
     parser.add_argument("--period", metavar="T", default=None,
@@ -147,6 +148,7 @@ def _trajectory_work(args: argparse.Namespace) -> Any:
             raise InputError("--which applies only to a result.json of ecd-opt solve")
         ev = Evaluator.from_config(config_from(args, chains=True))
         traj = parse_trajectory(data, ev.averages.bmap, ev.qA, ev.qB)
+        _two_link_codesign(ev.config)
 
     def work() -> _Outcome:
         res = ev.evaluate(traj, spring=_spring(ev, traj, data, args))
@@ -168,8 +170,8 @@ def _samples_work(args: argparse.Namespace) -> Any:
     harmonics = (None if args.harmonics is None
                  else v.integer("--harmonics", _number(args.harmonics), 1, 64))
     config = config_from(args, chains=True)
-    require_two_links(config, "ecd-opt evaluate --samples")  # the samples: two joints
-    samples = read_samples(args.samples, joints=2)
+    samples = read_samples(args.samples, joints=config.n_links)
+    _two_link_codesign(config)
 
     def work() -> _Outcome:
         fit = fit_samples(samples.t, samples.q, T=period, harmonics=harmonics,
@@ -200,6 +202,14 @@ def _samples_work(args: argparse.Namespace) -> Any:
                         figures={"fit": res}, success=res.success)
 
     return work
+
+
+def _two_link_codesign(config: Config) -> None:
+    """Refuse co-design bounds of a chain: the best spring takes two links for now."""
+    if config.n_links != 2 and config.springs.mode == "codesign":
+        raise InputError(f"springs: the best spring of a motion within co-design bounds "
+                         f"(stiffness_max) takes two links for now, the arm has "
+                         f"{config.n_links}; give a chain a fixed spring (stiffness, rest)")
 
 
 def _document(res: CycleEvaluation, config: Config) -> dict[str, Any]:
