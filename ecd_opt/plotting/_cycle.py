@@ -238,10 +238,11 @@ def plot_energies(series: Mapping[str, Any], ax: Axes | None = None) -> Axes:
     if two:
         ax2.set_ylabel("phi12 [W]", color="tab:red")
     else:
-        ax2.set_ylabel("interface power phi_(i,i+1) [W]")
+        ax2.set_ylabel("interface power [W]")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
-    legend_outside(ax, handles=h1 + h2, labels=l1 + l2, bbox_to_anchor=(1.12, 1.0))
+    legend_outside(ax, handles=h1 + h2, labels=l1 + l2,
+                   bbox_to_anchor=(1.12 if two else 1.14, 1.0))
     ax.set_title("link energies and inter-link power" if two
                  else "link energies and interface powers")
     return ax
