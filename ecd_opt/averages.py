@@ -68,8 +68,9 @@ _COMMON_AVERAGES: tuple[str, ...] = (
 #: the averages of the two-link arm (its named ones first, then those of every arm)
 AVERAGE_NAMES: tuple[str, ...] = ("E1_avg", "E2_avg", "phi12_avg", *_COMMON_AVERAGES)
 _CHAIN_NODES: tuple[str, ...] = ("phi", "E", "joints")
-#: the node series of the two-link arm; ``joints`` (2 n x N) stacks the positions of
-#: joints 2..n and of the tip, ``phi`` (n - 1 x N) and ``E`` (n x N) the chain's layout
+#: the node series of the two-link arm; ``joints`` (2 x n N, node after node) holds the
+#: positions of joints 2..n and of the tip, ``phi`` (n - 1 x N) and ``E`` (n x N) are the
+#: chain's layout
 NODE_NAMES: tuple[str, ...] = (
     "t", "q", "dq", "ddq", "tau", "joint_power", "electrical_power", "phi12", "E1", "E2",
     "ee", "P_ext", "motor_torque", "motor_power", "spring_torque", *_CHAIN_NODES,

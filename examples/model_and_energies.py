@@ -45,8 +45,9 @@ fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
 for name, tr in trajectories.items():
     t = np.linspace(0, tr.T, 400)
     q, dq, ddq = tr.evaluate(t)
-    tau, jp, phi12, phi21, dE1, dE2, P_ext, E1, E2 = (
-        np.asarray(x) for x in model.power_flow(q, dq, ddq, np.asarray(cfg.task.force), p))
+    pf = {k: np.asarray(x) for k, x in model.power_flow.call(
+        {"q": q, "dq": dq, "ddq": ddq, "F": np.asarray(cfg.task.force), "p": p}).items()}
+    tau, phi12, E1, E2 = pf["tau"], pf["phi12"], pf["E1"], pf["E2"]
     axes[0].plot(t, E1[0], label=f"E1, {name}")
     axes[0].plot(t, E2[0], "--", label=f"E2, {name}")
     axes[1].plot(t, phi12[0], label=name)
