@@ -166,6 +166,7 @@ class Config:
         n = self.n_links  # per-joint settings: one value for all joints or one per joint
         object.__setattr__(self, "drive", self.drive.for_joints(n))
         object.__setattr__(self, "springs", self.springs.for_joints(n))
+        object.__setattr__(self, "solve", self.solve.for_joints(n))
         lo = 4 * self.fourier.harmonics + 1
         if self.quadrature.points < lo:
             raise InputError(

@@ -21,6 +21,7 @@ can hold a :class:`SolveSettings` table.
 from __future__ import annotations
 
 import os
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,17 +34,21 @@ __all__ = ["SolveSettings", "SCREENS"]
 SCREENS: tuple[str, ...] = ("de", "random", "none")
 
 
-def _positions(name: str, value: Any) -> tuple[float, float] | None:
-    return None if value is None else v.pair(name, value)
+def _positions(name: str, value: Any) -> tuple[float, ...] | None:
+    return None if value is None else v.per_joint(name, value)
 
 #: largest torque [N m] / speed [rad/s] limit, class bound [W] and gamma [-] accepted
 LIMIT_MAX = 1e9
 
 
-def _limits(name: str, value: Any) -> tuple[float, float] | None:
+def _limits(name: str, value: Any) -> tuple[float, ...] | None:
     if value is None:
         return None
-    return v.pair(name, value, broadcast=True, above=0.0, within=(None, LIMIT_MAX))
+    out = v.per_joint(name, value, 0.0, LIMIT_MAX)
+    for i, x in enumerate(out):
+        if not x > 0.0:
+            raise InputError(f"{name}[{i}] must be > 0 (allowed range (0, inf)), got {x!r}")
+    return out
 
 
 @dataclass(frozen=True)
@@ -118,8 +123,8 @@ class SolveSettings:
     seed: int = 0
     phi_min: float = 0.0
     gamma: float | None = None
-    tau_max: tuple[float, float] | None = None
-    speed_max: tuple[float, float] | None = None
+    tau_max: tuple[float, ...] | None = None
+    speed_max: tuple[float, ...] | None = None
     fine_factor: int = 16
     eta_rtol: float = 1e-3
     max_refinements: int = 2
@@ -130,8 +135,8 @@ class SolveSettings:
     screen_z: float | None = None
     polish: int = 4
     workers: int | None = 1
-    q_min: tuple[float, float] | None = None
-    q_max: tuple[float, float] | None = None
+    q_min: tuple[float, ...] | None = None
+    q_max: tuple[float, ...] | None = None
     keep_elbow: bool = False
     elbow_margin: float = 0.05
 
@@ -179,7 +184,10 @@ class SolveSettings:
         q_lo = _positions("solve.q_min", self.q_min)
         q_hi = _positions("solve.q_max", self.q_max)
         if q_lo is not None and q_hi is not None:
-            for i in range(2):
+            n = max(len(q_lo), len(q_hi))
+            q_lo = v.fit_joints("solve.q_min", q_lo, n, f"solve.q_max has {n}")
+            q_hi = v.fit_joints("solve.q_max", q_hi, n, f"solve.q_min has {n}")
+            for i in range(n):
                 if not q_hi[i] > q_lo[i]:
                     raise InputError(f"solve.q_max[{i}] must be > solve.q_min[{i}] = "
                                      f"{q_lo[i]}, got {q_hi[i]}")
@@ -189,6 +197,17 @@ class SolveSettings:
             raise InputError(f"solve.keep_elbow must be true or false, got {self.keep_elbow!r}")
         object.__setattr__(self, "elbow_margin",
                            v.in_closed("solve.elbow_margin", self.elbow_margin, 0.0, 1.0))
+
+    def for_joints(self, n: int) -> SolveSettings:
+        """These settings with the per-joint limits for ``n`` joints (one value for all joints,
+        or one per joint)."""
+        names = ("tau_max", "speed_max", "q_min", "q_max")
+        if all(getattr(self, k) is None or len(getattr(self, k)) == n for k in names):
+            return self
+        fitted: dict[str, Any] = {k: None if getattr(self, k) is None else
+                                  v.fit_joints(f"solve.{k}", getattr(self, k), n)
+                                  for k in names}
+        return dataclasses.replace(self, **fitted)
 
     @property
     def screen_half_width(self) -> float:
