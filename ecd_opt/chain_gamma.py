@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 
 from . import _validate as v
 from ._links import as_chain
-from .chain_witness import ChainWitness, interface_witnesses
+from .chain_witness import ChainWitness, WitnessMotion, interface_witnesses
 from .config.core import Config, resolve_config
 from .config.gamma import GammaSettings, t_bounds
 from .errors import InputError
@@ -63,7 +63,8 @@ from .variation.chain_variation import (
     chain_static_extremals,
 )
 
-__all__ = ["ChainGammaResult", "InterfaceRatio", "solve_chain_gamma", "kinetic_bound_21"]
+__all__ = ["ChainGammaResult", "InterfaceRatio", "solve_chain_gamma", "kinetic_bound_21",
+           "kinetic_motion"]
 
 _LOG = logging.getLogger(__name__)
 
@@ -92,6 +93,47 @@ def kinetic_bound_21(arm: ArmParams | ChainParams) -> float:
     """
     one, two = as_chain(arm).links[:2]
     return (one.m * one.lc**2 + one.I) * (two.m * two.lc**2 + two.I) / (two.m * one.l**2 * two.I)
+
+
+def kinetic_motion(arm: ArmParams | ChainParams, amplitude: float, *, omega: float,
+                   hold: float = -np.pi / 2, points: int = 64) -> WitnessMotion:
+    """A fast small oscillation whose ``avg(E_1) / avg(E_2)`` tends to :func:`kinetic_bound_21`.
+
+    ``q_1 = hold + amplitude sin(omega t)``, ``q_2 = -r amplitude sin(omega t)`` with ``r =
+    (D_2)_12 / (D_2)_22`` at ``q_2 = 0``; the links beyond 2 in line with link 2. As
+    ``amplitude -> 0`` with ``amplitude omega -> inf`` the ratio tends to ``kappa``.
+
+    Parameters
+    ----------
+    arm : ArmParams or ChainParams
+        The arm.
+    amplitude : float
+        Amplitude of ``q_1`` [rad], in ``(0, 1]``.
+    omega : float
+        Angular frequency [rad/s], > 0.
+    hold : float
+        Mean of ``q_1`` [rad].
+    points : int
+        Trapezoid nodes (>= 8).
+
+    Returns
+    -------
+    WitnessMotion
+    """
+    chain = as_chain(arm)
+    amplitude = v.positive("amplitude", amplitude, 1.0)
+    omega = v.positive("omega", omega)
+    points = v.integer("points", points, 8, 1 << 16)
+    one, two = chain.links[:2]
+    r = (two.m * (two.lc**2 + one.l * two.lc) + two.I) / (two.m * two.lc**2 + two.I)
+    phase = 2 * np.pi * np.arange(points) / points
+    s, c = np.sin(phase), np.cos(phase)
+    n = chain.n_links
+    theta = np.full((n, points), v.finite("hold", hold) + amplitude * s)
+    dtheta = np.tile(amplitude * omega * c, (n, 1))
+    theta[1:] -= r * amplitude * s
+    dtheta[1:] -= r * amplitude * omega * c
+    return WitnessMotion(omega=omega, theta=theta, dtheta=dtheta)
 
 
 @dataclass(frozen=True)

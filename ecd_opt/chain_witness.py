@@ -38,7 +38,7 @@ at ``theta = hold`` (default ``-pi/2``). Three families:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -52,9 +52,9 @@ from .params import ArmParams, ChainParams
 from .result import ResultContract
 from .status import SolveStatus
 
-__all__ = ["ChainWitness", "spin_witness", "bend_witness", "four_bar_witness",
-           "interface_witnesses", "DEFAULT_SPIN_RATES", "DEFAULT_CRANK_RATES", "DEFAULT_BENDS",
-           "FAMILIES"]
+__all__ = ["ChainWitness", "WitnessMotion", "spin_witness", "bend_witness", "four_bar_witness",
+           "interface_witnesses", "spin_motion", "bend_motion", "four_bar_motion",
+           "DEFAULT_SPIN_RATES", "DEFAULT_CRANK_RATES", "DEFAULT_BENDS", "FAMILIES"]
 
 #: default spin rates omega [rad/s] (up to far beyond the motions of the NLP's box)
 DEFAULT_SPIN_RATES: tuple[float, ...] = (1.0, 10.0, 100.0, 1e3, 1e4)
@@ -66,6 +66,43 @@ DEFAULT_BENDS: tuple[float, ...] = (0.3, 0.1, 0.03, 0.01, 0.003)
 FAMILIES: dict[str, str] = {"spin": "omega^2", "bend": "beta^-2", "four-bar": "omega^2"}
 #: half opening [rad] of the four-bar's reference posture at joints i - 1 and i
 FOUR_BAR_OPENING = 0.6
+
+
+@dataclass(frozen=True)
+class WitnessMotion:
+    """One periodic motion of a witness family at the trapezoid nodes.
+
+    Attributes
+    ----------
+    omega : float
+        Angular frequency [rad/s]; the period is ``T = 2 pi / omega``.
+    theta, dtheta : ndarray (n, N)
+        Absolute link angles [rad] and their rates [rad/s] at the nodes ``t_k = k T / N``.
+    """
+
+    omega: float
+    theta: NDArray[np.float64]
+    dtheta: NDArray[np.float64]
+
+    @property
+    def T(self) -> float:
+        """Period [s]."""
+        return 2 * np.pi / self.omega
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """The node times [s]."""
+        return self.T * np.arange(self.theta.shape[1]) / self.theta.shape[1]
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """Joint angles ``q_k = theta_k - theta_{k-1}`` (n, N) [rad]."""
+        return np.diff(self.theta, axis=0, prepend=0.0)
+
+    @property
+    def dq(self) -> NDArray[np.float64]:
+        """Joint rates (n, N) [rad/s]."""
+        return np.diff(self.dtheta, axis=0, prepend=0.0)
 
 
 @dataclass(frozen=True, repr=False)
@@ -82,14 +119,12 @@ class ChainWitness(ResultContract):
         The links (1-based) whose average energies are divided.
     parameter : {"omega", "beta"}
         The family's parameter, in the order of growth.
-    values : ndarray
+    values : ndarray (K,)
         Its values (``omega`` [rad/s] or ``beta`` [rad]).
-    omega : ndarray
+    omega : ndarray (K,)
         Angular frequency of each member [rad/s] (``T = 2 pi / omega``).
-    E_num_avg, E_den_avg : ndarray
-        The average energies [J].
-    ratio : ndarray
-        ``E_num_avg / E_den_avg`` [-].
+    E_avg, K_avg : ndarray (K, n)
+        Average energy and kinetic energy of every link [J].
     constant : float
         The growth constant: ``ratio ~ constant omega^2`` (spin: ``1/2 (m lc^2 +
         I)_{i+1} / V_i``; four-bar: ``avg(K_i) / (omega^2 V_{i+1})``) or ``ratio ->
@@ -110,21 +145,35 @@ class ChainWitness(ResultContract):
     parameter: str
     values: NDArray[np.float64]
     omega: NDArray[np.float64]
-    E_num_avg: NDArray[np.float64]
-    E_den_avg: NDArray[np.float64]
-    ratio: NDArray[np.float64]
-    constant: float
-    reason: str
-    points: int = field(default=64)
+    E_avg: NDArray[np.float64] = field(repr=False)
+    K_avg: NDArray[np.float64] = field(repr=False)
+    constant: float = 0.0
+    reason: str = ""
+    points: int = 64
 
     _headline: ClassVar[tuple[str, ...]] = ("family", "numerator", "denominator", "values",
                                             "ratio", "unbounded")
-    _json_properties: ClassVar[tuple[str, ...]] = ("unbounded", "law", "label")
+    _json_properties: ClassVar[tuple[str, ...]] = ("unbounded", "law", "label", "ratio")
 
     @property
     def label(self) -> str:
         """``E{a}/E{b}``."""
         return f"E{self.numerator}/E{self.denominator}"
+
+    @property
+    def E_num_avg(self) -> NDArray[np.float64]:
+        """``avg(E_numerator)`` per member [J]."""
+        return self.E_avg[:, self.numerator - 1]
+
+    @property
+    def E_den_avg(self) -> NDArray[np.float64]:
+        """``avg(E_denominator)`` per member [J]."""
+        return self.E_avg[:, self.denominator - 1]
+
+    @property
+    def ratio(self) -> NDArray[np.float64]:
+        """``avg(E_numerator) / avg(E_denominator)`` per member [-]."""
+        return self.E_num_avg / self.E_den_avg
 
     @property
     def law(self) -> str:
@@ -189,41 +238,109 @@ def _interface(arm: ChainParams, interface: int, lowest: int) -> int:
     return v.integer("interface", interface, lowest, n - 1)
 
 
-def _rates(name: str, values: ArrayLike) -> NDArray[np.float64]:
+def _rates(name: str, values: ArrayLike, hi: float | None = None) -> NDArray[np.float64]:
     w = np.atleast_1d(np.asarray(values, dtype=float))
     if w.ndim != 1 or w.size == 0:
         raise InputError(f"{name} must be a non-empty list of positive numbers")
     for k, x in enumerate(w):
-        v.positive(f"{name}[{k}]", x)
+        v.positive(f"{name}[{k}]", x, hi)
     return w
-
-
-def _averages(model: Model, p: NDArray[np.float64], theta: NDArray[np.float64],
-              dtheta: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
-    """Node averages of ``K``, ``V``, ``E`` (each ``(n,)``) of a motion in absolute angles."""
-    n, points = theta.shape
-    q = np.diff(theta, axis=0, prepend=0.0)
-    dq = np.diff(dtheta, axis=0, prepend=0.0)
-    out = model.energies.map(points).call({"q": q, "dq": dq, "p": p})
-    return {k: np.array([float(np.mean(np.asarray(out[f"{k}{j}"]))) for j in range(1, n + 1)])
-            for k in ("K", "V", "E")}
 
 
 def _phase(points: int) -> NDArray[np.float64]:
     return 2 * np.pi * np.arange(points) / points
 
 
-def _witness(family: str, interface: int, pair: tuple[int, int],
-             parameter: tuple[str, NDArray[np.float64]], energies: NDArray[np.float64],
-             growth: tuple[float, str]) -> ChainWitness:
-    """``energies``: ``(members, 3)`` of ``omega``, ``avg(E_num)``, ``avg(E_den)``;
-    ``growth``: the constant and the reason."""
-    (num, den), (name, values), (constant, reason) = pair, parameter, growth
-    return ChainWitness(family=family, interface=interface, numerator=num, denominator=den,
-                        parameter=name, values=values, omega=energies[:, 0].copy(),
-                        E_num_avg=energies[:, 1].copy(), E_den_avg=energies[:, 2].copy(),
-                        ratio=energies[:, 1] / energies[:, 2], constant=float(constant),
-                        reason=reason)
+def _held(n: int, points: int, hold: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    return np.full((n, points), hold), np.zeros((n, points))
+
+
+def spin_motion(chain: ChainParams, interface: int, omega: float, *,
+                hold: float = -np.pi / 2, points: int = 64) -> WitnessMotion:
+    """Links ``1..i`` at ``hold``, links ``i + 1..n`` turning at ``omega`` [rad/s]."""
+    i = interface
+    theta, dtheta = _held(chain.n_links, points, hold)
+    theta[i:] = hold + _phase(points)
+    dtheta[i:] = omega
+    return WitnessMotion(omega=float(omega), theta=theta, dtheta=dtheta)
+
+
+def bend_motion(chain: ChainParams, interface: int, beta: float, *, omega: float,
+                hold: float = -np.pi / 2, points: int = 64) -> WitnessMotion:
+    """Links ``i - 1`` and ``i`` bent by ``beta`` [rad] at joint ``i`` about the straight
+    posture ``hold``, at ``omega`` [rad/s]; the others at ``hold``."""
+    i = interface
+    la, lb = chain.links[i - 2].l, chain.links[i - 1].l
+    theta, dtheta = _held(chain.n_links, points, hold)
+    s, c = np.sin(_phase(points)), np.cos(_phase(points))
+    for row, share in ((i - 2, lb / (la + lb)), (i - 1, -la / (la + lb))):
+        theta[row] += beta * share * s
+        dtheta[row] = beta * share * omega * c
+    return WitnessMotion(omega=float(omega), theta=theta, dtheta=dtheta)
+
+
+def four_bar_motion(chain: ChainParams, interface: int, omega: float, *, crank: float = 0.1,
+                    hold: float = -np.pi / 2, points: int = 64) -> WitnessMotion:
+    """The four-bar of links ``i - 2, i - 1, i`` (joints ``i - 2`` and ``i + 1`` fixed),
+    cranked by ``crank sin(omega t)`` at link ``i - 2``; the others at ``hold``.
+
+    Raises
+    ------
+    InputError
+        When the loop cannot close along the cycle (too large a crank).
+    """
+    i = interface
+    la, lb, lc = (chain.links[k].l for k in (i - 3, i - 2, i - 1))
+    th0 = np.array([hold, hold + FOUR_BAR_OPENING, hold - FOUR_BAR_OPENING])
+    pin = np.stack([np.cos(th0), np.sin(th0)]) @ np.array([la, lb, lc])  # from joint i - 2
+    phase = _phase(points)
+    cr = hold + crank * np.sin(phase)
+    r = pin[:, None] - la * np.stack([np.cos(cr), np.sin(cr)])  # joint i - 1 -> joint i + 1
+    d = np.hypot(r[0], r[1])
+    cos_a = (lb**2 + d**2 - lc**2) / (2 * lb * d)
+    if np.any(np.abs(cos_a) >= 1 - 1e-9):
+        raise InputError(f"crank: {crank:g} rad breaks the four-bar loop of links {i - 2}.."
+                         f"{i} (it cannot close); give a smaller crank amplitude")
+    r0 = pin - la * np.array([np.cos(hold), np.sin(hold)])
+    side = np.sign(np.sin(th0[1] - np.arctan2(r0[1], r0[0])))  # the reference's branch
+    th1 = np.arctan2(r[1], r[0]) + side * np.arccos(cos_a)
+    end = r - lb * np.stack([np.cos(th1), np.sin(th1)])
+    theta3 = np.vstack([cr, np.unwrap(th1), np.unwrap(np.arctan2(end[1], end[0]))])
+    # rates: la n(th_a) w_a + lb n(th_b) w_b + lc n(th_c) w_c = 0, w_a = crank omega cos
+    rates = np.empty((3, points))
+    rates[0] = crank * omega * np.cos(phase)
+    for k in range(points):
+        n0, n1, n2 = (np.array([-np.sin(x), np.cos(x)]) for x in theta3[:, k])
+        rates[1:, k] = np.linalg.solve(np.column_stack([lb * n1, lc * n2]),
+                                       -la * n0 * rates[0, k])
+    theta, dtheta = _held(chain.n_links, points, hold)
+    theta[i - 3:i], dtheta[i - 3:i] = theta3, rates
+    return WitnessMotion(omega=float(omega), theta=theta, dtheta=dtheta)
+
+
+def _averages(model: Model, p: NDArray[np.float64],
+              motions: list[WitnessMotion]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(E_avg, K_avg)``, each ``(members, n)``: node averages along each motion."""
+    n, points = motions[0].theta.shape
+    f = model.energies.map(points)
+    E, K = np.empty((len(motions), n)), np.empty((len(motions), n))
+    for k, m in enumerate(motions):
+        out = f.call({"q": m.q, "dq": m.dq, "p": p})
+        E[k] = [float(np.mean(np.asarray(out[f"E{j}"]))) for j in range(1, n + 1)]
+        K[k] = [float(np.mean(np.asarray(out[f"K{j}"]))) for j in range(1, n + 1)]
+    return E, K
+
+
+def _witness(family: str, pair: tuple[int, int], parameter: tuple[str, NDArray[np.float64]],
+             averages: tuple[NDArray[np.float64], NDArray[np.float64]],
+             motions: list[WitnessMotion], growth: tuple[float, str]) -> ChainWitness:
+    """``pair`` numerator and denominator, ``growth`` the constant and the reason."""
+    (num, den), (name, values), (E, K), (constant, reason) = pair, parameter, averages, growth
+    return ChainWitness(family=family, interface=min(num, den), numerator=num, denominator=den,
+                        parameter=name, values=values,
+                        omega=np.array([m.omega for m in motions]), E_avg=E, K_avg=K,
+                        constant=float(constant), reason=reason,
+                        points=int(motions[0].theta.shape[1]))
 
 
 def spin_witness(
@@ -261,25 +378,14 @@ def spin_witness(
     w = _rates("omegas", omegas)
     hold = v.finite("hold", hold)
     points = v.integer("points", points, 3, 1 << 16)
-    model = _model_for(chain, model)
-    p = chain.to_vector()
-    n = chain.n_links
-    rows = np.empty((w.size, 3))
-    for k, om in enumerate(w):
-        theta = np.full((n, points), hold)
-        dtheta = np.zeros((n, points))
-        theta[i:] = hold + _phase(points)
-        dtheta[i:] = om
-        E = _averages(model, p, theta, dtheta)["E"]
-        rows[k] = (om, E[i], E[i - 1])
+    motions = [spin_motion(chain, i, om, hold=hold, points=points) for om in w]
+    E, K = _averages(_model_for(chain, model), chain.to_vector(), motions)
     link = chain.links[i]
-    V_i = float(rows[0, 2])
-    constant = 0.5 * (link.m * link.lc**2 + link.I) / V_i
+    constant = 0.5 * (link.m * link.lc**2 + link.I) / float(E[0, i - 1])
     reason = (f"links 1..{i} still and link {i + 1} spinning at omega: K{i} = 0 and V{i} is "
               f"constant while avg(K{i + 1}) = 1/2 (m{i + 1} lc{i + 1}^2 + I{i + 1}) omega^2 "
               "grows without bound")
-    return replace(_witness("spin", i, (i + 1, i), ("omega", w), rows, (constant, reason)),
-                   points=points)
+    return _witness("spin", (i + 1, i), ("omega", w), (E, K), motions, (constant, reason))
 
 
 def bend_witness(
@@ -318,28 +424,13 @@ def bend_witness(
     """
     chain = as_chain(arm)
     i = _interface(chain, interface, 2)
-    beta = _rates("bends", bends)
-    for k, b in enumerate(beta):
-        v.positive(f"bends[{k}]", b, 1.0)
+    beta = _rates("bends", bends, 1.0)
     scale = v.positive("omega_scale", omega_scale)
     hold = v.finite("hold", hold)
     points = v.integer("points", points, 8, 1 << 16)
-    model = _model_for(chain, model)
-    p = chain.to_vector()
-    n = chain.n_links
-    la, lb = chain.links[i - 2].l, chain.links[i - 1].l
-    omega = scale / beta**3
-    rows = np.empty((beta.size, 3))
-    s, c = np.sin(_phase(points)), np.cos(_phase(points))
-    for k, (b, om) in enumerate(zip(beta, omega)):
-        theta = np.full((n, points), hold)
-        dtheta = np.zeros((n, points))
-        theta[i - 2] += b * lb / (la + lb) * s
-        dtheta[i - 2] = b * lb / (la + lb) * om * c
-        theta[i - 1] -= b * la / (la + lb) * s
-        dtheta[i - 1] = -b * la / (la + lb) * om * c
-        E = _averages(model, p, theta, dtheta)["E"]
-        rows[k] = (om, E[i - 1], E[i])
+    motions = [bend_motion(chain, i, b, omega=scale / b**3, hold=hold, points=points)
+               for b in beta]
+    E, K = _averages(_model_for(chain, model), chain.to_vector(), motions)
     li, lo = chain.links[i - 1], chain.links[i]
     constant = 4 * (li.m * (li.l - li.lc) ** 2 + li.I) / (lo.m * li.l**2)
     reason = (f"links {i - 1} and {i} oscillate against each other about their straight "
@@ -347,38 +438,7 @@ def bend_witness(
               f"at second order, so avg(K{i + 1}) ~ beta^4 omega^2 while avg(K{i}) ~ beta^2 "
               f"omega^2, and with omega = {scale:g} / beta^3 the ratio tends to "
               f"{constant:.6g} / beta^2")
-    return replace(_witness("bend", i, (i, i + 1), ("beta", beta), rows, (constant, reason)),
-                   points=points)
-
-
-def _four_bar_path(chain: ChainParams, i: int, crank: float, hold: float,
-                   points: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Absolute angles of links ``i-2, i-1, i`` along the crank's cycle (3 x N) and their
-    rates per unit crank rate ``d theta / d(omega t)`` (3 x N)."""
-    la, lb, lc = (chain.links[k].l for k in (i - 3, i - 2, i - 1))
-    th0 = np.array([hold, hold + FOUR_BAR_OPENING, hold - FOUR_BAR_OPENING])
-    e = np.stack([np.cos(th0), np.sin(th0)])
-    pin = e @ np.array([la, lb, lc])  # joint i + 1 relative to joint i - 2
-    cr = hold + crank * np.sin(_phase(points))
-    r = pin[:, None] - la * np.stack([np.cos(cr), np.sin(cr)])
-    d = np.hypot(r[0], r[1])
-    cos_a = (lb**2 + d**2 - lc**2) / (2 * lb * d)
-    if np.any(np.abs(cos_a) >= 1 - 1e-9):
-        raise InputError(f"crank: {crank:g} rad breaks the four-bar loop of links {i - 2}.."
-                         f"{i} (it cannot close); give a smaller crank amplitude")
-    sign = np.sign(np.sin(th0[1] - np.arctan2(pin[1] - la * e[1, 0], pin[0] - la * e[0, 0])))
-    th1 = np.arctan2(r[1], r[0]) + sign * np.arccos(cos_a)
-    end = r - lb * np.stack([np.cos(th1), np.sin(th1)])
-    th2 = np.arctan2(end[1], end[0])
-    theta = np.vstack([cr, np.unwrap(th1), np.unwrap(th2)])
-    # rates: la n(th0) w0 + lb n(th1) w1 + lc n(th2) w2 = 0 with w0 = crank cos(phase)
-    w0 = crank * np.cos(_phase(points))
-    rates = np.empty((3, points))
-    for k in range(points):
-        n0, n1, n2 = (np.array([-np.sin(x), np.cos(x)]) for x in theta[:, k])
-        A = np.column_stack([lb * n1, lc * n2])
-        rates[:, k] = [w0[k], *np.linalg.solve(A, -la * n0 * w0[k])]
-    return theta, rates
+    return _witness("bend", (i, i + 1), ("beta", beta), (E, K), motions, (constant, reason))
 
 
 def four_bar_witness(
@@ -420,26 +480,15 @@ def four_bar_witness(
     crank = v.positive("crank", crank, 1.0)
     hold = v.finite("hold", hold)
     points = v.integer("points", points, 8, 1 << 16)
-    model = _model_for(chain, model)
-    p = chain.to_vector()
-    n = chain.n_links
-    path, rates = _four_bar_path(chain, i, crank, hold, points)
-    rows = np.empty((w.size, 3))
-    K_i = 0.0
-    for k, om in enumerate(w):
-        theta = np.full((n, points), hold)
-        dtheta = np.zeros((n, points))
-        theta[i - 3:i], dtheta[i - 3:i] = path, om * rates
-        avg = _averages(model, p, theta, dtheta)
-        rows[k] = (om, avg["E"][i - 1], avg["E"][i])
-        K_i = float(avg["K"][i - 1]) / om**2
-    V_next = float(rows[0, 2])
+    motions = [four_bar_motion(chain, i, om, crank=crank, hold=hold, points=points)
+               for om in w]
+    E, K = _averages(_model_for(chain, model), chain.to_vector(), motions)
+    constant = float(K[0, i - 1]) / w[0] ** 2 / float(E[0, i])
     reason = (f"links {i - 2}, {i - 1}, {i} with joints {i - 2} and {i + 1} fixed form a "
               f"four-bar linkage (one degree of freedom): they move while link {i + 1} rests, "
               f"K{i + 1} = 0 and avg(E{i}) / avg(E{i + 1}) = (avg(K{i}) + avg(V{i})) / "
               f"V{i + 1} grows like omega^2")
-    return replace(_witness("four-bar", i, (i, i + 1), ("omega", w), rows,
-                            (K_i / V_next, reason)), points=points)
+    return _witness("four-bar", (i, i + 1), ("omega", w), (E, K), motions, (constant, reason))
 
 
 def interface_witnesses(
