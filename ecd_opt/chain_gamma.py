@@ -72,6 +72,8 @@ _LOG = logging.getLogger(__name__)
 SUP_RTOL = 1e-9
 #: an NLP within this (relative) of a static sup found it
 FOUND_RTOL = 1e-6
+#: static extremals listed per interface by the summary (largest E_i / E_{i+1} first)
+SUMMARY_EXTREMALS = 4
 
 
 def kinetic_bound_21(arm: ArmParams | ChainParams) -> float:
@@ -301,10 +303,13 @@ class ChainGammaResult(ResultContract):
         lines.append("static extremals (grad (V_{i+1}/V_i) = 0; joints beyond i + 1 do not "
                      "enter):")
         for ex in self.extremals:
-            for e in ex:
+            for e in ex[:SUMMARY_EXTREMALS]:
                 lines.append(f"  interface {e.interface}: q = {_posture(e.q, e.active_joints)}"
                              f"  E{e.interface}/E{e.interface + 1} = {e.ratio:.9g}  "
                              f"{e.kind} of V{e.interface + 1}/V{e.interface}")
+            if len(ex) > SUMMARY_EXTREMALS:
+                lines.append(f"  interface {ex[0].interface}: ... and {len(ex) - SUMMARY_EXTREMALS}"
+                             " more (all in --json)")
         lines.append(self.message)
         return "\n".join(lines)
 

@@ -228,8 +228,7 @@ def test_gamma_problem_solve_refuses_a_chain(chain3):
         problem.solve(chain3.arm)
 
 
-@pytest.mark.parametrize("command", ["solve", "gamma", "variation", "classify", "reproduce",
-                                     "sweep", "evaluate"])
+@pytest.mark.parametrize("command", ["solve", "classify", "reproduce", "sweep", "evaluate"])
 def test_every_command_refuses_a_chain_with_exit_2(command, tmp_path, capsys):
     from ecd_opt.cli.main import main
 

@@ -119,6 +119,9 @@ class ChainPointAnalysis(ResultContract):
         The interface's static extremals (when requested).
     arm : ChainParams
         The arm analysed.
+    integrated : bool
+        False when ``P`` is singular: the Jacobi system was not integrated and the
+        verdict is Legendre's (``PinvQ_eigenvalues`` are NaN).
     """
 
     interface: int
@@ -136,6 +139,7 @@ class ChainPointAnalysis(ResultContract):
     jacobi: JacobiResult
     extremals: tuple[ChainStaticExtremal, ...] = field(default=())
     arm: ChainParams | None = None
+    integrated: bool = True
 
     _headline: ClassVar[tuple[str, ...]] = ("interface", "q", "ratio", "conjugate_point",
                                             "verdict")
@@ -209,10 +213,16 @@ class ChainPointAnalysis(ResultContract):
             *([f"joints {k + 1}..{n} do not enter E{i}, E{i + 1}: their rows of P, Q are zero "
                f"and the test runs on joints 1..{k}"] if k < n else []),
             f"eigenvalues of P: {_vec(self.P_eigenvalues)}; of Q: {_vec(self.Q_eigenvalues)}",
-            f"eigenvalues of P^-1 Q: {_vec(self.PinvQ_eigenvalues)}",
+            f"eigenvalues of P^-1 Q: {_vec(self.PinvQ_eigenvalues)}" if self.integrated
+            else "eigenvalues of P^-1 Q: not defined (P singular)",
             f"Euler-Lagrange residual {np.array2string(self.el_residual, precision=3)}",
-            self.jacobi.summary() if self.is_extremal else f"verdict: {self.message}",
         ]
+        if not self.is_extremal:
+            lines.append(f"verdict: {self.message}")
+        elif self.integrated:
+            lines.append(self.jacobi.summary())
+        else:
+            lines += [f"Jacobi test: {self.jacobi.message}", f"verdict: {self.verdict}"]
         if self.extremals:
             lines.append(f"static extremals of interface {i} (grad (V{i + 1}/V{i}) = 0):")
             for e in self.extremals:
@@ -294,4 +304,5 @@ def analyse_chain_static_point(
         PinvQ_eigenvalues=(np.full(k, np.nan) if singular
                            else np.linalg.eigvals(np.linalg.solve(P, Q))),
         el_residual=d["el_residual"], jacobi=jac, extremals=extremals, arm=chain,
+        integrated=not singular,
     )
