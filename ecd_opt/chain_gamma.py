@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _validate as v
+from ._io import to_jsonable
 from ._links import as_chain
 from .chain_witness import ChainWitness, WitnessMotion, interface_witnesses
 from .config.core import Config, resolve_config
@@ -202,8 +203,6 @@ class InterfaceRatio:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (``sup`` is ``null`` when unbounded)."""
-        from ._io import to_jsonable
-
         return dict(to_jsonable({
             "label": self.label, "interface": self.interface, "numerator": self.numerator,
             "denominator": self.denominator, "finite": self.finite, "sup": self.sup,

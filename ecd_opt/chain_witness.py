@@ -8,7 +8,8 @@ A chain of ``n`` links; ``theta_k = q_1 + ... + q_k`` the absolute angle of link
 and ``i + 1`` (joint ``i + 1``); ``gamma_{b,a} = sup avg(E_a) / avg(E_b)``.
 Each family is a periodic motion of period ``T = 2 pi / omega`` [s], averaged
 by the periodic trapezoid rule on ``points`` nodes; links not named are held
-at ``theta = hold`` (default ``-pi/2``). Three families:
+at ``theta = hold``, ``-pi/2`` (hanging; the motion functions take another). Three
+families:
 
 - **spin** (``gamma_{i,i+1} = sup avg(E_{i+1}) / avg(E_i)``, every interface):
   links ``1..i`` still, link ``i + 1`` spins, ``theta_{i+1} = hold + omega t``
@@ -394,7 +395,6 @@ def bend_witness(
     bends: ArrayLike = DEFAULT_BENDS,
     *,
     omega_scale: float = 1.0,
-    hold: float = -np.pi / 2,
     points: int = 64,
     model: Model | None = None,
 ) -> ChainWitness:
@@ -411,8 +411,6 @@ def bend_witness(
         decreasing for a growing ratio.
     omega_scale : float
         ``omega = omega_scale / beta^3`` [rad/s], > 0.
-    hold : float
-        Absolute angle of the straight posture and of the other links [rad].
     points : int
         Trapezoid nodes per period (>= 8).
     model : Model, optional
@@ -426,10 +424,8 @@ def bend_witness(
     i = _interface(chain, interface, 2)
     beta = _rates("bends", bends, 1.0)
     scale = v.positive("omega_scale", omega_scale)
-    hold = v.finite("hold", hold)
     points = v.integer("points", points, 8, 1 << 16)
-    motions = [bend_motion(chain, i, b, omega=scale / b**3, hold=hold, points=points)
-               for b in beta]
+    motions = [bend_motion(chain, i, b, omega=scale / b**3, points=points) for b in beta]
     E, K = _averages(_model_for(chain, model), chain.to_vector(), motions)
     li, lo = chain.links[i - 1], chain.links[i]
     constant = 4 * (li.m * (li.l - li.lc) ** 2 + li.I) / (lo.m * li.l**2)
@@ -447,7 +443,6 @@ def four_bar_witness(
     omegas: ArrayLike = DEFAULT_CRANK_RATES,
     *,
     crank: float = 0.1,
-    hold: float = -np.pi / 2,
     points: int = 64,
     model: Model | None = None,
 ) -> ChainWitness:
@@ -463,8 +458,6 @@ def four_bar_witness(
         Crank rates [rad/s], each > 0, increasing for a growing ratio.
     crank : float
         Crank amplitude [rad] in ``(0, 1]``; the loop must close along the cycle.
-    hold : float
-        Absolute angle of the other links and of the reference posture [rad].
     points : int
         Trapezoid nodes per period (>= 8).
     model : Model, optional
@@ -478,10 +471,8 @@ def four_bar_witness(
     i = _interface(chain, interface, 3)
     w = _rates("omegas", omegas)
     crank = v.positive("crank", crank, 1.0)
-    hold = v.finite("hold", hold)
     points = v.integer("points", points, 8, 1 << 16)
-    motions = [four_bar_motion(chain, i, om, crank=crank, hold=hold, points=points)
-               for om in w]
+    motions = [four_bar_motion(chain, i, om, crank=crank, points=points) for om in w]
     E, K = _averages(_model_for(chain, model), chain.to_vector(), motions)
     constant = float(K[0, i - 1]) / w[0] ** 2 / float(E[0, i])
     reason = (f"links {i - 2}, {i - 1}, {i} with joints {i - 2} and {i + 1} fixed form a "

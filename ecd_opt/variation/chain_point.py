@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _validate as v
 from .._links import as_chain
 from ..errors import InputError
-from ..model import Model, build_chain_model
+from ..model import build_chain_model
 from ..params import ArmParams, ChainParams
 from ..result import ResultContract
 from ..status import SolveStatus
@@ -243,7 +243,6 @@ def analyse_chain_static_point(
     horizon: float = DEFAULT_HORIZON,
     with_extremals: bool = False,
     variation: ChainSecondVariation | None = None,
-    model: Model | None = None,
     strict: bool = False,
 ) -> ChainPointAnalysis:
     """Second variation of ``F = E_{i+1} / E_i`` and Jacobi's test at a static state.
@@ -261,9 +260,8 @@ def analyse_chain_static_point(
     with_extremals : bool
         Also list the interface's static extremals (always when ``q`` is ``None``).
     variation : ChainSecondVariation, optional
-        Reuse built Functions (of this arm's ``n`` and ``interface``).
-    model : Model, optional
-        The chain's model to build them from (ignored with ``variation``).
+        Reuse built Functions (of this arm's ``n`` and ``interface``; default: built
+        from :func:`ecd_opt.model.build_chain_model`).
     strict : bool
         Raise :class:`~ecd_opt.errors.SolverError` when the Jacobi integration fails.
 
@@ -279,8 +277,7 @@ def analyse_chain_static_point(
         _log.warning("a Jacobi horizon of %g s takes roughly %.0f s to integrate",
                      horizon, horizon * SECONDS_PER_HORIZON_SECOND)
     if variation is None:
-        variation = build_chain_second_variation(
-            build_chain_model(n) if model is None else model, i)
+        variation = build_chain_second_variation(build_chain_model(n), i)
     if (variation.n_links, variation.interface) != (n, i):
         raise InputError(f"variation: built for {variation.n_links} links and interface "
                          f"{variation.interface}, not {n} and {i}")
