@@ -228,10 +228,10 @@ def test_gamma_problem_solve_refuses_a_chain(chain3):
         problem.solve(chain3.arm)
 
 
-@pytest.mark.parametrize("command", ["solve", "gamma", "variation", "classify", "reproduce",
-                                     "sweep"])
+@pytest.mark.parametrize("command", ["solve", "classify", "reproduce", "sweep"])
 def test_every_command_refuses_a_chain_with_exit_2(command, tmp_path, capsys):
-    """Every command but ``evaluate`` (tests/test_chain_figures.py) refuses."""
+    """Every command but ``evaluate`` (tests/test_chain_figures.py), ``gamma`` and
+    ``variation`` (tests/test_chain_gamma.py, test_chain_variation.py) refuses."""
     from ecd_opt.cli.main import main
 
     rows = ", ".join("{ " + ", ".join(f"{k} = {x!r}" for k, x in link.items()) + " }"

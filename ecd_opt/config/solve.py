@@ -20,8 +20,8 @@ can hold a :class:`SolveSettings` table.
 
 from __future__ import annotations
 
-import os
 import dataclasses
+import os
 from dataclasses import dataclass
 from typing import Any
 
