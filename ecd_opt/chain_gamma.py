@@ -53,6 +53,7 @@ from .chain_witness import ChainWitness, WitnessMotion, interface_witnesses
 from .config.core import Config, resolve_config
 from .config.gamma import GammaSettings, t_bounds
 from .errors import InputError
+from .gamma import kinetic_bound_21
 from .model import Model, build_chain_model
 from .pair_ratio import PairRatioProblem, PairSupResult
 from .params import ArmParams, ChainParams
@@ -75,27 +76,6 @@ SUP_RTOL = 1e-9
 FOUND_RTOL = 1e-6
 #: static extremals listed per interface by the summary (largest E_i / E_{i+1} first)
 SUMMARY_EXTREMALS = 4
-
-
-def kinetic_bound_21(arm: ArmParams | ChainParams) -> float:
-    """``kappa = sup K_1 / K_2 = (m_1 lc_1^2 + I_1) (m_2 lc_2^2 + I_2) / (m_2 l_1^2 I_2)``.
-
-    ``K_1 = 1/2 k_1 q_1'^2`` and ``K_2 = 1/2 dq^T D_2 dq`` with ``det D_2 = m_2 l_1^2
-    (m_2 lc_2^2 sin^2 q_2 + I_2)``, so ``K_1 / K_2 <= k_1 (D_2)_22 / det D_2``, largest
-    at ``sin q_2 = 0`` with ``q_2' / q_1' = -(D_2)_12 / (D_2)_22``.
-
-    Parameters
-    ----------
-    arm : ArmParams or ChainParams
-        The arm (links 1 and 2 are used).
-
-    Returns
-    -------
-    float
-        ``kappa`` [-].
-    """
-    one, two = as_chain(arm).links[:2]
-    return (one.m * one.lc**2 + one.I) * (two.m * two.lc**2 + two.I) / (two.m * one.l**2 * two.I)
 
 
 def kinetic_motion(arm: ArmParams | ChainParams, amplitude: float, *, omega: float,

@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from . import _validate as v
 from ._cache import cached
+from ._links import as_chain
 from ._nlp import NlpSolver
 from ._nodes import node_states
 from .config.core import Config, require_two_links, resolve_config
@@ -49,7 +50,7 @@ from .result import ResultContract, StartRecord, raise_or_warn
 from .status import SolveStatus
 
 __all__ = ["GammaSettings", "GammaStart", "GammaResult", "GammaProblem", "solve_gamma",
-           "energy_average_function", "shared_gamma_problem"]
+           "energy_average_function", "shared_gamma_problem", "kinetic_bound_21"]
 
 _LOG = logging.getLogger(__name__)
 
@@ -78,7 +79,11 @@ class GammaResult(ResultContract):
     seconds : float
         Wall time of all solves [s].
     gamma_21 : float
-        ``sup avg(E1) / avg(E2)`` found [-].
+        ``sup avg(E1) / avg(E2)`` [-]: the larger of the multi-start's best
+        ratio over its box and, for the free problem, the kinetic bound
+        ``kappa`` (:func:`kinetic_bound_21`), which fast small oscillations
+        approach without attaining (no box of finitely many harmonics and a
+        least period holds them).
     E1_avg, E2_avg : float
         The averages at the optimiser [J].
     T : float
@@ -105,6 +110,11 @@ class GammaResult(ResultContract):
         ``"c[k]"`` / ``"z[k]"`` on the coefficient box); empty when static.
         A coefficient at the box means the sup over that box is not an
         interior optimum: it grows with the box (fast motions).
+    box_sup : float
+        The multi-start's best ``avg(E1) / avg(E2)`` over its box [-]
+        (``E1_avg / E2_avg``).
+    kinetic_bound : float
+        ``kappa`` of the free problem (NaN when task-constrained) [-].
     """
 
     success: bool
@@ -125,6 +135,16 @@ class GammaResult(ResultContract):
     starts: tuple[StartRecord, ...] = ()
     seed: int = 0
     active_bounds: tuple[str, ...] = ()
+    box_sup: float = float("nan")
+    kinetic_bound: float = float("nan")
+
+    @property
+    def attained(self) -> str:
+        """Where the sup is reached: ``"static"`` (at rest), ``"moving"`` (a motion in the
+        box) or ``"fast motions"`` (the kinetic bound, approached, not attained)."""
+        if np.isfinite(self.kinetic_bound) and self.kinetic_bound > self.box_sup:
+            return "fast motions"
+        return "static" if self.static else "moving"
 
     @property
     def n_failed(self) -> int:
@@ -134,7 +154,7 @@ class GammaResult(ResultContract):
     _headline: ClassVar[tuple[str, ...]] = (
         "gamma_21", "E1_avg", "E2_avg", "static", "q_static", "T", "task_constrained",
         "n_failed")
-    _json_properties: ClassVar[tuple[str, ...]] = ("n_failed",)
+    _json_properties: ClassVar[tuple[str, ...]] = ("n_failed", "attained")
 
     @property
     def stats(self) -> dict[str, Any]:
@@ -158,6 +178,11 @@ class GammaResult(ResultContract):
             f"gamma_21 ({kind})  {self.gamma_21:.9g}   [{self.status.value}: {self.message}]",
             f"E1_avg / E2_avg     {self.E1_avg:.9g} J / {self.E2_avg:.9g} J",
         ]
+        if self.attained == "fast motions":
+            lines.append(
+                f"attained            by fast small oscillations only: the kinetic bound "
+                f"kappa = {self.kinetic_bound:.9g} exceeds the best motion in the box "
+                f"({self.box_sup:.9g}); gamma_21 is the sup, not a maximum")
         if self.static:
             lines.append(
                 f"optimiser           static at q = ({self.q_static[0]:.6f}, "
@@ -354,6 +379,8 @@ class GammaProblem:
         q0 = (np.array([c[0], c[nj]]) + np.pi) % (2 * np.pi) - np.pi
         static = amp < STATIC_TOL and not self.task_constrained
         success = bool(ok)
+        kappa = (float("nan") if self.task_constrained
+                 else kinetic_bound_21(ArmParams.from_vector(p_arm)))
         if not success:
             raise_or_warn(f"gamma NLP: none of {len(starts)} starts converged "
                           f"(best: {best.message})", strict, stacklevel=4)
@@ -361,11 +388,13 @@ class GammaProblem:
             success=success, status=best.status, message=best.message,
             iterations=sum(s.iterations for s in starts),
             seconds=sum(s.seconds for s in starts),
-            gamma_21=E1 / E2, E1_avg=E1, E2_avg=E2, T=best.T, static=static,
+            gamma_21=E1 / E2 if not kappa > E1 / E2 else kappa, E1_avg=E1, E2_avg=E2,
+            T=best.T, static=static,
             harmonic_amplitude=amp, q_static=q0, coefficients=c,
             task_constrained=self.task_constrained, best_index=best.index,
             starts=tuple(starts), seed=settings.seed,
             active_bounds=() if static else self._active_bounds(bx, settings),
+            box_sup=E1 / E2, kinetic_bound=kappa,
         )
 
 
@@ -440,3 +469,27 @@ def shared_gamma_problem(config: Config) -> GammaProblem:
     return cached(key, lambda: GammaProblem.build(
         harmonics=config.fourier.harmonics, points=config.quadrature.points,
         tb_fraction=config.task.tb_fraction, model=shared_arm_model()))
+
+
+def kinetic_bound_21(arm: ArmParams | ChainParams) -> float:
+    """``kappa = sup K_1 / K_2 = (m_1 lc_1^2 + I_1) (m_2 lc_2^2 + I_2) / (m_2 l_1^2 I_2)``.
+
+    ``K_1 = 1/2 k_1 q_1'^2`` and ``K_2 = 1/2 dq^T D_2 dq`` with ``det D_2 = m_2 l_1^2
+    (m_2 lc_2^2 sin^2 q_2 + I_2)``, so ``K_1 / K_2 <= k_1 (D_2)_22 / det D_2``, largest
+    at ``sin q_2 = 0`` with ``q_2' / q_1' = -(D_2)_12 / (D_2)_22``. Fast small
+    oscillations there make ``avg(E_1) / avg(E_2)`` tend to it (the potential energies
+    stay bounded, the kinetic ones grow), so ``gamma_21 >= kappa``, and by the mediant
+    inequality ``gamma_21 = max(max_q V_1 / V_2, kappa)``.
+
+    Parameters
+    ----------
+    arm : ArmParams or ChainParams
+        The arm (links 1 and 2 are used).
+
+    Returns
+    -------
+    float
+        ``kappa`` [-].
+    """
+    one, two = as_chain(arm).links[:2]
+    return (one.m * one.lc**2 + one.I) * (two.m * two.lc**2 + two.I) / (two.m * one.l**2 * two.I)

@@ -223,3 +223,22 @@ def test_cli_gamma_bad_T_bounds_in_config(capsys, tmp_path):
     assert main(["gamma", "--config", str(cfg)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "T_min" in err
+
+
+def test_the_kinetic_bound_is_gamma_21_when_it_exceeds_every_motion_in_the_box(model):
+    """With I2 = 0.002 kappa = 52.85 > the box optimum: gamma_21 is kappa (approached by fast
+    small oscillations: the chain witness of tests/test_chain_gamma.py); the paper's arm keeps
+    its static 2.18666667."""
+    from ecd_opt.gamma import kinetic_bound_21
+
+    arm = ArmParams(I2=0.002)
+    kappa = kinetic_bound_21(arm)
+    assert kappa == pytest.approx((0.16**2 + 1.0) * (0.25**2 + 0.002) / (0.8**2 * 0.002))
+    cfg = Config(arm=arm)
+    res = solve_gamma(cfg, model=model, starts=2)
+    assert res.box_sup < kappa and res.gamma_21 == kappa and res.attained == "fast motions"
+    assert "kinetic bound" in res.summary()
+    paper = solve_gamma(Config(), model=model, starts=2)
+    assert paper.attained == "static" and paper.gamma_21 == paper.box_sup
+    assert paper.kinetic_bound == pytest.approx(kinetic_bound_21(ArmParams()))
+    assert paper.kinetic_bound < paper.gamma_21
