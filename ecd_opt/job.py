@@ -31,6 +31,7 @@ import numpy as np
 
 from ._side import SideProcess
 from .config.core import Config
+from .efficiency.continuation import HarmonicContinuation, continue_pair, probe_next_level
 from .efficiency.limits import diagnose_limits
 from .efficiency.pair import price_of_second_law, solve_pair
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
@@ -86,6 +87,14 @@ class JobResult(ResultContract):
     springs : dict or None
         With ``[springs]`` on: :func:`~ecd_opt.efficiency.springs.spring_summary`
         of the ECD optimum (spring, its energy and torque, the saving).
+    harmonics : HarmonicContinuation or None
+        ``eta`` against the harmonics: with ``[fourier] harmonics = "auto"``
+        the continuation the two optima come from (then :attr:`config` is
+        the config of its last level, with that many harmonics and nodes:
+        the one that evaluates the stored optima); with ``next_level`` the
+        probe of one level above (the optima stay those of the config).
+    problem : EfficiencyProblem or None
+        The problem the optima were solved on (not written by :meth:`to_dict`).
     """
 
     success: bool
@@ -103,11 +112,13 @@ class JobResult(ResultContract):
     rigid: EfficiencyResult | None = None
     springs: dict[str, Any] | None = None
     spring_report: SpringReport | None = field(default=None, compare=False)
+    harmonics: HarmonicContinuation | None = None
+    problem: EfficiencyProblem | None = field(default=None, compare=False, repr=False)
 
     _headline: ClassVar[tuple[str, ...]] = ("gamma", "gamma_source", "eta_with_ecd",
                                             "eta_without_ecd", "delta_eta")
     _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21",)
-    _json_exclude: ClassVar[tuple[str, ...]] = ("spring_report",)
+    _json_exclude: ClassVar[tuple[str, ...]] = ("spring_report", "problem")
 
     @property
     def price(self) -> dict[str, Any]:
@@ -170,6 +181,7 @@ class JobResult(ResultContract):
             lines.append("price of the second law: not available (an optimum is not verified; "
                          "result.json holds the solver's last iterates)")
         lines += _spring_lines(self.springs)
+        lines += _harmonics_lines(self.harmonics)
         lines += [f"local optima {what}: {r.landscape_line()}"
                   for what, r in (("with ECD", a), ("without ECD", b))]
         lines += [f"note: {n}" for n in self.notes]
@@ -186,8 +198,12 @@ def run_job(
     strict: bool = False,
     progress: Progress | None = None,
     side: SideProcess | None = None,
+    next_level: bool = False,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
+
+    With ``[fourier] harmonics = "auto"`` both optima are then continued to
+    more harmonics (:func:`~ecd_opt.efficiency.continuation.continue_pair`).
 
     Parameters
     ----------
@@ -213,6 +229,10 @@ def run_job(
         (:func:`ecd_opt.efficiency.pair.warm_problem`): the solve without ECD
         runs there while this process solves the ECD problem (the same
         answers as without it).
+    next_level : bool
+        With a fixed number of harmonics, also solve the level above once
+        from the ECD optimum (:func:`~ecd_opt.efficiency.continuation.probe_next_level`):
+        what more harmonics would give (``ecd-opt solve`` does).
 
     Returns
     -------
@@ -240,11 +260,23 @@ def run_job(
                       progress=progress)
     stats.update(pair.stats)
     res_ecd, res_free, rigid = pair.with_ecd, pair.without_ecd, pair.rigid
+    problem, harmonics, solved = pair.problem, None, config
+    t = time.perf_counter()
+    if config.fourier.auto:  # the pair followed up the ladder of harmonics
+        cont = continue_pair(pair, gamma, config, progress=progress)
+        res_ecd, res_free, problem = cont.with_ecd, cont.without_ecd, cont.problem
+        harmonics = cont.continuation
+        solved = problem.config
+    elif next_level:
+        harmonics = probe_next_level(res_ecd, gamma, config, model=model)
+        if harmonics is not None:
+            _say(progress, f"more harmonics: {harmonics.message}")
+    stats["harmonics_seconds"] = time.perf_counter() - t
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
-    if limited and not res_ecd.success and pair.problem is not None:
-        notes.append(diagnose_limits(pair.problem, config, gamma).message())
+    if limited and not res_ecd.success and problem is not None:
+        notes.append(diagnose_limits(problem, solved, gamma).message())
         _say(progress, notes[-1])
     parts = [(gres.success if gres is not None else True,
               gres.status if gres is not None else SolveStatus.SOLVED,
@@ -257,9 +289,9 @@ def run_job(
     for w in notes:
         logger.info("%s", w)
     report = summary = None
-    if config.springs.enabled and pair.problem is not None:
+    if config.springs.enabled and problem is not None:
         qA, qB = config.task.joint_endpoints(config.arm)
-        ev = dataclasses.replace(pair.problem.evaluator, config=config, qA=qA, qB=qB)
+        ev = dataclasses.replace(problem.evaluator, config=solved, qA=qA, qB=qB)
         report = spring_report(ev, res_ecd.trajectory, res_ecd.spring)
         summary = spring_summary(report, config.springs.mode, res_ecd, rigid)
     if failed and strict:
@@ -267,8 +299,9 @@ def run_job(
     return JobResult(
         success=not failed, status=status, message=message, stats=stats, gamma=gamma,
         gamma_source=source, gamma_result=gres, with_ecd=res_ecd, without_ecd=res_free,
-        price_of_second_law=price_of_second_law(res_ecd, res_free), config=config,
+        price_of_second_law=price_of_second_law(res_ecd, res_free), config=solved,
         notes=tuple(notes), rigid=rigid, springs=summary, spring_report=report,
+        harmonics=harmonics, problem=problem,
     )
 
 
@@ -291,6 +324,15 @@ def _spring_lines(s: dict[str, Any] | None) -> list[str]:
     else:
         lines.append("  saving against the rigid arm: not available (an optimum is not verified)")
     return lines
+
+
+def _harmonics_lines(h: HarmonicContinuation | None) -> list[str]:
+    if h is None:
+        return []
+    if h.probe:
+        return [f"more harmonics: {h.message}", f"  {h.verdict}"]
+    return ["eta against the harmonics (with ECD):", *(f"  {x}" for x in h.table()),
+            f"  {h.message}", f"  {h.verdict}"]
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,

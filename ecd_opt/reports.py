@@ -9,7 +9,9 @@ Notation
 ECD with the prefix ``free_``; with ``[springs]`` on, also
 ``springs_spring_torque``, ``springs_spring_energy``, ``springs_motor_torque``
 and ``springs_motor_torque_rigid`` (:class:`~ecd_opt.efficiency.springs.SpringReport`)
-and the figures ``spring_torques.png``, ``spring_energy.png``. ``result.json`` is
+and the figures ``spring_torques.png``, ``spring_energy.png``; with a
+harmonic continuation or the probe of the next level, ``harmonics.png``
+(``eta`` against the harmonics, :data:`HARMONICS_FIGURE`). ``result.json`` is
 :meth:`ecd_opt.job.JobResult.to_dict`. Every file is written atomically
 (:mod:`ecd_opt._io`); the figures come from :mod:`ecd_opt.plotting`,
 imported only when figures are written.
@@ -35,7 +37,7 @@ from .job import JobResult
 from .model import ArmModel, build_arm_model
 from .series import TrajectorySeries, trajectory_series
 
-__all__ = ["write_job_outputs", "import_plotting", "FIGURE_NAMES"]
+__all__ = ["write_job_outputs", "import_plotting", "FIGURE_NAMES", "HARMONICS_FIGURE"]
 
 logger = logging.getLogger(__name__)
 
@@ -43,6 +45,9 @@ logger = logging.getLogger(__name__)
 FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
                                  "path.png", "torque_speed.png", "input_energy.png",
                                  "eta_T.png", "landscape.png", "cycle.gif", "cycle.html")
+#: the figure of ``eta`` against the harmonics, written when the job has a continuation or a
+#: probe of the next level (:attr:`ecd_opt.job.JobResult.harmonics`)
+HARMONICS_FIGURE = "harmonics.png"
 #: fixed periods of ``eta_T.png`` (re-optimised over z at each)
 ETA_T_POINTS = 5
 #: cycle figures this process draws after ``eta_T.png`` while a second process draws the
@@ -94,6 +99,8 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
     """
     out = Path(out_dir)
     model = build_arm_model() if model is None else model
+    if result.problem is not None:  # the problem the optima were solved on (auto: the last level)
+        problem = result.problem
     fine = None if problem is None else problem.evaluator.fine  # built: reuse its nodes
     series = trajectory_series(result.with_ecd, config=result.config, model=model,
                                averages=fine)
@@ -129,6 +136,11 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
                     logger.warning("%s: drawing the cycle figures in this process", exc)
                     cycle = [*draw(names=there), *cycle]
         paths += [*cycle, eta_t, landscape]
+        if result.harmonics is not None:
+            from .plotting import write_harmonics_figure
+
+            paths.append(write_harmonics_figure(
+                out / HARMONICS_FIGURE, [lv.to_dict() for lv in result.harmonics.levels]))
         if report is not None:
             from .plotting import write_spring_figures
 

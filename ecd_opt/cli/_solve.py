@@ -1,7 +1,10 @@
 """``ecd-opt solve``: the main job on the configured task.
 
 Computes ``gamma_21`` (unless ``solve.gamma`` is set), the most efficient
-cycle with and without the ECD constraints, prints a short table (or
+cycle with and without the ECD constraints (with ``[fourier] harmonics =
+"auto"`` continued to more harmonics; with a fixed number, the level above
+is solved once from the ECD optimum and its ``eta`` printed: what more
+harmonics would give), prints a short table (or
 ``result.json`` with ``--json``) and writes ``result.json``,
 ``trajectory.npz`` and the figures into ``--out`` (default
 ``ecd-results/``); the folder is replaced as a whole at the end (an earlier
@@ -27,11 +30,12 @@ from .._rundir import run_folder
 from .._side import SideProcess, side_process_pays
 from ..config.core import Config
 from ..config.size import check_solve_size
+from ..efficiency.ladder import rung_config
 from ..efficiency.pair import warm_problem
 from ..efficiency.problem import EfficiencyProblem
 from ..job import run_job
 from ..model import build_arm_model
-from ..reports import FIGURE_NAMES, import_plotting, write_job_outputs
+from ..reports import FIGURE_NAMES, HARMONICS_FIGURE, import_plotting, write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit, progress_printer
 
 NAME = "solve"
@@ -39,7 +43,7 @@ HELP = "the most efficient cycle with and without the ECD constraints (the main 
 
 DEFAULT_OUT = "ecd-results"
 #: every file a run writes: an existing folder of only these is an earlier run
-OUTPUT_NAMES = ("result.json", "trajectory.npz", *FIGURE_NAMES)
+OUTPUT_NAMES = ("result.json", "trajectory.npz", *FIGURE_NAMES, HARMONICS_FIGURE)
 _log = logging.getLogger(__name__)
 
 
@@ -59,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
     starts = None if args.starts is None else v.integer("--starts", _int(args.starts), 1, 1000)
     config = config_from(args)
     check_solve_size(config)
+    if config.fourier.auto:  # the last level of the continuation must be solvable too
+        check_solve_size(rung_config(config, config.fourier.max_harmonics))
     plots = not args.no_plots
     with run_folder(args.out, known=OUTPUT_NAMES, command="solve") as stage, \
             job_side_process(config, plots=plots, started=getattr(args, "started_side", None)) \
@@ -67,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         model = build_arm_model()
         problem = EfficiencyProblem.build(config, model=model)  # built once: job and figures
         result = run_job(config, starts=starts, model=model, problem=problem, progress=progress,
-                         side=side)
+                         side=side, next_level=True)
         paths = write_job_outputs(result, stage, plots=plots, model=model, problem=problem,
                                   progress=progress, side_process=True, side=side)
         if getattr(args, "keep", None) is not None:  # freed by the script's quick exit

@@ -6,7 +6,8 @@ task of ``docs/conventions.md``):
 - ``[arm]``: ``m1 m2 I1 I2 l1 l2 lc1 lc2 H g`` (:class:`~ecd_opt.params.ArmParams`)
 - ``[task]``: ``A = [x, y]``, ``B = [x, y]``, ``force = [fx, fy]``, ``elbow``,
   ``tb_fraction`` (:class:`~ecd_opt.task.Task`)
-- ``[fourier]``: ``harmonics`` (:class:`FourierSettings`)
+- ``[fourier]``: ``harmonics`` (a number or ``"auto"``), ``max_harmonics``,
+  ``harmonics_rtol`` (:class:`FourierSettings`)
 - ``[quadrature]``: ``points`` (:class:`QuadratureSettings`)
 - ``[drive]``: ``model``, ``R``, ``k``, ``gear``, ``regen``, ``rotor_inertia``,
   ``viscous``, ``coulomb``, ``v_s``, ``bus`` of the drive that defines the
@@ -55,30 +56,73 @@ else:  # pragma: no cover
 
 #: old name of the [drive] table, still accepted
 _OLD_DRIVE = "efficiency"
+#: harmonics of the global efficiency solve (the paper's 4); more are reached by continuation
+BASE_HARMONICS = 4
+#: the value of ``fourier.harmonics`` that asks for a harmonic continuation
+AUTO = "auto"
 #: default quadrature nodes: N vs 2N agree to ~1e-12 relative on the default task
 DEFAULT_POINTS = 64
 #: most nodes of the fine verification grid, ``solve.fine_factor * quadrature.points`` (the
 #: largest grid the cycle averages are built on)
 FINE_MAX = 1 << 16
 
-__all__ = ["DEFAULT_POINTS", "FINE_MAX", "TABLE_TYPES", "Config", "FourierSettings",
-           "QuadratureSettings", "build_table", "load_config"]
+__all__ = ["AUTO", "BASE_HARMONICS", "DEFAULT_POINTS", "FINE_MAX", "TABLE_TYPES", "Config",
+           "FourierSettings", "QuadratureSettings", "build_table", "load_config"]
 
 
 @dataclass(frozen=True)
 class FourierSettings:
-    """``[fourier]``: ``harmonics`` m of the joint Fourier series (2 to 64).
+    """``[fourier]``: the harmonics ``m`` of the joint Fourier series, or ``"auto"``.
+
+    With ``harmonics = "auto"`` the efficiency solve is global at
+    :data:`BASE_HARMONICS` (the paper's 4) and then continued to more
+    harmonics, each level started from the one below, until the verified
+    ``eta`` gains less than ``harmonics_rtol`` (relative) or
+    ``max_harmonics`` is reached (:mod:`ecd_opt.efficiency.continuation`).
+    With a number, ``max_harmonics`` bounds the one level above it that
+    ``ecd-opt solve`` tries from its optimum ("what more harmonics would
+    give").
 
     Attributes
     ----------
-    harmonics : int
-        Harmonics ``m`` per joint (2 to 64; the paper's 4).
+    harmonics : int or "auto"
+        Harmonics ``m`` per joint (2 to 64; the paper's 4), or ``"auto"``;
+        read back as the harmonics of the first level (:data:`BASE_HARMONICS`
+        with ``"auto"``).
+    max_harmonics : int
+        Most harmonics a continuation goes to (:data:`BASE_HARMONICS` to 64;
+        default 16).
+    harmonics_rtol : float
+        ``"auto"`` stops at the first level whose verified ``eta`` gains less
+        than this over the level below (relative, in ``(0, 0.1]``; default 1e-3).
+    auto : bool
+        Whether ``harmonics`` was ``"auto"`` (not a key of its own).
     """
 
-    harmonics: int = 4
+    harmonics: int = BASE_HARMONICS
+    max_harmonics: int = 16
+    harmonics_rtol: float = 1e-3
+    auto: bool = field(init=False, default=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "harmonics", v.integer("fourier.harmonics", self.harmonics, 2, 64))
+        auto = isinstance(self.harmonics, str) and self.harmonics == AUTO
+        if isinstance(self.harmonics, str) and not auto:
+            raise InputError(f'fourier.harmonics must be an integer from 2 to 64 or "{AUTO}", '
+                             f"got {self.harmonics!r}")
+        m = BASE_HARMONICS if auto else v.integer("fourier.harmonics", self.harmonics, 2, 64)
+        object.__setattr__(self, "harmonics", m)
+        object.__setattr__(self, "auto", auto)
+        object.__setattr__(self, "max_harmonics", v.integer(
+            "fourier.max_harmonics", self.max_harmonics, BASE_HARMONICS, 64))
+        rtol = v.number("fourier.harmonics_rtol", self.harmonics_rtol)
+        if not 0.0 < rtol <= 0.1:
+            raise InputError(f"fourier.harmonics_rtol must be in (0, 0.1], got {rtol!r}")
+        object.__setattr__(self, "harmonics_rtol", rtol)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The table's keys as in a TOML file (``harmonics = "auto"`` when it was)."""
+        return {"harmonics": AUTO if self.auto else self.harmonics,
+                "max_harmonics": self.max_harmonics, "harmonics_rtol": self.harmonics_rtol}
 
 
 @dataclass(frozen=True)

@@ -57,6 +57,7 @@ import casadi as ca
 import numpy as np
 
 from ..averages import STATE_NAMES, CycleAverages
+from ..config.core import BASE_HARMONICS
 from ..config.drive import DRIVE_INDEX
 
 __all__ = ["lagrangian_hessian", "constraint_jacobian"]
@@ -132,7 +133,8 @@ def lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, int], .
                                  per_node("speed"), weights, p)
     E = _state_maps(averages)
     g_phi, g_D = _pull_gradient(E, gy_phi) / N, _pull_gradient(E, gy_D) / N
-    H_v = _pull_hessian(E, H_y, ny) + lam_2 * (ca.mtimes(g_phi, g_D.T)
+    pull = _pull_hessian_stacked if averages.basis.harmonics > BASE_HARMONICS else _pull_hessian
+    H_v = pull(E, H_y, ny) + lam_2 * (ca.mtimes(g_phi, g_D.T)
                                                + ca.mtimes(g_D, g_phi.T))
     S = _selection(nf, nx, springs, n_spring)  # ascending: triu stays triu
     T_s = np.zeros((nx, nx))  # d^2 L / dT ds: the objective's T (1 - rho) / (N W) sum(s)
@@ -307,6 +309,38 @@ def _pull_hessian(E: dict[tuple[int, int], ca.DM], H: Any, ny: int) -> Any:
     blocks[1][0] = blocks[0][1].T
     zt = [ca.horzcat(*(sum(ca.mtimes(E[a, i].T, h(2 * a + i, t).T) for a in range(3))
                        for t in tail)) for i in range(2)]
+    tt = ca.vertcat(*(ca.horzcat(*(ca.sum2(h(t, u)) for u in tail)) for t in tail))
+    Z = ca.blockcat(blocks)
+    ZT = ca.vertcat(*zt)
+    return ca.blockcat([[Z, ZT], [ZT.T, tt]])
+
+
+def _pull_hessian_stacked(E: dict[tuple[int, int], ca.DM], H: Any, ny: int) -> Any:
+    """:func:`_pull_hessian` with one product per joint pair instead of nine.
+
+    ``sum_ab E[a, i]' diag(h_ab) E[b, j] = [E[0, i]; E[1, i]; E[2, i]]' [W_0; W_1; W_2]``
+    with ``W_a = sum_b diag(h_ab) E[b, j]`` (elementwise): a third of the
+    multiplications, for the NLPs of more than :data:`BASE_HARMONICS` harmonics
+    (at the base the nine products are kept: the same values to rounding, and
+    the stored results of the 4-harmonic solve stay bit for bit).
+    """
+    tail = range(_STATES, ny)
+
+    def h(r: int, s: int) -> Any:  # entry (r, s) at every node, 1 x N
+        return H[s * ny + r, :]
+
+    stacked = {i: ca.DM(ca.vertcat(E[0, i], E[1, i], E[2, i])) for i in range(2)}
+    blocks: list[list[Any]] = [[None, None], [None, None]]
+    for i in range(2):
+        for j in range(i, 2):
+            n_j = E[0, j].size2()
+            W = ca.vertcat(*(sum(E[b, j] * ca.repmat(h(2 * a + i, 2 * b + j).T, 1, n_j)
+                                 for b in range(3)) for a in range(3)))
+            blocks[i][j] = ca.mtimes(stacked[i].T, W)
+    blocks[1][0] = blocks[0][1].T
+    zt = [ca.mtimes(stacked[i].T, ca.horzcat(*(ca.vertcat(*(h(2 * a + i, t).T
+                                                           for a in range(3)))
+                                              for t in tail))) for i in range(2)]
     tt = ca.vertcat(*(ca.horzcat(*(ca.sum2(h(t, u)) for u in tail)) for t in tail))
     Z = ca.blockcat(blocks)
     ZT = ca.vertcat(*zt)

@@ -2,8 +2,9 @@
 
 Notation
 --------
-A *task* is one Ipopt start ``(x0, lbx, ubx, lbg, ubg)`` of one solver with
-one parameter vector ``p``. :func:`solve_local` returns the outcomes in
+A *task* is one Ipopt start ``(x0, lbx, ubx, lbg, ubg)`` (and, for a
+continuation's padded start, the multipliers of the optimum it pads) of one
+solver with one parameter vector ``p``. :func:`solve_local` returns the outcomes in
 start order, so the result does not depend on how many workers ran them,
 with one :class:`~ecd_opt.result.StartRecord` per start.
 
@@ -36,8 +37,28 @@ from .starts import StartSet
 
 __all__ = ["LocalSolves", "Task", "solve_local", "solve_starts"]
 
-Task = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
-             NDArray[np.float64], NDArray[np.float64]]
+
+
+@dataclass(frozen=True)
+class Task:
+    """One Ipopt start: the start vector, the bounds and (optionally) warm multipliers.
+
+    Attributes
+    ----------
+    x0, lbx, ubx, lbg, ubg : ndarray
+        Start vector and bounds of ``x`` and ``g``.
+    lam_x0, lam_g0 : ndarray or None
+        Multipliers to start from (used by NLPs with ``warm_start_init_point``).
+    """
+
+    x0: NDArray[np.float64]
+    lbx: NDArray[np.float64]
+    ubx: NDArray[np.float64]
+    lbg: NDArray[np.float64]
+    ubg: NDArray[np.float64]
+    lam_x0: NDArray[np.float64] | None = None
+    lam_g0: NDArray[np.float64] | None = None
+
 
 _WORKER: dict[str, Any] = {}  # the worker process's own solver (set by _init)
 
@@ -69,8 +90,10 @@ def solve_local(inst: SolveInstance, starts: StartSet, level: int, workers: int 
     """Ipopt from every start of ``starts`` on the NLP at ``level`` (in ``workers`` processes)."""
     nlp = inst.nlp(level)
     lbx, ubx, lbg, ubg = inst.bounds(nlp)
-    tasks: list[Task] = [(inst.x0(nlp, z0, T0), lbx, ubx, lbg, ubg)
-                         for z0, T0 in starts.points]
+    warm = starts.multipliers or (None,) * len(starts.points)
+    tasks = [Task(inst.x0(nlp, z0, T0), lbx, ubx, lbg, ubg,
+                  *((None, None) if lam is None else lam))
+             for (z0, T0), lam in zip(starts.points, warm)]
     outcomes = solve_starts(nlp.solver, inst.par, tasks, workers)
     records = tuple(StartRecord(
         index=k, T0=float(T0), success=bool(o.success), status=o.status, message=o.message,
@@ -89,8 +112,8 @@ def _run(task: Task) -> NlpOutcome:
 
 
 def _solve(solver: NlpSolver, p: NDArray[np.float64], task: Task) -> NlpOutcome:
-    x0, lbx, ubx, lbg, ubg = task
-    return solver.solve(x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    return solver.solve(task.x0, p=p, lbx=task.lbx, ubx=task.ubx, lbg=task.lbg, ubg=task.ubg,
+                        lam_x0=task.lam_x0, lam_g0=task.lam_g0)
 
 
 def solve_starts(solver: NlpSolver, p: NDArray[np.float64], tasks: Sequence[Task],

@@ -27,10 +27,12 @@ parameters or bounds, so sweeps re-solve without rebuilding.
 :meth:`EfficiencyProblem.solve` runs the solve as named stages, each its
 own module with a small frozen value between them:
 
-1. the lower-harmonic optimum (with more than :data:`BASE_HARMONICS`
-   harmonics; padded, it is a start and a guarantee);
-2. starts (:mod:`~ecd_opt.efficiency.starts`: given, padded, screened by
-   the global phase :mod:`~ecd_opt.efficiency.screen`, local);
+1. with more than :data:`BASE_HARMONICS` harmonics, the global optimum of
+   the :data:`BASE_HARMONICS`-harmonic problem; padded, it is the start of a
+   continuation (:meth:`EfficiencyProblem.continue_from`) and a guarantee;
+2. starts (:mod:`~ecd_opt.efficiency.starts`: given, screened by the global
+   phase :mod:`~ecd_opt.efficiency.screen`, local; or, continuing, the
+   padded optimum and a screen of the new coefficients);
 3. local solves (:mod:`~ecd_opt.efficiency.local`: Ipopt from each start);
 4. the landscape (:mod:`~ecd_opt.efficiency.landscape`: distinct optima,
    each checked on the fine grid);
@@ -59,7 +61,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _validate as v
 from .._cache import cached
 from ..batch import ScreenEvaluator
-from ..config.core import Config, FourierSettings
+from ..config.core import BASE_HARMONICS, DEFAULT_POINTS, Config
 from ..config.solve import SCREENS
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
@@ -67,21 +69,60 @@ from ..gamma import solve_gamma
 from ..model import ArmModel, build_arm_model, shared_arm_model
 from ..status import SolveStatus
 from ._epigraph import EpigraphNlp
-from .instance import SolveInstance, check_efficiency_task, parameters, position_bounds
-from .landscape import sort_key, survey, with_refined
+from .instance import (
+    Candidate,
+    SolveInstance,
+    check_efficiency_task,
+    parameters,
+    position_bounds,
+)
+from .landscape import Entry, sort_key, survey, with_refined
 from .levels import NlpLevels, limit_rows
-from .local import solve_local
-from .refine import hold_lower, next_level, select
+from .local import LocalSolves, solve_local
+from .refine import hold_padded, next_level, select
 from .result import EfficiencyResult, StartOutcome, WarmStart, make_result
-from .starts import StartPlan, gather_starts, pad_harmonics
+from .screen import ScreenReport
+from .starts import StartPlan, continuation_starts, gather_starts, pad_harmonics
 from .verification import verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "WarmStart", "solve_efficiency",
            "check_efficiency_task", "position_bounds", "limit_rows", "next_level",
-           "pad_harmonics", "efficiency_key", "shared_problem", "BASE_HARMONICS"]
+           "pad_harmonics", "efficiency_key", "shared_problem", "BASE_HARMONICS",
+           "MANY_HARMONICS_OPTIONS"]
 
-#: harmonics of the lower problem whose optimum, padded, seeds a problem with more harmonics
-BASE_HARMONICS = 4
+#: Ipopt options of the NLPs with more than :data:`BASE_HARMONICS` harmonics: every node row
+#: depends on every coefficient, and MUMPS's default pivot threshold (1e-6) then costs twice
+#: the factorisation time per iteration for the same iterates (``benchmarks/bench_harmonics.py
+#: --pivtol``); the 4-harmonic NLP keeps Ipopt's defaults, so its stored results stay bit for bit
+MANY_HARMONICS_OPTIONS: dict[str, Any] = {"mumps_pivtol": 1e-8}
+
+
+@dataclass(frozen=True)
+class Stages:
+    """What the stages of one solve hand the result stage (:meth:`EfficiencyProblem.solve`).
+
+    Attributes
+    ----------
+    local : LocalSolves
+        Ipopt from every start.
+    entries : tuple of Entry
+        The landscape (refined figures in place).
+    chosen : Candidate
+        The answer.
+    refine_seconds : float
+        Seconds of the refined re-solves [s].
+    screen : ScreenReport or None
+        The global phase's report.
+    workers : int
+        Processes of the local stage.
+    """
+
+    local: LocalSolves
+    entries: tuple[Entry, ...]
+    chosen: Candidate
+    refine_seconds: float
+    screen: ScreenReport | None
+    workers: int
 
 
 @dataclass(frozen=True)
@@ -124,8 +165,28 @@ class EfficiencyProblem:
         *,
         model: ArmModel | None = None,
         ipopt_options: Mapping[str, Any] | None = None,
+        chain: bool = True,
     ) -> EfficiencyProblem:
         """Build the arm model (unless given), the evaluators and the NLP on the base nodes.
+
+        Parameters
+        ----------
+        config : Config, optional
+            The run (default: the embedded one); with ``harmonics = "auto"``
+            the problem of its first level (:data:`BASE_HARMONICS`).
+        model : ArmModel, optional
+            Reuse a built arm model.
+        ipopt_options : mapping, optional
+            Extra Ipopt options (keys without the ``ipopt.`` prefix).
+        chain : bool
+            With more than :data:`BASE_HARMONICS` harmonics, also build the
+            :attr:`lower` problem whose global optimum a solve continues from
+            (``False`` for the levels of a continuation, which are handed the
+            optimum below them: :meth:`continue_from`).
+
+        Returns
+        -------
+        EfficiencyProblem
 
         Raises
         ------
@@ -147,9 +208,11 @@ class EfficiencyProblem:
         ev = Evaluator.from_config(config, model=model, fine_factor=st.fine_factor)
         opts: dict[str, Any] = {"tol": st.tol, "max_iter": st.max_iter,
                                 "mu_strategy": "adaptive"}
+        if config.fourier.harmonics > BASE_HARMONICS:
+            opts.update(MANY_HARMONICS_OPTIONS)
         opts.update(dict(ipopt_options or {}))
         lower = None
-        if config.fourier.harmonics > BASE_HARMONICS:
+        if chain and config.fourier.harmonics > BASE_HARMONICS:
             lower = cls.build(_lower_config(config), model=model, ipopt_options=ipopt_options)
         codesign = config.springs.mode == "codesign"
         nlps = NlpLevels(model=model, averages=ev.averages, harmonics=config.fourier.harmonics,
@@ -158,7 +221,8 @@ class EfficiencyProblem:
         prob = cls(config=config, model=model, evaluator=ev, ipopt_options=opts,
                    screener=ScreenEvaluator.from_averages(ev.averages, springs=codesign),
                    nlps=nlps, lower=lower)
-        nlps.base  # noqa: B018 - the base NLP is built with the problem
+        if config.fourier.harmonics <= BASE_HARMONICS:  # more are continued on refined nodes
+            nlps.base  # noqa: B018 - the base NLP is built with the problem
         return prob
 
     @property
@@ -256,16 +320,22 @@ class EfficiencyProblem:
     ) -> EfficiencyResult:
         """Screen, multi-start, cluster the optima, verify the best, refine if needed.
 
-        The stages are those of the module notes: the lower-harmonic
-        optimum, :func:`~ecd_opt.efficiency.starts.gather_starts`,
+        The stages are those of the module notes:
+        :func:`~ecd_opt.efficiency.starts.gather_starts`,
         :func:`~ecd_opt.efficiency.local.solve_local` (Ipopt from each start,
         in ``workers`` processes), :func:`~ecd_opt.efficiency.landscape.survey`
         (distinct optima, each checked on the fine grid),
         :func:`~ecd_opt.efficiency.refine.select` (the best verified
         optimum; the best unverified ones are re-solved on refined nodes and
-        win only if they then verify better),
-        :func:`~ecd_opt.efficiency.refine.hold_lower` and
-        :func:`~ecd_opt.efficiency.result.make_result`.
+        win only if they then verify better) and
+        :func:`~ecd_opt.efficiency.result.make_result`. With more than
+        :data:`BASE_HARMONICS` harmonics (and starts or a screen), the
+        screen and the local starts run on the :attr:`lower` problem, where
+        they find the global basin, and this problem is solved from its
+        optimum (:meth:`continue_from`): a screen in the many dimensions of
+        the full problem and starts near the straight line only added
+        hundreds of Ipopt iterations in other basins
+        (``benchmarks/bench_harmonics.py``).
 
         Parameters
         ----------
@@ -304,6 +374,68 @@ class EfficiencyProblem:
         cfg = self._config_for(config)
         st = cfg.solve
         gamma = v.positive("gamma", gamma)
+        plan = self._plan(cfg, starts=starts, seed=seed, initial=initial, screen=screen,
+                          workers=workers)
+        base = v.integer("level", level, 0, st.max_refinements)
+        inst = SolveInstance.make(self.nlps, self.evaluator, cfg, gamma, ecd, fixed)
+        low = self._solve_lower(inst, plan, fixed)
+        if low is not None and low.stats.get("converged", 0):  # continued from the lower optimum
+            return self._continued(inst, low, plan, strict)
+        starts_ = gather_starts(inst, plan, self.screener)
+        if not starts_.points:
+            raise InputError("starts: 0 starts and no initial point: nothing to solve from")
+        local = solve_local(inst, starts_, base, plan.workers)
+        entries = survey(inst, local)
+        sel = select(inst, local, entries)
+        entries = with_refined(entries, sel.refined)
+        return self._finish(inst, Stages(local=local, entries=entries, chosen=sel.chosen,
+                                         refine_seconds=sel.seconds, screen=starts_.screen,
+                                         workers=plan.workers), strict)
+
+    def continue_from(self, low: EfficiencyResult, gamma: float, *, config: Config | None = None,
+                      initial: Sequence[tuple[ArrayLike, float]] = (), seed: int | None = None,
+                      strict: bool = False) -> EfficiencyResult:
+        """This problem solved from the optimum ``low`` of the same task with fewer harmonics.
+
+        The *continuation* stage (:mod:`~ecd_opt.efficiency.starts`,
+        :func:`~ecd_opt.efficiency.starts.continuation_starts`): ``low``
+        padded with zeros (the same motion) and the screen's best
+        candidates over the new coefficients only (the others held at
+        ``low``'s, and only those better than it at the nodes), solved on
+        the node count where ``low`` was verified, refined when needed; the
+        padded motion itself is the answer when nothing verifies better, so
+        the answer is never below a verified ``low``.
+
+        Parameters
+        ----------
+        low : EfficiencyResult
+            An optimum of this task with fewer harmonics (same ``ecd``, ``gamma``).
+        gamma : float
+            Second-law weight [-].
+        config : Config, optional
+            Task, force, arm, drive and ``[solve]`` bounds (default: the build config).
+        initial : sequence of (z, T)
+            Extra starts of this problem's size.
+        seed : int, optional
+            Seed of the screen (default ``solve.seed``).
+        strict : bool
+            Raise :class:`SolverError` instead of warning on failure.
+
+        Returns
+        -------
+        EfficiencyResult
+        """
+        cfg = self._config_for(config)
+        gamma = v.positive("gamma", gamma)
+        plan = self._plan(cfg, starts=0, seed=seed, initial=initial, screen=None, workers=None)
+        inst = SolveInstance.make(self.nlps, self.evaluator, cfg, gamma, low.ecd, None)
+        return self._continued(inst, low, plan, strict)
+
+    def _plan(self, cfg: Config, *, starts: int | None, seed: int | None,
+              initial: Sequence[tuple[ArrayLike, float]], screen: str | None,
+              workers: int | None) -> StartPlan:
+        """The validated start plan of one solve (overrides of the ``[solve]`` table)."""
+        st = cfg.solve
         n_free = len(self.evaluator.averages.bmap.free_names())
         plan = StartPlan(
             starts=st.starts if starts is None else v.integer("starts", starts, 0, 1000),
@@ -314,25 +446,37 @@ class EfficiencyProblem:
             workers=st.n_workers if workers is None else v.integer("workers", workers, 1, 256))
         if plan.method not in SCREENS:
             raise InputError(f"screen must be one of {', '.join(SCREENS)}, got {plan.method!r}")
-        base = v.integer("level", level, 0, st.max_refinements)
-        inst = SolveInstance.make(self.nlps, self.evaluator, cfg, gamma, ecd, fixed)
-        low = self._solve_lower(inst, plan, fixed)
-        z_low = None if low is None else pad_harmonics(
-            low.c, self.evaluator.averages.bmap, inst.par[0:2], inst.par[2:4])
-        padded = None
-        if low is not None and z_low is not None and low.stats.get("converged", 0):
-            padded = (z_low, low.T)
-        starts_ = gather_starts(inst, plan, self.screener, padded)
-        if not starts_.points:
-            raise InputError("starts: 0 starts and no initial point: nothing to solve from")
-        local = solve_local(inst, starts_, base, plan.workers)
+        return plan
+
+    def _continued(self, inst: SolveInstance, low: EfficiencyResult, plan: StartPlan,
+                   strict: bool) -> EfficiencyResult:
+        """The continuation stages from the verified lower optimum ``low`` (see
+        :meth:`continue_from`)."""
+        bmap = self.evaluator.averages.bmap
+        z_low = pad_harmonics(low.c, bmap, inst.par[0:2], inst.par[2:4])
+        level = _level_of_points(int(low.stats.get("points", 0)), self.nlps.averages.points,
+                                 inst.config.solve.max_refinements)
+        warm = _padded_multipliers(inst.nlp(level), low)
+        starts_ = continuation_starts(inst, plan, self.screener, (z_low, low.T), low.harmonics,
+                                      warm)
+        local = solve_local(inst, starts_, level, plan.workers)
         entries = survey(inst, local)
         sel = select(inst, local, entries)
         entries = with_refined(entries, sel.refined)
-        chosen, refine_seconds = sel.chosen, sel.seconds
-        if low is not None and low.success and z_low is not None:
-            held = hold_lower(inst, low, z_low, chosen)
-            chosen, refine_seconds = held.candidate, refine_seconds + held.seconds
+        chosen = sel.chosen
+        if low.success:
+            chosen = hold_padded(inst, low, z_low, chosen, level)
+        stages = Stages(local=local, entries=entries, chosen=chosen, refine_seconds=sel.seconds,
+                        screen=starts_.screen, workers=plan.workers)
+        result = self._finish(inst, stages, strict)
+        return dataclasses.replace(result, stats={
+            **result.stats, "continued_from": {"harmonics": low.harmonics, "eta": low.eta,
+                                               "points": int(low.stats.get("points", 0))},
+            "held_lower": chosen is not sel.chosen})
+
+    def _finish(self, inst: SolveInstance, stages: Stages, strict: bool) -> EfficiencyResult:
+        """The result stage: statistics, landscape and the warning (or error) of a failure."""
+        local, chosen = stages.local, stages.chosen
         best = chosen.outcome
         seconds = [r.seconds for r in local.records]
         stats = {"iterations": best.iterations, "seconds": float(sum(seconds)),
@@ -340,17 +484,17 @@ class EfficiencyProblem:
                  "starts": len(local.records),
                  "converged": sum(o.success for o in local.outcomes),
                  "points": chosen.nlp.points, "refinements": chosen.level,
-                 "refinement_seconds": refine_seconds, "workers": plan.workers,
+                 "refinement_seconds": stages.refine_seconds, "workers": stages.workers,
                  "ipopt": dict(best.stats)}
-        optima = tuple(sorted((e.optimum for e in entries), key=sort_key))
-        result = make_result(inst, chosen, stats, local.records, optima, starts_.screen)
+        optima = tuple(sorted((e.optimum for e in stages.entries), key=sort_key))
+        result = make_result(inst, chosen, stats, local.records, optima, stages.screen)
         if not result.success:
-            msg = (f"efficiency NLP ({'with' if ecd else 'without'} ECD) not verified: "
+            msg = (f"efficiency NLP ({'with' if inst.ecd else 'without'} ECD) not verified: "
                    f"{result.status.value} ({result.message}); failed checks: "
                    f"{', '.join(chosen.report.failures) or 'none'}")
             if strict:
                 raise SolverError(msg)
-            warnings.warn(msg, ConvergenceWarning, stacklevel=2)
+            warnings.warn(msg, ConvergenceWarning, stacklevel=3)
         return result
 
     def _solve_lower(self, inst: SolveInstance, plan: StartPlan,
@@ -394,9 +538,50 @@ class EfficiencyProblem:
             stats={**result.stats, "relaxed_from_ecd": True})
 
 
+def _level_of_points(points: int, base: int, top: int) -> int:
+    """The refinement level (``0 .. top``) whose ``base 2^level`` nodes are nearest ``points``
+    from below (0 when ``points < base``)."""
+    level = 0
+    while level < top and base * 2 ** (level + 1) <= points:
+        level += 1
+    return level
+
+
+def _padded_multipliers(nlp: EpigraphNlp, low: EfficiencyResult
+                        ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """``low``'s multipliers for its motion padded into ``nlp``, when ``nlp`` has ``low``'s nodes.
+
+    The node rows (epigraph, limits) and the averaged rows are then the same
+    rows, so their multipliers, and those of ``T``, the slacks and the
+    springs, carry over; the coefficients' bound multipliers start at 0. The
+    ECD rows' multipliers are 0 for an optimum solved without them.
+    """
+    ws = low.warm_start
+    if ws is None or low.verification is None:
+        return None
+    nf_low = low.z.size
+    if (nlp.points != int(low.stats.get("points", -1)) or ws.lam_g.size != nlp.ng
+            or ws.lam_x.size - nf_low != nlp.nx - nlp.n_free):
+        return None
+    lam_x = np.concatenate([np.zeros(nlp.n_free), ws.lam_x[nf_low:]])
+    lam_g = np.array(ws.lam_g, float)
+    if not low.ecd:
+        for row in ("ecd_class", "second_law"):
+            lam_g[nlp.rows[row]] = 0.0
+    return lam_x, lam_g
+
+
 def _lower_config(config: Config) -> Config:
-    """``config`` with :data:`BASE_HARMONICS` harmonics (the seed problem)."""
-    return dataclasses.replace(config, fourier=FourierSettings(BASE_HARMONICS))
+    """``config`` with :data:`BASE_HARMONICS` harmonics (the seed problem), on its nodes halved
+    while they stay at least :data:`~ecd_opt.config.core.DEFAULT_POINTS`: the node rule of
+    :mod:`ecd_opt.efficiency.ladder` read backwards, so the global solve runs on the nodes of
+    the default and the problem with more harmonics continues on a node count it has."""
+    points = config.quadrature.points
+    while points % 2 == 0 and points // 2 >= DEFAULT_POINTS:
+        points //= 2
+    return dataclasses.replace(
+        config, fourier=dataclasses.replace(config.fourier, harmonics=BASE_HARMONICS),
+        quadrature=dataclasses.replace(config.quadrature, points=points))
 
 
 def efficiency_key(config: Config) -> tuple[Any, ...]:

@@ -12,9 +12,8 @@ re-solved on more nodes from its own point (:func:`refine`), at most up to
 :func:`select` picks the best verified optimum of the landscape; the best
 unverified ones (at most :data:`REFINE_CANDIDATES`, those whose node ``eta``
 beats the best verified) are refined first and win only if they then
-verify better. :func:`hold_lower` makes more harmonics never lose: the
-verified optimum with fewer harmonics, padded, is re-solved on its own
-nodes and, failing that, is itself a candidate.
+verify better. :func:`hold_padded` makes more harmonics never lose: the
+verified optimum with fewer harmonics, padded, is itself a candidate.
 """
 
 from __future__ import annotations
@@ -28,13 +27,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._nlp import NlpOutcome
+from ._epigraph import with_spring
 from .instance import Candidate, SolveInstance
 from .landscape import Entry
 from .local import LocalSolves
 from .result import EfficiencyResult
 from .verification import VerificationReport
 
-__all__ = ["Refined", "Selection", "refine", "select", "hold_lower", "next_level",
+__all__ = ["Refined", "Selection", "refine", "select", "hold_padded", "next_level",
            "REFINE_CANDIDATES"]
 
 logger = logging.getLogger(__name__)
@@ -156,27 +156,23 @@ def select(inst: SolveInstance, local: LocalSolves, entries: Sequence[Entry]) ->
     return Selection(chosen=chosen, seconds=seconds, refined=refined)
 
 
-def hold_lower(inst: SolveInstance, low: EfficiencyResult, z0: NDArray[np.float64],
-               chosen: Candidate) -> Refined:
-    """More harmonics never lose: re-solve from the padded lower optimum at its own nodes.
+def hold_padded(inst: SolveInstance, low: EfficiencyResult, z0: NDArray[np.float64],
+                chosen: Candidate, level: int) -> Candidate:
+    """More harmonics never lose: the padded lower optimum, when it verifies better, wins.
 
-    The verified lower-harmonic optimum ``low``, padded (``z0``), is a
-    feasible motion of this problem; solved on the node count where it was
-    verified (not the base nodes, where it may slide into a basin that
-    cheats between nodes), it gives a local optimum at least as good.
-    Failing that, the padded optimum itself (:func:`_padded`) is the
-    answer. Either replaces ``chosen`` when it verifies better.
+    The verified optimum ``low`` with fewer harmonics, padded (``z0``), is a
+    feasible motion of this problem and verifies as ``low`` did
+    (:func:`_padded`, at ``level``, where ``low`` was verified). It replaces
+    ``chosen`` when ``chosen`` is unverified or verifies worse; the padded
+    start's own Ipopt solve is one of the local starts (solved on the same
+    level: on fewer nodes it may slide into a basin that cheats between
+    them).
     """
-    level = min(int(low.stats.get("refinements", 0)), inst.config.solve.max_refinements)
-    nlp = inst.nlp(level)
-    o = inst.solve_at(nlp, z0, low.T)
-    r = refine(inst, Candidate(o, nlp, inst.verify(nlp, o), level))
-    secs = o.seconds + r.seconds
-    for cand in (r.candidate, _padded(inst, low, z0, level)):
-        if cand.verified and (not chosen.verified
-                              or cand.report.eta_fine > chosen.report.eta_fine):
-            chosen = cand
-    return Refined(chosen, secs)
+    cand = _padded(inst, low, z0, level)
+    if cand.verified and (not chosen.verified
+                          or cand.report.eta_fine > chosen.report.eta_fine):
+        return cand
+    return chosen
 
 
 def _padded(inst: SolveInstance, low: EfficiencyResult, z0: NDArray[np.float64],
@@ -188,15 +184,18 @@ def _padded(inst: SolveInstance, low: EfficiencyResult, z0: NDArray[np.float64],
     """
     nlp = inst.nlp(level)
     par = inst.par
-    x = np.concatenate([z0, [low.T], np.maximum(
-        np.asarray(nlp.node_powers(z0, low.T, par)), 0.0).T.ravel()])
+    spring = np.asarray(low.spring, float)
+    slack_par = with_spring(par, spring) if nlp.springs else par
+    x = np.concatenate([z0, [low.T], nlp.slack_start(z0, low.T, slack_par, margin=0.0),
+                        *([spring] if nlp.springs else [])])
     E_in = float(nlp.averages(x, par)[0])
     lam_x, lam_g = np.zeros(nlp.nx), np.zeros(nlp.ng)
     lam_x[nlp.n_free] = low.multipliers.get("T", 0.0)
     for row in ("ecd_class", "second_law"):
         lam_g[nlp.rows[row]] = low.multipliers.get(row, 0.0)
+    g = np.asarray(nlp.solver.solver.get_function("nlp_g")(x, par), float).ravel()
     o = NlpOutcome(success=True, status=low.status,
                    message=f"{low.message} (lower-harmonic optimum, padded)", x=x,
-                   f=E_in / float(par[-1]), g=np.zeros(nlp.ng), lam_x=lam_x, lam_g=lam_g,
+                   f=E_in / float(par[-1]), g=g, lam_x=lam_x, lam_g=lam_g,
                    iterations=0, seconds=0.0, stats={"iter_count": 0})
     return inst.candidate(nlp, o, level)

@@ -23,7 +23,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config.core import Config
+from ..config.core import BASE_HARMONICS, Config
 from ..fourier import FourierTrajectory
 from ..result import ResultContract, StartRecord
 from ..series import TrajectorySeries, trajectory_series
@@ -108,6 +108,11 @@ class EfficiencyResult(ResultContract):
         ``phi12_avg >= 0``; ``T`` when ``T`` is within 1e-5 s of a bound.
     starts : tuple of StartOutcome
         Every start's outcome (at the base node count).
+
+    The regularity of the motion (also in :meth:`to_dict`): :attr:`harmonics`,
+    :attr:`tau_peak` (fine-grid peaks of the motor torques [N m]) and
+    :attr:`torque_high_share` (share of their power above the base
+    harmonics, :data:`~ecd_opt.config.core.BASE_HARMONICS`).
     verification : VerificationReport or None
         The fine-grid check (``None`` only if no iterate exists).
     spring : ndarray (4,)
@@ -159,6 +164,25 @@ class EfficiencyResult(ResultContract):
     _headline: ClassVar[tuple[str, ...]] = (
         "ecd", "eta", "E_in", "T", "phi12_avg", "energy_ratio", "gamma")
     _json_exclude: ClassVar[tuple[str, ...]] = ("config", "warm_start")
+    _json_properties: ClassVar[tuple[str, ...]] = ("harmonics", "tau_peak", "torque_high_share")
+
+    @property
+    def harmonics(self) -> int:
+        """Harmonics ``m`` of the motion."""
+        return (self.c.size // 2 - 1) // 2
+
+    @property
+    def tau_peak(self) -> tuple[float, float]:
+        """Fine-grid peaks of ``|tau_1|``, ``|tau_2|`` (motor torques) [N m]; NaN unchecked."""
+        ver = self.verification
+        return (float("nan"), float("nan")) if ver is None else ver.max_abs_tau
+
+    @property
+    def torque_high_share(self) -> float:
+        """Share of the motor torques' power above the base harmonics [-] (the smoothness
+        figure: :func:`~ecd_opt.efficiency.verification.high_harmonic_share`)."""
+        ver = self.verification
+        return float("nan") if ver is None else ver.torque_high_share
 
     def series(self, points: int | None = None) -> TrajectorySeries:
         """Fine-grid time series of the optimum (the arrays of ``trajectory.npz``).
@@ -200,10 +224,17 @@ class EfficiencyResult(ResultContract):
             f"N = {self.stats.get('points')}",
         ]
         lines.append(f"local optima      {self.landscape_line()}")
+        lines.append(f"regularity        {self.regularity_line()}")
         if ver is not None:
             fails = ", ".join(ver.failures) or "none"
             lines.append(f"fine grid ({ver.fine_points} nodes): failed checks {fails}")
         return "\n".join(lines)
+
+    def regularity_line(self) -> str:
+        """Peak motor torques and the share of their power above the base harmonics."""
+        t1, t2 = self.tau_peak
+        return (f"peak torque {t1:.3g}, {t2:.3g} N m; {100 * self.torque_high_share:.2g}% of the "
+                f"torque power above harmonic {BASE_HARMONICS} ({self.harmonics} harmonics)")
 
     def landscape_line(self) -> str:
         """How many distinct optima the starts reached and how far the second best is."""

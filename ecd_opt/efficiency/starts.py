@@ -6,11 +6,13 @@ A *start* is a point ``(z, T)`` of the box (free coefficients [rad], period
 [s]) and its *origin*: ``"initial"`` (given by the caller, e.g. another
 optimum), ``"lower_harmonics"`` (the optimum with fewer harmonics, padded
 with zeros: the same motion, so more harmonics never lose), ``"screen"``
-(a candidate of the global phase, :mod:`ecd_opt.efficiency.screen`) or
-``"local"`` (``z = 0``, the straight line in time, then seeded random
-``z`` of spread :data:`Z_START_SCALE`, at periods spread geometrically over
-``[T_min, T_max]``). :func:`gather_starts` returns them in that order as a
-:class:`StartSet`; every start is clipped into the box.
+(a candidate of the global phase, :mod:`ecd_opt.efficiency.screen`; in a
+continuation, of the screen of the new coefficients) or ``"local"``
+(``z = 0``, the straight line in time, then seeded random ``z`` of spread
+:data:`Z_START_SCALE`, at periods spread geometrically over ``[T_min, T_max]``).
+:func:`gather_starts` returns them in that order as a :class:`StartSet`
+(:func:`continuation_starts` those of a continuation); every start is
+clipped into the box.
 """
 
 from __future__ import annotations
@@ -28,8 +30,9 @@ from ..fourier import BoundaryMap
 from .instance import SolveInstance, position_bounds
 from .screen import ScreenBounds, ScreenReport, merit, screen
 
-__all__ = ["StartPlan", "StartSet", "gather_starts", "pad_harmonics", "screen_parameters",
-           "Z_START_SCALE", "SPRING_SHORTLIST"]
+__all__ = ["StartPlan", "StartSet", "gather_starts", "continuation_starts", "pad_harmonics",
+           "screen_parameters", "Z_START_SCALE", "SPRING_SHORTLIST", "NEW_Z_FACTOR", "NEW_Z_MIN",
+           "NEW_BUDGET_SHARE"]
 
 #: rad, spread of the random ``z`` of the local starts
 Z_START_SCALE = 0.1
@@ -38,6 +41,8 @@ Z_START_SCALE = 0.1
 SPRING_SHORTLIST = 3
 
 Point = tuple[NDArray[np.float64], float]
+#: multipliers ``(lam_x, lam_g)`` of a start
+Multipliers = tuple[NDArray[np.float64], NDArray[np.float64]]
 
 
 @dataclass(frozen=True)
@@ -77,11 +82,14 @@ class StartSet:
         The origin of each (see the module notes).
     screen : ScreenReport or None
         The global phase's report (``None`` without one).
+    multipliers : tuple of (lam_x, lam_g) or None
+        Warm multipliers of each start (empty: none).
     """
 
     points: tuple[Point, ...]
     origins: tuple[str, ...]
     screen: ScreenReport | None
+    multipliers: tuple[Multipliers | None, ...] = ()
 
 
 def gather_starts(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator,
@@ -126,6 +134,103 @@ def gather_starts(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluato
         z0 = np.zeros(nf) if k == 0 else rng.uniform(-Z_START_SCALE, Z_START_SCALE, nf)
         add(z0, T0s[k], "local")
     return StartSet(points=tuple(out), origins=tuple(origins), screen=scr)
+
+
+def continuation_starts(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator,
+                        padded: Point, lower_harmonics: int,
+                        multipliers: Multipliers | None = None) -> StartSet:
+    """The starts of a continuation: given, the padded lower optimum, screened new coefficients.
+
+    The screen (``plan.method``, a tenth of ``solve.screen_budget``) searches
+    only the coefficients of the harmonics the lower optimum lacks, within
+    :data:`NEW_Z_FACTOR` times the largest coefficient of its highest
+    harmonic (at least :data:`NEW_Z_MIN` rad) scaled by ``(m / j)^2`` for
+    harmonic ``j``, every other coefficient and ``T`` held at the padded
+    optimum's; its best candidate is a start only
+    when its node merit beats the padded optimum's by more than
+    ``solve.eta_rtol`` (a candidate of the padded optimum's own basin would
+    only repeat its solve). No local starts: the global search was the lower
+    problem's.
+
+    Parameters
+    ----------
+    inst : SolveInstance
+        The solve (the problem with more harmonics).
+    plan : StartPlan
+        Given starts, seed and method (``starts`` is not used).
+    screener : ScreenEvaluator
+        Node-level figures of many candidates.
+    padded : (z, T)
+        The lower optimum padded with zeros (:func:`pad_harmonics`).
+    lower_harmonics : int
+        Its harmonics: the coefficients of harmonics above are the new ones.
+    multipliers : (lam_x, lam_g), optional
+        The padded start's warm multipliers (those of the lower optimum on
+        the same nodes).
+
+    Returns
+    -------
+    StartSet
+    """
+    lo, hi = inst.lo, inst.hi
+    nf = inst.n_free
+    z_pad = np.clip(np.asarray(padded[0], float), lo[:nf], hi[:nf])
+    T_pad = float(np.clip(padded[1], lo[nf], hi[nf]))
+    points: list[Point] = [(np.clip(np.asarray(v.array(f"initial[{i}].z", z, (nf,)), float),
+                                    lo[:nf], hi[:nf]), float(np.clip(T, lo[nf], hi[nf])))
+                           for i, (z, T) in enumerate(plan.initial)]
+    origins = ["initial"] * len(points)
+    warm: list[Multipliers | None] = [None] * len(points)
+    points.append((z_pad, T_pad))
+    origins.append("lower_harmonics")
+    warm.append(multipliers)
+    st = inst.config.solve
+    scr = None
+    if plan.method != "none" and st.polish > 0:
+        cand, scr = _screened_new(inst, plan, screener, (z_pad, T_pad), lower_harmonics)
+        if cand is not None:
+            points.append(cand)
+            origins.append("screen")
+            warm.append(None)
+    return StartSet(points=tuple(points), origins=tuple(origins), screen=scr,
+                    multipliers=tuple(warm))
+
+
+#: the new coefficients of harmonic ``j`` are screened within this many times the lower
+#: optimum's largest coefficient of its highest harmonic ``m`` (at least :data:`NEW_Z_MIN`),
+#: times ``(m / j)^2``: the same size of acceleration
+NEW_Z_FACTOR = 2.0
+#: rad, the least half width of that box at ``j = m``
+NEW_Z_MIN = 1e-2
+#: the screen of the new coefficients spends ``solve.screen_budget`` divided by this
+NEW_BUDGET_SHARE = 10
+
+
+def _screened_new(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator,
+                  padded: Point, m_low: int) -> tuple[Point | None, ScreenReport]:
+    """The screen of the new coefficients around ``padded`` and its candidate, if better."""
+    st = inst.config.solve
+    z_pad, T_pad = padded
+    nf = inst.n_free
+    harm = inst.evaluator.averages.bmap.free_harmonics()
+    new = harm > m_low
+    top = np.abs(z_pad[harm == m_low]).max(initial=0.0)
+    w = np.minimum(max(NEW_Z_FACTOR * top, NEW_Z_MIN) * (m_low / harm) ** 2,
+                   st.screen_half_width)
+    lo = np.concatenate([np.where(new, np.maximum(inst.lo[:nf], -w), z_pad), [T_pad]])
+    hi = np.concatenate([np.where(new, np.minimum(inst.hi[:nf], w), z_pad), [T_pad]])
+    bounds = _bounds(inst)
+    spar = screen_parameters(screener, inst.config, inst.par)
+    cands, scr = screen(screener, spar, lo, hi, bounds, method=plan.method,
+                        budget=max(st.screen_budget // NEW_BUDGET_SHARE, 100), count=1,
+                        seed=plan.seed, order=np.r_[harm, 0])
+    if not cands:
+        return None, scr
+    X = np.array([np.concatenate([z, [T]]) for z, T in (padded, cands[0])])
+    f = merit(screener.evaluate(X, spar), bounds)
+    if f[1] < f[0] * (1.0 - st.eta_rtol):
+        return cands[0], scr
+    return None, scr
 
 
 def _bounds(inst: SolveInstance) -> ScreenBounds:

@@ -27,13 +27,16 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
+from ..config.core import BASE_HARMONICS
 from ..evaluate import CycleEvaluation, Evaluator
 from ..fourier import FourierTrajectory
 from ..result import ResultContract
 from ..status import SolveStatus
 
-__all__ = ["Check", "VerificationReport", "verify_solution", "BOUNDARY_TOL", "AVG_ATOL"]
+__all__ = ["Check", "VerificationReport", "verify_solution", "high_harmonic_share",
+           "BOUNDARY_TOL", "AVG_ATOL"]
 
 #: largest accepted residual of the boundary conditions [rad, rad/s]
 BOUNDARY_TOL = 1e-10
@@ -94,6 +97,9 @@ class VerificationReport(ResultContract):
         Fine-grid peaks of ``|tau_i|`` [N m] and ``|dq_i|`` [rad/s].
     q_range : tuple of (float, float)
         Fine-grid ``(min, max)`` of ``q1`` and of ``q2`` [rad].
+    torque_high_share : float
+        Share of the motor torques' power above :data:`BASE_HARMONICS`
+        harmonics (:func:`high_harmonic_share`): the smoothness figure.
     checks : tuple of Check
         All checks in order.
     fine_points : int
@@ -111,6 +117,7 @@ class VerificationReport(ResultContract):
     checks: tuple[Check, ...]
     fine_points: int
     q_range: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
+    torque_high_share: float = float("nan")
 
     _headline: ClassVar[tuple[str, ...]] = ("eta_nodes", "eta_fine", "eta_rel_diff",
                                             "second_law", "failures", "fine_points")
@@ -243,4 +250,31 @@ def verify_solution(
         max_abs_speed=(float(max_dq[0]), float(max_dq[1])),
         checks=tuple(checks), fine_points=int(evaluator.fine.points),
         q_range=((float(q_lo[0]), float(q_hi[0])), (float(q_lo[1]), float(q_hi[1]))),
+        torque_high_share=high_harmonic_share(tau, BASE_HARMONICS),
     )
+
+
+def high_harmonic_share(samples: NDArray[np.float64], harmonics: int) -> float:
+    """Share of the power of periodic signals above ``harmonics`` harmonics, in ``[0, 1]``.
+
+    ``samples`` holds the signals by row at ``M`` equally spaced times over
+    one period; with ``F_ij`` the discrete Fourier coefficients of row
+    ``i``, the share is ``sum_i sum_{j > harmonics} |F_ij|^2 / sum_i sum_{j
+    >= 1} |F_ij|^2`` (the mean, e.g. a torque that holds against gravity,
+    is left out). 0 for a signal of at most ``harmonics`` harmonics; ``nan``
+    for constant signals.
+
+    Parameters
+    ----------
+    samples : ndarray, shape (n, M)
+        Rows of samples over one period.
+    harmonics : int
+        The base harmonics.
+
+    Returns
+    -------
+    float
+    """
+    F = np.abs(np.fft.rfft(np.atleast_2d(np.asarray(samples, float)), axis=-1)) ** 2
+    total = float(F[:, 1:].sum())
+    return float(F[:, harmonics + 1:].sum() / total) if total > 0 else float("nan")

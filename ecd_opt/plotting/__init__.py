@@ -43,6 +43,7 @@ from ._cycle import (
     write_cycle_figures,
 )
 from ._files import save_and_close
+from ._harmonics import plot_harmonics, write_harmonics_figure
 from ._landscape import plot_landscape, write_landscape_figure
 from ._springs import (
     SPRING_FIGURE_NAMES,
@@ -65,4 +66,5 @@ __all__ += ["arm_points", "cumulative_input_energy", "legend_outside", "plot_arm
 __all__ += ["SPRING_FIGURE_NAMES", "plot_spring_energy", "plot_spring_torques",
             "write_spring_figures"]
 __all__ += ["plot_landscape", "write_landscape_figure"]
+__all__ += ["plot_harmonics", "write_harmonics_figure"]
 __all__ += ["plot_sweep_eta", "plot_sweep_heatmap"]
