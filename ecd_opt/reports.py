@@ -10,7 +10,7 @@ ECD with the prefix ``free_``; with ``[springs]`` on, also
 ``springs_spring_torque``, ``springs_spring_energy``, ``springs_motor_torque``
 and ``springs_motor_torque_rigid`` (:class:`~ecd_opt.efficiency.springs.SpringReport`)
 and the figures ``spring_torques.png``, ``spring_energy.png``; with a
-harmonic continuation or the probe of the next level, ``harmonics.png``
+harmonic continuation (``[fourier] harmonics = "auto"``), ``harmonics.png``
 (``eta`` against the harmonics, :data:`HARMONICS_FIGURE`). ``result.json`` is
 :meth:`ecd_opt.job.JobResult.to_dict`. Every file is written atomically
 (:mod:`ecd_opt._io`); the figures come from :mod:`ecd_opt.plotting`,
@@ -45,8 +45,8 @@ logger = logging.getLogger(__name__)
 FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "energies.png",
                                  "path.png", "torque_speed.png", "input_energy.png",
                                  "eta_T.png", "landscape.png", "cycle.gif", "cycle.html")
-#: the figure of ``eta`` against the harmonics, written when the job has a continuation or a
-#: probe of the next level (:attr:`ecd_opt.job.JobResult.harmonics`)
+#: the figure of ``eta`` against the harmonics, written when the job ran a harmonic
+#: continuation (:attr:`ecd_opt.job.JobResult.harmonics`)
 HARMONICS_FIGURE = "harmonics.png"
 #: fixed periods of ``eta_T.png`` (re-optimised over z at each)
 ETA_T_POINTS = 5
@@ -136,7 +136,7 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
                     logger.warning("%s: drawing the cycle figures in this process", exc)
                     cycle = [*draw(names=there), *cycle]
         paths += [*cycle, eta_t, landscape]
-        if result.harmonics is not None:
+        if result.harmonics is not None and not result.harmonics.probe:
             from .plotting import write_harmonics_figure
 
             paths.append(write_harmonics_figure(
