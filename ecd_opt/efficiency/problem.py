@@ -402,9 +402,12 @@ class EfficiencyProblem:
         padded with zeros (the same motion) and the screen's best
         candidates over the new coefficients only (the others held at
         ``low``'s, and only those better than it at the nodes), solved on
-        the node count where ``low`` was verified, refined when needed; the
-        padded motion itself is the answer when nothing verifies better, so
-        the answer is never below a verified ``low``.
+        the node count where ``low`` was verified, refined when needed up to
+        the most refined node count of ``low``'s problem (256 on the
+        defaults, whatever the harmonics: an optimum that verifies only on
+        more nodes gains between them, the sign of a problem without a smooth
+        optimum); the padded motion itself is the answer when nothing
+        verifies better, so the answer is never below a verified ``low``.
 
         Parameters
         ----------
@@ -454,14 +457,16 @@ class EfficiencyProblem:
         :meth:`continue_from`)."""
         bmap = self.evaluator.averages.bmap
         z_low = pad_harmonics(low.c, bmap, inst.par[0:2], inst.par[2:4])
-        level = _level_of_points(int(low.stats.get("points", 0)), self.nlps.averages.points,
-                                 inst.config.solve.max_refinements)
+        st = inst.config.solve
+        n_m = self.nlps.averages.points
+        level = _level_of_points(int(low.stats.get("points", 0)), n_m, st.max_refinements)
+        top = max(level, _level_of_points(_most_nodes(low), n_m, st.max_refinements))
         warm = _padded_multipliers(inst.nlp(level), low)
         starts_ = continuation_starts(inst, plan, self.screener, (z_low, low.T), low.harmonics,
                                       warm)
         local = solve_local(inst, starts_, level, plan.workers)
         entries = survey(inst, local)
-        sel = select(inst, local, entries)
+        sel = select(inst, local, entries, top)
         entries = with_refined(entries, sel.refined)
         chosen = sel.chosen
         if low.success:
@@ -545,6 +550,15 @@ def _level_of_points(points: int, base: int, top: int) -> int:
     while level < top and base * 2 ** (level + 1) <= points:
         level += 1
     return level
+
+
+def _most_nodes(low: EfficiencyResult) -> int:
+    """The most refined node count of the problem ``low`` was solved on (its nodes
+    ``2^max_refinements``; ``low``'s own nodes when it carries no config)."""
+    cfg = low.config
+    if cfg is None:
+        return int(low.stats.get("points", 0))
+    return cfg.quadrature.points * 2 ** cfg.solve.max_refinements
 
 
 def _padded_multipliers(nlp: EpigraphNlp, low: EfficiencyResult

@@ -89,20 +89,22 @@ def next_level(rep: VerificationReport, level: int, top: int, rtol: float) -> in
     return min(nxt, top)
 
 
-def refine(inst: SolveInstance, cand: Candidate) -> Refined:
+def refine(inst: SolveInstance, cand: Candidate, top: int | None = None) -> Refined:
     """Re-solve on more nodes from ``cand`` until the fine-grid check passes.
 
     Each refined solve starts from the coarser one's point. The next level
-    is :func:`next_level`. Multipliers are not carried over: spread to the
-    finer nodes they cost 0.97x to 2.6x the iterations of zero multipliers
+    is :func:`next_level`, at most ``top`` (default ``solve.max_refinements``).
+    Multipliers are not carried over: spread to the finer nodes they cost
+    0.97x to 2.6x the iterations of zero multipliers
     (``benchmarks/bench_refine.py``).
     """
     st = inst.config.solve
+    top = st.max_refinements if top is None else top
     o, nlp, rep, level = cand.outcome, cand.nlp, cand.report, cand.level
     seconds = 0.0
     while (o.success and not rep.passed and rep.needs_refinement
-           and level < st.max_refinements):
-        level = next_level(rep, level, st.max_refinements, st.eta_rtol)
+           and level < top):
+        level = next_level(rep, level, top, st.eta_rtol)
         logger.info("fine-grid check failed (%s): refining to level %d",
                     ", ".join(rep.failures), level)
         nlp_r = inst.nlp(level)
@@ -114,8 +116,10 @@ def refine(inst: SolveInstance, cand: Candidate) -> Refined:
     return Refined(Candidate(outcome=o, nlp=nlp, report=rep, level=level), seconds)
 
 
-def select(inst: SolveInstance, local: LocalSolves, entries: Sequence[Entry]) -> Selection:
-    """The best verified optimum, after refining the promising unverified ones."""
+def select(inst: SolveInstance, local: LocalSolves, entries: Sequence[Entry],
+           top: int | None = None) -> Selection:
+    """The best verified optimum, after refining the promising unverified ones (to at most
+    level ``top``, default ``solve.max_refinements``)."""
     outcomes, nlp0, base = local.outcomes, local.nlp, local.level
     chosen: Candidate | None = None
     best_eta = -np.inf
@@ -133,7 +137,7 @@ def select(inst: SolveInstance, local: LocalSolves, entries: Sequence[Entry]) ->
         if rep.passed or not rep.needs_refinement or not rep.eta_nodes > best_eta:
             continue
         tried += 1
-        r = refine(inst, Candidate(outcomes[e.start], nlp0, rep, base))
+        r = refine(inst, Candidate(outcomes[e.start], nlp0, rep, base), top)
         seconds += r.seconds
         c = r.candidate
         if c.outcome.success:
