@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -164,24 +165,30 @@ def cli_mode(args: argparse.Namespace) -> None:
     code = ("import subprocess, sys, time, json, os\n"
             "t = time.perf_counter()\n"
             "p = subprocess.run([os.path.join(os.path.dirname(sys.executable), 'ecd-opt'),"
-            " 'solve', '-q'], capture_output=True, text=True)\n"
+            " 'solve', '-q', '--json'], capture_output=True, text=True)\n"
+            "st = json.loads(p.stdout)['stats']\n"
             "print(json.dumps({'wall': time.perf_counter() - t, 'rc': p.returncode,"
-            " 'next': [x for x in p.stdout.splitlines() if x.startswith('more harmonics')]}))\n")
+            " 'next': st.get('harmonics_seconds', 0.0), 'job': st['seconds']}))\n")
     walls: dict[str, list[float]] = {"old": [], "new": []}
+    probe: list[float] = []
     for rep in range(args.repeat):
         order = [("old", args.old_python), ("new", args.new_python)]
         for name, py in (order if rep % 2 == 0 else order[::-1]):
             out, _ = run(py, code)
             walls[name].append(out["wall"])
-            print(f"  rep {rep} {name}: {out['wall']:.1f} s rc {out['rc']} {out['next']}",
-                  file=sys.stderr, flush=True)
+            if name == "new":
+                probe.append(out["next"] / out["wall"])
+            print(f"  rep {rep} {name}: {out['wall']:.1f} s rc {out['rc']}, the next level "
+                  f"{out['next']:.1f} s of the job's {out['job']:.1f} s", file=sys.stderr,
+                  flush=True)
     old, new = statistics.median(walls["old"]), statistics.median(walls["new"])
     print("| library | `ecd-opt solve` wall s (median) | runs |")
     print("|---|---|---|")
     for name in ("old", "new"):
         print(f"| {name} | {statistics.median(walls[name]):.1f} | "
               f"{', '.join(f'{w:.1f}' for w in walls[name])} |")
-    print(f"\nnew / old = {new / old:.3f}")
+    print(f"\nnew / old = {new / old:.3f}; the next level's share of the new command's wall "
+          f"time: median {statistics.median(probe):.1%} ({', '.join(f'{x:.1%}' for x in probe)})")
 
 
 def pivtol_mode(args: argparse.Namespace) -> None:
@@ -210,8 +217,9 @@ def auto_mode(args: argparse.Namespace) -> None:
               "held | s |")
         print("|---|---|---|---|---|---|---|---|---|")
         for lv in out["levels"]:
-            gain = "" if lv["gain"] is None else f"{100 * lv['gain']:+.3f}%"
-            free = "" if lv["eta_free"] is None else f"{lv['eta_free']:.6f}"
+            gain = f"{100 * lv['gain']:+.3f}%" if math.isfinite(lv["gain"] or math.nan) else ""
+            free = (f"{lv['eta_free']:.6f}" if math.isfinite(lv["eta_free"] or math.nan)
+                    else "")
             print(f"| {lv['harmonics']} | {lv['points']} | {lv['eta']:.6f} | {gain} | {free} | "
                   f"{lv['tau_peak'][0]:.3g}, {lv['tau_peak'][1]:.3g} | "
                   f"{100 * lv['torque_high_share']:.2g}% | {'yes' if lv['held'] else ''} | "

@@ -358,6 +358,11 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
     else:
         notes.append(f"the second-law row binds (E1_avg / E2_avg = {a.energy_ratio:.4g}, "
                      f"gamma = {gamma:.4g})")
+    if a.active.get("z_max", False):
+        notes.append(f"a Fourier coefficient of the ECD optimum is at its bound |z_j| = "
+                     f"solve.z_max = {a.config.solve.z_max if a.config else float('nan'):g} "
+                     "rad: the box of the trajectory class binds, and a larger solve.z_max "
+                     "may give a better motion")
     if a.active.get("ecd_class", False):
         notes.append(f"the ECD class bound binds: phi12_avg = {a.phi12_avg:.3g} W at "
                      f"phi_min = {a.phi_min:.3g} W")

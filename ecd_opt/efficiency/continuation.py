@@ -19,7 +19,10 @@ below (:meth:`~ecd_opt.efficiency.problem.EfficiencyProblem.continue_from`:
 the padded optimum, a small screen of the new coefficients, the verified
 node count, refinement; the padded motion itself when nothing verifies
 better), cross-seeds the pair at each level
-(:func:`~ecd_opt.efficiency.pair.cross_seed`), and stops at the first level
+(:func:`~ecd_opt.efficiency.pair.cross_seed`; when the relaxed optimum below
+was no better than the ECD one and no ECD row binds at the new ECD optimum,
+that optimum is a KKT point of the relaxed problem too and, re-verified
+without ECD, is its answer: one solve a level instead of two), and stops at the first level
 whose ECD gain is below ``fourier.harmonics_rtol`` (*converged*) or at
 ``max_harmonics``. Each level holds the one below, so ``eta`` never
 decreases along the continuation. :func:`probe_next_level` solves one level
@@ -55,7 +58,7 @@ from ..model import ArmModel
 from ..result import ResultContract
 from ..status import SolveStatus
 from .ladder import harmonic_ladder, next_rung, rung_config
-from .pair import SolvedPair, cross_seed
+from .pair import CROSS_RTOL, SolvedPair, cross_seed, ecd_binds
 from .problem import EfficiencyProblem, EfficiencyResult
 
 __all__ = ["Level", "HarmonicContinuation", "ContinuedPair", "continue_pair",
@@ -266,8 +269,11 @@ def continue_pair(pair: SolvedPair, gamma: float, config: Config, *,
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             e = prob.continue_from(ecd, gamma, config=cfg)
-            fr = prob.continue_from(free, gamma, config=cfg)
-            e, fr, _ = cross_seed(prob, gamma, e, fr, config=cfg, free_seeded=False)
+            if e.success and free.eta <= ecd.eta * (1 + CROSS_RTOL) and not ecd_binds(e):
+                fr = prob.relax(e, config=cfg)  # a KKT point of the relaxed problem too
+            else:
+                fr = prob.continue_from(free, gamma, config=cfg)
+                e, fr, _ = cross_seed(prob, gamma, e, fr, config=cfg, free_seeded=False)
         level = _level(e, fr, ecd, ecd.eta, time.perf_counter() - t)
         levels.append(level)
         _say(progress, level.line())

@@ -105,7 +105,8 @@ class EfficiencyResult(ResultContract):
         Which constraints bind: ``ecd_class`` when ``phi12_avg`` is within
         1e-5 W (:data:`ACTIVE_TOL`) of ``phi_min``; ``second_law`` when ``E1_avg >= gamma E2_avg``
         (up to 1e-5 relative), since otherwise it is implied by
-        ``phi12_avg >= 0``; ``T`` when ``T`` is within 1e-5 s of a bound.
+        ``phi12_avg >= 0``; ``T`` when ``T`` is within 1e-5 s of a bound;
+        ``z_max`` when a free coefficient is within 1e-5 rad of ``solve.z_max``.
     starts : tuple of StartOutcome
         Every start's outcome (at the base node count).
 
@@ -287,6 +288,8 @@ def make_result(inst: SolveInstance, chosen: Candidate, stats: dict[str, Any],
         # phi12 (E1 - gamma E2) <= 0 is implied by phi12 >= 0 while E1 < gamma E2
         "second_law": ecd and e.E1_avg - gamma * e.E2_avg >= -ACTIVE_TOL * e_scale,
         "T": min(T - float(lo[nf]), float(hi[nf]) - T) <= ACTIVE_TOL,
+        # a free coefficient on the box |z_j| <= z_max of the trajectory class
+        "z_max": bool(np.any((lo[:nf] < hi[:nf]) & (np.abs(z) >= st.z_max - ACTIVE_TOL))),
     }
     spring = nlp.spring_of(o.x)
     return EfficiencyResult(
