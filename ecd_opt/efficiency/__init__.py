@@ -14,12 +14,18 @@ is :mod:`.screen`), :mod:`.local` (Ipopt from each start),
 :mod:`.landscape` (the distinct optima), :mod:`.refine` (select and refine),
 :mod:`.result` (the answer), :mod:`.verification` (the fine-grid check);
 then :mod:`.pair` (the optima with and without ECD, cross-seeded),
+:mod:`.ladder` and :mod:`.continuation` (more harmonics: the levels, their
+nodes, the continuation of the pair and the probe of the next level, the
+regularity verdict), :mod:`.collocation` (the same problem by direct
+collocation, an independent check),
 :mod:`._epigraph` (the exact epigraph NLP given to Ipopt), :mod:`.fixed_period`
 (``eta`` re-optimised at fixed periods), :mod:`.limits` (why a torque or
 speed limit failed), :mod:`.springs` (the exact best parallel spring of a
 motion and the spring report).
 """
 
+from .collocation import CollocationOptions, CollocationResult, solve_collocation
+from .continuation import HarmonicContinuation, continue_pair, probe_next_level
 from .fixed_period import EtaAlongPeriod, eta_along_period
 from .limits import LimitDiagnosis, diagnose_limits
 from .pair import SolvedPair, solve_pair
@@ -38,3 +44,5 @@ __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "Verificatio
 __all__ += ["EtaAlongPeriod", "eta_along_period", "LimitDiagnosis", "diagnose_limits"]
 __all__ += ["InnerSpringResult", "SpringReport", "best_spring", "spring_report"]
 __all__ += ["SolvedPair", "solve_pair"]
+__all__ += ["HarmonicContinuation", "continue_pair", "probe_next_level"]
+__all__ += ["CollocationOptions", "CollocationResult", "solve_collocation"]
