@@ -12,7 +12,6 @@ two-link figures drawn from the two-link keys (``E1``, ``E2``, ``phi12``,
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import re
 from pathlib import Path
@@ -254,9 +253,8 @@ def test_chain_limits_fit_the_joints():
     opts = s.figure_options()
     assert opts["tau_max"] == (20.0, 20.0, 20.0) and opts["speed_max"] == (4.0, 4.0, 4.0)
     assert opts["arm"] == (0.6, 0.5, 0.35)
-    bad = s_cfg.updated(solve={"tau_max": [20.0, 10.0]})
     with pytest.raises(InputError, match="solve.tau_max has 2 entries but the arm has 3"):
-        dataclasses.replace(s, config=bad).figure_options()
+        s_cfg.updated(solve={"tau_max": [20.0, 10.0]})  # refused with the config
 
 
 def test_two_link_figures_from_the_chain_layout_are_the_same_files(evaluator, tmp_path):
