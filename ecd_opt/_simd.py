@@ -155,9 +155,13 @@ class SimdKernel:
     lanes: int
 
     @classmethod
-    def compile(cls, f: ca.Function, compiler: str, lanes: int = LANES) -> SimdKernel | None:
+    def compile(cls, f: ca.Function, compiler: str, lanes: int = LANES, *,
+                tag: str = "") -> SimdKernel | None:
         """Generate, compile and load the kernel of ``f``; ``None`` (with a warning) on failure.
 
+        The cache key is the SHA-256 of the C source, the compiler, its flags,
+        the CPU and ``tag`` (the batch evaluator's ``"links=<n>"``, so kernels
+        of different arms never share an entry even if their sources agreed).
         A cached kernel is loaded only when the cache folder and the file are
         this user's and writable by no one else, and the file's SHA-256 matches
         the digest stored beside it; a cached library without the ``block``
@@ -169,7 +173,7 @@ class SimdKernel:
             _log.warning("no SIMD kernel: %s", exc)
             return None
         flags = compiler_flags()
-        text = "\0".join([source, compiler, *flags, _cpu_id()])
+        text = "\0".join([*([tag] if tag else []), source, compiler, *flags, _cpu_id()])
         key = hashlib.sha256(text.encode()).hexdigest()[:32]
         folder = _cache_dir()
         cached = None if folder is None else folder / f"simd-{key}.so"

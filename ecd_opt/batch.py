@@ -35,6 +35,17 @@ warning is logged at each fall-back). The CasADi paths are mapped over
 ``chunk`` rows at a time, split between ``threads`` threads. Inputs and
 outputs are handed over as memoryviews (``Function.buffer``), so no copy is
 made except for the last, partial chunk.
+
+A chain of ``n > 2`` links returns the ``n - 1`` interface averages
+``phi_avg`` (``phi12_avg, phi23_avg, ...``: ``phi_{i,i+1}`` from link
+``i + 1`` into link ``i``) and the ``n`` link energies ``E_avg`` (``E1_avg
+.. En_avg``), :func:`batch_outputs`. Its per-node graph is not the chain
+model's (whose symbolic mass matrix and Coriolis terms cost ``O(n^3)``
+operations per node) but the Newton-Euler recursion of
+:mod:`ecd_opt._newton_euler` in the absolute angles ``theta_i = q_1 + ... +
+q_i`` (running sums of the joint states at each node): ``O(n)`` operations
+and one ``sincos`` per link and node, the same numbers as the chain model's
+cycle averages to rounding. The two-link arm keeps its own graph above.
 """
 
 from __future__ import annotations
@@ -52,17 +63,20 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
+from ._newton_euler import link_power_flow
 from ._nodes import node_states
 from ._simd import SimdKernel, poly_sincos
 from .averages import CycleAverages, build_cycle_averages, bus_input_energy
-from .config.core import Config, require_two_links
-from .config.drive import DRIVE_INDEX, DRIVE_SIZE
+from .config.core import Config
+from .config.drive import DRIVE_SIZE, drive_layout
 from .errors import InputError
-from .model import ArmModel, build_arm_model
+from .fourier import BoundaryMap, FourierBasis
+from .model import Model, build_arm_model
+from .params import MAX_LINKS, MIN_LINKS
 
 __all__ = ["BatchEvaluator", "BatchAverages", "BATCH_OUTPUTS", "ScreenEvaluator",
-           "SCREEN_OUTPUTS", "SCREEN_PARAMS", "SCREEN_SPRING_PARAMS", "find_compiler",
-           "screen_spring"]
+           "SCREEN_OUTPUTS", "SCREEN_PARAMS", "SCREEN_SPRING_PARAMS", "batch_outputs",
+           "find_compiler", "screen_outputs", "screen_params", "screen_spring"]
 
 _log = logging.getLogger(__name__)
 
@@ -82,6 +96,33 @@ SCREEN_OUTPUTS: tuple[str, ...] = (
 SCREEN_PARAMS = 4 + 2 + 10 + DRIVE_SIZE
 #: with co-designed springs: then ``rest_lo`` (2), ``rest_hi`` (2) [rad], ``k_max`` (2) [N m/rad]
 SCREEN_SPRING_PARAMS = SCREEN_PARAMS + 6
+
+
+def screen_outputs(n_links: int = 2) -> tuple[str, ...]:
+    """Columns of :meth:`ScreenEvaluator.evaluate` for ``n_links`` links.
+
+    ``E_in`` [J]; the interface averages ``phi12_avg, phi23_avg, ...`` [W]; the
+    link energies ``E1_avg .. En_avg`` [J]; the peaks ``tau1_peak ..`` [N m]
+    and ``dq1_peak ..`` [rad/s]; ``q1_min, q1_max, q2_min, ...`` [rad]. For two
+    links :data:`SCREEN_OUTPUTS`.
+    """
+    n = v.integer("number of links", n_links, MIN_LINKS, MAX_LINKS)
+    ranges = tuple(f"q{i}_{end}" for i in range(1, n + 1) for end in ("min", "max"))
+    return ("E_in", *batch_outputs(n), *_link_names(n, "tau{}_peak"),
+            *_link_names(n, "dq{}_peak"), *ranges)
+
+
+def screen_params(n_links: int = 2, *, springs: bool = False) -> int:
+    """Length of :class:`ScreenEvaluator`'s ``par`` for ``n_links`` links.
+
+    ``(qAB (2 n), F (2), p (4 n + 2), drive (8 n + 3))``, the first entries of
+    the efficiency NLP's parameter vector; with ``springs`` then ``rest_lo``
+    (n), ``rest_hi`` (n) [rad] and ``k_max`` (n) [N m/rad]. For two links
+    :data:`SCREEN_PARAMS` and :data:`SCREEN_SPRING_PARAMS`.
+    """
+    n = v.integer("number of links", n_links, MIN_LINKS, MAX_LINKS)
+    base = 2 * n + 2 + 4 * n + 2 + drive_layout(n)[1]
+    return base + 3 * n if springs else base
 #: flags of the JIT compiler: reassociation of the node sums is allowed (about 25% faster,
 #: results within 1e-13 of the virtual machine); not -ffast-math, which also assumes finite
 #: math and, with some GCC versions, links start-up code that switches the whole process to
@@ -96,26 +137,84 @@ TAIL = 256
 BATCH_NODE: tuple[str, ...] = ("phi12", "E1", "E2")
 
 
+def _interface_names(n_links: int) -> tuple[str, ...]:
+    """``phi12_avg, phi23_avg, ...``: the ``n - 1`` interface averages' names."""
+    return tuple(f"phi{i}{i + 1}_avg" for i in range(1, n_links))
+
+
+def _link_names(n_links: int, what: str) -> tuple[str, ...]:
+    """``E1_avg .. En_avg`` (``what = "{}_avg"`` with ``E``), one name per link or joint."""
+    return tuple(what.format(i) for i in range(1, n_links + 1))
+
+
+def batch_outputs(n_links: int = 2) -> tuple[str, ...]:
+    """Columns of :meth:`BatchEvaluator.evaluate_array` for ``n_links`` links.
+
+    The ``n - 1`` interface averages ``phi12_avg, phi23_avg, ...`` [W], then
+    the ``n`` link energies ``E1_avg .. En_avg`` [J]; :data:`BATCH_OUTPUTS`
+    for two links.
+    """
+    n = v.integer("number of links", n_links, MIN_LINKS, MAX_LINKS)
+    return (*_interface_names(n), *_link_names(n, "E{}_avg"))
+
+
 @dataclass(frozen=True)
 class BatchAverages:
-    """Cycle averages of a batch of samples (one entry per sample).
+    """Cycle averages of a batch of samples (one row or entry per sample).
 
     Attributes
     ----------
-    phi12_avg : ndarray (n,)
-        Average power from link 2 into link 1 [W].
-    E1_avg, E2_avg : ndarray (n,)
+    phi_avg : ndarray (n, n_links - 1)
+        Average interface powers [W], column ``i - 1`` that of
+        ``phi_{i,i+1}`` (from link ``i + 1`` into link ``i``).
+    E_avg : ndarray (n, n_links)
         Average link energies [J].
+    phi12_avg : ndarray (n,)
+        Average power from link 2 into link 1 [W] (the first column of ``phi_avg``).
+    E1_avg, E2_avg : ndarray (n,)
+        Average energies of links 1 and 2 [J].
     """
 
-    phi12_avg: NDArray[np.float64]
-    E1_avg: NDArray[np.float64]
-    E2_avg: NDArray[np.float64]
+    phi_avg: NDArray[np.float64]
+    E_avg: NDArray[np.float64]
+    phi12_avg: NDArray[np.float64] = field(init=False, repr=False)
+    E1_avg: NDArray[np.float64] = field(init=False, repr=False)
+    E2_avg: NDArray[np.float64] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        phi, E = np.asarray(self.phi_avg, float), np.asarray(self.E_avg, float)
+        if phi.ndim != 2 or E.ndim != 2 or E.shape[0] != phi.shape[0] \
+                or E.shape[1] != phi.shape[1] + 1 or E.shape[1] < 2:
+            raise InputError(f"BatchAverages: phi_avg (n, n_links - 1) and E_avg (n, n_links) "
+                             f"expected, got {phi.shape} and {E.shape}")
+        object.__setattr__(self, "phi_avg", phi)
+        object.__setattr__(self, "E_avg", E)
+        for name, col in (("phi12_avg", phi[:, 0]), ("E1_avg", E[:, 0]), ("E2_avg", E[:, 1])):
+            object.__setattr__(self, name, np.ascontiguousarray(col))
+
+    @classmethod
+    def from_array(cls, out: NDArray[np.float64], n_links: int) -> BatchAverages:
+        """Split the ``(n, 2 n_links - 1)`` array of :func:`batch_outputs` columns."""
+        k = n_links - 1
+        return cls(phi_avg=out[:, :k], E_avg=out[:, k:])
+
+    @property
+    def n_links(self) -> int:
+        """Number of links."""
+        return int(self.E_avg.shape[1])
 
     @property
     def labels(self) -> NDArray[np.int8]:
         """Class labels ``sign(phi12_avg)``: ``+1`` where ``phi12_avg > 0``, else ``-1``."""
         return np.where(self.phi12_avg > 0.0, 1, -1).astype(np.int8)
+
+    @property
+    def sign_vectors(self) -> NDArray[np.int8]:
+        """``(n, n_links - 1)`` interface labels: ``+1`` where ``phi_avg > 0``, else ``-1``.
+
+        The ECD class of a chain's motion is its row (``2^(n_links - 1)`` classes).
+        """
+        return np.where(self.phi_avg > 0.0, 1, -1).astype(np.int8)
 
 
 def find_compiler() -> str | None:
@@ -130,14 +229,15 @@ def find_compiler() -> str | None:
 
 @dataclass(frozen=True)
 class BatchEvaluator:
-    """Evaluates ``phi12_avg, E1_avg, E2_avg`` of many samples ``X = (z, T)``.
+    """Evaluates the cycle averages (:func:`batch_outputs`) of many samples ``X = (z, T)``.
 
     Build it once with :meth:`from_config` and reuse it.
 
     Attributes
     ----------
     function : casadi.Function
-        ``X (n_features) -> (phi12_avg, E1_avg, E2_avg)`` for one sample.
+        ``X (n_features) ->`` the :attr:`outputs` of one sample (for two
+        links ``(phi12_avg, E1_avg, E2_avg)``).
     mapped : casadi.Function
         ``function`` mapped over ``chunk`` columns on ``threads`` threads.
     mapped_tail : casadi.Function
@@ -157,6 +257,10 @@ class BatchEvaluator:
         Names of the features (the free coefficients, then ``T``).
     points : int
         Quadrature nodes ``N``.
+    n_links : int
+        Links of the arm.
+    outputs : tuple of str
+        The columns of :meth:`evaluate_array`, :func:`batch_outputs` of ``n_links``.
     """
 
     function: ca.Function
@@ -169,6 +273,8 @@ class BatchEvaluator:
     points: int
     backend: str = "vm"
     kernel: SimdKernel | None = None
+    n_links: int = 2
+    outputs: tuple[str, ...] = BATCH_OUTPUTS
 
     @property
     def n_features(self) -> int:
@@ -180,7 +286,7 @@ class BatchEvaluator:
         cls,
         config: Config | None = None,
         *,
-        model: ArmModel | None = None,
+        model: Model | None = None,
         chunk: int = 16384,
         threads: int | None = None,
         compile: bool = True,
@@ -192,9 +298,14 @@ class BatchEvaluator:
         Parameters
         ----------
         config : Config, optional
-            Run configuration (default: the embedded default).
-        model : ArmModel, optional
-            A prebuilt symbolic model (built here when absent).
+            Run configuration (default: the embedded default), of any number
+            of links (a chain needs its postures at A and B, ``task.qA``,
+            ``task.qB`` or ``task.phi_A``, ``task.phi_B``).
+        model : ArmModel or ChainModel, optional
+            A prebuilt symbolic model of the config's links (two links: built
+            here when absent; its power flow is the per-node graph). A chain's
+            kernel is built from the Newton-Euler recursion instead (see the
+            module notes), so its model is only checked for its number of links.
         chunk : int
             Samples per mapped call (256 to 1,048,576); memory of the call
             is ``O(chunk)``.
@@ -212,37 +323,58 @@ class BatchEvaluator:
             ``compile=False``) never compiles. With ``simd`` the Function's
             ``sin``/``cos`` are the polynomial of :func:`ecd_opt._simd.poly_sincos`
             (max abs error 2.3e-16).
+
+        Raises
+        ------
+        InputError
+            For a chunk, thread count or backend out of range, a model of
+            another number of links, or a chain's task without postures.
         """
         cfg = Config() if config is None else config
-        require_two_links(cfg, "BatchEvaluator.from_config")
+        n_links = cfg.n_links
         chunk = v.integer("classify.chunk", chunk, 256, 1 << 20)
         n_thr = min(os.cpu_count() or 1, 64) if threads is None else threads
         n_thr = v.integer("threads", n_thr, 1, 1024)
         if backend not in ("auto", "simd", "jit", "vm"):
             raise InputError(f"backend must be auto, simd, jit or vm, got {backend!r}")
-        mdl = build_arm_model() if model is None else model
-        av = build_cycle_averages(
-            mdl, harmonics=cfg.fourier.harmonics, points=cfg.quadrature.points,
-            tb_fraction=cfg.task.tb_fraction,
-        )
+        if model is not None and model.n_links != n_links:
+            raise InputError(f"model: a model of {model.n_links} links for an arm of "
+                             f"{n_links} (give the model of the config's arm, or none)")
         qA, qB = cfg.task.joint_endpoints(cfg.arm)
-        X = ca.SX.sym("X", av.bmap.n_free + 1)
+        qAB = np.concatenate([qA, qB])
+        if n_links == 2:
+            mdl = build_arm_model() if model is None else model
+            av = build_cycle_averages(
+                mdl, harmonics=cfg.fourier.harmonics, points=cfg.quadrature.points,
+                tb_fraction=cfg.task.tb_fraction,
+            )
+            bmap, points = av.bmap, av.points
+            X = ca.SX.sym("X", bmap.n_free + 1)
 
-        def expr(sincos: SinCos | None = None) -> ca.SX:
-            return _averages_expr(mdl, av, X, np.concatenate([qA, qB]), cfg, sincos)
+            def expr(sincos: SinCos | None = None) -> ca.SX:
+                return _averages_expr(mdl, av, X, qAB, cfg, sincos)
+        else:
+            bmap = BoundaryMap(FourierBasis(cfg.fourier.harmonics, n_links),
+                               cfg.task.tb_fraction)
+            points = cfg.quadrature.points
+            X = ca.SX.sym("X", bmap.n_free + 1)
+
+            def expr(sincos: SinCos | None = None) -> ca.SX:
+                return _chain_averages_expr(bmap, points, X, qAB, cfg, sincos)
 
         cc = _compiler(compile and backend != "vm")
-        function, used, kernel = _compiled_kernel(X, expr, cc, backend)
+        function, used, kernel = _compiled_kernel(X, expr, cc, backend, n_links)
         if function is None:
             function, used = _casadi_function(X, expr(), cc, flags)
-        names = (*av.bmap.free_names(), "T")
+        names = (*bmap.free_names(), "T")
         return cls(function=function, mapped=function.map(chunk, "thread", n_thr),
                    mapped_tail=function.map(TAIL, "thread", n_thr), chunk=chunk,
                    threads=n_thr, compiled=used != "vm", feature_names=names,
-                   points=av.points, backend=used, kernel=kernel)
+                   points=points, backend=used, kernel=kernel, n_links=n_links,
+                   outputs=batch_outputs(n_links))
 
     def evaluate(self, X: ArrayLike, *, progress: bool = False) -> BatchAverages:
-        """Cycle averages of the rows of ``X`` (shape ``(n, n_features)``).
+        """Cycle averages of the rows of ``X`` (shape ``(n, n_features)``): :class:`BatchAverages`.
 
         Parameters
         ----------
@@ -256,16 +388,17 @@ class BatchEvaluator:
         InputError
             For a wrong shape, non-finite values or ``T <= 0``.
         """
-        out = self.evaluate_array(X, progress=progress)
-        return BatchAverages(phi12_avg=np.ascontiguousarray(out[:, 0]),
-                             E1_avg=np.ascontiguousarray(out[:, 1]),
-                             E2_avg=np.ascontiguousarray(out[:, 2]))
+        return BatchAverages.from_array(self.evaluate_array(X, progress=progress), self.n_links)
 
     def evaluate_array(self, X: ArrayLike, *, progress: bool = False) -> NDArray[np.float64]:
-        """Like :meth:`evaluate`, as one ``(n, 3)`` array in the order of :data:`BATCH_OUTPUTS`."""
+        """Like :meth:`evaluate`, as one ``(n, 2 n_links - 1)`` array, columns :attr:`outputs`.
+
+        Two links: ``(n, 3)`` in the order of :data:`BATCH_OUTPUTS`.
+        """
         Xa = self._check(X)
         n = Xa.shape[0]
-        out = np.empty((n, len(BATCH_OUTPUTS)))
+        n_out = len(self.outputs)
+        out = np.empty((n, n_out))
         k = self.chunk
         if self.kernel is not None:
             for start in _progress(range(0, n, k), n, k, progress):
@@ -287,7 +420,7 @@ class BatchEvaluator:
                 xin = np.empty((TAIL, Xa.shape[1]))
                 xin[:] = Xa[start]
                 xin[: stop - start] = Xa[start:stop]
-                res = np.empty((TAIL, len(BATCH_OUTPUTS)))
+                res = np.empty((TAIL, n_out))
                 _bind(buf, xin, res)
                 run()
                 out[start:stop] = res[: stop - start]
@@ -308,37 +441,45 @@ class BatchEvaluator:
 class ScreenEvaluator:
     """Node-level figures of many candidate motions ``X = (z, T)`` for the global screen.
 
-    Unlike :class:`BatchEvaluator` (three averages, task and arm folded in as
-    constants, compiled for millions of samples), the task, force, arm and
+    Unlike :class:`BatchEvaluator` (the averages only, task and arm folded in
+    as constants, compiled for millions of samples), the task, force, arm and
     drive are an input ``par = (qAB, F, p, drive)`` (the first
-    :data:`SCREEN_PARAMS` entries of the efficiency NLP's parameter vector),
-    so one evaluator serves every solve of an
-    :class:`~ecd_opt.efficiency.problem.EfficiencyProblem`. The screen needs
-    thousands of evaluations, not millions: the Function runs on CasADi's
-    virtual machine (compiling its ``fmax`` peaks took longer than the
-    whole screen), mapped over ``chunk`` columns on ``threads`` threads.
+    :func:`screen_params` entries of the efficiency NLP's parameter vector,
+    :data:`SCREEN_PARAMS` for two links), so one evaluator serves every solve
+    of an :class:`~ecd_opt.efficiency.problem.EfficiencyProblem`. The screen
+    needs thousands of evaluations, not millions: the Function runs on
+    CasADi's virtual machine (compiling its ``fmax`` peaks took longer than
+    the whole screen), mapped over ``chunk`` columns on ``threads`` threads.
 
     ``E_in = (T / N) sum_ik ((1 - rho) [P_ik]^+ + rho P_ik)`` with ``P`` the
     electrical power (the mechanical power for ``R = 0``) of the motor torque
     (rotor inertia, friction and the drive vector's spring included; with the
-    shared bus ``[P_1k + P_2k]^+``), exactly the efficiency NLP's node value
-    at its optimal slacks; the torque peaks are those of the motor torque.
+    shared bus ``[P_1k + .. + P_nk]^+``), exactly the efficiency NLP's node
+    value at its optimal slacks; the torque peaks are those of the motor torque.
+
+    A chain of ``n`` links has the same figures per interface and per joint
+    (:func:`screen_outputs`), from the cycle averages' node series of its model.
 
     Attributes
     ----------
     function : casadi.Function
-        ``(X, par) ->`` the :data:`SCREEN_OUTPUTS` column of one sample.
+        ``(X, par) ->`` the :attr:`outputs` column of one sample.
     mapped : casadi.Function
         ``function`` over ``chunk`` columns.
     chunk, points, n_features : int
         Columns per call, nodes ``N``, ``n_free + 1``.
     n_par : int
-        Entries of ``par`` used (:data:`SCREEN_PARAMS`, or
-        :data:`SCREEN_SPRING_PARAMS` with springs).
+        Entries of ``par`` used (:func:`screen_params`: :data:`SCREEN_PARAMS`,
+        or :data:`SCREEN_SPRING_PARAMS` with springs, for two links).
     threads : int
         Threads of the mapped calls. A call of ``n < chunk`` rows (a DE
         generation) maps over exactly ``n`` columns (kept per ``n``) rather
         than padding to ``chunk``.
+    n_links : int
+        Links of the arm.
+    outputs : tuple of str
+        The columns of :meth:`evaluate`, :func:`screen_outputs` of ``n_links``
+        (:data:`SCREEN_OUTPUTS` for two links).
     """
 
     function: ca.Function
@@ -348,27 +489,35 @@ class ScreenEvaluator:
     n_features: int
     threads: int = 1
     n_par: int = SCREEN_PARAMS
+    n_links: int = 2
+    outputs: tuple[str, ...] = SCREEN_OUTPUTS
     _exact: dict[int, ca.Function] = field(default_factory=dict, repr=False, compare=False)
 
     @classmethod
     def from_averages(cls, av: CycleAverages, *, chunk: int = 256,
                       threads: int | None = None, springs: bool = False) -> ScreenEvaluator:
-        """Build from the cycle averages at the NLP's nodes.
+        """Build from the cycle averages at the NLP's nodes (of any number of links).
 
-        With ``springs`` (co-design), ``par`` has :data:`SCREEN_SPRING_PARAMS`
-        entries (the co-design bounds follow the base ones) and each motion
-        is evaluated with a parallel spring of its own (:func:`screen_spring`).
+        With ``springs`` (co-design), ``par`` has ``screen_params(n, springs=True)``
+        entries (:data:`SCREEN_SPRING_PARAMS` for two links: the co-design
+        bounds ``rest_lo`` (n), ``rest_hi`` (n) [rad] and ``k_max`` (n) [N m/rad]
+        follow the base ones) and each motion is evaluated with a parallel
+        spring of its own (:func:`screen_spring`).
         """
         n_thr = min(os.cpu_count() or 1, 64) if threads is None else threads
-        nf, N = av.bmap.n_free, av.points
+        nf, N, n = av.bmap.n_free, av.points, av.bmap.joints
         X = ca.SX.sym("X", nf + 1)
-        n_par = SCREEN_SPRING_PARAMS if springs else SCREEN_PARAMS
+        base = screen_params(n)
+        n_par = screen_params(n, springs=springs)
         par = ca.SX.sym("par", n_par)
+        idx, drive_size = drive_layout(n)
         z, T = X[:nf], X[nf]
-        c = av.coefficients_expr(z, par[0:4])
-        drive = par[16:16 + DRIVE_SIZE]
-        nd = dict(zip(av.nodes.name_out(), av.nodes(c, T, par[4:6], par[6:16], drive)))
-        rho = drive[DRIVE_INDEX["regen"]][0]
+        c = av.coefficients_expr(z, par[0:2 * n])
+        p0 = 2 * n + 2  # (qAB, F) come first, then p (4 n + 2) and the drive
+        drive = par[p0 + 4 * n + 2:base]
+        nd = dict(zip(av.nodes.name_out(), av.nodes(c, T, par[2 * n:p0],
+                                                     par[p0:p0 + 4 * n + 2], drive)))
+        rho = drive[idx["regen"]][0]
 
         def energy(P: ca.SX) -> ca.SX:
             return bus_input_energy(P, rho, drive, lambda x: ca.fmax(x, 0),
@@ -377,23 +526,28 @@ class ScreenEvaluator:
         tau_m, P = nd["motor_torque"], nd["electrical_power"]
         E_in = energy(P)
         if springs:
-            b = SCREEN_PARAMS
-            tau_s = screen_spring(tau_m, nd["q"], par[b + 4:b + 6], par[b:b + 2],
-                                  par[b + 2:b + 4])
-            kt = ca.repmat(drive[DRIVE_INDEX["k"]] * drive[DRIVE_INDEX["gear"]], 1, N)
-            R = ca.repmat(drive[DRIVE_INDEX["R"]], 1, N)
+            tau_s = screen_spring(tau_m, nd["q"], par[base + 2 * n:base + 3 * n],
+                                  par[base:base + n], par[base + n:base + 2 * n])
+            kt = ca.repmat(drive[idx["k"]] * drive[idx["gear"]], 1, N)
+            R = ca.repmat(drive[idx["R"]], 1, N)
             E_s = energy(tau_s * nd["dq"] + R * (tau_s / kt) ** 2)
             better = E_s < E_in  # zero stiffness is a spring too: never worse than rigid
             tau_m, E_in = ca.if_else(better, tau_s, tau_m), ca.fmin(E_s, E_in)
-        outs = [E_in, ca.sum2(nd["phi12"]) / N, ca.sum2(nd["E1"]) / N, ca.sum2(nd["E2"]) / N]
-        outs += [ca.mmax(ca.fabs(tau_m[i, :])) for i in range(2)]
-        outs += [ca.mmax(ca.fabs(nd["dq"][i, :])) for i in range(2)]
-        for i in range(2):
+        if n == 2:
+            outs = [E_in, ca.sum2(nd["phi12"]) / N, ca.sum2(nd["E1"]) / N,
+                    ca.sum2(nd["E2"]) / N]
+        else:
+            outs = [E_in, *(ca.sum2(nd["phi"][i, :]) / N for i in range(n - 1)),
+                    *(ca.sum2(nd["E"][i, :]) / N for i in range(n))]
+        outs += [ca.mmax(ca.fabs(tau_m[i, :])) for i in range(n)]
+        outs += [ca.mmax(ca.fabs(nd["dq"][i, :])) for i in range(n)]
+        for i in range(n):
             outs += [ca.mmin(nd["q"][i, :]), ca.mmax(nd["q"][i, :])]
         f = ca.Function("screen", [X, par], [ca.cse(ca.vertcat(*outs))], ["X", "par"],
                         ["figures"])
         return cls(function=f, mapped=f.map(chunk, "thread", n_thr), chunk=chunk, points=N,
-                   n_features=nf + 1, threads=n_thr, n_par=n_par)
+                   n_features=nf + 1, threads=n_thr, n_par=n_par, n_links=n,
+                   outputs=screen_outputs(n))
 
     def _mapped(self, n: int) -> ca.Function:
         """``function`` mapped over exactly ``n`` columns (built on first use, kept)."""
@@ -404,13 +558,20 @@ class ScreenEvaluator:
         return self._exact[n]
 
     def evaluate(self, X: ArrayLike, par: ArrayLike) -> NDArray[np.float64]:
-        """The :data:`SCREEN_OUTPUTS` of the rows of ``X`` (``(n, n_features)``), ``(n, 12)``."""
+        """The :attr:`outputs` of the rows of ``X`` (``(n, n_features)``), ``(n, len(outputs))``.
+
+        Two links: ``(n, 12)``, :data:`SCREEN_OUTPUTS`. Only the first
+        :attr:`n_par` entries of ``par`` are read.
+        """
         Xa = np.atleast_2d(np.asarray(X, dtype=np.float64))
         if Xa.shape[1] != self.n_features:
             raise InputError(f"X must have shape (n, {self.n_features}), got {Xa.shape}")
         pv = np.asarray(par, dtype=np.float64)[:self.n_par]
+        if pv.size != self.n_par:
+            raise InputError(f"par must have at least {self.n_par} entries (the screen's "
+                             f"(qAB, F, p, drive) of {self.n_links} links), got {pv.size}")
         n = Xa.shape[0]
-        out = np.empty((n, len(SCREEN_OUTPUTS)))
+        out = np.empty((n, len(self.outputs)))
         k = self.chunk
         for start in range(0, n, k):  # whole chunks, then the rest mapped exactly
             stop = min(start + k, n)
@@ -423,15 +584,16 @@ def screen_spring(a: Any, q: Any, k_max: Any, lo: Any, hi: Any) -> Any:
     """Motor torque ``a + k q - kq`` with the least-squares spring of each joint, clipped.
 
     For the nodes of one motion (``a`` the motor torque without spring and
-    ``q`` the angles, ``2 x N`` each), per joint the spring minimising
-    ``sum_j (a_j + k q_j - kq)^2`` (the mean square motor torque, a cheap
-    stand-in for the input energy the exact inner solve minimises):
+    ``q`` the angles, ``n x N`` each, one row per joint), per joint the spring
+    minimising ``sum_j (a_j + k q_j - kq)^2`` (the mean square motor torque, a
+    cheap stand-in for the input energy the exact inner solve minimises):
     ``k = -cov(a, q) / var(q)`` clipped to ``[0, k_max]``, then ``kq = mean(a)
-    + k mean(q)`` clipped to the rest range ``[k lo, k hi]``. Works on numpy
-    arrays and on CasADi SX alike.
+    + k mean(q)`` clipped to the rest range ``[k lo, k hi]`` (``k_max``,
+    ``lo``, ``hi``: one entry per joint). Works on numpy arrays and on CasADi
+    SX alike.
     """
     rows = []
-    for i in range(2):
+    for i in range(a.shape[0]):
         ai, qi = a[i, :], q[i, :]
         ma, mq = _mean(ai), _mean(qi)
         var, cov = _mean((qi - mq) ** 2), _mean((ai - ma) * (qi - mq))
@@ -464,12 +626,21 @@ def _compiler(wanted: bool) -> str | None:
 
 def _compiled_kernel(
     X: ca.SX, expr: Callable[[SinCos | None], ca.SX], cc: str | None, backend: str,
+    n_links: int = 2,
 ) -> tuple[ca.Function | None, str, SimdKernel | None]:
-    """Step 1 of the fall-back chain: the SIMD kernel (polynomial ``sin``/``cos``), if wanted."""
+    """Step 1 of the fall-back chain: the SIMD kernel (polynomial ``sin``/``cos``), if wanted.
+
+    A chain's kernel cache key holds its number of links (``tag`` of
+    :meth:`SimdKernel.compile`); the two-link key is the one of earlier
+    versions, so their cached kernels stay valid.
+    """
     if cc is None or backend not in ("auto", "simd"):
         return None, "vm", None
     poly = ca.Function("phi12_batch", [X], [expr(poly_sincos)], ["X"], ["averages"])
-    kernel = SimdKernel.compile(poly, cc)
+    if n_links == 2:
+        kernel = SimdKernel.compile(poly, cc)
+    else:
+        kernel = SimdKernel.compile(poly, cc, tag=f"links={n_links}")
     if kernel is None:
         _log.warning("falling back to CasADi's JIT for the batch evaluator")
         return None, "vm", None
@@ -494,10 +665,14 @@ def _bind(buf: Any, x: NDArray[np.float64], res: NDArray[np.float64]) -> None:
 
 
 def _averages_expr(
-    model: ArmModel, av: CycleAverages, X: ca.SX, qAB: NDArray[np.float64], cfg: Config,
+    model: Model, av: CycleAverages, X: ca.SX, qAB: NDArray[np.float64], cfg: Config,
     sincos: SinCos | None = None,
 ) -> ca.SX:
-    """``(phi12_avg, E1_avg, E2_avg)`` of one sample ``X = (z, T)`` as SX."""
+    """``(phi12_avg, E1_avg, E2_avg)`` of one sample ``X = (z, T)`` of two links as SX.
+
+    From the two-link model's ``phi12``, ``E1``, ``E2`` (a chain model of two
+    links: the rows of its ``phi`` and ``E``).
+    """
     nf, N = av.bmap.n_free, av.points
     z, T = X[:nf], X[nf]
     q_n, dq_n, ddq_n = node_states(av.basis, N, z, T, c0=av.bmap.S @ qAB, G=av.bmap.Ns,
@@ -505,10 +680,46 @@ def _averages_expr(
     q, dq, ddq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2), ca.SX.sym("ddq", 2)
     pf = model.power_flow.call({"q": q, "dq": dq, "ddq": ddq, "F": np.asarray(cfg.task.force),
                                 "p": cfg.arm.to_vector()})
-    node = _angle_sum_trig(ca.Function("node", [q, dq, ddq], [pf[k] for k in BATCH_NODE],
-                                       ["q", "dq", "ddq"], list(BATCH_NODE)), sincos)
+    rows = ([pf[k] for k in BATCH_NODE] if "phi12" in pf
+            else [pf["phi"][0], pf["E"][0], pf["E"][1]])
+    node = _angle_sum_trig(ca.Function("node", [q, dq, ddq], rows, ["q", "dq", "ddq"],
+                                       list(BATCH_NODE)), sincos)
     out = node.map(N).call({"q": q_n, "dq": dq_n, "ddq": ddq_n})
     return ca.cse(ca.vertcat(*(ca.sum2(out[k]) / N for k in BATCH_NODE)))
+
+
+def _chain_averages_expr(
+    bmap: BoundaryMap, points: int, X: ca.SX, qAB: NDArray[np.float64], cfg: Config,
+    sincos: SinCos | None = None,
+) -> ca.SX:
+    """``(phi_avg (n - 1), E_avg (n))`` of one sample ``X = (z, T)`` of a chain, as SX.
+
+    The joint states at the nodes as for two links; at each node the absolute
+    angles and their rates are running sums of the joint states, and
+    :func:`ecd_opt._newton_euler.link_power_flow` gives the interface powers
+    and link energies (with the arm and the force as constants).
+    """
+    n, nf, N = bmap.joints, bmap.n_free, points
+    z, T = X[:nf], X[nf]
+    q_n, dq_n, ddq_n = node_states(bmap.basis, N, z, T, c0=bmap.S @ qAB, G=bmap.Ns,
+                                   paired=True)
+    q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
+    absolute = tuple(_running_sum(x) for x in (q, dq, ddq))
+    force = [float(f) for f in cfg.task.force]
+    p = [float(x) for x in cfg.arm.to_vector()]
+    phi, E = link_power_flow((absolute[0], absolute[1], absolute[2]), force, p, sincos)
+    node = ca.Function("node", [q, dq, ddq], [phi, E], ["q", "dq", "ddq"], ["phi", "E"])
+    out = node.map(N).call({"q": q_n, "dq": dq_n, "ddq": ddq_n})
+    return ca.cse(ca.vertcat(ca.sum2(out["phi"]) / N, ca.sum2(out["E"]) / N))
+
+
+def _running_sum(x: ca.SX) -> ca.SX:
+    """``(x_1, x_1 + x_2, ..., x_1 + ... + x_n)``: absolute angles from joint angles."""
+    acc, out = x[0], [x[0]]
+    for i in range(1, x.numel()):
+        acc = acc + x[i]
+        out.append(acc)
+    return ca.vertcat(*out)
 
 
 def _angle_sum_trig(f: ca.Function, sincos: SinCos | None = None) -> ca.Function:
