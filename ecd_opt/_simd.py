@@ -38,6 +38,7 @@ import shutil
 import stat
 import subprocess
 import tempfile
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -84,6 +85,45 @@ def poly_sincos(x: ca.SX) -> tuple[ca.SX, ca.SX]:
     return sign * ((1 - odd) * s + odd * c), sign * ((1 - odd) * c - odd * s)
 
 
+def _header(lanes: int) -> list[str]:
+    return [
+        "#include <math.h>",
+        f"typedef double v __attribute__((vector_size({8 * lanes})));",
+        f"static inline v vfloor(v a) {{ v r; for (int l = 0; l < {lanes}; l++) r[l] = floor(a[l]);"
+        " return r; }",
+    ]
+
+
+def _translate(f: ca.Function, load: Callable[[int, int], str],
+               store: Callable[[int, int, str], list[str]], indent: str) -> list[str]:
+    """One vector statement per instruction of ``f`` (``load(i, j)``: input ``i``'s entry ``j``;
+    ``store(i, j, w)``: the statements that put ``w`` in output ``i``'s entry ``j``)."""
+    out = []
+    for k in range(f.n_instructions()):
+        op, a, o = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_INPUT:
+            out.append(f"{indent}w{o[0]} = {load(a[0], a[1])};")
+        elif op == ca.OP_OUTPUT:
+            out.extend(store(o[0], o[1], f"w{a[0]}"))
+        elif op == ca.OP_CONST:
+            out.append(f"{indent}w{o[0]} = (v){{0}} + {float(f.instruction_constant(k))!r};")
+        elif op in _BINARY:
+            out.append(f"{indent}w{o[0]} = w{a[0]} {_BINARY[op]} w{a[1]};")
+        elif op == ca.OP_NEG:
+            out.append(f"{indent}w{o[0]} = -w{a[0]};")
+        elif op == ca.OP_SQ:
+            out.append(f"{indent}w{o[0]} = w{a[0]} * w{a[0]};")
+        elif op == ca.OP_TWICE:
+            out.append(f"{indent}w{o[0]} = w{a[0]} + w{a[0]};")
+        elif op == ca.OP_FLOOR:
+            out.append(f"{indent}w{o[0]} = vfloor(w{a[0]});")
+        elif op == ca.OP_ASSIGN:
+            out.append(f"{indent}w{o[0]} = w{a[0]};")
+        else:
+            raise ValueError(f"instruction {k} (CasADi op {op}) has no vector form")
+    return out
+
+
 def generate_c(f: ca.Function, lanes: int = LANES) -> str:
     """C source of ``void block(const double *X, double *Y, long n)`` for the SX Function ``f``.
 
@@ -97,38 +137,76 @@ def generate_c(f: ca.Function, lanes: int = LANES) -> str:
     n_in, n_out = f.nnz_in(0), f.nnz_out(0)
     L = lanes
     out = [
-        "#include <math.h>",
-        f"typedef double v __attribute__((vector_size({8 * L})));",
-        f"static inline v vfloor(v a) {{ v r; for (int l = 0; l < {L}; l++) r[l] = floor(a[l]);"
-        " return r; }",
+        *_header(L),
         "void block(const double *restrict X, double *restrict Y, long n) {",
         f"  for (long b = 0; b < n; b += {L}) {{",
         f"    const double *x = X + b * {n_in}; double *y = Y + b * {n_out};",
         "    v " + ", ".join(f"w{i}" for i in range(f.sz_w())) + ";",
     ]
-    for k in range(f.n_instructions()):
-        op, a, o = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
-        if op == ca.OP_INPUT:
-            out.append(f"    w{o[0]} = (v){{" + ", ".join(f"x[{j * n_in + a[1]}]" for j in range(L))
-                       + "};")
-        elif op == ca.OP_OUTPUT:
-            out.extend(f"    y[{j * n_out + o[1]}] = w{a[0]}[{j}];" for j in range(L))
-        elif op == ca.OP_CONST:
-            out.append(f"    w{o[0]} = (v){{0}} + {float(f.instruction_constant(k))!r};")
-        elif op in _BINARY:
-            out.append(f"    w{o[0]} = w{a[0]} {_BINARY[op]} w{a[1]};")
-        elif op == ca.OP_NEG:
-            out.append(f"    w{o[0]} = -w{a[0]};")
-        elif op == ca.OP_SQ:
-            out.append(f"    w{o[0]} = w{a[0]} * w{a[0]};")
-        elif op == ca.OP_TWICE:
-            out.append(f"    w{o[0]} = w{a[0]} + w{a[0]};")
-        elif op == ca.OP_FLOOR:
-            out.append(f"    w{o[0]} = vfloor(w{a[0]});")
-        elif op == ca.OP_ASSIGN:
-            out.append(f"    w{o[0]} = w{a[0]};")
-        else:
-            raise ValueError(f"instruction {k} (CasADi op {op}) has no vector form")
+    out += _translate(
+        f, lambda i, j: "(v){" + ", ".join(f"x[{r * n_in + j}]" for r in range(L)) + "}",
+        lambda i, j, w: [f"    y[{r * n_out + j}] = {w}[{r}];" for r in range(L)], "    ")
+    out += ["  }", "}", ""]
+    return "\n".join(out)
+
+
+def generate_node_loop_c(node: ca.Function, table: NDArray[np.float64],
+                         lanes: int = LANES) -> str:
+    """C source of ``block(X, Y, n)``: the mean over ``N`` nodes of ``node``, one sample per lane.
+
+    A sample is ``x = (z, T)`` (``n_z + 1`` entries); at node ``k`` the
+    Function ``node: (s (S), T) -> o (n_out)`` is evaluated at the states
+    ``s = table[k] @ (1, z)`` (``table`` of shape ``(N, S, n_z + 1)``) and
+    ``y = (1/N) sum_k o_k``, the sum in node order. The loop over the nodes
+    keeps the source (and the compile time) of the size of one node instead
+    of ``N`` of them; only the entries of ``table`` that are nonzero at some
+    node are multiplied.
+
+    Raises
+    ------
+    ValueError
+        If ``node`` is not of that form or has an instruction with no vector form.
+    """
+    if node.n_in() != 2 or node.n_out() != 1 or not node.is_a("SXFunction") \
+            or node.nnz_in(1) != 1:
+        raise ValueError("generate_node_loop_c needs an SX Function (s, T) -> o")
+    tab = np.asarray(table, dtype=float)
+    N, S, cols = tab.shape
+    if S != node.nnz_in(0):
+        raise ValueError(f"table has {S} states per node, the node Function {node.nnz_in(0)}")
+    n_in, n_out, L = cols, node.nnz_out(0), lanes
+    used = [[int(j) for j in np.flatnonzero(np.any(tab[:, r, :] != 0.0, axis=0))]
+            for r in range(S)]
+    flat = [float(tab[k, r, j]) for k in range(N) for r in range(S) for j in used[r]]
+    per_node = sum(len(u) for u in used)
+    lane = ", ".join
+    out = [*_header(L), f"static const double TAB[{max(len(flat), 1)}] = {{"]
+    out += ["  " + ", ".join(repr(x) for x in flat[i:i + 8]) + ","
+            for i in range(0, len(flat), 8)]
+    out += [
+        "};",
+        "void block(const double *restrict X, double *restrict Y, long n) {",
+        f"  for (long b = 0; b < n; b += {L}) {{",
+        f"    const double *x = X + b * {n_in}; double *y = Y + b * {n_out};",
+    ]
+    out += [f"    v x{j} = (v){{{lane(f'x[{r * n_in + j}]' for r in range(L))}}};"
+            for j in range(n_in)]
+    out += [f"    v a{i} = (v){{0}};" for i in range(n_out)]
+    out += [f"    for (int k = 0; k < {N}; k++) {{",
+            f"      const double *t = TAB + k * {per_node};",
+            "      v " + ", ".join(f"w{i}" for i in range(node.sz_w())) + ";"]
+    pos = 0
+    for r in range(S):
+        terms = []
+        for j in used[r]:
+            terms.append(f"t[{pos}]" if j == 0 else f"t[{pos}] * x{j - 1}")
+            pos += 1
+        out.append(f"      v s{r} = (v){{0}} + " + (" + ".join(terms) or "0.0") + ";")
+    out += _translate(node, lambda i, j: f"s{j}" if i == 0 else f"x{n_in - 1}",
+                      lambda i, j, w: [f"      a{j} = a{j} + {w};"], "      ")
+    out += ["    }"]
+    out += [f"    a{i} = a{i} / {float(N)!r};" for i in range(n_out)]
+    out += [f"    y[{r * n_out + i}] = a{i}[{r}];" for i in range(n_out) for r in range(L)]
     out += ["  }", "}", ""]
     return "\n".join(out)
 
@@ -172,6 +250,28 @@ class SimdKernel:
         except ValueError as exc:
             _log.warning("no SIMD kernel: %s", exc)
             return None
+        return cls._from_source(source, (f.nnz_in(0), f.nnz_out(0)), compiler, lanes, tag)
+
+    @classmethod
+    def compile_node_loop(cls, node: ca.Function, table: NDArray[np.float64], compiler: str,
+                          lanes: int = LANES, *, tag: str = "") -> SimdKernel | None:
+        """Like :meth:`compile`, for the node-loop kernel of :func:`generate_node_loop_c`.
+
+        ``X`` rows are ``(z, T)`` (``table.shape[2]`` entries), ``Y`` rows the
+        mean of ``node``'s output over the nodes.
+        """
+        try:
+            source = generate_node_loop_c(node, table, lanes)
+        except ValueError as exc:
+            _log.warning("no SIMD kernel: %s", exc)
+            return None
+        return cls._from_source(source, (int(np.shape(table)[2]), node.nnz_out(0)), compiler,
+                                lanes, tag)
+
+    @classmethod
+    def _from_source(cls, source: str, sizes: tuple[int, int], compiler: str, lanes: int,
+                     tag: str) -> SimdKernel | None:
+        """Load the kernel of ``source`` from the cache or build it; ``sizes = (n_in, n_out)``."""
         flags = compiler_flags()
         text = "\0".join([*([tag] if tag else []), source, compiler, *flags, _cpu_id()])
         key = hashlib.sha256(text.encode()).hexdigest()[:32]
@@ -184,7 +284,7 @@ class SimdKernel:
             return None
         lib.block.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_long]
         lib.block.restype = None
-        return cls(library=lib, n_in=f.nnz_in(0), n_out=f.nnz_out(0), lanes=lanes)
+        return cls(library=lib, n_in=sizes[0], n_out=sizes[1], lanes=lanes)
 
     def run(self, X: NDArray[np.float64], Y: NDArray[np.float64], threads: int = 1) -> None:
         """Evaluate the rows of ``X`` (C-ordered ``(n, n_in)``) into ``Y`` (``(n, n_out)``).

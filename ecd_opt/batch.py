@@ -64,7 +64,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as v
 from ._newton_euler import link_power_flow
-from ._nodes import node_states
+from ._nodes import _CHOP, node_states
 from ._simd import SimdKernel, poly_sincos
 from .averages import CycleAverages, build_cycle_averages, bus_input_energy
 from .config.core import Config
@@ -362,8 +362,14 @@ class BatchEvaluator:
             def expr(sincos: SinCos | None = None) -> ca.SX:
                 return _chain_averages_expr(bmap, points, X, qAB, cfg, sincos)
 
+            def loop(compiler: str) -> SimdKernel | None:
+                node, table = _chain_node_loop(bmap, points, qAB, cfg)
+                return SimdKernel.compile_node_loop(node, table, compiler,
+                                                    tag=f"links={n_links}")
+
         cc = _compiler(compile and backend != "vm")
-        function, used, kernel = _compiled_kernel(X, expr, cc, backend, n_links)
+        function, used, kernel = _compiled_kernel(X, expr, cc, backend,
+                                                  None if n_links == 2 else loop)
         if function is None:
             function, used = _casadi_function(X, expr(), cc, flags)
         names = (*bmap.free_names(), "T")
@@ -626,21 +632,20 @@ def _compiler(wanted: bool) -> str | None:
 
 def _compiled_kernel(
     X: ca.SX, expr: Callable[[SinCos | None], ca.SX], cc: str | None, backend: str,
-    n_links: int = 2,
+    loop: Callable[[str], SimdKernel | None] | None = None,
 ) -> tuple[ca.Function | None, str, SimdKernel | None]:
     """Step 1 of the fall-back chain: the SIMD kernel (polynomial ``sin``/``cos``), if wanted.
 
-    A chain's kernel cache key holds its number of links (``tag`` of
-    :meth:`SimdKernel.compile`); the two-link key is the one of earlier
-    versions, so their cached kernels stay valid.
+    Two links: the kernel of the whole graph ``expr`` (the cache key of
+    earlier versions, so their cached kernels stay valid). A chain: ``loop``
+    builds the node-loop kernel (:func:`_chain_node_loop`, its cache key
+    tagged with the number of links); the Function kept beside it is then
+    the graph of the same averages with the same polynomial trigonometry.
     """
     if cc is None or backend not in ("auto", "simd"):
         return None, "vm", None
     poly = ca.Function("phi12_batch", [X], [expr(poly_sincos)], ["X"], ["averages"])
-    if n_links == 2:
-        kernel = SimdKernel.compile(poly, cc)
-    else:
-        kernel = SimdKernel.compile(poly, cc, tag=f"links={n_links}")
+    kernel = SimdKernel.compile(poly, cc) if loop is None else loop(cc)
     if kernel is None:
         _log.warning("falling back to CasADi's JIT for the batch evaluator")
         return None, "vm", None
@@ -711,6 +716,39 @@ def _chain_averages_expr(
     node = ca.Function("node", [q, dq, ddq], [phi, E], ["q", "dq", "ddq"], ["phi", "E"])
     out = node.map(N).call({"q": q_n, "dq": dq_n, "ddq": ddq_n})
     return ca.cse(ca.vertcat(ca.sum2(out["phi"]) / N, ca.sum2(out["E"]) / N))
+
+
+def _chain_node_loop(
+    bmap: BoundaryMap, points: int, qAB: NDArray[np.float64], cfg: Config,
+) -> tuple[ca.Function, NDArray[np.float64]]:
+    """The node Function and state table of a chain's node-loop SIMD kernel.
+
+    ``node: (s, T) -> (phi, E)`` with ``s = (q, q', q'')`` the joint angles
+    and their phase derivatives at one node (``dq = w q'``, ``ddq = w^2 q''``,
+    ``w = 2 pi / T``), the trigonometry by :func:`ecd_opt._simd.poly_sincos`;
+    ``table[k] @ (1, z)`` gives ``s`` at node ``k`` (the Fourier basis at the
+    node times ``c = S qAB + N_s z``, products below the round-off of an
+    exact zero dropped as in the unrolled graph).
+    """
+    n, nf, N = bmap.joints, bmap.n_free, points
+    nj = bmap.basis.n_joint
+    _, B0, B1, B2 = bmap.basis.nodes(N)
+    M = np.column_stack([bmap.S @ qAB, bmap.Ns])  # c = M (1, z)
+    table = np.zeros((N, 3 * n, nf + 1))
+    for o, B in enumerate((B0, B1, B2)):
+        for i in range(n):
+            block = B @ M[i * nj:(i + 1) * nj]  # (N, 1 + nf)
+            tiny = _CHOP * max(1.0, float(np.abs(block).max()))
+            table[:, o * n + i] = np.where(np.abs(block) > tiny, block, 0.0)
+    s, T = ca.SX.sym("s", 3 * n), ca.SX.sym("T")
+    w = 2 * np.pi / T
+    absolute = (_running_sum(s[:n]), _running_sum(w * s[n:2 * n]),
+                _running_sum(w**2 * s[2 * n:]))
+    phi, E = link_power_flow(absolute, [float(f) for f in cfg.task.force],
+                             [float(x) for x in cfg.arm.to_vector()], poly_sincos)
+    node = ca.Function("node", [s, T], [ca.densify(ca.cse(ca.vertcat(phi, E)))], ["s", "T"],
+                       ["o"])
+    return node, table
 
 
 def _running_sum(x: ca.SX) -> ca.SX:

@@ -196,7 +196,6 @@ def test_require_two_links(chain3):
 
 
 def test_every_two_link_entry_point_refuses_a_chain(chain3):
-    from ecd_opt.batch import BatchEvaluator
     from ecd_opt.classify.pipeline import classify_phi12
     from ecd_opt.efficiency.problem import EfficiencyProblem
     from ecd_opt.gamma import solve_gamma
@@ -208,7 +207,6 @@ def test_every_two_link_entry_point_refuses_a_chain(chain3):
     calls = {
         "run_job": lambda: run_job(chain3),
         "EfficiencyProblem.build": lambda: EfficiencyProblem.build(chain3),
-        "BatchEvaluator.from_config": lambda: BatchEvaluator.from_config(chain3),
         "solve_gamma": lambda: solve_gamma(chain3),
         "classify_phi12": lambda: classify_phi12(chain3),
         "run_sweep": lambda: run_sweep(chain3.updated(sweep={"arm.g": [9.0, 9.81]})),
