@@ -9,7 +9,10 @@ instruction of ``f``'s SX algorithm becomes one operation on a GCC vector of
 ``lanes`` doubles, one sample per lane, so the compiler emits SIMD arithmetic
 (AVX-512 or AVX2 where present) across samples. CasADi's own code
 generation evaluates one sample per call, with scalar arithmetic and scalar
-``sin``/``cos`` calls, which is what this removes.
+``sin``/``cos`` calls, which is what this removes. :func:`generate_node_loop_c`
+writes the mean over ``N`` nodes of a node Function as a loop over the
+nodes instead (the node's inputs affine in the sample, from a table): the
+source of one node, whatever ``N``.
 
 Compiled kernels are cached in ``$ECD_OPT_CACHE_DIR`` (default: the user
 cache folder), each ``simd-<hash>.so`` beside its SHA-256 in

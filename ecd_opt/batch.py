@@ -44,8 +44,15 @@ model's (whose symbolic mass matrix and Coriolis terms cost ``O(n^3)``
 operations per node) but the Newton-Euler recursion of
 :mod:`ecd_opt._newton_euler` in the absolute angles ``theta_i = q_1 + ... +
 q_i`` (running sums of the joint states at each node): ``O(n)`` operations
-and one ``sincos`` per link and node, the same numbers as the chain model's
-cycle averages to rounding. The two-link arm keeps its own graph above.
+and one ``sincos`` per link and node (no addition formulas are needed: the
+recursion uses no relative angle), the same numbers as the chain model's
+cycle averages to rounding. Its SIMD kernel loops over the nodes
+(:func:`ecd_opt._simd.generate_node_loop_c`: the node's states from a table
+of the basis at the nodes, then one node's instructions), so its source is
+that of one node: compiled in about a second for any ``n`` and ``N``, and
+faster per link pair than the unrolled two-link kernel. The JIT and the
+virtual machine run the unrolled graph. The two-link arm keeps its own graph
+and kernel above, bit for bit.
 """
 
 from __future__ import annotations
