@@ -39,6 +39,7 @@ from ..errors import ConvergenceWarning
 from ..model import ArmModel
 from .landscape import merge
 from .problem import EfficiencyProblem, EfficiencyResult, shared_problem
+from .statements import price_of_second_law
 
 __all__ = ["SolvedPair", "solve_pair", "cross_seed", "relaxed_from", "ecd_binds",
            "price_of_second_law", "solve_without_ecd", "warm_problem", "CROSS_ROUNDS",
@@ -184,23 +185,6 @@ def solve_without_ecd(config: Config, gamma: float, kwargs: dict[str, Any]
         warnings.simplefilter("ignore", ConvergenceWarning)
         res = shared_problem(config).solve(gamma, config=config, **kwargs)
     return res, time.perf_counter() - t0
-
-
-def price_of_second_law(with_ecd: EfficiencyResult,
-                        without_ecd: EfficiencyResult) -> dict[str, Any]:
-    """Side-by-side figures of the two optima and ``eta_without - eta_with``.
-
-    ``delta_eta`` and ``relative`` are NaN (``null`` in JSON) unless both
-    optima are verified: a difference of unverified iterates means nothing.
-    """
-    def row(r: EfficiencyResult) -> dict[str, Any]:
-        return {"success": r.success, "eta": r.eta, "T": r.T, "phi12_avg": r.phi12_avg,
-                "energy_ratio": r.energy_ratio, "E_in": r.E_in}
-
-    both = with_ecd.success and without_ecd.success
-    d_eta = without_ecd.eta - with_ecd.eta if both else float("nan")
-    return {"with_ecd": row(with_ecd), "without_ecd": row(without_ecd), "delta_eta": d_eta,
-            "relative": d_eta / without_ecd.eta if both and without_ecd.eta else float("nan")}
 
 
 def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,

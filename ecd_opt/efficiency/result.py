@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config.core import BASE_HARMONICS, Config
+from ..config.solve import SolveSettings
 from ..fourier import FourierTrajectory
 from ..result import ResultContract, StartRecord
 from ..series import TrajectorySeries, no_axes, trajectory_series
@@ -32,6 +33,7 @@ from ..status import SolveStatus
 from .instance import Candidate, SolveInstance
 from .landscape import LocalOptimum
 from .screen import ScreenReport
+from .tolerance import eta_tolerance
 from .verification import VerificationReport
 
 __all__ = ["EfficiencyResult", "StartOutcome", "WarmStart", "make_result", "ACTIVE_TOL"]
@@ -282,9 +284,13 @@ class EfficiencyResult(ResultContract):
             return f"{n} distinct, none verified at the base nodes"
         if len(opts) == 1:
             return f"{n} distinct ({len(opts)} verified)"
+        head = f"{n} distinct ({len(opts)} verified); second best eta {opts[1].eta:.8g}"
+        tol = eta_tolerance(self.config.solve if self.config is not None else SolveSettings())
+        if tol.tied(opts[0].eta, opts[1].eta):
+            return (f"{head} (tied with the best {opts[0].eta:.8g}: within the tolerance "
+                    f"{tol.bound(opts[0].eta, opts[1].eta):.2g})")
         gap = (opts[0].eta - opts[1].eta) / opts[0].eta
-        return (f"{n} distinct ({len(opts)} verified); second best eta {opts[1].eta:.6g} "
-                f"({gap:.2%} below the best)")
+        return f"{head} ({gap:.2%} below the best)"
 
 
 
