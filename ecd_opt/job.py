@@ -32,15 +32,20 @@ import numpy as np
 from ._side import SideProcess
 from .config.core import Config, require_two_links
 from .efficiency.continuation import HarmonicContinuation, continue_pair, probe_next_level
+from .efficiency.fixed_period import EtaAlongPeriod
 from .efficiency.limits import diagnose_limits
 from .efficiency.pair import price_of_second_law, solve_pair
+from .efficiency.period_stage import ETA_T_POINTS, along_period
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .efficiency.springs import SpringReport, spring_report, spring_summary
+from .efficiency.statements import binding_rows
+from .efficiency.tolerance import EtaTolerance, eta_tolerance
 from .errors import ConvergenceWarning, SolverError
 from .gamma import GammaProblem, GammaResult, solve_gamma
 from .model import ArmModel, build_arm_model
 from .result import ResultContract
 from .status import SolveStatus
+from .symmetry import TimeSymmetry, time_symmetry
 
 __all__ = ["JobResult", "run_job"]
 
@@ -95,6 +100,22 @@ class JobResult(ResultContract):
         probe of one level above (the optima stay those of the config).
     problem : EfficiencyProblem or None
         The problem the optima were solved on (not written by :meth:`to_dict`).
+    eta_T : EtaAlongPeriod or None
+        ``eta*(T)`` at fixed periods around the ECD optimum (the ``eta_T`` stage,
+        :func:`~ecd_opt.efficiency.period_stage.along_period`; ``None`` when
+        ``run_job(periods=0)``): none of its points is above the optimum unless
+        the stage could not adopt it.
+    eta_T_adopted : tuple of float
+        The periods [s] of the curve whose motion became the ECD optimum.
+    tolerance : EtaTolerance or None
+        The statement tolerance of every comparison printed
+        (:mod:`ecd_opt.efficiency.tolerance`).
+    time_symmetry : dict or None
+        :class:`~ecd_opt.symmetry.TimeSymmetry` of each optimum about ``t_b``
+        (``with_ecd``, ``without_ecd``).
+    ecd_rows : dict or None
+        Whether each ECD row is active, binds or is met by symmetry
+        (:func:`~ecd_opt.efficiency.statements.binding_rows`).
     """
 
     success: bool
@@ -114,6 +135,11 @@ class JobResult(ResultContract):
     spring_report: SpringReport | None = field(default=None, compare=False)
     harmonics: HarmonicContinuation | None = None
     problem: EfficiencyProblem | None = field(default=None, compare=False, repr=False)
+    eta_T: EtaAlongPeriod | None = None
+    eta_T_adopted: tuple[float, ...] = ()
+    tolerance: EtaTolerance | None = None
+    time_symmetry: dict[str, TimeSymmetry] | None = None
+    ecd_rows: dict[str, dict[str, Any]] | None = None
 
     _headline: ClassVar[tuple[str, ...]] = ("gamma", "gamma_source", "eta_with_ecd",
                                             "eta_without_ecd", "delta_eta")
@@ -175,11 +201,13 @@ class JobResult(ResultContract):
             f"{'verified':22s}" + "".join(
                 f"{'yes' if r.success else r.status.value:>14s}" for r in (a, b)),
         ]
-        if a.success and b.success:
-            lines.append(f"price of the second law: delta eta = {self.price['delta_eta']:.3g}")
-        else:
-            lines.append("price of the second law: not available (an optimum is not verified; "
-                         "result.json holds the solver's last iterates)")
+        lines.append(f"price of the second law: {self.price['statement']}")
+        if self.tolerance is not None:
+            tol = self.tolerance
+            lines.append(f"tolerance of every comparison: rtol = eta_rtol + tol = {tol.rtol:.6g}"
+                         f" (two optima within {tol.bound(a.eta, b.eta):.2g} in eta are tied)")
+        lines += _symmetry_lines(self.time_symmetry)
+        lines += _period_lines(self.eta_T, self.eta_T_adopted, a)
         lines += _spring_lines(self.springs)
         lines += _harmonics_lines(self.harmonics)
         lines += [f"local optima {what}: {r.landscape_line()}"
@@ -199,6 +227,7 @@ def run_job(
     progress: Progress | None = None,
     side: SideProcess | None = None,
     next_level: bool = False,
+    periods: int = ETA_T_POINTS,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -233,6 +262,11 @@ def run_job(
         With a fixed number of harmonics, also solve the level above once
         from the ECD optimum (:func:`~ecd_opt.efficiency.continuation.probe_next_level`):
         what more harmonics would give (``ecd-opt solve`` does).
+    periods : int
+        Fixed periods of the ``eta_T`` stage
+        (:func:`~ecd_opt.efficiency.period_stage.along_period`: ``eta*(T)``
+        around the ECD optimum; a better motion it finds becomes the answer);
+        0 skips it (then :attr:`JobResult.eta_T` is ``None``; a sweep does).
 
     Returns
     -------
@@ -268,13 +302,31 @@ def run_job(
         res_ecd, res_free, problem = cont.with_ecd, cont.without_ecd, cont.problem
         harmonics = cont.continuation
         solved = problem.config
-    elif next_level:
+    stats["harmonics_seconds"] = time.perf_counter() - t
+    curve: EtaAlongPeriod | None = None
+    adopted: tuple[float, ...] = ()
+    if periods and problem is not None:
+        stage = along_period(problem, gamma, res_ecd, res_free, config=solved, count=periods)
+        res_ecd, res_free, curve, adopted = (stage.with_ecd, stage.without_ecd, stage.curve,
+                                             stage.adopted)
+        stats.update(stage.stats)
+        _say(progress, _period_lines(curve, adopted, res_ecd)[0]
+             + f" ({stage.stats['eta_T_seconds']:.1f} s)")
+    t = time.perf_counter()
+    if not config.fourier.auto and next_level:
         harmonics = probe_next_level(res_ecd, gamma, config, model=model)
         if harmonics is not None:
             _say(progress, f"more harmonics: {harmonics.message}")
-    stats["harmonics_seconds"] = time.perf_counter() - t
+    stats["harmonics_seconds"] += time.perf_counter() - t
     stats["seconds"] = time.perf_counter() - t0
-    notes = _notes(gres, gamma, res_ecd, res_free)
+    tol = eta_tolerance(solved.solve)
+    f = solved.task.tb_fraction
+    sym = {"with_ecd": time_symmetry(res_ecd.c, res_ecd.harmonics, f),
+           "without_ecd": time_symmetry(res_free.c, res_free.harmonics, f)}
+    rows = binding_rows(res_ecd, res_free, symmetric=sym["with_ecd"].symmetric, tolerance=tol)
+    price = price_of_second_law(res_ecd, res_free, tol)
+    notes = _notes(gres, gamma, res_ecd, res_free, rows=rows, symmetry=sym["with_ecd"],
+                   price=price)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
     if limited and not res_ecd.success and problem is not None:
         notes.append(diagnose_limits(problem, solved, gamma).message())
@@ -300,9 +352,10 @@ def run_job(
     return JobResult(
         success=not failed, status=status, message=message, stats=stats, gamma=gamma,
         gamma_source=source, gamma_result=gres, with_ecd=res_ecd, without_ecd=res_free,
-        price_of_second_law=price_of_second_law(res_ecd, res_free), config=solved,
+        price_of_second_law=price, config=solved,
         notes=tuple(notes), rigid=rigid, springs=summary, spring_report=report,
-        harmonics=harmonics, problem=problem,
+        harmonics=harmonics, problem=problem, eta_T=curve, eta_T_adopted=tuple(adopted),
+        tolerance=tol, time_symmetry=sym, ecd_rows=rows,
     )
 
 
@@ -336,8 +389,42 @@ def _harmonics_lines(h: HarmonicContinuation | None) -> list[str]:
             f"  {h.message}", f"  {h.verdict}"]
 
 
+def _symmetry_lines(sym: dict[str, TimeSymmetry] | None) -> list[str]:
+    if sym is None:
+        return []
+
+    def word(s: TimeSymmetry) -> str:
+        return (f"{'symmetric' if s.symmetric else 'not symmetric'} "
+                f"(asymmetry {s.asymmetry:.2g}, tolerance {s.rtol:.2g})")
+
+    return [f"time symmetry about t_b: with ECD {word(sym['with_ecd'])}, "
+            f"without ECD {word(sym['without_ecd'])}"]
+
+
+def _period_lines(curve: EtaAlongPeriod | None, adopted: tuple[float, ...],
+                  a: EfficiencyResult) -> list[str]:
+    if curve is None:
+        return []
+    best = curve.best()
+    n = int(curve.success.sum())
+    if best is None:
+        return [f"eta against T: none of the {curve.T.size} fixed periods verified"]
+    line = (f"eta against T ({n}/{curve.T.size} fixed periods verified, result.json eta_T): "
+            f"best eta {best.eta:.8g} at T = {best.T:.4g} s")
+    if a.success and best.eta <= a.eta:
+        line += ", none above the optimum"
+    elif a.success:
+        line += f", {best.eta - a.eta:.2g} above the optimum (its free-T re-solve ended lower)"
+    if adopted:
+        line += ("; the optimum was adopted from the curve at T = "
+                 + ", ".join(f"{x:.4g}" for x in adopted) + " s")
+    return [line]
+
+
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
-           b: EfficiencyResult) -> list[str]:
+           b: EfficiencyResult, *, rows: dict[str, dict[str, Any]] | None = None,
+           symmetry: TimeSymmetry | None = None,
+           price: dict[str, Any] | None = None) -> list[str]:
     notes = []
     if gres is not None and not gres.success:
         notes.append(f"gamma_21 solve did not converge ({gres.message})")
@@ -351,26 +438,47 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
             "copper loss for a meaningful optimum")
     if not a.success:  # what binds at an unverified iterate is no finding
         return notes
-    if not a.active.get("second_law", False):
+    rows = binding_rows(a, b) if rows is None else rows
+    price = price_of_second_law(a, b) if price is None else price
+    law, cls = rows["second_law"], rows["ecd_class"]
+    if not law["active"]:
         notes.append(
             f"the second-law row does not bind: E1_avg / E2_avg = {a.energy_ratio:.4g} < "
             f"gamma = {gamma:.4g}, so with phi12_avg >= 0 it is implied by the ECD class "
             "(with gamma = gamma_21, the sup of that ratio, it can never bind)")
-    else:
+    elif law["binds"]:
         notes.append(f"the second-law row binds (E1_avg / E2_avg = {a.energy_ratio:.4g}, "
-                     f"gamma = {gamma:.4g})")
+                     f"gamma = {gamma:.4g}; multiplier {law['multiplier']:.3g}, price "
+                     f"{price['statement']})")
+    else:
+        notes.append(f"the second-law row is active (E1_avg / E2_avg = {a.energy_ratio:.4g}, "
+                     f"gamma = {gamma:.4g}) but does not shape the answer: "
+                     f"{price['statement']} against the optimum without ECD")
     if a.active.get("z_max", False):
         notes.append(f"a Fourier coefficient of the ECD optimum is at its bound |z_j| = "
                      f"solve.z_max = {a.config.solve.z_max if a.config else float('nan'):g} "
                      "rad: the box of the trajectory class binds, and a larger solve.z_max "
                      "may give a better motion")
-    if a.active.get("ecd_class", False):
+    if cls["binds"]:
         notes.append(f"the ECD class bound binds: phi12_avg = {a.phi12_avg:.3g} W at "
-                     f"phi_min = {a.phi_min:.3g} W")
-    tol = max(a.verification.eta_rel_diff if a.verification else 0.0, 1e-9)
-    if a.success and b.success and b.eta < a.eta * (1 - 2 * tol):
-        notes.append("the relaxed optimum is below the ECD one: a local optimum of the "
-                     "relaxed problem")
+                     f"phi_min = {a.phi_min:.3g} W (multiplier {cls['multiplier']:.3g}; the "
+                     f"optimum without ECD has phi12_avg = {b.phi12_avg:.3g} W; price "
+                     f"{price['statement']})")
+    elif cls["met_by_symmetry"] and symmetry is not None:
+        notes.append(f"the ECD class bound is met by symmetry: the ECD optimum is "
+                     f"time-symmetric about t_b (asymmetry {symmetry.asymmetry:.2g}), so "
+                     f"phi12_avg = 0 exactly for its motion (the computed {a.phi12_avg:.3g} W "
+                     "is round-off) and phi12_avg >= phi_min = 0 holds with equality by "
+                     f"symmetry, not by a trade-off ({price['statement']} against the "
+                     "optimum without ECD)")
+    elif cls["active"]:
+        notes.append(f"the ECD class bound is met (phi12_avg = {a.phi12_avg:.3g} W at "
+                     f"phi_min = {a.phi_min:.3g} W) but does not shape the answer: "
+                     f"{price['statement']} against the optimum without ECD")
+    bound = price.get("bound", float("nan"))
+    if a.success and b.success and a.eta - b.eta > bound:
+        notes.append("the relaxed optimum is below the ECD one beyond the tolerance: a local "
+                     "optimum of the relaxed problem")
     return notes
 
 

@@ -33,6 +33,7 @@ import numpy as np
 from ._io import write_json, write_npz
 from ._side import SideLost, SideProcess
 from .cycle_files import write_cycle_files  # moved there: `ecd-opt evaluate` writes them too
+from .efficiency.period_stage import ETA_T_POINTS
 from .efficiency.problem import EfficiencyProblem
 from .job import JobResult
 from .model import ArmModel, build_arm_model
@@ -49,8 +50,6 @@ FIGURE_NAMES: tuple[str, ...] = ("joints.png", "torques.png", "powers.png", "ene
 #: the figure of ``eta`` against the harmonics, written when the job ran a harmonic
 #: continuation (:attr:`ecd_opt.job.JobResult.harmonics`)
 HARMONICS_FIGURE = "harmonics.png"
-#: fixed periods of ``eta_T.png`` (re-optimised over z at each)
-ETA_T_POINTS = 5
 #: cycle figures this process draws after ``eta_T.png`` while a second process draws the
 #: others and the animations (about 0.4 s of the 3.6 s of drawing: the two then end together)
 _DRAWN_HERE: tuple[str, ...] = ("torque_speed",)
@@ -180,9 +179,12 @@ def write_eta_period_file(path: str | os.PathLike[str], result: JobResult, *,
                           problem: EfficiencyProblem | None = None) -> Path:
     """``eta`` against ``T`` along the ECD optimum, re-optimised over ``z`` at fixed periods.
 
-    Each period is solved from the optimum and from its neighbour's answer,
-    on the nodes where the optimum was verified (a continuation in ``T``, see
-    :func:`~ecd_opt.efficiency.fixed_period.eta_along_period`).
+    The job's own curve (:attr:`~ecd_opt.job.JobResult.eta_T`, whose better
+    motions the job adopted) when it has one; otherwise (a job run with
+    ``periods=0``) each period is solved here from the optimum, on the nodes
+    where it was verified (a continuation in ``T``, see
+    :func:`~ecd_opt.efficiency.fixed_period.eta_along_period`), and a point
+    above the optimum is drawn but not adopted.
 
     Parameters
     ----------
@@ -203,6 +205,8 @@ def write_eta_period_file(path: str | os.PathLike[str], result: JobResult, *,
 
     cfg = result.config
     a = result.with_ecd
+    if result.eta_T is not None:
+        return save_and_close(result.eta_T.plot(optimum=a), path, dpi=90)
     prob = EfficiencyProblem.build(cfg) if problem is None else problem
     periods = (default_periods(a, cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS)
                if a.success else np.geomspace(cfg.solve.T_min, cfg.solve.T_max, ETA_T_POINTS))

@@ -25,8 +25,30 @@ from ..errors import ConvergenceWarning
 from .problem import EfficiencyProblem, EfficiencyResult, WarmStart
 from .refine import refine
 
-__all__ = ["EtaAlongPeriod", "eta_along_period", "default_periods", "follow_period",
-           "period_seed"]
+__all__ = ["EtaAlongPeriod", "PeriodPoint", "eta_along_period", "default_periods",
+           "follow_period", "period_point", "period_seed"]
+
+
+@dataclass(frozen=True)
+class PeriodPoint:
+    """The verified optimum over ``z`` at one fixed period.
+
+    Attributes
+    ----------
+    T : float
+        The period [s].
+    eta : float
+        Its fine-grid efficiency [-].
+    z : ndarray
+        Its free coefficients [rad].
+    level : int
+        The refinement level it was verified on (where a re-solve from it starts).
+    """
+
+    T: float
+    eta: float
+    z: NDArray[np.float64]
+    level: int
 
 
 @dataclass(frozen=True)
@@ -43,12 +65,20 @@ class EtaAlongPeriod:
         Whether each fixed-``T`` optimum was verified.
     ecd : bool
         Solved with the ECD constraints.
+    points : tuple of PeriodPoint or None
+        The motion of each period (``None`` where not verified; not in :meth:`to_dict`).
     """
 
     T: NDArray[np.float64]
     eta: NDArray[np.float64]
     success: NDArray[np.bool_]
     ecd: bool
+    points: tuple[PeriodPoint | None, ...] = ()
+
+    def best(self) -> PeriodPoint | None:
+        """The verified period of the highest ``eta`` (``None`` when none is verified)."""
+        got = [p for p in self.points if p is not None]
+        return max(got, key=lambda p: p.eta) if got else None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict ``{T, eta, success, ecd}``.
@@ -174,6 +204,7 @@ def eta_along_period(
     Ts = np.sort(np.atleast_1d(np.asarray(periods, dtype=float)))
     eta = np.full(Ts.size, np.nan)
     ok = np.zeros(Ts.size, dtype=bool)
+    pts: list[PeriodPoint | None] = [None] * Ts.size
     given = [np.asarray(z, dtype=float) for z, _ in initial]
     if not given and starts == 0:
         starts = 1
@@ -181,9 +212,10 @@ def eta_along_period(
     if follow is not None and follow.warm_start is not None and starts == 0 \
             and screen == "none":
         for k, T in enumerate(Ts):
-            eta[k], ok[k] = follow_period(problem, gamma, float(T), follow, ecd=ecd,
-                                          initial=given)
-        return EtaAlongPeriod(T=Ts, eta=eta, success=ok, ecd=ecd)
+            pts[k] = period_point(problem, gamma, float(T), follow, ecd=ecd, initial=given)
+            ok[k] = pts[k] is not None
+            eta[k] = pts[k].eta if pts[k] is not None else np.nan  # type: ignore[union-attr]
+        return EtaAlongPeriod(T=Ts, eta=eta, success=ok, ecd=ecd, points=tuple(pts))
     z_at: dict[int, NDArray[np.float64]] = {}
     for k in _outward(Ts, T_ref):
         seeds = list(given)
@@ -196,7 +228,9 @@ def eta_along_period(
         if res.success:
             eta[k] = res.eta
             z_at[k] = np.asarray(res.z, dtype=float)
-    return EtaAlongPeriod(T=Ts, eta=eta, success=ok, ecd=ecd)
+            pts[k] = PeriodPoint(T=float(Ts[k]), eta=float(res.eta), z=z_at[k],
+                                 level=int(res.stats.get("refinements", 0)))
+    return EtaAlongPeriod(T=Ts, eta=eta, success=ok, ecd=ecd, points=tuple(pts))
 
 
 def period_seed(follow: EfficiencyResult, T: float
@@ -232,7 +266,15 @@ def period_seed(follow: EfficiencyResult, T: float
 def follow_period(problem: EfficiencyProblem, gamma: float, T: float,
                   follow: EfficiencyResult, *, ecd: bool = True,
                   initial: Sequence[ArrayLike] = ()) -> tuple[float, bool]:
-    """``(eta, verified)`` of the fixed period ``T`` following the optimum ``follow``.
+    """``(eta, verified)`` of :func:`period_point` (``eta`` NaN when not verified)."""
+    got = period_point(problem, gamma, T, follow, ecd=ecd, initial=initial)
+    return (float("nan"), False) if got is None else (got.eta, True)
+
+
+def period_point(problem: EfficiencyProblem, gamma: float, T: float,
+                 follow: EfficiencyResult, *, ecd: bool = True,
+                 initial: Sequence[ArrayLike] = ()) -> PeriodPoint | None:
+    """The verified optimum over ``z`` at the fixed period ``T``, following ``follow``.
 
     One solve on the optimum's nodes from :func:`period_seed`, refined if its
     fine-grid check asks for it; failing that, the fixed-``T`` problem solved
@@ -257,22 +299,28 @@ def follow_period(problem: EfficiencyProblem, gamma: float, T: float,
 
     Returns
     -------
-    tuple
-        ``(eta, verified)``; ``eta`` is NaN when not verified.
+    PeriodPoint or None
+        ``None`` when no solve was verified.
     """
     if follow.success and abs(T - follow.T) <= 1e-12 * follow.T:
-        return follow.eta, True
+        lv = follow.warm_start.level if follow.warm_start is not None else 0
+        return PeriodPoint(T=float(follow.T), eta=float(follow.eta),
+                           z=np.asarray(follow.z, dtype=float), level=lv)
     z0, warm = period_seed(follow, T)
     src = follow.warm_start
     if src is not None:
         got = _continue(problem, follow.config or problem.config, gamma, T, src, ecd,
                         z0=z0, warm=warm)
         if got is not None:
-            return got, True
+            return got
     seeds = [z0, np.asarray(follow.z, dtype=float), *(np.asarray(z, float) for z in initial)]
+    level = 0 if src is None else src.level
     res = _fixed_solve(problem, gamma, T, seeds, ecd=ecd, starts=0, screen="none",
-                       level=0 if src is None else src.level)
-    return (res.eta, True) if res.success else (float("nan"), False)
+                       level=level)
+    if not res.success:
+        return None
+    return PeriodPoint(T=float(T), eta=float(res.eta), z=np.asarray(res.z, dtype=float),
+                       level=int(res.stats.get("refinements", level)))
 
 
 def _fixed_solve(problem: EfficiencyProblem, gamma: float, T: float,
@@ -287,8 +335,8 @@ def _fixed_solve(problem: EfficiencyProblem, gamma: float, T: float,
 
 def _continue(problem: EfficiencyProblem, cfg: Config, gamma: float, T: float,
               src: WarmStart, ecd: bool, *, z0: NDArray[np.float64],
-              warm: WarmStart | None) -> float | None:
-    """One solve at fixed ``T`` on ``src``'s nodes from ``z0``; its ``eta`` if verified.
+              warm: WarmStart | None) -> PeriodPoint | None:
+    """One solve at fixed ``T`` on ``src``'s nodes from ``z0``; its motion if verified.
 
     With ``warm`` its multipliers warm-start Ipopt; without, the multipliers start at zero.
     """
@@ -304,7 +352,9 @@ def _continue(problem: EfficiencyProblem, cfg: Config, gamma: float, T: float,
     got = refine(inst, inst.candidate(nlp, o, src.level)).candidate
     if not got.verified:
         return None
-    return float(got.report.eta_fine)
+    z, _, _ = got.nlp.split(got.outcome.x)
+    return PeriodPoint(T=float(T), eta=float(got.report.eta_fine),
+                       z=np.asarray(z, dtype=float), level=int(got.level))
 
 
 def _outward(Ts: NDArray[np.float64], T_ref: float) -> list[int]:

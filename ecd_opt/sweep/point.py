@@ -58,7 +58,7 @@ def solve_point(task: PointTask) -> dict[str, Any]:
             warnings.simplefilter("ignore")
             gp = shared_gamma_problem(cfg) if cfg.solve.gamma is None else None
             job = run_job(cfg, model=shared_arm_model(), problem=shared_problem(cfg),
-                          gamma_problem=gp)
+                          gamma_problem=gp, periods=0)  # no eta_T figure per point
         return point_row(task.index, task.values, job, seconds=time.perf_counter() - t0,
                          worker=worker_name())
     except Exception as exc:  # noqa: BLE001 - a failed point is a row, never a crash
