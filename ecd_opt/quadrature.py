@@ -141,6 +141,7 @@ def cycle_positive_integral_exact(
     iterations: int = 50,
     depth: int = 12,
     margin: float = 1.0,
+    intervals: bool = False,
 ) -> NDArray[np.float64]:
     """``oint [f_r(t)]^+ dt`` of each row ``r`` of smooth periodic ``f``, near machine precision.
 
@@ -171,6 +172,10 @@ def cycle_positive_integral_exact(
     margin : float
         An interval is bisected when the parabola's extremum comes within
         ``margin`` times its curvature term of zero.
+    intervals : bool
+        Return the integral over each grid interval ``[t_k, t_k+1]`` instead,
+        ``(rows, samples)`` (a running sum gives ``int_0^t [f_r]^+``; the
+        pieces are those of the total).
     """
     t = np.arange(samples + 1, dtype=np.float64) * (T / samples)
     y = np.asarray(f(t), dtype=np.float64)
@@ -207,4 +212,9 @@ def cycle_positive_integral_exact(
     vals = np.asarray(f(tu), dtype=np.float64)
     vals = vals[np.repeat(rows, gauss), inv].reshape(nodes.shape)
     piece = half * (vals @ wg)
+    if intervals:  # each piece lies inside one grid interval (the grid points are knots)
+        k = np.clip(np.searchsorted(t, 0.5 * (a + b), side="right") - 1, 0, samples - 1)
+        out = np.zeros((n_rows, samples))
+        np.add.at(out, (rows, k), np.maximum(piece, 0.0))
+        return out
     return np.bincount(rows, weights=np.maximum(piece, 0.0), minlength=n_rows).astype(np.float64)

@@ -9,7 +9,11 @@ Per joint ``i = 1..n``: ``q_i`` [rad], ``dq_i`` [rad/s], ``ddq_i``
 ``tau_m,i`` [N m] the motor torque (with the drive's rotor inertia,
 friction and parallel spring), ``P_i = tau_i dq_i`` [W] the joint power,
 ``P_el_i`` [W] the electrical power of the drive (``P_i`` plus the copper
-loss). Per link ``E_i`` [J] the link energy; per interface
+loss). The drive's input power ``P_in`` [W] (M,) and its running integral
+``E_in(t)`` [J] (M + 1,: at each sample and at ``T``), the quantity the
+solve's ``E_in`` bounds: springs, friction, rotor inertia, copper loss and
+the shared bus included (:mod:`ecd_opt.input_power`), are ``input_power`` and
+``input_energy``. Per link ``E_i`` [J] the link energy; per interface
 ``phi_{i,i+1}`` [W] the power from link ``i + 1`` into link ``i``
 (``phi12``, ``phi23``, ...); ``x_ee``, ``y_ee`` [m] the end effector (the
 tip) and ``P_ext = F . v_ee`` [W] the power of the external force. The
@@ -148,6 +152,8 @@ class TrajectorySeries:
     motor_torque: NDArray[np.float64]
     T: float
     config: Config = dataclasses.field(repr=False, compare=False)
+    input_power: NDArray[np.float64] | None = None
+    input_energy: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         n, M = self.q.shape[0], self.t.size
@@ -155,6 +161,10 @@ class TrajectorySeries:
                   "joint_power": (n, M), "electrical_power": (n, M), "motor_torque": (n, M),
                   "ee": (2, M), "phi": (n - 1, M), "E": (n, M), "joints": (2 * n, M),
                   "phi12": (M,), "E1": (M,), "E2": (M,), "P_ext": (M,)}
+        if self.input_power is not None:
+            shapes["input_power"] = (M,)
+        if self.input_energy is not None:
+            shapes["input_energy"] = (M + 1,)
         for name, shape in shapes.items():
             got = np.shape(getattr(self, name))
             if got != shape:
@@ -170,8 +180,13 @@ class TrajectorySeries:
         return int(self.q.shape[0])
 
     def as_dict(self) -> dict[str, NDArray[np.float64]]:
-        """The arrays by name (:func:`series_names`), as written to ``trajectory.npz``."""
-        return {k: getattr(self, k) for k in series_names(self.n_links)}
+        """The arrays by name (:func:`series_names`, then ``input_power`` and
+        ``input_energy`` when present), as written to ``trajectory.npz``."""
+        out = {k: getattr(self, k) for k in series_names(self.n_links)}
+        for k in ("input_power", "input_energy"):
+            if getattr(self, k) is not None:
+                out[k] = getattr(self, k)
+        return out
 
     def columns(self) -> dict[str, NDArray[np.float64]]:
         """Tidy columns: ``t``, ``q1..qn``, ``dq1..dqn``, ``ddq1..``, ``tau1..``, ``P1..``,
@@ -349,6 +364,8 @@ def trajectory_series(
         Without a config, or when ``model`` has another number of links than the config.
     """
     from .averages import build_cycle_averages
+    from .fourier import FourierTrajectory
+    from .input_power import input_energy_curve
     from .model import build_model
 
     cfg = config if config is not None else result.config
@@ -376,7 +393,13 @@ def trajectory_series(
     arrays["joints"] = _joint_rows(arrays["joints"], n)
     if n != 2:
         arrays.update(phi12=arrays["phi"][0], E1=arrays["E"][0], E2=arrays["E"][1])
-    return TrajectorySeries(**arrays, T=float(result.T), config=cfg)
+    curve = input_energy_curve(
+        avg.state_node, FourierTrajectory.from_coefficients(result.c, result.T, n),
+        cfg.task.force, cfg.arm.to_vector(), cfg.drive.to_vector(result.spring), samples=M,
+        electrical=cfg.drive.model == "electrical", shared_bus=cfg.drive.bus == "shared",
+        regen=cfg.drive.regen)
+    return TrajectorySeries(**arrays, T=float(result.T), config=cfg, input_power=curve.power,
+                            input_energy=curve.energy)
 
 
 def _joint_rows(joints: NDArray[np.float64], n: int) -> NDArray[np.float64]:

@@ -25,6 +25,7 @@ from ._animation import (
 from ._arm import (
     arm_points,
     cumulative_input_energy,
+    input_energy_of,
     legend_outside,
     plot_arm_path,
     plot_cumulative_energy,
@@ -61,7 +62,8 @@ __all__ += ["animate_cycle", "cycle_figures", "plot_ee_path", "plot_energies",
             "plot_joint_angles", "plot_joint_powers", "plot_joint_speeds", "plot_torques",
             "save_gif", "write_cycle_figures", "write_cycle_gif"]
 __all__ += ["plot_band_metrics", "plot_decision_band"]
-__all__ += ["arm_points", "cumulative_input_energy", "legend_outside", "plot_arm_path",
+__all__ += ["arm_points", "cumulative_input_energy", "input_energy_of", "legend_outside",
+            "plot_arm_path",
             "plot_cumulative_energy", "plot_eta_vs_T", "plot_torque_speed", "realtime_frames",
             "write_cycle_html", "write_cycle_animations", "save_and_close"]
 __all__ += ["SPRING_FIGURE_NAMES", "plot_spring_energy", "plot_spring_torques",

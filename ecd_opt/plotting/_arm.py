@@ -10,8 +10,11 @@ origin; with relative joint angles the end of link ``i`` is
 ``p_0 = 0``: two links have the elbow at ``l1 (cos q1, sin q1)`` and the
 end effector at ``elbow + l2 (cos(q1 + q2), sin(q1 + q2))``; ``A`` and
 ``B`` the task points [m]; ``F_ext`` [N] the constant end-effector
-force. The input energy ``E_in(t) = int_0^t sum_i ([P_i]^+ - rho [P_i]^-)
-ds`` [J] with ``P_i`` a joint power and ``rho`` the regeneration share.
+force. The input energy ``E_in(t)`` [J]: the series' ``input_energy`` (the
+running integral of the drive's own input power ``input_power``, springs,
+friction, rotor and bus included, whose value at ``T`` is the solve's
+``E_in``) when it has one, else ``int_0^t sum_i ([P_i]^+ - rho [P_i]^-) ds``
+with ``P_i`` the ``power_key`` rows and ``rho`` the regeneration share.
 Every legend sits outside the data (right of the axes).
 """
 
@@ -29,8 +32,8 @@ from .. import _validate as v
 from ..errors import InputError
 
 __all__ = ["arm_points", "plot_arm_path", "plot_torque_speed", "plot_cumulative_energy",
-           "plot_eta_vs_T", "cumulative_input_energy", "legend_outside", "link_lengths",
-           "motor_torque"]
+           "plot_eta_vs_T", "cumulative_input_energy", "input_energy_of", "legend_outside",
+           "link_lengths", "motor_torque"]
 
 _FREE_STYLE = {"color": "tab:orange", "ls": "--", "lw": 1.2}
 #: the motor torque counts as different from the link torque beyond this fraction of the
@@ -346,6 +349,21 @@ def cumulative_input_energy(t: ArrayLike, power: ArrayLike, *, regen: float = 0.
     return np.concatenate([[0.0], np.cumsum(rate) * dt])
 
 
+def input_energy_of(series: Mapping[str, Any], *, power_key: str = "joint_power",
+                    regen: float = 0.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The times [s] (M + 1,) and running input energy [J] (M + 1,) that ``input_energy`` draws.
+
+    The series' ``input_energy`` when it has one (the drive's own input power,
+    integrated exactly: its last value is the solve's ``E_in``), else
+    :func:`cumulative_input_energy` of ``series[power_key]``.
+    """
+    t = np.asarray(series["t"], dtype=float)
+    tt = np.r_[t, t[-1] + (t[1] - t[0])]
+    if "input_energy" in series and series["input_energy"] is not None:
+        return tt, np.asarray(series["input_energy"], dtype=float)
+    return tt, cumulative_input_energy(t, series[power_key], regen=regen)
+
+
 def plot_cumulative_energy(
     series: Mapping[str, Any],
     *,
@@ -356,16 +374,17 @@ def plot_cumulative_energy(
     ax: Axes | None = None,
     label: str = "with ECD",
 ) -> Axes:
-    """Cumulative input energy ``E_in(t)`` [J] over one cycle.
+    """Cumulative input energy ``E_in(t)`` [J] over one cycle (:func:`input_energy_of`).
 
     Parameters
     ----------
     series : mapping
-        Fine-grid series (``t`` and ``power_key``).
+        Fine-grid series (``t`` and ``input_energy``, or ``power_key``).
     power_key : str
-        ``"joint_power"`` (mechanical drive) or ``"electrical_power"``.
+        Without ``input_energy``: ``"joint_power"`` (mechanical drive) or
+        ``"electrical_power"``.
     regen : float
-        Regeneration share ``rho`` (electrical drive).
+        Without ``input_energy``: the regeneration share ``rho`` (electrical drive).
     W_out : float, optional
         Useful work per cycle [J], drawn as a level (``eta`` is its ratio to
         the final value).
@@ -379,22 +398,22 @@ def plot_cumulative_energy(
     Returns
     -------
     matplotlib.axes.Axes
-        ``t [s]`` against ``input energy [J]``.
+        ``t [s]`` against ``input energy [J]``; its first line holds the drawn data
+        of ``series`` (``get_xydata()``: :func:`input_energy_of`), the second those of
+        ``free``.
     """
     ax = _ax(ax)
     for s, name, style in ((series, label, {"color": "tab:blue", "lw": 1.8}),
                            (free, "without ECD", _FREE_STYLE)):
         if s is None:
             continue
-        t = np.asarray(s["t"], dtype=float)
-        E = cumulative_input_energy(t, s[power_key], regen=regen)
-        tt = np.r_[t, t[-1] + (t[1] - t[0])]
+        tt, E = input_energy_of(s, power_key=power_key, regen=regen)
         ax.plot(tt, E, label=f"{name}: E_in = {E[-1]:.4g} J", **style)  # type: ignore[arg-type]
     if W_out is not None:
         ax.axhline(W_out, color="tab:green", ls=":", label=f"W_out = {W_out:.4g} J")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("input energy [J]")
-    ax.set_title("cumulative input energy over one cycle")
+    ax.set_title("cumulative input energy of the drive over one cycle")
     legend_outside(ax)
     return ax
 
@@ -432,6 +451,8 @@ def plot_eta_vs_T(
                 label=f"optimum: T = {T_opt:.3g} s, eta = {eta_opt:.4g}")
     ax.set_xlabel("period T [s]")
     ax.set_ylabel("efficiency eta [-]")
+    # a flat valley's ticks differ in the 6th digit: full values, no offset text over the title
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
     ax.set_title("efficiency along the optimum against the period")
     legend_outside(ax)
     return ax

@@ -111,12 +111,14 @@ def plot_joint_speeds(series: Mapping[str, Any], ax: Axes | None = None) -> Axes
 
 def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
                  tau_max: Sequence[float] | None = None) -> Axes:
-    """Joint torques ``tau_i(t)`` [N m] of every joint; dashed limits when ``tau_max`` is given.
+    """Motor torques ``tau_m,i(t)`` [N m], the ones ``tau_max`` bounds, and the link torques.
 
-    The link torque ``tau_i`` (rigid-body inverse dynamics) is drawn solid; the
-    motor torque ``tau_m,i`` (``motor_torque``, with the drive's rotor inertia,
-    friction and spring) dotted in the same colour where the series has it and
-    it differs from ``tau_i``.
+    The motor torque ``tau_m,i`` (``motor_torque``: the link torque plus the
+    drive's rotor inertia, friction and spring) is drawn solid, with the limits
+    ``+-tau_max`` dashed in the same colour; the link (rigid-body) torque
+    ``tau_i`` thin and dotted where the series has a motor torque that differs
+    from it. Without one (no drive terms, or a series without ``motor_torque``)
+    the two are the same curve, labelled so.
 
     Parameters
     ----------
@@ -125,12 +127,13 @@ def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
     ax : matplotlib.axes.Axes, optional
         Axes to draw into (default: a new figure).
     tau_max : sequence of float, optional
-        Torque limits [N m], one per joint, drawn dashed.
+        Motor-torque limits [N m], one per joint, drawn dashed.
 
     Returns
     -------
     matplotlib.axes.Axes
-        The axes (labelled with units).
+        The axes (labelled with units); its lines are, per joint, the motor
+        torque, then (when it differs) the link torque.
     """
     ax = _ax(ax)
     t, tau = np.asarray(series["t"]), _rows(series, "tau")
@@ -138,17 +141,20 @@ def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
     if tau_max is not None and len(tau_max) != tau.shape[0]:
         raise InputError(f"tau_max: {len(tau_max)} limits for {tau.shape[0]} joints")
     for i in range(tau.shape[0]):
-        (line,) = ax.plot(t, tau[i], label=f"tau{i + 1}")
-        if motor is not None:
-            ax.plot(t, motor[i], color=line.get_color(), ls=":", lw=1.4,
-                    label=f"tau_m{i + 1} (motor)")
+        if motor is None:
+            (line,) = ax.plot(t, tau[i], label=f"tau_m{i + 1} = tau{i + 1} (motor = link)")
+        else:
+            (line,) = ax.plot(t, motor[i], label=f"tau_m{i + 1} (motor)")
+            ax.plot(t, tau[i], color=line.get_color(), ls=":", lw=1.0,
+                    label=f"tau{i + 1} (link, rigid)")
         if tau_max is not None:
             for sgn in (1, -1):
-                ax.axhline(sgn * tau_max[i], color=line.get_color(), ls="--", lw=0.8)
+                ax.axhline(sgn * tau_max[i], color=line.get_color(), ls="--", lw=0.8,
+                           label=f"+-tau_max{i + 1} (motor)" if sgn > 0 else None)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torque [N m]")
     legend_outside(ax)
-    ax.set_title("joint torques")
+    ax.set_title("motor torques (bounded by tau_max) and link torques")
     return ax
 
 
