@@ -256,8 +256,8 @@ def run_job(
     side : SideProcess, optional
         A second process warmed with this ``config``
         (:func:`ecd_opt.efficiency.pair.warm_problem`): the solve without ECD
-        runs there while this process solves the ECD problem (the same
-        answers as without it).
+        runs there while this process solves the ECD problem, and half of the
+        ``eta_T`` periods (the same answers as without it).
     next_level : bool
         With a fixed number of harmonics, also solve the level above once
         from the ECD optimum (:func:`~ecd_opt.efficiency.continuation.probe_next_level`):
@@ -266,7 +266,8 @@ def run_job(
         Fixed periods of the ``eta_T`` stage
         (:func:`~ecd_opt.efficiency.period_stage.along_period`: ``eta*(T)``
         around the ECD optimum; a better motion it finds becomes the answer);
-        0 skips it (then :attr:`JobResult.eta_T` is ``None``; a sweep does).
+        0 skips it (then :attr:`JobResult.eta_T` is ``None``; a sweep does), as does an
+        ECD optimum that is not verified.
 
     Returns
     -------
@@ -305,8 +306,9 @@ def run_job(
     stats["harmonics_seconds"] = time.perf_counter() - t
     curve: EtaAlongPeriod | None = None
     adopted: tuple[float, ...] = ()
-    if periods and problem is not None:
-        stage = along_period(problem, gamma, res_ecd, res_free, config=solved, count=periods)
+    if periods and problem is not None and res_ecd.success:  # a curve of an optimum
+        stage = along_period(problem, gamma, res_ecd, res_free, config=solved, count=periods,
+                             side=None if config.fourier.auto else side)
         res_ecd, res_free, curve, adopted = (stage.with_ecd, stage.without_ecd, stage.curve,
                                              stage.adopted)
         stats.update(stage.stats)
@@ -467,8 +469,9 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
     elif cls["met_by_symmetry"] and symmetry is not None:
         notes.append(f"the ECD class bound is met by symmetry: the ECD optimum is "
                      f"time-symmetric about t_b (asymmetry {symmetry.asymmetry:.2g}), so "
-                     f"phi12_avg = 0 exactly for its motion (the computed {a.phi12_avg:.3g} W "
-                     "is round-off) and phi12_avg >= phi_min = 0 holds with equality by "
+                     f"phi12_avg = 0 exactly for a symmetric motion (the computed "
+                     f"{a.phi12_avg:.3g} W is the trace of its residual asymmetry) and "
+                     "phi12_avg >= phi_min = 0 holds with equality by "
                      f"symmetry, not by a trade-off ({price['statement']} against the "
                      "optimum without ECD)")
     elif cls["active"]:

@@ -5,8 +5,8 @@ Notation
 ``trajectory.npz`` holds the fine-grid series of the ECD optimum
 (:data:`ecd_opt.series.SERIES_NAMES`: ``t``, ``q``, ``dq``, ``ddq``,
 ``tau``, ``joint_power``, ``electrical_power``, ``phi12``, ``E1``, ``E2``,
-``ee``, ``P_ext``, and ``T``) and the same arrays of the optimum without
-ECD with the prefix ``free_``; with ``[springs]`` on, also
+``ee``, ``P_ext``, ``input_power``, ``input_energy``, and ``T``) and the
+same arrays of the optimum without ECD with the prefix ``free_``; with ``[springs]`` on, also
 ``springs_spring_torque``, ``springs_spring_energy``, ``springs_motor_torque``
 and ``springs_motor_torque_rigid`` (:class:`~ecd_opt.efficiency.springs.SpringReport`)
 and the figures ``spring_torques.png``, ``spring_energy.png``; with a

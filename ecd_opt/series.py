@@ -67,7 +67,7 @@ _LAYOUT: tuple[str, ...] = ("phi", "E", "joints", "motor_torque")
 #: the arrays of a two-link series (and of its ``trajectory.npz``), in order
 SERIES_NAMES: tuple[str, ...] = (
     "t", "q", "dq", "ddq", "tau", "joint_power", "electrical_power", "phi12", "E1", "E2",
-    "ee", "P_ext", *_LAYOUT,
+    "ee", "P_ext", *_LAYOUT, "input_power", "input_energy",
 )
 #: the series of one number per sample (the others have one row per joint, link...)
 _SCALAR_SERIES: tuple[str, ...] = ("t", "phi12", "E1", "E2", "P_ext")
@@ -180,13 +180,10 @@ class TrajectorySeries:
         return int(self.q.shape[0])
 
     def as_dict(self) -> dict[str, NDArray[np.float64]]:
-        """The arrays by name (:func:`series_names`, then ``input_power`` and
-        ``input_energy`` when present), as written to ``trajectory.npz``."""
-        out = {k: getattr(self, k) for k in series_names(self.n_links)}
-        for k in ("input_power", "input_energy"):
-            if getattr(self, k) is not None:
-                out[k] = getattr(self, k)
-        return out
+        """The arrays by name (:func:`series_names`; ``input_power`` and ``input_energy``
+        only when present), as written to ``trajectory.npz``."""
+        return {k: getattr(self, k) for k in series_names(self.n_links)
+                if getattr(self, k) is not None}
 
     def columns(self) -> dict[str, NDArray[np.float64]]:
         """Tidy columns: ``t``, ``q1..qn``, ``dq1..dqn``, ``ddq1..``, ``tau1..``, ``P1..``,

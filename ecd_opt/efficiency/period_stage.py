@@ -30,13 +30,21 @@ from typing import Any
 
 import numpy as np
 
+from .._side import SideLost, SideProcess
 from ..config.core import Config
-from .fixed_period import EtaAlongPeriod, PeriodPoint, default_periods, eta_along_period
+from .fixed_period import (
+    EtaAlongPeriod,
+    PeriodPoint,
+    default_periods,
+    eta_along_period,
+    period_point,
+)
 from .pair import _adopt, _level, cross_seed
-from .problem import EfficiencyProblem, EfficiencyResult
+from .problem import EfficiencyProblem, EfficiencyResult, shared_problem
 from .result import ACTIVE_TOL
 
-__all__ = ["PeriodStage", "along_period", "ETA_T_POINTS", "PERIOD_ROUNDS"]
+__all__ = ["PeriodStage", "along_period", "side_period_point", "ETA_T_POINTS",
+           "PERIOD_ROUNDS"]
 
 #: fixed periods of the ``eta_T`` curve
 ETA_T_POINTS = 5
@@ -70,7 +78,8 @@ class PeriodStage:
 
 def along_period(problem: EfficiencyProblem, gamma: float, with_ecd: EfficiencyResult,
                  without_ecd: EfficiencyResult, *, config: Config | None = None,
-                 count: int = ETA_T_POINTS, rounds: int = PERIOD_ROUNDS) -> PeriodStage:
+                 count: int = ETA_T_POINTS, rounds: int = PERIOD_ROUNDS,
+                 side: SideProcess | None = None) -> PeriodStage:
     """The ``eta_T`` curve of the ECD optimum, adopting a better motion it finds.
 
     Parameters
@@ -87,6 +96,10 @@ def along_period(problem: EfficiencyProblem, gamma: float, with_ecd: EfficiencyR
         Fixed periods of the curve (>= 2).
     rounds : int
         Curves drawn at most (>= 1).
+    side : SideProcess, optional
+        A second process warmed with ``config``'s problem: every other period of
+        each curve is solved there (each period depends only on the optimum it
+        follows, so the curve is the same).
 
     Returns
     -------
@@ -98,7 +111,7 @@ def along_period(problem: EfficiencyProblem, gamma: float, with_ecd: EfficiencyR
     adopted: list[float] = []
     rounds = max(int(rounds), 1)
     made = 1
-    curve = _curve(problem, gamma, ecd, cfg, count)
+    curve = _curve(problem, gamma, ecd, cfg, count, side)
     while True:
         best = curve.best()
         if (made == rounds or not ecd.success or best is None or best.eta <= ecd.eta
@@ -110,7 +123,7 @@ def along_period(problem: EfficiencyProblem, gamma: float, with_ecd: EfficiencyR
         ecd = _adopt(ecd, found)
         adopted.append(float(best.T))
         made += 1
-        curve = _curve(problem, gamma, ecd, cfg, count)
+        curve = _curve(problem, gamma, ecd, cfg, count, side)
     if adopted:
         ecd, free, _ = cross_seed(problem, gamma, ecd, free, config=cfg)
     return PeriodStage(curve=curve, with_ecd=ecd, without_ecd=free, adopted=tuple(adopted),
@@ -156,13 +169,39 @@ def _released(r: EfficiencyResult, cfg: Config, T: float) -> EfficiencyResult:
                                stats={**r.stats, "from_eta_T": T, "fixed_period": T})
 
 
+def side_period_point(config: Config, gamma: float, T: float, follow: EfficiencyResult
+                      ) -> PeriodPoint | None:
+    """:func:`~ecd_opt.efficiency.fixed_period.period_point` on this process's problem of
+    ``config`` (a second process's task)."""
+    return period_point(shared_problem(config), gamma, T, follow, ecd=True,
+                        initial=[np.asarray(follow.z, dtype=float)])
+
+
 def _curve(problem: EfficiencyProblem, gamma: float, a: EfficiencyResult, cfg: Config,
-           count: int) -> EtaAlongPeriod:
-    """``eta*(T)`` at ``count`` periods around ``a``, following it."""
+           count: int, side: SideProcess | None = None) -> EtaAlongPeriod:
+    """``eta*(T)`` at ``count`` periods around ``a``, following it (half of them in ``side``)."""
     st = cfg.solve
     periods = (default_periods(a, st.T_min, st.T_max, count) if a.success
                else np.geomspace(st.T_min, st.T_max, count))
-    level = _level(a, cfg, problem) if a.success else 0
-    return eta_along_period(problem, gamma, periods, ecd=True, level=level,
-                            initial=[(a.z, a.T)] if a.success else (),
-                            follow=a if a.success else None)
+    if side is None or not a.success or a.warm_start is None:
+        level = _level(a, cfg, problem) if a.success else 0
+        return eta_along_period(problem, gamma, periods, ecd=True, level=level,
+                                initial=[(a.z, a.T)] if a.success else (),
+                                follow=a if a.success else None)
+    Ts = np.sort(np.asarray(periods, dtype=float))
+    away = [k for k in range(Ts.size) if abs(Ts[k] - a.T) > 1e-12 * a.T]
+    there = {k: side.submit(side_period_point, cfg, gamma, float(Ts[k]), a)
+             for k in away[::2]}
+    pts: list[PeriodPoint | None] = [None] * Ts.size
+    for k in range(Ts.size):
+        if k not in there:
+            pts[k] = period_point(problem, gamma, float(Ts[k]), a, ecd=True,
+                                  initial=[np.asarray(a.z, dtype=float)])
+    for k, task in there.items():
+        try:
+            pts[k] = task.result()
+        except SideLost:  # solved here instead: the same answer
+            pts[k] = period_point(problem, gamma, float(Ts[k]), a, ecd=True,
+                                  initial=[np.asarray(a.z, dtype=float)])
+    eta = np.array([np.nan if p is None else p.eta for p in pts])
+    return EtaAlongPeriod(T=Ts, eta=eta, success=np.isfinite(eta), ecd=True, points=tuple(pts))

@@ -118,7 +118,7 @@ def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
     ``+-tau_max`` dashed in the same colour; the link (rigid-body) torque
     ``tau_i`` thin and dotted where the series has a motor torque that differs
     from it. Without one (no drive terms, or a series without ``motor_torque``)
-    the two are the same curve, labelled so.
+    the two are the same curve, ``tau_i``, and the title says so.
 
     Parameters
     ----------
@@ -142,7 +142,7 @@ def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
         raise InputError(f"tau_max: {len(tau_max)} limits for {tau.shape[0]} joints")
     for i in range(tau.shape[0]):
         if motor is None:
-            (line,) = ax.plot(t, tau[i], label=f"tau_m{i + 1} = tau{i + 1} (motor = link)")
+            (line,) = ax.plot(t, tau[i], label=f"tau{i + 1}")
         else:
             (line,) = ax.plot(t, motor[i], label=f"tau_m{i + 1} (motor)")
             ax.plot(t, tau[i], color=line.get_color(), ls=":", lw=1.0,
@@ -154,7 +154,8 @@ def plot_torques(series: Mapping[str, Any], ax: Axes | None = None,
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torque [N m]")
     legend_outside(ax)
-    ax.set_title("motor torques (bounded by tau_max) and link torques")
+    ax.set_title("motor torques (bounded by tau_max) and link torques" if motor is not None
+                 else "joint torques (motor = link torque, bounded by tau_max)")
     return ax
 
 
