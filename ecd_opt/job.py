@@ -104,7 +104,9 @@ class JobResult(ResultContract):
         ``eta*(T)`` at fixed periods around the ECD optimum (the ``eta_T`` stage,
         :func:`~ecd_opt.efficiency.period_stage.along_period`; ``None`` when
         ``run_job(periods=0)``): none of its points is above the optimum unless
-        the stage could not adopt it.
+        the stage could not adopt it. With ``[fourier] harmonics = "auto"`` the
+        curve of the first level, before the continuation (which never lowers
+        ``eta``), so the continuation starts from the adopted motion.
     eta_T_adopted : tuple of float
         The periods [s] of the curve whose motion became the ECD optimum.
     tolerance : EtaTolerance or None
@@ -297,6 +299,19 @@ def run_job(
     stats.update(pair.stats)
     res_ecd, res_free, rigid = pair.with_ecd, pair.without_ecd, pair.rigid
     problem, harmonics, solved = pair.problem, None, config
+    curve: EtaAlongPeriod | None = None
+    adopted: tuple[float, ...] = ()
+    if periods and problem is not None and res_ecd.success:  # a curve of an optimum
+        # with harmonics = "auto" the curve is the first level's, so that the continuation
+        # starts from (and its table ends at) the answer
+        stage = along_period(problem, gamma, res_ecd, res_free, config=config, count=periods,
+                             side=side)
+        res_ecd, res_free, curve, adopted = (stage.with_ecd, stage.without_ecd, stage.curve,
+                                             stage.adopted)
+        pair = dataclasses.replace(pair, with_ecd=res_ecd, without_ecd=res_free)
+        stats.update(stage.stats)
+        _say(progress, _period_lines(curve, adopted, res_ecd)[0]
+             + f" ({stage.stats['eta_T_seconds']:.1f} s)")
     t = time.perf_counter()
     if config.fourier.auto:  # the pair followed up the ladder of harmonics
         cont = continue_pair(pair, gamma, config, progress=progress)
@@ -304,16 +319,6 @@ def run_job(
         harmonics = cont.continuation
         solved = problem.config
     stats["harmonics_seconds"] = time.perf_counter() - t
-    curve: EtaAlongPeriod | None = None
-    adopted: tuple[float, ...] = ()
-    if periods and problem is not None and res_ecd.success:  # a curve of an optimum
-        stage = along_period(problem, gamma, res_ecd, res_free, config=solved, count=periods,
-                             side=None if config.fourier.auto else side)
-        res_ecd, res_free, curve, adopted = (stage.with_ecd, stage.without_ecd, stage.curve,
-                                             stage.adopted)
-        stats.update(stage.stats)
-        _say(progress, _period_lines(curve, adopted, res_ecd)[0]
-             + f" ({stage.stats['eta_T_seconds']:.1f} s)")
     t = time.perf_counter()
     if not config.fourier.auto and next_level:
         harmonics = probe_next_level(res_ecd, gamma, config, model=model)

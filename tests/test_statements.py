@@ -151,18 +151,24 @@ def test_no_stage_is_above_the_optimum_on_springs_and_electrical(name, tmp_path)
     _no_stage_above(run_job(load_config(path)))
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("F", [2.0, 5.0, 8.0, 12.0])
-def test_force_sweep_has_no_negative_price_and_no_idle_binding(F, monkeypatch):
+@pytest.fixture(scope="module")
+def force_sweep():
+    """``examples/force_sweep.py`` as a module (gamma and the problem built once)."""
     import importlib.util
     from pathlib import Path
 
-    monkeypatch.chdir(Path(__file__).parent.parent)
-    spec = importlib.util.spec_from_file_location("force_sweep", "examples/force_sweep.py")
+    path = Path(__file__).parent.parent / "examples" / "force_sweep.py"
+    spec = importlib.util.spec_from_file_location("force_sweep", path)
     assert spec is not None and spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    pt = mod.sweep_point(F, starts=1)
+    return mod
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("F", [2.0, 5.0, 8.0, 12.0])
+def test_force_sweep_has_no_negative_price_and_no_idle_binding(F, force_sweep):
+    pt = force_sweep.sweep_point(F, starts=1)
     for price, rows, a in ((pt["price"], pt["rows"], pt["with_ecd"]),
                            (pt["price_strict"], pt["rows_strict"], pt["strict"])):
         b = pt["without_ecd"]

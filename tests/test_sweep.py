@@ -363,7 +363,7 @@ def test_reused_nlps_give_the_answer_of_a_fresh_solve(tmp_path, model):
     for p, row in zip(expand_grid(cfg), res.rows):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            job = run_job(p.config, model=model)
+            job = run_job(p.config, model=model, periods=0)  # as a sweep point runs it
         assert row["eta"] == (job.with_ecd.eta if job.with_ecd.success else None)
         assert row["eta_free"] == (job.without_ecd.eta if job.without_ecd.success else None)
         assert row["status"] == job.status.value
