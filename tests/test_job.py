@@ -124,7 +124,7 @@ def test_side_process_writes_the_same_figures(outdir, job, tmp_path):
 
 def test_given_gamma_skips_gamma_solve(model):
     cfg = Config.from_dict({"solve": {"gamma": 3.0, "starts": 1}})
-    res = run_job(cfg, model=model)
+    res = run_job(cfg, model=model, periods=0)  # no eta_T stage: this is about gamma
     assert res.gamma_source == "config" and res.gamma == 3.0 and res.gamma_result is None
     assert res.to_dict()["gamma_21"] is None
 

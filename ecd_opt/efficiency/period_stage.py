@@ -112,6 +112,7 @@ def along_period(problem: EfficiencyProblem, gamma: float, with_ecd: EfficiencyR
     rounds = max(int(rounds), 1)
     made = 1
     curve = _curve(problem, gamma, ecd, cfg, count, side)
+    known = [p for p in curve.points if p is not None]
     while True:
         best = curve.best()
         if (made == rounds or not ecd.success or best is None or best.eta <= ecd.eta
@@ -123,7 +124,8 @@ def along_period(problem: EfficiencyProblem, gamma: float, with_ecd: EfficiencyR
         ecd = _adopt(ecd, found)
         adopted.append(float(best.T))
         made += 1
-        curve = _curve(problem, gamma, ecd, cfg, count, side)
+        curve = _curve(problem, gamma, ecd, cfg, count, side, known=known)
+        known += [p for p in curve.points if p is not None]
     if adopted:
         ecd, free, _ = cross_seed(problem, gamma, ecd, free, config=cfg)
     return PeriodStage(curve=curve, with_ecd=ecd, without_ecd=free, adopted=tuple(adopted),
@@ -178,22 +180,40 @@ def side_period_point(config: Config, gamma: float, T: float, follow: Efficiency
 
 
 def _curve(problem: EfficiencyProblem, gamma: float, a: EfficiencyResult, cfg: Config,
-           count: int, side: SideProcess | None = None) -> EtaAlongPeriod:
-    """``eta*(T)`` at ``count`` periods around ``a``, following it (half of them in ``side``)."""
+           count: int, side: SideProcess | None = None,
+           known: list[PeriodPoint] | None = None) -> EtaAlongPeriod:
+    """``eta*(T)`` at ``count`` periods around ``a``, following it (half of them in ``side``).
+
+    A period of an earlier curve (``known``, within 1e-9 relative) keeps its verified
+    point instead of a new solve: the curves of one stage share most periods.
+    """
     st = cfg.solve
     periods = (default_periods(a, st.T_min, st.T_max, count) if a.success
                else np.geomspace(st.T_min, st.T_max, count))
+    if known and a.success and a.warm_start is not None:
+        return _curve_from(problem, gamma, a, cfg, np.sort(periods), side, known)
     if side is None or not a.success or a.warm_start is None:
         level = _level(a, cfg, problem) if a.success else 0
         return eta_along_period(problem, gamma, periods, ecd=True, level=level,
                                 initial=[(a.z, a.T)] if a.success else (),
                                 follow=a if a.success else None)
-    Ts = np.sort(np.asarray(periods, dtype=float))
-    away = [k for k in range(Ts.size) if abs(Ts[k] - a.T) > 1e-12 * a.T]
-    there = {k: side.submit(side_period_point, cfg, gamma, float(Ts[k]), a)
-             for k in away[::2]}
+    return _curve_from(problem, gamma, a, cfg, np.sort(periods), side, [])
+
+
+def _curve_from(problem: EfficiencyProblem, gamma: float, a: EfficiencyResult, cfg: Config,
+                Ts: np.ndarray, side: SideProcess | None, known: list[PeriodPoint]
+                ) -> EtaAlongPeriod:
+    """The curve of ``a`` at ``Ts``, each period followed from ``a`` unless ``known``."""
     pts: list[PeriodPoint | None] = [None] * Ts.size
     for k in range(Ts.size):
+        old = [p for p in known if abs(p.T - Ts[k]) <= 1e-9 * Ts[k]]
+        if old and abs(Ts[k] - a.T) > 1e-12 * a.T:
+            pts[k] = max(old, key=lambda p: p.eta)
+    todo = [k for k in range(Ts.size) if pts[k] is None]
+    away = [k for k in todo if abs(Ts[k] - a.T) > 1e-12 * a.T]
+    there = {} if side is None else {
+        k: side.submit(side_period_point, cfg, gamma, float(Ts[k]), a) for k in away[::2]}
+    for k in todo:
         if k not in there:
             pts[k] = period_point(problem, gamma, float(Ts[k]), a, ecd=True,
                                   initial=[np.asarray(a.z, dtype=float)])
