@@ -83,8 +83,8 @@ def price_of_second_law(with_ecd: EfficiencyResult, without_ecd: EfficiencyResul
         measurable, text = False, f"no measurable price (|delta eta| < {bound:.2g})"
     elif d_eta > bound:
         measurable = True
-        text = (f"delta eta = {d_eta:.3g} ({d_eta / without_ecd.eta:.3g} of eta without ECD; "
-                f"tolerance {bound:.2g})")
+        share = 100 * d_eta / without_ecd.eta
+        text = f"delta eta = {d_eta:.3g} ({share:.3g}% of eta without ECD; tolerance {bound:.2g})"
     else:
         measurable = None
         text = (f"not available: the optimum without ECD is {-d_eta:.2g} below the ECD one, "
