@@ -241,3 +241,15 @@ def test_torques_figure_draws_the_motor_torque_against_tau_max(evaluator, motion
     np.testing.assert_array_equal(ax.lines[1].get_ydata(), series.tau[0])
     assert "+-tau_max1 (motor)" in labels
     assert "bounded by tau_max" in ax.get_title()
+
+
+def test_eta_T_figure_has_no_offset_text_over_its_title(default_job):
+    import matplotlib.pyplot as plt
+
+    ax = default_job.eta_T.plot(optimum=default_job.with_ecd)
+    ax.figure.canvas.draw()
+    assert ax.yaxis.get_offset_text().get_text() == ""  # a flat valley: full tick values
+    T, eta = ax.lines[0].get_data()
+    np.testing.assert_array_equal(T, default_job.eta_T.T)
+    assert np.nanmax(eta) <= default_job.with_ecd.eta
+    plt.close(ax.figure)
