@@ -253,3 +253,10 @@ def test_eta_T_figure_has_no_offset_text_over_its_title(default_job):
     np.testing.assert_array_equal(T, default_job.eta_T.T)
     assert np.nanmax(eta) <= default_job.with_ecd.eta
     plt.close(ax.figure)
+    from ecd_opt.plotting import plot_eta_vs_T
+
+    flat = plot_eta_vs_T([1.7, 2.4, 3.4, 4.8], [0.5193466, 0.5193517, 0.5193501, 0.519348],
+                         T_opt=2.4, eta_opt=0.5193517)  # the default's valley without 1.19 s
+    flat.figure.canvas.draw()
+    assert flat.yaxis.get_offset_text().get_text() == ""
+    plt.close(flat.figure)
