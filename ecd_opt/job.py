@@ -10,8 +10,12 @@ each optimum. The *price of the second law* is ``eta_without - eta_with``
 :func:`run_job` orders the stages: the config, ``gamma_21`` (unless
 ``solve.gamma`` is set, :func:`ecd_opt.gamma.solve_gamma`), the pair of
 optima with and without ECD (:func:`ecd_opt.efficiency.pair.solve_pair`,
-which screens, solves, cross-seeds and verifies), the notes on what binds,
-and the spring summary; it returns a :class:`JobResult`. It makes no
+which screens, solves, cross-seeds and verifies), the ``eta_T`` curve
+(:func:`ecd_opt.efficiency.period_stage.along_period`, which adopts a better
+period's motion), the harmonics, the statements within one tolerance (the
+price, what binds, time symmetry: :mod:`ecd_opt.efficiency.statements`,
+:mod:`ecd_opt.symmetry`), and the spring summary; it returns a
+:class:`JobResult`. It makes no
 optimisation decision of its own. Writing ``result.json``,
 ``trajectory.npz`` and the figures is
 :func:`ecd_opt.reports.write_job_outputs`.

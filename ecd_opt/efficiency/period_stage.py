@@ -11,14 +11,17 @@ returned (on the default task: ``T = 2.386 s`` against the optimum's
 
 :func:`along_period` makes the curve part of the answer: when a period's
 motion is above the reported optimum, the free-``T`` problem is solved from
-it (one solve, on the nodes where it was verified, so the answer is
-re-verified on the fine grid); a better verified answer replaces the ECD
-optimum, the curve is drawn again around it (at most :data:`PERIOD_ROUNDS`
-curves), and the optimum without ECD is cross-seeded from the new one
-(:func:`~ecd_opt.efficiency.pair.cross_seed`). The final curve is the one of
-the reported optimum: it passes through it, and none of its points is above
-it unless the free-``T`` re-solve from that point ended lower (then by less
-than what the re-solve could not climb).
+it (one solve, on the nodes where it was verified). If that ends below the
+period's own ``eta`` (along a flat valley the nodes may prefer another
+period than the fine grid: on the default the free-``T`` re-solve from
+``2.386 s`` returns to ``3.374 s``), the period's motion itself, solved again
+at its fixed ``T`` and verified on the fine grid, is the answer, reported with
+the free ``T`` bounds. A better verified answer replaces the ECD optimum, the
+curve is drawn again around it (at most :data:`PERIOD_ROUNDS` curves; a
+period an earlier curve solved keeps its point), and the optimum without ECD
+is cross-seeded from the new one (:func:`~ecd_opt.efficiency.pair.cross_seed`).
+The final curve is the one of the reported optimum: it passes through it,
+and a point above it remains only when the last allowed curve finds one.
 """
 
 from __future__ import annotations
