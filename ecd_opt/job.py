@@ -19,21 +19,23 @@ optimisation decision of its own. Writing ``result.json``,
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
+import os
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
-from ._side import SideProcess
-from .config.core import Config, require_two_links
+from ._side import SideProcess, side_process_pays
+from .config.core import Config, require_two_links, resolve_config
 from .efficiency.continuation import HarmonicContinuation, continue_pair, probe_next_level
 from .efficiency.limits import diagnose_limits
-from .efficiency.pair import price_of_second_law, solve_pair
+from .efficiency.pair import price_of_second_law, solve_pair, warm_problem
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .efficiency.springs import SpringReport, spring_report, spring_summary
 from .errors import ConvergenceWarning, SolverError
@@ -150,9 +152,25 @@ class JobResult(ResultContract):
         return {"with_ecd": self.with_ecd.series(points),
                 "without_ecd": self.without_ecd.series(points)}
 
-    def plot(self, ax: Any = None) -> Any:
-        """The standard figure set of the ECD optimum (:meth:`EfficiencyResult.plot`)."""
-        return self.with_ecd.plot(ax=ax)
+    def plot(self, names: Collection[str] | None = None, *, ax: None = None) -> dict[str, Any]:
+        """The figures ``ecd-opt solve`` draws of the job, as a dict of figures by name.
+
+        The ECD optimum with the optimum without ECD overlaid (when it succeeded),
+        :meth:`EfficiencyResult.plot` with ``free=self.without_ecd``.
+
+        Parameters
+        ----------
+        names : collection of str, optional
+            Draw only these (default: all).
+        ax : None
+            Not taken (a ``TypeError`` names what to use), as in
+            :meth:`EfficiencyResult.plot`.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+        """
+        return self.with_ecd.plot(names, free=self.without_ecd, ax=ax)
 
     def summary(self) -> str:
         """The short table printed by ``ecd-opt solve``."""
@@ -188,8 +206,50 @@ class JobResult(ResultContract):
         return "\n".join(lines)
 
 
+@contextlib.contextmanager
+def second_process(config: Config, *,
+                   started: SideProcess | None = None) -> Iterator[SideProcess | None]:
+    """A second process warmed with ``config``'s efficiency problem, for :func:`run_job`
+    (its ``side=``) and :func:`ecd_opt.reports.write_job_outputs`, or ``None`` where it
+    would not pay (one CPU, or ``solve.workers > 1``).
+
+    The solve without ECD then runs there while this process solves the ECD problem;
+    the answers are the same bit for bit. The process is started with ``spawn``: a
+    script that uses it guards its entry point with ``if __name__ == "__main__":``.
+    Leaving the block closes the process; on an exception (an interrupt) it is ended at
+    once. If it cannot start, a warning is logged and ``None`` is yielded.
+
+    Parameters
+    ----------
+    config : Config
+        The job's config (validated).
+    started : SideProcess, optional
+        A process started earlier; this block takes it over (and closes it when it does
+        not pay).
+
+    Examples
+    --------
+    >>> with second_process(cfg) as side:             # doctest: +SKIP
+    ...     job = run_job(cfg, side=side)
+    """
+    if not side_process_pays(config.solve.n_workers):
+        if started is not None:
+            started.close(abort=True)
+        yield None
+        return
+    try:
+        side = SideProcess() if started is None else started
+    except (OSError, RuntimeError, ValueError) as exc:  # no second process here: one does all
+        logger.warning("no second process for the job (%s): solving in this one", exc)
+        yield None
+        return
+    with side:
+        side.submit(warm_problem, config)
+        yield side
+
+
 def run_job(
-    config: Config | None = None,
+    config: Config | str | os.PathLike[str] | None = None,
     *,
     starts: int | None = None,
     model: ArmModel | None = None,
@@ -199,6 +259,7 @@ def run_job(
     progress: Progress | None = None,
     side: SideProcess | None = None,
     next_level: bool = False,
+    **overrides: Any,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -207,8 +268,8 @@ def run_job(
 
     Parameters
     ----------
-    config : Config, optional
-        The run (default: the embedded one).
+    config : Config, path-like or None
+        The run: a config, a TOML file, or ``None`` for the embedded one.
     starts : int, optional
         Multi-start count of both efficiency solves (default ``solve.starts``).
     model : ArmModel, optional
@@ -233,6 +294,11 @@ def run_job(
         With a fixed number of harmonics, also solve the level above once
         from the ECD optimum (:func:`~ecd_opt.efficiency.continuation.probe_next_level`):
         what more harmonics would give (``ecd-opt solve`` does).
+    **overrides
+        Keys of ``[solve]`` for this run, as ``ecd-opt solve``'s options set them
+        (``seed``, ``T_min``, ``T_max``, ``tau_max``, ``speed_max``, ``q_min``,
+        ``q_max``, ``phi_min`` ...), validated like the file; an unknown key raises
+        :class:`~ecd_opt.errors.InputError` naming the closest one.
 
     Returns
     -------
@@ -240,7 +306,7 @@ def run_job(
         Without ``strict``, never raises on non-convergence.
     """
     t0 = time.perf_counter()
-    config = Config() if config is None else config
+    config = resolve_config(config, **overrides)
     require_two_links(config, "run_job")
     check_efficiency_task(config)
     model = build_arm_model() if model is None else model

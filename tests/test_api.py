@@ -9,8 +9,11 @@ from __future__ import annotations
 import pytest
 
 from ecd_opt.config.core import Config, load_config, resolve_config
+from ecd_opt.config.solve import SolveSettings
+from ecd_opt.efficiency.problem import solve_efficiency
 from ecd_opt.errors import InputError
 from ecd_opt.gamma import solve_gamma
+from ecd_opt.job import run_job
 
 
 def _toml(tmp_path, text):
@@ -43,6 +46,11 @@ def test_overrides_equal_the_same_keys_in_a_file(tmp_path):
     (lambda: resolve_config("nope.toml"), "config file 'nope.toml' cannot be read"),
     (lambda: Config().updated(solv={"starts": 2}), "did you mean 'solve'?"),
     (lambda: solve_gamma("nope.toml"), "config file 'nope.toml' cannot be read"),
+    (lambda: solve_efficiency("nope.toml"), "config file 'nope.toml' cannot be read"),
+    (lambda: solve_efficiency(None, 2.0, phi_mn=2.0), "did you mean 'phi_min'?"),
+    (lambda: solve_efficiency(None, 2.0, T_max=-1.0), "solve.T_max"),
+    (lambda: run_job("nope.toml"), "config file 'nope.toml' cannot be read"),
+    (lambda: run_job(None, sed=3), "did you mean 'seed'?"),
 ])
 def test_bad_input_is_an_input_error_naming_the_field(call, needle):
     with pytest.raises(InputError) as err:
@@ -66,3 +74,27 @@ def test_solve_gamma_reads_a_path(tmp_path, model):
     a = solve_gamma(p, model=model)
     b = solve_gamma(load_config(p), model=model)
     assert a.gamma_21 == b.gamma_21 and len(a.starts) == 2
+
+
+def test_solve_efficiency_reads_a_path_with_overrides(tmp_path, model):
+    """The result carries the config it solved: the file's keys plus the overrides."""
+    p = _toml(tmp_path, "[solve]\nT_max = 6.0\n")
+    res = solve_efficiency(p, 2.18666667, model=model, starts=1, seed=3, phi_min=0.0)
+    want = load_config(p).updated(solve={"starts": 1, "seed": 3})
+    assert res.config == want
+    assert res.success and res.T <= 6.0 + 1e-9
+
+
+def test_reprs_round_floats_as_the_summary_does():
+    text = repr(SolveSettings(T_max=3.123456789, eta_rtol=1.23456789e-4))
+    assert "T_max=3.12346" in text and "eta_rtol=0.000123457" in text
+    assert repr(Config()).startswith("Config(") and "3.123456789" not in text
+
+
+def test_job_plot_overlays_the_optimum_without_ecd(default_job):
+    figs = default_job.plot(names=("path", "landscape"))
+    assert set(figs) == {"path", "landscape"}
+    labels = [ln.get_label() for ln in figs["path"].axes[0].get_lines()]
+    assert any("without ECD" in lb for lb in labels), labels
+    with pytest.raises(TypeError):
+        default_job.plot(ax=object())

@@ -20,9 +20,10 @@ ROOT = Path(ecd_opt.__file__).parent
 
 #: the plotting package draws arrays and rows: it may import only these foundation modules
 PLOTTING_MAY_IMPORT = {"ecd_opt._io", "ecd_opt.errors", "ecd_opt._validate"}
-#: the settings dataclasses import nothing computational (CasADi, the model, the analyses)
+#: the settings dataclasses import nothing computational (CasADi, the model, the analyses);
+#: `_repr` only formats their reprs
 CONFIG_MAY_IMPORT = {"ecd_opt.errors", "ecd_opt._validate", "ecd_opt.params", "ecd_opt.task",
-                     "ecd_opt._io", "ecd_opt.urdf"}
+                     "ecd_opt._io", "ecd_opt._repr", "ecd_opt.urdf"}
 #: the URDF reader (which config may import) imports only these foundation modules
 URDF_MAY_IMPORT = {"ecd_opt.errors", "ecd_opt._validate", "ecd_opt.params"}
 

@@ -196,13 +196,16 @@ def test_the_script_closes_its_early_process_on_bad_input(tmp_path):
 
 
 def test_no_second_process_is_a_warning_and_none(monkeypatch, caplog):
+    from ecd_opt import job
     from ecd_opt.cli import _solve
 
     def refuse() -> None:
         raise OSError("no processes here")
 
-    monkeypatch.setattr(_solve, "SideProcess", refuse)
-    monkeypatch.setattr(_solve, "side_process_pays", lambda n: True)
-    with caplog.at_level(logging.WARNING), _solve.job_side_process(Config()) as s:
-        assert s is None
-    assert any("no second process" in r.getMessage() for r in caplog.records)
+    monkeypatch.setattr(job, "SideProcess", refuse)
+    monkeypatch.setattr(job, "side_process_pays", lambda n: True)
+    for block in (_solve.job_side_process(Config()), job.second_process(Config())):
+        caplog.clear()
+        with caplog.at_level(logging.WARNING), block as s:
+            assert s is None
+        assert any("no second process" in r.getMessage() for r in caplog.records)

@@ -21,19 +21,17 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import logging
 from collections.abc import Iterator
 
 from .. import _validate as v
 from .._io import dumps
 from .._rundir import run_folder
-from .._side import SideProcess, side_process_pays
+from .._side import SideProcess
 from ..config.core import Config
 from ..config.size import check_solve_size
 from ..efficiency.ladder import rung_config
-from ..efficiency.pair import warm_problem
 from ..efficiency.problem import EfficiencyProblem
-from ..job import run_job
+from ..job import run_job, second_process
 from ..model import build_arm_model
 from ..reports import FIGURE_NAMES, HARMONICS_FIGURE, import_plotting, write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit, progress_printer
@@ -44,7 +42,6 @@ HELP = "the most efficient cycle with and without the ECD constraints (the main 
 DEFAULT_OUT = "ecd-results"
 #: every file a run writes: an existing folder of only these is an earlier run
 OUTPUT_NAMES = ("result.json", "trajectory.npz", *FIGURE_NAMES, HARMONICS_FIGURE)
-_log = logging.getLogger(__name__)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -89,15 +86,10 @@ def run(args: argparse.Namespace) -> int:
 @contextlib.contextmanager
 def job_side_process(config: Config, *, plots: bool = True,
                      started: SideProcess | None = None) -> Iterator[SideProcess | None]:
-    """The job's second process, warmed with ``config``'s problem, or ``None`` when it would
-    not pay (one CPU, or ``solve.workers > 1``: :func:`ecd_opt._side.side_process_pays`).
-
-    Its tasks in order: build the problem (:func:`~ecd_opt.efficiency.pair.warm_problem`,
-    beside this process's own build), the solve without ECD (queued by
-    :func:`~ecd_opt.job.run_job`), with ``plots`` the plotting modules' import right behind
-    that solve (not before: its answer is waited for), then the cycle figures
-    (:func:`~ecd_opt.reports.write_job_outputs`). Leaving the block closes the process; on
-    an exception (an interrupt) it is ended at once.
+    """The job's second process (:func:`ecd_opt.job.second_process`), with ``plots`` the
+    plotting modules' import queued right behind the solve without ECD (not before: its
+    answer is waited for), then the cycle figures
+    (:func:`~ecd_opt.reports.write_job_outputs`).
 
     Parameters
     ----------
@@ -106,23 +98,10 @@ def job_side_process(config: Config, *, plots: bool = True,
     plots : bool
         Whether it will draw figures.
     started : SideProcess, optional
-        A process started earlier (the ``ecd-opt`` script starts one first thing); this
-        block takes it over (and closes it when it does not pay).
+        A process started earlier (the ``ecd-opt`` script starts one first thing).
     """
-    if not side_process_pays(config.solve.n_workers):
-        if started is not None:
-            started.close(abort=True)
-        yield None
-        return
-    try:
-        side = SideProcess() if started is None else started
-    except (OSError, RuntimeError, ValueError) as exc:  # no second process here: one does all
-        _log.warning("no second process for the job (%s): solving in this one", exc)
-        yield None
-        return
-    with side:
-        side.submit(warm_problem, config)
-        if plots:
+    with second_process(config, started=started) as side:
+        if side is not None and plots:
             side.after_next(import_plotting)
         yield side
 

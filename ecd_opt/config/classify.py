@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from .. import _validate as v
+from .._repr import RoundedRepr
 from ..errors import InputError
 
 __all__ = ["ClassifySettings", "CLASSIFIER_MODELS", "DEFAULT_EPS"]
@@ -39,8 +40,8 @@ def eps_list(name: str, value: Any) -> tuple[float, ...]:
     return tuple(v.nonnegative(f"{name}[{i}]", x, EPS_MAX) for i, x in enumerate(value))
 
 
-@dataclass(frozen=True)
-class ClassifySettings:
+@dataclass(frozen=True, repr=False)
+class ClassifySettings(RoundedRepr):
     """``[classify]``: sampling, split, model and band of the classification.
 
     Parameters

@@ -47,6 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import _validate as v
+from .._repr import RoundedRepr
 from ..errors import InputError
 from ..params import ArmParams, ChainParams, two_link_arm
 from ..task import Task
@@ -79,8 +80,8 @@ __all__ = ["ARM_KEYS", "AUTO", "BASE_HARMONICS", "DEFAULT_POINTS", "FINE_MAX", "
            "load_config", "resolve_config", "did_you_mean", "require_two_links"]
 
 
-@dataclass(frozen=True)
-class FourierSettings:
+@dataclass(frozen=True, repr=False)
+class FourierSettings(RoundedRepr):
     """``[fourier]``: the harmonics ``m`` of the joint Fourier series, or ``"auto"``.
 
     With ``harmonics = "auto"`` the efficiency solve is global at
@@ -134,8 +135,8 @@ class FourierSettings:
                 "max_harmonics": self.max_harmonics, "harmonics_rtol": self.harmonics_rtol}
 
 
-@dataclass(frozen=True)
-class QuadratureSettings:
+@dataclass(frozen=True, repr=False)
+class QuadratureSettings(RoundedRepr):
     """``[quadrature]``: ``points`` N of the periodic trapezoid rule (>= 4 m + 1).
 
     Attributes
@@ -150,8 +151,8 @@ class QuadratureSettings:
         object.__setattr__(self, "points", v.integer("quadrature.points", self.points, 8, 1 << 16))
 
 
-@dataclass(frozen=True)
-class Config:
+@dataclass(frozen=True, repr=False)
+class Config(RoundedRepr):
     """A whole run configuration; every table has its defaults (``docs/conventions.md``).
 
     ``efficiency`` is a read-only alias of ``drive`` (the table's old name).

@@ -46,6 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _validate as v
+from .._repr import RoundedRepr
 from ..errors import InputError
 
 __all__ = ["DriveParams", "DRIVE_MODELS", "BUS_KINDS", "DRIVE_VECTOR", "DRIVE_INDEX", "COPPER_MIN",
@@ -97,8 +98,8 @@ DRIVE_SIZE: int = drive_layout(2)[1]
 COPPER_MIN = 1e-10
 
 
-@dataclass(frozen=True)
-class DriveParams:
+@dataclass(frozen=True, repr=False)
+class DriveParams(RoundedRepr):
     """Which input-energy model to use and its motor parameters.
 
     Parameters

@@ -13,12 +13,13 @@ from typing import Any
 import numpy as np
 
 from .. import _validate as v
+from .._repr import RoundedRepr
 
 __all__ = ["GammaSettings", "t_bounds"]
 
 
-@dataclass(frozen=True)
-class GammaSettings:
+@dataclass(frozen=True, repr=False)
+class GammaSettings(RoundedRepr):
     """``[gamma]``: multi-start settings of the gamma NLP.
 
     Parameters

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .. import _validate as v
+from .._repr import RoundedRepr
 from ..errors import InputError
 
 __all__ = ["SolveSettings", "SCREENS"]
@@ -51,8 +52,8 @@ def _limits(name: str, value: Any) -> tuple[float, ...] | None:
     return out
 
 
-@dataclass(frozen=True)
-class SolveSettings:
+@dataclass(frozen=True, repr=False)
+class SolveSettings(RoundedRepr):
     """``[solve]``: bounds, constraints, multi-start and verification of the NLP.
 
     Parameters

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
+from .._repr import RoundedRepr
 from ..errors import InputError
 
 __all__ = ["SpringSettings", "SPRING_MODES", "rest_angles"]
@@ -62,8 +63,8 @@ def _ranges(value: Any) -> tuple[tuple[float, float], ...]:
     return tuple(out)
 
 
-@dataclass(frozen=True)
-class SpringSettings:
+@dataclass(frozen=True, repr=False)
+class SpringSettings(RoundedRepr):
     """Parallel joint springs (see the module docstring for the modes).
 
     Parameters

@@ -27,6 +27,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from .._repr import RoundedRepr
 from ..errors import InputError
 
 __all__ = ["MAX_POINTS", "SweepSettings", "canonical", "freeze", "identity", "thaw"]
@@ -96,8 +97,8 @@ def thaw(value: Any) -> Any:
     return value
 
 
-@dataclass(frozen=True)
-class SweepSettings:
+@dataclass(frozen=True, repr=False)
+class SweepSettings(RoundedRepr):
     """``[sweep]``: a grid of values per dotted config key.
 
     Parameters

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._repr import RoundedRepr
 from .instance import Candidate, SolveInstance
 from .local import LocalSolves
 from .verification import VerificationReport
@@ -40,8 +41,8 @@ T_RTOL = 1e-3
 C_ATOL = 1e-3
 
 
-@dataclass(frozen=True)
-class LocalOptimum:
+@dataclass(frozen=True, repr=False)
+class LocalOptimum(RoundedRepr):
     """One distinct local optimum of the efficiency NLP (fine-grid figures).
 
     Attributes

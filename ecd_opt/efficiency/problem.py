@@ -50,6 +50,7 @@ the motion onto ``phi12_avg = 0``) or make the problem infeasible.
 from __future__ import annotations
 
 import dataclasses
+import os
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -61,7 +62,13 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _validate as v
 from .._cache import cached
 from ..batch import ScreenEvaluator
-from ..config.core import BASE_HARMONICS, DEFAULT_POINTS, Config, require_two_links
+from ..config.core import (
+    BASE_HARMONICS,
+    DEFAULT_POINTS,
+    Config,
+    require_two_links,
+    resolve_config,
+)
 from ..config.solve import SCREENS
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
@@ -620,12 +627,13 @@ def shared_problem(config: Config) -> EfficiencyProblem:
 
 
 def solve_efficiency(
-    config: Config | None = None,
+    config: Config | str | os.PathLike[str] | None = None,
     gamma: float | None = None,
     *,
     ecd: bool = True,
     model: ArmModel | None = None,
     strict: bool = False,
+    **overrides: Any,
 ) -> EfficiencyResult:
     """Build the problem and solve it once (the common case in a few lines).
 
@@ -638,8 +646,8 @@ def solve_efficiency(
 
     Parameters
     ----------
-    config : Config, optional
-        The run (default: the embedded one).
+    config : Config, path-like or None
+        The run: a config, a TOML file, or ``None`` for the embedded one.
     gamma : float, optional
         Second-law weight [-] (default ``config.solve.gamma``, else computed).
     ecd : bool
@@ -648,13 +656,18 @@ def solve_efficiency(
         Reuse a built model.
     strict : bool
         Raise :class:`SolverError` on failure.
+    **overrides
+        Keys of ``[solve]`` for this run, as ``ecd-opt solve``'s options set them:
+        ``starts``, ``seed``, ``T_min``, ``T_max``, ``tau_max``, ``speed_max``,
+        ``q_min``, ``q_max``, ``phi_min`` ... (validated like the file; an unknown
+        key raises :class:`~ecd_opt.errors.InputError` naming the closest one).
 
     Returns
     -------
     EfficiencyResult
         The verified optimum (check ``success``).
     """
-    config = Config() if config is None else config
+    config = resolve_config(config, **overrides)
     check_efficiency_task(config)
     model = build_arm_model() if model is None else model
     g = config.solve.gamma if gamma is None else v.positive("gamma", gamma)

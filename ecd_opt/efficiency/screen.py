@@ -52,6 +52,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import differential_evolution
 
+from .._repr import RoundedRepr
 from ..batch import SCREEN_OUTPUTS, ScreenEvaluator
 
 __all__ = ["ScreenBounds", "ScreenReport", "merit", "screen", "spread_best", "PENALTY"]
@@ -98,8 +99,8 @@ class ScreenBounds:
     q_hi: NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class ScreenReport:
+@dataclass(frozen=True, repr=False)
+class ScreenReport(RoundedRepr):
     """What the screen did: ``method``, ``evaluations``, ``seconds``, the best merit's ``eta``."""
 
     method: str

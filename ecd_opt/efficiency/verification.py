@@ -29,6 +29,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from .._repr import RoundedRepr
 from ..config.core import BASE_HARMONICS
 from ..evaluate import CycleEvaluation, Evaluator
 from ..fourier import FourierTrajectory
@@ -44,8 +45,8 @@ BOUNDARY_TOL = 1e-10
 AVG_ATOL = 1e-6
 
 
-@dataclass(frozen=True)
-class Check:
+@dataclass(frozen=True, repr=False)
+class Check(RoundedRepr):
     """One verified condition: ``value`` against ``bound`` (``kind`` is ``<=`` or ``>=``).
 
     ``slack`` is ``bound - value`` for ``<=`` and ``value - bound`` for ``>=``
