@@ -218,7 +218,7 @@ def test_solve_efficiency_default_plot_and_pandas(tmp_path):
     pd = pytest.importorskip("pandas")
     from ecd_opt import solve_efficiency
 
-    r = solve_efficiency()  # gamma_21 computed, as the CLI does
+    r = solve_efficiency(starts=2)  # gamma_21 computed, as the CLI does
     assert r.success and r.gamma == pytest.approx(1.64 / 0.75, rel=1e-6)
     figs = r.plot()
     assert set(figs) == {"joints", "torques", "powers", "energies", "path", "torque_speed",

@@ -140,6 +140,7 @@ def test_the_worker_dies_with_a_killed_parent(tmp_path):
         proc.stdout.close()
 
 
+@pytest.mark.slow  # a full solve in a subprocess or two: the long suite
 def test_job_with_a_second_process_gives_the_serial_answers_bit_for_bit(
         serial_job, quick_config, model, tmp_path):
     """The relaxed solve in the second process: the same optima, landscape and re-solves;
@@ -163,6 +164,7 @@ def test_job_with_a_second_process_gives_the_serial_answers_bit_for_bit(
         assert (tmp_path / "h" / name).read_bytes() == (tmp_path / "s" / name).read_bytes()
 
 
+@pytest.mark.slow  # a full solve in a subprocess or two: the long suite
 def test_job_solves_here_when_the_process_is_lost(serial_job, quick_config, model, caplog):
     s = SideProcess()
     os.kill(s.pid, signal.SIGKILL)

@@ -224,6 +224,7 @@ def test_springs_modes_and_round_trip():
     np.testing.assert_allclose(cfg.springs.fixed_vector(), [3.0, 0.0, 0.3, 0.0])
 
 
+@pytest.mark.slow  # a full solve in a subprocess or two: the long suite
 def test_cli_solve_prints_spring_and_saving(tmp_path, capsys):
     import json
 

@@ -371,6 +371,7 @@ def test_reused_nlps_give_the_answer_of_a_fresh_solve(tmp_path, model):
     assert refined[0] >= 1  # the second point ran on a level the first one built
 
 
+@pytest.mark.slow  # a full solve in a subprocess or two: the long suite
 def test_a_spring_sweep_reports_the_spring_and_the_saving(tmp_path):
     spec = SMALL_FIXED_GAMMA + """[drive]
 model = "electrical"
