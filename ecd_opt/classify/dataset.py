@@ -258,23 +258,28 @@ class BlockTask:
 class BlockResult:
     """The averages of one block and whether the worker's evaluator ran compiled C."""
 
-    averages: np.ndarray  # (stop - start, 3): phi12_avg, E1_avg, E2_avg
+    averages: np.ndarray  # (stop - start, 2 n - 1): batch_outputs(n), two links phi12, E1, E2
     compiled: bool
 
 
 def shared_batch_evaluator(config: Config, threads: int | None) -> BatchEvaluator:
     """The batch evaluator of ``config`` (arm, task, nodes, chunk, compile) with ``threads``,
-    built once per process (:mod:`ecd_opt._cache`)."""
+    built once per process (:mod:`ecd_opt._cache`); a chain's evaluator needs no symbolic
+    model (its kernel is the Newton-Euler recursion)."""
     d = config.to_dict()
     key = ("batch", repr([d[t] for t in ("arm", "task", "fourier", "quadrature")]),
            config.classify.chunk, config.classify.compile, threads)
     return cached(key, lambda: BatchEvaluator.from_config(
-        config, model=shared_arm_model(), chunk=config.classify.chunk,
+        config, model=shared_arm_model() if config.n_links == 2 else None,
+        chunk=config.classify.chunk,
         compile=config.classify.compile, threads=threads))
 
 
 def dataset_block(task: BlockTask) -> BlockResult:
-    """``phi12_avg, E1_avg, E2_avg`` of the task's rows, ``(stop - start, 3)`` (a worker task)."""
+    """The averages of the task's rows, ``(stop - start, 2 n - 1)`` (a worker task).
+
+    Columns :func:`ecd_opt.batch.batch_outputs`: ``phi12_avg, E1_avg, E2_avg`` for two links.
+    """
     cfg = Config.from_dict(task.config)
     ev = shared_batch_evaluator(cfg, task.threads)
     X = sample_block(cfg.classify, ev.n_features - 1, task.start, task.stop)

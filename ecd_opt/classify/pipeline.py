@@ -148,8 +148,10 @@ def check_sample_size(cfg: Config) -> None:
 
     The quadratic discriminant fits a covariance per class, which needs at
     least ``n_features + 1`` training samples in each class; the whole
-    dataset (``samples x (n_features + 4)`` doubles, with copies) must fit in
-    the available memory.
+    dataset (``samples x (n_features + 2 n_links)`` doubles, with copies: the
+    features, the ``2 n_links - 1`` averages, labels and ``f``) must fit in
+    the available memory. ``n_features = n_links (2 m + 1) - 4 n_links + 1``
+    (11 for two links and ``m = 4``).
 
     Raises
     ------
@@ -157,8 +159,8 @@ def check_sample_size(cfg: Config) -> None:
         Naming ``classify.samples`` (``--samples``) and the bound.
     """
     st = cfg.classify
-    m = cfg.fourier.harmonics
-    n_features = 2 * (2 * m + 1) - 8 + 1
+    m, n = cfg.fourier.harmonics, cfg.n_links
+    n_features = n * (2 * m + 1) - 4 * n + 1
     n_train = st.samples - st.n_test
     if st.model == "qda" and n_train < 2 * (n_features + 1):
         need = -(-2 * (n_features + 1) // (1 - st.test_fraction))
@@ -167,7 +169,7 @@ def check_sample_size(cfg: Config) -> None:
             f"the qda fit needs at least n_features + 1 = {n_features + 1} in each class, "
             f"so samples >= {int(need)} (many more for a useful fit)")
     check_fits("classify.samples (--samples)", st.samples,
-               float(st.samples) * (n_features + 4) * 8 * _COPIES)
+               float(st.samples) * (n_features + 2 * n) * 8 * _COPIES)
 
 
 def fit_classifier(
