@@ -178,11 +178,11 @@ class ChainClassificationResult(ResultContract):
             m0 = min(self.joint, key=lambda m: m.eps)
             lines.append(f"classes at eps = {m0.eps:g} (true class: held-out share, covered, "
                          "accuracy on the covered):")
-            acc = m0.class_accuracy()
+            per_class = m0.class_accuracy()
             order = np.argsort(-m0.frequency, kind="stable")
             for c in order[:SUMMARY_CLASSES]:
                 share = m0.frequency[c] / m0.samples if m0.samples else 0.0
-                a = f"{acc[c]:.5f}" if acc[c] is not None else "-"
+                a = f"{per_class[c]:.5f}" if per_class[c] is not None else "-"
                 lines.append(f"  {m0.classes[c]:>{max(k, 5)}s}  {share:.5f}  "
                              f"{int(m0.confusion[c].sum()):<9d} {a}")
             if len(order) > SUMMARY_CLASSES:
