@@ -36,11 +36,13 @@ _NAMES: dict[str, str] = {
     # measured samples
     "fit_samples": "samples", "evaluate_samples": "measured",
     # gamma
-    "solve_gamma": "gamma", "gamma12_witness": "witness",
+    "solve_gamma": "gamma", "gamma12_witness": "witness", "solve_chain_gamma": "chain_gamma",
     # second variation
     "analyse_static_point": "variation.static_point", "jacobi_test": "variation.jacobi",
+    "analyse_chain_static_point": "variation.chain_point",
     # classification
-    "classify_phi12": "classify.pipeline", "BatchEvaluator": "batch",
+    "classify_phi12": "classify.pipeline", "classify_chain": "classify.chain_pipeline",
+    "BatchEvaluator": "batch",
     # efficiency
     "solve_efficiency": "efficiency.problem", "EfficiencyProblem": "efficiency.problem",
     # the main job
@@ -53,7 +55,7 @@ _NAMES: dict[str, str] = {
 _SUBMODULES = frozenset({
     "config", "classify", "efficiency", "variation", "plotting", "cli", "result", "reports",
     "params", "task", "model", "fourier", "averages", "quadrature", "evaluate", "batch",
-    "gamma", "witness", "job", "trajectory_file", "errors", "status", "samples", "measured",
+    "gamma", "witness", "chain_gamma", "job", "trajectory_file", "errors", "status", "samples", "measured",
     "series", "sample_file",
 })
 
@@ -62,9 +64,9 @@ __all__ = [
     "Task", "Config", "load_config",                     # task and configuration
     "FourierTrajectory", "Evaluator",                    # evaluate
     "fit_samples", "evaluate_samples",                   # measured samples
-    "solve_gamma", "gamma12_witness",                    # gamma
-    "analyse_static_point", "jacobi_test",               # variation
-    "classify_phi12", "BatchEvaluator",                  # classify
+    "solve_gamma", "gamma12_witness", "solve_chain_gamma",  # gamma
+    "analyse_static_point", "jacobi_test", "analyse_chain_static_point",  # variation
+    "classify_phi12", "classify_chain", "BatchEvaluator",  # classify
     "solve_efficiency", "EfficiencyProblem",             # efficiency
     "run_job",                                           # job
     "SolveStatus", "InputError", "SolverError", "ConvergenceWarning",  # status, errors
@@ -72,6 +74,8 @@ __all__ = [
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .batch import BatchEvaluator
+    from .chain_gamma import solve_chain_gamma
+    from .classify.chain_pipeline import classify_chain
     from .classify.pipeline import classify_phi12
     from .config.core import Config, load_config
     from .efficiency.problem import EfficiencyProblem, solve_efficiency
@@ -86,6 +90,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .samples import fit_samples
     from .status import SolveStatus
     from .task import Task
+    from .variation.chain_point import analyse_chain_static_point
     from .variation.jacobi import jacobi_test
     from .variation.static_point import analyse_static_point
     from .witness import gamma12_witness

@@ -109,7 +109,18 @@ class ChainDataset:
 
 
 def chain_feature_names(config: Config) -> tuple[str, ...]:
-    """Names of the features ``(z, T)`` of the config's chain (its boundary map's, then T)."""
+    """Names of the features ``(z, T)`` of the config's chain (its boundary map's, then T).
+
+    Parameters
+    ----------
+    config : Config
+        Harmonics, links and ``t_b`` of the boundary map.
+
+    Returns
+    -------
+    tuple of str
+        The free coefficients' names, then ``"T"``.
+    """
     bmap = BoundaryMap(FourierBasis(config.fourier.harmonics, config.n_links),
                        config.task.tb_fraction)
     return (*bmap.free_names(), "T")

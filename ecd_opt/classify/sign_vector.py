@@ -38,7 +38,18 @@ __all__ = ["SignVectorMetrics", "class_codes", "class_names", "sign_vector_metri
 
 
 def class_names(interfaces: int) -> tuple[str, ...]:
-    """The ``2^k`` classes as ``+``/``-`` strings, in the order of :func:`class_codes`."""
+    """The ``2^k`` classes as ``+``/``-`` strings, in the order of :func:`class_codes`.
+
+    Parameters
+    ----------
+    interfaces : int
+        ``k = n - 1`` (>= 1).
+
+    Returns
+    -------
+    tuple of str
+        ``("++", "+-", "-+", "--")`` for ``k = 2``.
+    """
     k = int(interfaces)
     if k < 1:
         raise InputError(f"interfaces must be >= 1, got {interfaces!r}")
@@ -51,6 +62,16 @@ def class_codes(signs: ArrayLike) -> NDArray[np.int64]:
 
     Bit ``k - i`` (counting from 0 at the right) is set when ``s_i = -1``, so
     ``(+1, ..., +1)`` is 0 and the code indexes :func:`class_names`.
+
+    Parameters
+    ----------
+    signs : array_like (m, k)
+        Sign vectors, one per row (any negative entry counts as ``-1``).
+
+    Returns
+    -------
+    ndarray of int64 (m,)
+        The class numbers in ``[0, 2^k)``.
     """
     s = np.asarray(signs)
     if s.ndim != 2 or s.shape[1] < 1:
