@@ -55,8 +55,8 @@ _NAMES: dict[str, str] = {
 _SUBMODULES = frozenset({
     "config", "classify", "efficiency", "variation", "plotting", "cli", "result", "reports",
     "params", "task", "model", "fourier", "averages", "quadrature", "evaluate", "batch",
-    "gamma", "witness", "chain_gamma", "job", "trajectory_file", "errors", "status", "samples", "measured",
-    "series", "sample_file",
+    "gamma", "witness", "chain_gamma", "job", "trajectory_file", "errors", "status",
+    "samples", "measured", "series", "sample_file",
 })
 
 __all__ = [
