@@ -10,10 +10,13 @@ one-line ``note`` where they differ. Quantities: the classification setup
 = sup avg(E1) / avg(E2)`` [-], ``gamma_12`` (unbounded), the static
 extremum ``q = (-pi/2, 0)`` [rad], ``P = 1/2 F_dqdq`` and ``Q = 1/2 F_qq``
 at it (``F = E2 / E1``), Jacobi's conjugate-point test and the efficiency
-optimum ``eta = W_out / E_in`` [-] of the default task.
+optimum ``eta = W_out / E_in`` [-] of the default task. Beyond the paper, a
+section on the three-link chain of ``examples/three_link.toml``
+(:mod:`ecd_opt.reproduce_chain`): gamma per interface, ``P``, ``Q`` at its
+static extremal with Jacobi's verdict and the sign-vector classification.
 
 :func:`reproduce` runs every step (classification, gamma, witness, second
-variation, the efficiency job) and returns a :class:`Reproduction`;
+variation, the efficiency job, the chain) and returns a :class:`Reproduction`;
 :func:`write_reproduction` writes ``reproduction.md`` and its figures (as one
 unit, like every run of the package).
 """
@@ -37,6 +40,7 @@ from .gamma import GammaResult, solve_gamma
 from .job import JobResult, run_job
 from .model import build_arm_model
 from .params import two_link_arm
+from .reproduce_chain import CHAIN_SAMPLES, ChainReproduction, reproduce_chain
 from .variation.static_point import PAPER_P, PAPER_Q, StaticPointAnalysis, analyse_static_point
 from .witness import Gamma12Witness, gamma12_witness
 
@@ -119,6 +123,8 @@ class Reproduction:
         The efficiency optimum with and without ECD on the default task.
     config : Config
         The configuration of the run.
+    chain : ChainReproduction or None
+        The three-link section (``None`` when skipped).
     """
 
     rows: tuple[ReproductionRow, ...]
@@ -129,17 +135,21 @@ class Reproduction:
     static: StaticPointAnalysis = field(repr=False)
     job: JobResult = field(repr=False)
     config: Config = field(repr=False)
+    chain: ChainReproduction | None = field(default=None, repr=False)
 
     @property
     def success(self) -> bool:
-        """All solves converged and both optima are verified."""
+        """All solves converged and both optima are verified (and the chain's steps)."""
         return bool(self.classification.success and self.gamma.success
-                    and self.static.jacobi.success and self.job.success)
+                    and self.static.jacobi.success and self.job.success
+                    and (self.chain is None or self.chain.success))
 
     def to_dict(self) -> dict[str, Any]:
-        """``{"rows": [...], "beyond": [...], "success": bool}`` (the ``--json`` output)."""
+        """``{"rows": [...], "beyond": [...], "chain": {...} or None, "success": bool}``
+        (the ``--json`` output)."""
         return {"rows": [r.to_dict() for r in self.rows],
                 "beyond": [{"method": m, "beyond": b} for m, b in self.beyond],
+                "chain": None if self.chain is None else self.chain.to_dict(),
                 "success": self.success}
 
     def markdown(self, figures: tuple[str, ...] = REPRODUCTION_FIGURES) -> str:
@@ -163,6 +173,8 @@ class Reproduction:
         for r in self.rows:
             lines.append(f"| {r.section} | {r.quantity} | {_cell(r.paper)} | {_cell(r.ours)} "
                          f"| {_cell(r.abs_diff, '.2g')} | {r.note} |")
+        if self.chain is not None:
+            lines += ["", self.chain.markdown().rstrip()]
         lines += ["", "## Beyond the paper", ""]
         lines += [f"- **{m}**: {b}" for m, b in self.beyond]
         lines += ["", "## Figures", ""]
@@ -228,6 +240,7 @@ def reproduce(
     samples: int | None = None,
     starts: int | None = None,
     progress: Progress | None = None,
+    chain: bool = True,
 ) -> Reproduction:
     """Run the paper's pipeline on its parameters and compare.
 
@@ -243,6 +256,9 @@ def reproduce(
         Multi-start count of the efficiency solves (default ``solve.starts``).
     progress : callable, optional
         Called with one line per finished step (the CLI prints it on stderr).
+    chain : bool
+        Also run the three-link section (:func:`ecd_opt.reproduce_chain.reproduce_chain`)
+        on ``min(samples, CHAIN_SAMPLES)`` samples (200,000 by default).
 
     Returns
     -------
@@ -272,9 +288,10 @@ def reproduce(
         cfg, solve=dataclasses.replace(cfg.solve, gamma=g.gamma_21))
     job = run_job(job_cfg, starts=starts, model=model, progress=progress)
     say(f"efficiency optimum: eta = {job.with_ecd.eta:.6g} ({job.status.value})")
+    three = reproduce_chain(cfg, samples=min(n, CHAIN_SAMPLES), progress=say) if chain else None
     return Reproduction(rows=_rows(cfg, cls, g, wit, st, job),
                         beyond=_beyond(cls, g, st, job), classification=cls, gamma=g,
-                        witness=wit, static=st, job=job, config=cfg)
+                        witness=wit, static=st, job=job, config=cfg, chain=three)
 
 
 def _rows(cfg: Config, cls: ClassificationResult, g: GammaResult, wit: Gamma12Witness,

@@ -70,3 +70,39 @@ def test_markdown_and_figures_written(reproduced):
     for name in REPRODUCTION_FIGURES:
         assert (out / name).stat().st_size > 1000, name
         assert f"]({name})" in text
+
+
+def test_chain_section(reproduced):
+    """The three-link section: gamma_21 of the chain is the static 2.5555... =
+    m1 (H - lc1) / (m2 (H - l1 - lc2)) (docs/gamma_and_variation.md), every other ratio
+    unbounded; the sign vector classified on the run's samples (at most 200,000)."""
+    _, doc, out = reproduced
+    ch = doc["chain"]
+    assert ch["n_links"] == 3 and ch["success"]
+    rows = {r["label"]: r for r in ch["gamma"]}
+    assert rows["gamma_21"]["finite"] and rows["gamma_21"]["sup"] == pytest.approx(
+        2.0 * (1.45 - 0.3) / (1.5 * (1.45 - 0.6 - 0.25)), rel=1e-8)
+    assert not any(rows[k]["finite"] for k in ("gamma_12", "gamma_32", "gamma_23"))
+    var = {v["interface"]: v for v in ch["variation"]}
+    assert var[1]["verdict"] == "weak minimum" and var[1]["conjugate_point"] is None
+    assert var[2]["verdict"] == "neither"
+    cls = ch["classification"]
+    assert cls["samples"] == 20000 and [x["interface"] for x in cls["interfaces"]] == [1, 2]
+    assert cls["joint"][0]["classes"] == ["++", "+-", "-+", "--"]
+    text = (out / "reproduction.md").read_text()
+    head, _ = text.split("## Beyond the paper")
+    assert "## A three-link chain (beyond the paper)" in head  # printed by the CLI too
+    assert "| gamma_21 | E1/E2 | 2.55555556 | finite |" in head
+    assert "sign-vector accuracy" in head
+
+
+def test_chain_config_is_the_shipped_arm():
+    from pathlib import Path
+
+    from ecd_opt.config.core import load_config
+    from ecd_opt.reproduce_chain import three_link_config
+
+    shipped = Path(__file__).resolve().parent.parent / "examples" / "three_link.toml"
+    cfg = three_link_config()
+    assert cfg.arm == load_config(shipped).arm and cfg.n_links == 3
+    assert cfg.task.joint_endpoints(cfg.arm)[0].shape == (3,)

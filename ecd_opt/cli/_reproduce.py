@@ -3,7 +3,10 @@
 Runs the classification (default 2,000,000 samples, the ``eps = 4``
 figure), ``gamma_21`` and the ``gamma_12`` witness, the static extremum,
 ``P``, ``Q``, the Jacobi test and the efficiency optimum of the default
-task; writes ``reproduction.md`` with its figures into ``--out`` (default
+task, and beyond the paper the three-link chain of ``examples/three_link.toml``
+(gamma per interface, ``P``, ``Q`` with Jacobi's verdict, the sign-vector
+classification on 200,000 samples; ``--no-chain`` skips it); writes
+``reproduction.md`` with its figures into ``--out`` (default
 ``reproduction/``; checked before the work, locked while it runs, written
 into a stage and moved in whole like ``solve``) and prints the comparison
 table (``--json``: ``{"rows": [{quantity, paper, ours, abs_diff, note},
@@ -49,6 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--starts", metavar="K", type=int, default=None,
                         help="multi-start count of the efficiency solves "
                              "(default: solve.starts)")
+    parser.add_argument("--no-chain", dest="chain", action="store_false",
+                        help="skip the three-link section (gamma per interface, P, Q, the "
+                             "sign-vector classification)")
     add_json_argument(parser)
 
 
@@ -61,7 +67,8 @@ def run(args: argparse.Namespace) -> int:
     progress = progress_printer(args)
     # like solve: --out checked and locked before the work, written into a stage, moved in whole
     with run_folder(args.out, command=REPRODUCE_COMMAND) as stage:
-        rep = reproduce(config, samples=samples, starts=starts, progress=progress)
+        rep = reproduce(config, samples=samples, starts=starts, progress=progress,
+                        chain=args.chain)
         paths = write_reproduction_files(rep, stage)
     if args.json:
         emit_json(rep.to_dict())
