@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from ..batch import BatchEvaluator
 from ..config.core import Config, resolve_config
+from ..errors import InputError
 from ..result import ResultContract
 from ..status import SolveStatus
 from .band import BandMetrics, band_metrics
@@ -153,8 +154,6 @@ class ChainClassificationResult(ResultContract):
         for r in self.interfaces:
             if r.interface == i:
                 return r
-        from ..errors import InputError
-
         raise InputError(f"interface must be in 1..{self.n_links - 1}, got {i!r}")
 
     def summary(self) -> str:
