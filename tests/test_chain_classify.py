@@ -20,9 +20,10 @@ import pytest
 
 from ecd_opt.batch import BatchEvaluator
 from ecd_opt.classify.band import predict_band
-from ecd_opt.classify.chain_dataset import make_chain_dataset
+from ecd_opt.classify.chain_dataset import load_chain_dataset, make_chain_dataset
 from ecd_opt.classify.chain_pipeline import classify_chain
 from ecd_opt.classify.pipeline import classify_phi12
+from ecd_opt.classify.polynomial import QuadraticPolynomial
 from ecd_opt.classify.sign_vector import class_codes, class_names, sign_vector_metrics
 from ecd_opt.cli.main import main
 from ecd_opt.config.core import Config
@@ -226,6 +227,14 @@ def test_cli_classify_a_chain(three_toml, tmp_path):
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert [x["interface"] for x in metrics["interfaces"]] == [1, 2]
     assert metrics["joint"][0]["classes"] == ["++", "+-", "-+", "--"]
+    # each model file with the dataset alone reproduces its interface's accuracy at eps = 0
+    data = load_chain_dataset(tmp_path / "run" / "dataset.npz")
+    assert data.n_links == 3 and data.samples == 6000
+    X = data.X[data.n_train:]
+    for i, row in zip((1, 2), metrics["interfaces"]):
+        poly = QuadraticPolynomial.load(tmp_path / "run" / f"model_phi{i}{i + 1}.json")
+        acc = np.mean(np.where(poly(X) > 0, 1, -1) == data.labels(i)[data.n_train:])
+        assert acc == row["per_eps"][0]["accuracy"]
     rc, out, _ = _run(["classify", "--config", str(three_toml), "--samples", "6000",
                        "--eps", "0", "--out", str(tmp_path / "run"), "--json"])
     assert rc == 0 and json.loads(out)["n_links"] == 3  # an earlier run is replaced

@@ -16,7 +16,7 @@ classes) and :mod:`.chain_pipeline` (one quadratic per interface).
 """
 
 from .band import BandMetrics, band_metrics, predict_band
-from .chain_dataset import ChainDataset, make_chain_dataset
+from .chain_dataset import ChainDataset, load_chain_dataset, make_chain_dataset
 from .chain_pipeline import ChainClassificationResult, InterfaceClassification, classify_chain
 from .dataset import PhiDataset, load_dataset, make_dataset, sample_features
 from .logistic import LogisticModel, fit_logistic
@@ -28,6 +28,6 @@ from .sign_vector import SignVectorMetrics, sign_vector_metrics
 __all__ = ["BandMetrics", "ChainClassificationResult", "ChainDataset", "ClassificationResult",
            "InterfaceClassification", "LogisticModel", "PhiDataset", "QDAModel",
            "QuadraticPolynomial", "SignVectorMetrics", "band_metrics", "classify_chain",
-           "classify_phi12", "fit_classifier", "fit_logistic", "fit_qda", "load_dataset",
-           "make_chain_dataset", "make_dataset", "predict_band", "sample_features",
+           "classify_phi12", "fit_classifier", "fit_logistic", "fit_qda", "load_chain_dataset",
+           "load_dataset", "make_chain_dataset", "make_dataset", "predict_band", "sample_features",
            "sign_vector_metrics"]

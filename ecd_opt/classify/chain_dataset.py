@@ -22,6 +22,7 @@ On a parallel backend the rows are evaluated in blocks
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import time
 from concurrent.futures import Executor
@@ -36,11 +37,12 @@ from .. import _validate as v
 from .._io import atomic_write, dumps
 from ..batch import BatchEvaluator
 from ..config.core import Config
+from ..errors import InputError
 from ..fourier import BoundaryMap, FourierBasis
 from ..parallel import SerialExecutor, run_tasks
 from .dataset import BLOCK_ROWS, BlockTask, dataset_block, sample_features
 
-__all__ = ["ChainDataset", "make_chain_dataset", "chain_feature_names"]
+__all__ = ["ChainDataset", "make_chain_dataset", "load_chain_dataset", "chain_feature_names"]
 
 
 @dataclass(frozen=True)
@@ -106,6 +108,35 @@ class ChainDataset:
         return atomic_write(path, lambda fh: np.savez(
             fh, X=self.X, phi_avg=self.phi_avg, E_avg=self.E_avg,
             feature_names=np.array(self.feature_names), config=np.array(dumps(meta))))
+
+
+def load_chain_dataset(path: str | os.PathLike[str]) -> ChainDataset:
+    """Read a file written by :meth:`ChainDataset.save`.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.npz`` file.
+
+    Returns
+    -------
+    ChainDataset
+        The features, averages and the config they were computed with.
+
+    Raises
+    ------
+    InputError
+        For a file that cannot be read or is not a chain's dataset.
+    """
+    p = Path(path)
+    try:
+        with np.load(p, allow_pickle=False) as data:
+            arrays = {k: np.array(data[k]) for k in ("X", "phi_avg", "E_avg")}
+            meta = json.loads(str(data["config"]))
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(f"dataset file {str(p)!r} cannot be read: {exc}") from None
+    return ChainDataset(**arrays, feature_names=tuple(meta["feature_names"]),
+                        n_test=int(meta["n_test"]), config=meta["config"], stats=meta["stats"])
 
 
 def chain_feature_names(config: Config) -> tuple[str, ...]:
