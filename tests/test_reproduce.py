@@ -20,17 +20,26 @@ PRINTED_DECIMALS = 3  # the paper's P and Q
 GAMMA_21 = 1.64 / 0.75
 
 
-@pytest.fixture(scope="module")
-def reproduced(tmp_path_factory):
-    out = tmp_path_factory.mktemp("repro")
+def _reproduce(out, *extra):
     import contextlib
     import io
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         rc = main(["-q", "reproduce", "--samples", "20000", "--starts", "1", "--out", str(out),
-                   "--json"])
+                   "--json", *extra])
     return rc, json.loads(buf.getvalue()), out
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    """The paper's section (the three-link one is the long suite's)."""
+    return _reproduce(tmp_path_factory.mktemp("repro"), "--no-chain")
+
+
+@pytest.fixture(scope="module")
+def reproduced_chain(tmp_path_factory):
+    return _reproduce(tmp_path_factory.mktemp("repro-chain"))
 
 
 def test_exit_and_every_row_filled(reproduced):
@@ -72,11 +81,13 @@ def test_markdown_and_figures_written(reproduced):
         assert f"]({name})" in text
 
 
-def test_chain_section(reproduced):
+@pytest.mark.slow  # the chain's gamma table: about 20 s
+def test_chain_section(reproduced_chain):
     """The three-link section: gamma_21 of the chain is the static 2.5555... =
     m1 (H - lc1) / (m2 (H - l1 - lc2)) (docs/gamma_and_variation.md), every other ratio
     unbounded; the sign vector classified on the run's samples (at most 200,000)."""
-    _, doc, out = reproduced
+    rc, doc, out = reproduced_chain
+    assert rc == 0
     ch = doc["chain"]
     assert ch["n_links"] == 3 and ch["success"]
     rows = {r["label"]: r for r in ch["gamma"]}
