@@ -31,8 +31,11 @@ import numpy as np
 
 from ._side import SideProcess
 from .config.core import Config, require_two_links
+from .config.drive import DriveParams
 from .efficiency.continuation import HarmonicContinuation, continue_pair, probe_next_level
+from .efficiency.landscape import LocalOptimum
 from .efficiency.limits import diagnose_limits
+from .efficiency.near_free import NEAR_FREE, NearFree, near_free
 from .efficiency.pair import price_of_second_law, solve_pair
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .efficiency.springs import SpringReport, spring_report, spring_summary
@@ -42,13 +45,10 @@ from .model import ArmModel, build_arm_model
 from .result import ResultContract
 from .status import SolveStatus
 
-__all__ = ["JobResult", "run_job"]
+__all__ = ["JobResult", "run_job", "NEAR_FREE"]
 
 logger = logging.getLogger(__name__)
 
-#: ``E_in < NEAR_FREE * W_out`` (``eta > 1000``) at the ECD optimum is reported as a
-#: near-free motion: a lossless, spring-loaded arm needs almost no input energy
-NEAR_FREE = 1e-3
 
 Progress = Callable[[str], None]
 
@@ -117,7 +117,7 @@ class JobResult(ResultContract):
 
     _headline: ClassVar[tuple[str, ...]] = ("gamma", "gamma_source", "eta_with_ecd",
                                             "eta_without_ecd", "delta_eta")
-    _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21",)
+    _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21", "near_free")
     _json_exclude: ClassVar[tuple[str, ...]] = ("spring_report", "problem")
 
     @property
@@ -129,6 +129,14 @@ class JobResult(ResultContract):
     def gamma_21(self) -> float | None:
         """``gamma_21`` when it was computed, else ``None``."""
         return None if self.gamma_result is None else self.gamma_result.gamma_21
+
+    @property
+    def near_free(self) -> NearFree | None:
+        """The ECD optimum as a near-free motion (``E_in < NEAR_FREE W_out``), else ``None``:
+        its share of ``W_out`` and whether a loss of the drive bounds ``eta``
+        (:mod:`ecd_opt.efficiency.near_free`)."""
+        a = self.with_ecd
+        return near_free(a.E_in, a.W_out, self.config.drive)
 
     @property
     def eta_with_ecd(self) -> float:
@@ -274,7 +282,7 @@ def run_job(
             _say(progress, f"more harmonics: {harmonics.message}")
     stats["harmonics_seconds"] = time.perf_counter() - t
     stats["seconds"] = time.perf_counter() - t0
-    notes = _notes(gres, gamma, res_ecd, res_free)
+    notes = _notes(gres, gamma, res_ecd, res_free, drive=config.drive)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
     if limited and not res_ecd.success and problem is not None:
         notes.append(diagnose_limits(problem, solved, gamma).message())
@@ -337,18 +345,17 @@ def _harmonics_lines(h: HarmonicContinuation | None) -> list[str]:
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
-           b: EfficiencyResult) -> list[str]:
+           b: EfficiencyResult, drive: DriveParams | None = None) -> list[str]:
     notes = []
     if gres is not None and not gres.success:
         notes.append(f"gamma_21 solve did not converge ({gres.message})")
-    if np.isfinite(a.E_in) and 0.0 <= a.E_in < NEAR_FREE * a.W_out:
-        notes.append(
-            f"near-free motion: the optimum needs E_in = {a.E_in:.3g} J for W_out = "
-            f"{a.W_out:.3g} J (eta = {a.eta:.3g}); gravity, the task force and the springs are "
-            "conservative, so without losses the arm can almost oscillate through A and B by "
-            "itself and eta has no finite maximum (a fine-grid check of so small an E_in is "
-            "relative to almost nothing); add friction (drive.viscous, drive.coulomb) or "
-            "copper loss for a meaningful optimum")
+    free = near_free(a.E_in, a.W_out, drive)
+    if free is not None:
+        notes.append(free.note())
+    for what, r in (("with ECD", a), ("without ECD", b)):
+        better = getattr(r, "better_unverified", None)
+        if better is not None:
+            notes.append(unverified_note(what, r, better))
     if not a.success:  # what binds at an unverified iterate is no finding
         return notes
     if not a.active.get("second_law", False):
@@ -372,6 +379,16 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
         notes.append("the relaxed optimum is below the ECD one: a local optimum of the "
                      "relaxed problem")
     return notes
+
+
+def unverified_note(what: str, r: EfficiencyResult, better: LocalOptimum) -> str:
+    """The note of an optimum ``better`` than the answer ``r`` that did not verify."""
+    fails = ", ".join(better.failures) or "Ipopt's convergence"
+    answer = (f"the best verified one, eta = {r.eta:.6g}" if r.success
+              else f"an unverified iterate, eta = {r.eta:.6g}")
+    return (f"{what}: a better optimum did not verify: eta = {better.eta:.6g} at T = "
+            f"{better.T:.4g} s (failed: {fails}); the answer is {answer} (both in the "
+            "landscape, result.json local_optima)")
 
 
 def _say(progress: Progress | None, line: str) -> None:

@@ -12,7 +12,9 @@ on each node count), :mod:`.instance` (one solve's data and primitives),
 :mod:`.starts` (given, padded, screened and local starts; the global phase
 is :mod:`.screen`), :mod:`.local` (Ipopt from each start),
 :mod:`.landscape` (the distinct optima), :mod:`.refine` (select and refine),
-:mod:`.result` (the answer), :mod:`.verification` (the fine-grid check);
+:mod:`.result` (the answer), :mod:`.verification` (the fine-grid check,
+on the problem's energy scale), :mod:`.near_free` (near-free motions and
+what bounds their ``eta``);
 then :mod:`.pair` (the optima with and without ECD, cross-seeded),
 :mod:`.ladder` and :mod:`.continuation` (more harmonics: the levels, their
 nodes, the continuation of the pair and the probe of the next level, the
@@ -28,6 +30,7 @@ from .collocation import CollocationOptions, CollocationResult, solve_collocatio
 from .continuation import HarmonicContinuation, continue_pair, probe_next_level
 from .fixed_period import EtaAlongPeriod, eta_along_period
 from .limits import LimitDiagnosis, diagnose_limits
+from .near_free import NearFree, near_free
 from .pair import SolvedPair, solve_pair
 from .problem import (
     EfficiencyProblem,
@@ -43,6 +46,6 @@ __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "Verificatio
            "check_efficiency_task", "solve_efficiency", "verify_solution"]
 __all__ += ["EtaAlongPeriod", "eta_along_period", "LimitDiagnosis", "diagnose_limits"]
 __all__ += ["InnerSpringResult", "SpringReport", "best_spring", "spring_report"]
-__all__ += ["SolvedPair", "solve_pair"]
+__all__ += ["SolvedPair", "solve_pair", "NearFree", "near_free"]
 __all__ += ["HarmonicContinuation", "continue_pair", "probe_next_level"]
 __all__ += ["CollocationOptions", "CollocationResult", "solve_collocation"]

@@ -64,6 +64,8 @@ class LocalOptimum:
         Indices of the starts that reached it.
     z : ndarray
         Free coefficients [rad] of its best start.
+    failures : tuple of str
+        The fine-grid checks it failed (empty when verified).
     """
 
     eta: float
@@ -79,6 +81,7 @@ class LocalOptimum:
     verified: bool
     starts: tuple[int, ...]
     z: NDArray[np.float64]
+    failures: tuple[str, ...] = ()
 
     @classmethod
     def from_report(cls, rep: VerificationReport, z: NDArray[np.float64], T: float,
@@ -90,7 +93,7 @@ class LocalOptimum:
             E2_avg=e.E2_avg, energy_ratio=e.E1_avg / e.E2_avg, count=len(starts),
             elbow_flip=bool(rep.q_range[1][0] < 0.0 < rep.q_range[1][1]),
             tau_peak=rep.max_abs_tau, verified=rep.passed, starts=starts,
-            z=np.asarray(z, float))
+            z=np.asarray(z, float), failures=rep.failures)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (without ``z``)."""
@@ -98,7 +101,8 @@ class LocalOptimum:
                 "phi12_avg": self.phi12_avg, "E1_avg": self.E1_avg, "E2_avg": self.E2_avg,
                 "energy_ratio": self.energy_ratio, "count": self.count,
                 "elbow_flip": self.elbow_flip, "tau_peak": list(self.tau_peak),
-                "verified": self.verified, "starts": list(self.starts)}
+                "verified": self.verified, "starts": list(self.starts),
+                "failures": list(self.failures)}
 
 
 def cluster(c: Sequence[NDArray[np.float64]], T: Sequence[float], score: Sequence[float],

@@ -83,7 +83,7 @@ def next_level(rep: VerificationReport, level: int, top: int, rtol: float) -> in
     fail again is skipped; otherwise (a limit between nodes) ``level + 1``.
     """
     nxt = level + 1
-    if set(rep.failures) == {"eta_nodes_vs_fine"} and np.isfinite(rep.eta_rel_diff):
+    if set(rep.failures) <= {"eta_nodes_vs_fine"} and np.isfinite(rep.eta_rel_diff):
         steps = np.log(max(rep.eta_rel_diff, 1e-300) / (0.5 * rtol)) / np.log(4.0)
         nxt = level + max(1, int(np.ceil(steps)))
     return min(nxt, top)
@@ -102,8 +102,7 @@ def refine(inst: SolveInstance, cand: Candidate, top: int | None = None) -> Refi
     top = st.max_refinements if top is None else top
     o, nlp, rep, level = cand.outcome, cand.nlp, cand.report, cand.level
     seconds = 0.0
-    while (o.success and not rep.passed and rep.needs_refinement
-           and level < top):
+    while o.success and rep.needs_refinement and level < top:
         level = next_level(rep, level, top, st.eta_rtol)
         logger.info("fine-grid check failed (%s): refining to level %d",
                     ", ".join(rep.failures), level)
@@ -124,7 +123,7 @@ def select(inst: SolveInstance, local: LocalSolves, entries: Sequence[Entry],
     chosen: Candidate | None = None
     best_eta = -np.inf
     for e in entries:
-        if e.report.passed and e.report.eta_fine > best_eta:
+        if e.report.passed and not e.report.needs_refinement and e.report.eta_fine > best_eta:
             chosen = Candidate(outcomes[e.start], nlp0, e.report, base)
             best_eta = e.report.eta_fine
     refined: dict[int, Candidate] = {}
@@ -134,18 +133,27 @@ def select(inst: SolveInstance, local: LocalSolves, entries: Sequence[Entry],
         rep = e.report
         if tried >= REFINE_CANDIDATES:
             break
-        if rep.passed or not rep.needs_refinement or not rep.eta_nodes > best_eta:
+        if not rep.needs_refinement or not rep.eta_nodes > best_eta:
             continue
         tried += 1
-        r = refine(inst, Candidate(outcomes[e.start], nlp0, rep, base), top)
+        own = Candidate(outcomes[e.start], nlp0, rep, base)
+        r = refine(inst, own, top)
         seconds += r.seconds
         c = r.candidate
         if c.outcome.success:
             refined[j] = c
-        if c.outcome.success and c.report.passed and c.report.eta_fine > best_eta:
-            chosen, best_eta = c, c.report.eta_fine
+        # verified on the energy scale at the base nodes (a near-free motion whose
+        # relative gap more nodes did not close): the better of the two verified ones
+        ok = [x for x in (c, own) if x.outcome.success and x.report.passed]
+        if ok and max(x.report.eta_fine for x in ok) > best_eta:
+            chosen = max(ok, key=lambda x: x.report.eta_fine)
+            best_eta = chosen.report.eta_fine
         elif fallback is None:
             fallback = c
+    for j, e in enumerate(entries):  # verified on the energy scale, not refined (eta > 1)
+        rep = e.report
+        if j not in refined and rep.passed and rep.needs_refinement and rep.eta_fine > best_eta:
+            chosen, best_eta = Candidate(outcomes[e.start], nlp0, rep, base), rep.eta_fine
     if chosen is None:
         chosen = fallback
     if chosen is None:  # nothing converged, or nothing refinable: the best iterate

@@ -166,12 +166,28 @@ class EfficiencyResult(ResultContract):
     _headline: ClassVar[tuple[str, ...]] = (
         "ecd", "eta", "E_in", "T", "phi12_avg", "energy_ratio", "gamma")
     _json_exclude: ClassVar[tuple[str, ...]] = ("config", "warm_start")
-    _json_properties: ClassVar[tuple[str, ...]] = ("harmonics", "tau_peak", "torque_high_share")
+    _json_properties: ClassVar[tuple[str, ...]] = ("harmonics", "tau_peak", "torque_high_share",
+                                                   "better_unverified")
 
     @property
     def harmonics(self) -> int:
         """Harmonics ``m`` of the motion."""
         return (self.c.size // 2 - 1) // 2
+
+    @property
+    def better_unverified(self) -> LocalOptimum | None:
+        """The best local optimum above this answer that did not verify, else ``None``.
+
+        A distinct optimum of the landscape whose fine-grid ``eta`` exceeds
+        :attr:`eta` by more than ``solve.eta_rtol`` (relative) but which
+        failed a fine-grid check even after refinement: the answer is then
+        the best verified optimum (or an unverified iterate), never silently
+        a worse basin. Its failed checks are :attr:`LocalOptimum.failures`.
+        """
+        rtol = self.config.solve.eta_rtol if self.config is not None else 1e-3
+        above = [o for o in self.local_optima if not o.verified and np.isfinite(o.eta)
+                 and o.eta > self.eta * (1.0 + rtol)]
+        return max(above, key=lambda o: o.eta) if above else None
 
     @property
     def tau_peak(self) -> tuple[float, float]:
@@ -266,6 +282,10 @@ class EfficiencyResult(ResultContract):
         if ver is not None:
             fails = ", ".join(ver.failures) or "none"
             lines.append(f"fine grid ({ver.fine_points} nodes): failed checks {fails}")
+        better = self.better_unverified
+        if better is not None:
+            lines.append(f"better, unverified eta {better.eta:.6g} at T = {better.T:.4g} s "
+                         f"(failed: {', '.join(better.failures) or 'convergence'})")
         return "\n".join(lines)
 
     def regularity_line(self) -> str:

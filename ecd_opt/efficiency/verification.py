@@ -14,11 +14,22 @@ positive between nodes, not at them). The check therefore recomputes every
 reported figure and constraint on the fine grid and passes only if
 
 - the 8 boundary conditions hold to ``boundary_tol`` (1e-10),
-- ``|eta_nodes - eta_fine| <= eta_rtol * eta_fine``,
+- the input energy agrees on the problem's energy scale:
+  ``|E_in,nodes - E_in,fine| <= eta_rtol * max(E_in,nodes, W_out)``
+  (:func:`energy_gap`; for ``eta <= 1`` this is the relative check
+  ``|eta_nodes - eta_fine| <= eta_rtol * eta_fine``),
 - the ECD class and second-law inequality hold to ``avg_atol`` (if imposed),
 - motor-torque and speed limits hold on the fine grid up to a relative
   ``eta_rtol`` overshoot (they are imposed at the nodes only), and
   joint-position bounds up to ``eta_rtol max(1, |bound|)`` rad.
+
+Why the energy scale: a near-free motion (springs carry the arm, the drive
+supplies ``E_in`` far below ``W_out``) has a tiny ``E_in``, and a relative
+check of it compares the node rule's error against almost nothing (a gap
+of 2.4e-5 J on ``E_in = 0.016 J`` is 1.5e-3 relative at any node count).
+Measured against ``W_out``, the check states that ``1 / eta = E_in /
+W_out`` is known to ``eta_rtol``: relative when ``E_in >= W_out``,
+absolute below. ``eta`` itself is always the fine-grid figure.
 """
 
 from __future__ import annotations
@@ -36,7 +47,7 @@ from ..result import ResultContract
 from ..status import SolveStatus
 
 __all__ = ["Check", "VerificationReport", "verify_solution", "high_harmonic_share",
-           "BOUNDARY_TOL", "AVG_ATOL"]
+           "energy_gap", "BOUNDARY_TOL", "AVG_ATOL"]
 
 #: largest accepted residual of the boundary conditions [rad, rad/s]
 BOUNDARY_TOL = 1e-10
@@ -88,7 +99,11 @@ class VerificationReport(ResultContract):
     eta_nodes, eta_fine : float
         Efficiency at the NLP nodes and on the fine grid [-].
     eta_rel_diff : float
-        ``|eta_nodes - eta_fine| / eta_fine``.
+        ``|eta_nodes - eta_fine| / eta_fine`` (equal to
+        ``|E_in,nodes - E_in,fine| / E_in,nodes``).
+    energy_gap : float
+        ``|E_in,nodes - E_in,fine| / max(E_in,nodes, W_out)``
+        (:func:`energy_gap`): the value of the check ``eta_nodes_vs_fine``.
     evaluation : CycleEvaluation
         The fine-grid figures (``E_in``, ``eta``, averages, net works).
     second_law : float
@@ -118,6 +133,7 @@ class VerificationReport(ResultContract):
     fine_points: int
     q_range: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
     torque_high_share: float = float("nan")
+    energy_gap: float = float("nan")
 
     _headline: ClassVar[tuple[str, ...]] = ("eta_nodes", "eta_fine", "eta_rel_diff",
                                             "second_law", "failures", "fine_points")
@@ -151,11 +167,25 @@ class VerificationReport(ResultContract):
         return tuple(c.name for c in self.checks if not c.ok)
 
     @property
+    def resolved(self) -> bool:
+        """The relative gap ``eta_rel_diff`` is within the check's tolerance ``eta_rtol``.
+
+        Always so for a verified motion with ``eta <= 1``; a near-free motion
+        can pass on the energy scale (:func:`energy_gap`) with a larger
+        relative gap, which more nodes may or may not close.
+        """
+        tol = next((c.tolerance for c in self.checks if c.name == "eta_nodes_vs_fine"), 0.0)
+        return bool(self.eta_rel_diff <= tol)
+
+    @property
     def needs_refinement(self) -> bool:
-        """True when only node-resolution checks failed (eta or limits between nodes)."""
+        """True when only node-resolution checks failed (eta or limits between nodes), or
+        when every check holds but the relative gap of ``eta`` is not :attr:`resolved`."""
         refinable = {"eta_nodes_vs_fine", "torque_1", "torque_2", "speed_1", "speed_2",
                      "q_min_1", "q_min_2", "q_max_1", "q_max_2"}
-        return bool(self.failures) and set(self.failures) <= refinable
+        if not self.failures:
+            return not self.resolved
+        return set(self.failures) <= refinable
 
 
 def verify_solution(
@@ -219,10 +249,11 @@ def verify_solution(
     max_dq = np.max(np.abs(dq), axis=1)
     eta_fine = float(ev.eta)
     rel = abs(eta_nodes - eta_fine) / max(abs(eta_fine), 1e-300)
+    gap = energy_gap(rel, eta_nodes)
     second = ev.phi12_avg * (ev.E1_avg - gamma * ev.E2_avg)
     checks = [
         _check("boundary_conditions", ev.boundary_residual, "<=", 0.0, boundary_tol),
-        _check("eta_nodes_vs_fine", rel, "<=", 0.0, eta_rtol),
+        _check("eta_nodes_vs_fine", gap, "<=", 0.0, eta_rtol),
     ]
     if ecd:
         e_scale = abs(ev.E1_avg) + abs(ev.E2_avg)
@@ -245,13 +276,39 @@ def verify_solution(
                                  eta_rtol * max(1.0, abs(float(q_max[i])))))
     return VerificationReport(
         success=all(c.ok for c in checks), eta_nodes=float(eta_nodes), eta_fine=eta_fine,
-        eta_rel_diff=float(rel), evaluation=ev, second_law=float(second),
+        eta_rel_diff=float(rel), energy_gap=float(gap), evaluation=ev, second_law=float(second),
         max_abs_tau=(float(max_tau[0]), float(max_tau[1])),
         max_abs_speed=(float(max_dq[0]), float(max_dq[1])),
         checks=tuple(checks), fine_points=int(evaluator.fine.points),
         q_range=((float(q_lo[0]), float(q_hi[0])), (float(q_lo[1]), float(q_hi[1]))),
         torque_high_share=high_harmonic_share(tau, BASE_HARMONICS),
     )
+
+
+def energy_gap(eta_rel_diff: float, eta_nodes: float) -> float:
+    """The node-vs-fine gap of ``E_in`` on the problem's energy scale [-].
+
+    ``|E_in,nodes - E_in,fine| / max(|E_in,nodes|, W_out)``, from the
+    relative gap ``eta_rel_diff = |eta_nodes - eta_fine| / eta_fine =
+    |E_in,nodes - E_in,fine| / E_in,nodes`` and ``eta_nodes = W_out /
+    E_in,nodes``: ``eta_rel_diff / max(1, |eta_nodes|)``. For ``eta_nodes
+    <= 1`` it is ``eta_rel_diff`` itself (bit for bit); for a near-free
+    motion (``E_in << W_out``) it is the gap against ``W_out``.
+
+    Parameters
+    ----------
+    eta_rel_diff : float
+        Relative gap of ``eta`` [-].
+    eta_nodes : float
+        The NLP's efficiency at its nodes [-] (NaN leaves the gap as it is).
+
+    Returns
+    -------
+    float
+    """
+    if not np.isfinite(eta_nodes):
+        return float(eta_rel_diff)
+    return float(eta_rel_diff / max(1.0, abs(float(eta_nodes))))
 
 
 def high_harmonic_share(samples: NDArray[np.float64], harmonics: int) -> float:
