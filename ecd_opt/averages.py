@@ -49,8 +49,10 @@ import numpy as np
 from . import _validate as v
 from ._nodes import node_states
 from .actuator import build_actuator
+from .booking import booked_terms
 from .config.core import DEFAULT_POINTS
 from .config.drive import DRIVE_INDEX, DRIVE_SIZE, drive_layout
+from .config.ecd import EcdSettings
 from .errors import InputError
 from .fourier import BoundaryMap, FourierBasis
 from .model import Model
@@ -157,7 +159,7 @@ class CycleAverages:
 
 def _node_expressions(
     model: Model, actuator: ca.Function, basis: FourierBasis, points: int,
-    c: ca.SX, T: ca.SX, F: ca.SX, p: ca.SX, drive: ca.SX,
+    c: ca.SX, T: ca.SX, F: ca.SX, p: ca.SX, drive: ca.SX, booking: EcdSettings,
 ) -> dict[str, ca.SX]:
     q, dq, ddq = node_states(basis, points, c, T)
     pf = model.power_flow.map(points).call({"q": q, "dq": dq, "ddq": ddq, "F": F, "p": p})
@@ -171,6 +173,11 @@ def _node_expressions(
            "phi": pf["phi"], "E": pf["E"], "joints": kin["joints"]}
     if model.n_links == 2:
         out.update(_two_link_names(pf))
+    if not booking.default:  # the drive's stored energy in the links (ecd_opt.booking)
+        dE, dphi = booked_terms(q, dq, ddq, drive, springs=booking.springs_to_links,
+                                rotors=booking.rotors_to_links)
+        out.update(E=out["E"] + dE, phi=out["phi"] + dphi, E1=out["E1"] + dE[0, :],
+                   E2=out["E2"] + dE[1, :], phi12=out["phi12"] + dphi)
     return out
 
 
@@ -210,6 +217,7 @@ def build_cycle_averages(
     positive_part: Literal["exact", "smooth"] = "exact",
     smoothing: float = 1e-3,
     symbolic: Literal["SX", "MX"] = "SX",
+    booking: EcdSettings | None = None,
 ) -> CycleAverages:
     """Build the cycle-average Functions.
 
@@ -234,12 +242,21 @@ def build_cycle_averages(
         The graph of the Functions (see the module notes): ``"SX"`` for
         NLPs and code generation, ``"MX"`` for numeric evaluation only
         (built faster on many nodes).
+    booking : EcdSettings, optional
+        The ``[ecd]`` booking of the springs' and rotors' energy (default:
+        both in the drive, ``E1``, ``E2``, ``phi12`` of the rigid arm); with
+        ``"link"`` the outputs ``E1_avg``, ``E2_avg``, ``phi12_avg`` (and the
+        node series ``E1``, ``E2``, ``phi12``, ``E``, ``phi``) follow
+        :mod:`ecd_opt.booking`. Two links only.
 
     Returns
     -------
     CycleAverages
     """
     n_links = model.n_links
+    booking = EcdSettings() if booking is None else booking
+    if n_links != 2 and not booking.default:
+        raise InputError(f"booking: the link booking is implemented for two links, not {n_links}")
     basis = FourierBasis(harmonics, n_links)
     bmap = BoundaryMap(basis, tb_fraction)
     points = v.integer("quadrature.points", points, max(8, 4 * basis.harmonics + 1), 1 << 16)
@@ -262,7 +279,7 @@ def build_cycle_averages(
     idx, drive_size = drive_layout(n_links)
     drive = sym("drive", drive_size)
     actuator = build_actuator(n_links)
-    nd = _node_expressions(model, actuator, basis, points, c, T, F, p, drive)
+    nd = _node_expressions(model, actuator, basis, points, c, T, F, p, drive, booking)
 
     def avg(row: ca.SX) -> ca.SX:
         return ca.sum2(row) / points
@@ -298,7 +315,7 @@ def build_cycle_averages(
     cz = ca.mtimes(ca.DM(bmap.S), qAB) + ca.mtimes(ca.DM(bmap.Ns), z)
     of_z = ca.Function("cycle_averages_free", [z, T, qAB, F, p, drive],
                        list(of_c(cz, T, F, p, drive)), list(INPUT_NAMES_Z), list(avg_names))
-    state_node = _state_node_function(model, actuator)
+    state_node = _state_node_function(model, actuator, booking)
     return CycleAverages(basis=basis, bmap=bmap, points=points, positive_part=positive_part,
                          smoothing=delta, of_coefficients=of_c, of_free=of_z, nodes=nodes,
                          actuator=actuator, state_node=state_node)
@@ -313,7 +330,8 @@ def state_names(n_links: int = 2) -> tuple[str, ...]:
     return (*(f"q{i}" for i in r), *(f"q{i}'" for i in r), *(f"q{i}''" for i in r), "T")
 
 
-def _state_node_function(model: Model, actuator: ca.Function) -> ca.Function:
+def _state_node_function(model: Model, actuator: ca.Function,
+                         booking: EcdSettings) -> ca.Function:
     """:attr:`CycleAverages.state_node`: the node quantities from ``y = (q, q', q'', T)``.
 
     Two links: :data:`NODE_FUNCTION_NAMES`; a chain: ``phi`` (n - 1) and ``E`` (n) in
@@ -331,6 +349,11 @@ def _state_node_function(model: Model, actuator: ca.Function) -> ca.Function:
     tau_m, _, P_el, _ = actuator(q, dq, ddq, pf["tau"], drive)
     if n == 2:
         two = _two_link_names(pf)
+        if not booking.default:
+            dE, dphi = booked_terms(q, dq, ddq, drive, springs=booking.springs_to_links,
+                                    rotors=booking.rotors_to_links)
+            two = {"phi12": two["phi12"] + dphi, "E1": two["E1"] + dE[0],
+                   "E2": two["E2"] + dE[1]}
         return ca.Function("cycle_state_node", [y, F, p, drive],
                            [P_el, two["phi12"], two["E1"], two["E2"], tau_m, dq, q],
                            ["y", "F", "p", "drive"], list(NODE_FUNCTION_NAMES))

@@ -286,7 +286,7 @@ class Evaluator:
 
         def build(n: int, symbolic: Literal["SX", "MX"] = "MX") -> CycleAverages:
             return build_cycle_averages(model, harmonics=m, points=n, tb_fraction=f,
-                                        symbolic=symbolic)
+                                        symbolic=symbolic, booking=config.ecd)
 
         qA, qB = config.task.joint_endpoints(config.arm)
         # the N nodes are the NLPs' (differentiated, code-generated); 2N and the fine grid

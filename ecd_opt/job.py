@@ -30,6 +30,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._side import SideProcess
+from .booking import link_gamma_note, shoulder_spring
 from .config.core import Config, require_two_links
 from .config.drive import DriveParams
 from .efficiency.continuation import HarmonicContinuation, continue_pair, probe_next_level
@@ -71,7 +72,9 @@ class JobResult(ResultContract):
     gamma : float
         The second-law weight used [-].
     gamma_source : str
-        ``"computed"`` (``gamma_21`` from :func:`solve_gamma`) or ``"config"``.
+        ``"computed"`` (``gamma_21`` from :func:`solve_gamma`), ``"config"``, or
+        ``"unbounded"`` (``gamma = inf``: ``[ecd] spring_energy = "link"`` with a
+        shoulder spring, :mod:`ecd_opt.booking`; the second-law row is vacuous).
     gamma_result : GammaResult or None
         The gamma solve, when computed.
     with_ecd, without_ecd : EfficiencyResult
@@ -165,7 +168,8 @@ class JobResult(ResultContract):
     def summary(self) -> str:
         """The short table printed by ``ecd-opt solve``."""
         a, b = self.with_ecd, self.without_ecd
-        src = "gamma_21, computed" if self.gamma_source == "computed" else "from config"
+        src = {"computed": "gamma_21, computed", "unbounded": "gamma_21 unbounded under the "
+               "link booking"}.get(self.gamma_source, "from config")
 
         def cells(fmt: str, get: Any) -> str:  # an unverified iterate is not a result
             return "".join(f"{get(r):{fmt}}" if r.success else f"{'-':>14s}" for r in (a, b))
@@ -254,7 +258,10 @@ def run_job(
     model = build_arm_model() if model is None else model
     stats: dict[str, Any] = {}
     gres: GammaResult | None = None
-    if config.solve.gamma is None:
+    if config.solve.gamma is None and config.ecd.springs_to_links and shoulder_spring(config):
+        gamma, source = float("inf"), "unbounded"  # the link booking's gamma_21 (booking notes)
+        _say(progress, "gamma_21 = inf (spring_energy = link with a shoulder spring)")
+    elif config.solve.gamma is None:
         t = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
@@ -283,6 +290,9 @@ def run_job(
     stats["harmonics_seconds"] = time.perf_counter() - t
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free, drive=config.drive)
+    booked = link_gamma_note(config) if config.solve.gamma is None else None
+    if booked:
+        notes.insert(0, booked)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
     if limited and not res_ecd.success and problem is not None:
         notes.append(diagnose_limits(problem, solved, gamma).message())
@@ -358,7 +368,9 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
             notes.append(unverified_note(what, r, better))
     if not a.success:  # what binds at an unverified iterate is no finding
         return notes
-    if not a.active.get("second_law", False):
+    if not np.isfinite(gamma):
+        pass  # the booking's note says why the row is vacuous
+    elif not a.active.get("second_law", False):
         notes.append(
             f"the second-law row does not bind: E1_avg / E2_avg = {a.energy_ratio:.4g} < "
             f"gamma = {gamma:.4g}, so with phi12_avg >= 0 it is implied by the ECD class "

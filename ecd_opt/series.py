@@ -365,7 +365,8 @@ def trajectory_series(
             or avg.basis.joints != n or avg.bmap.tb_fraction != cfg.task.tb_fraction):
         model = build_model(n) if model is None else model
         avg = build_cycle_averages(model, harmonics=cfg.fourier.harmonics, points=M,
-                                   tb_fraction=cfg.task.tb_fraction, symbolic="MX")
+                                   tb_fraction=cfg.task.tb_fraction, symbolic="MX",
+                                   booking=cfg.ecd)
     out = avg.nodes.call({"c": result.c, "T": result.T, "F": np.asarray(cfg.task.force),
                           "p": cfg.arm.to_vector(),
                           "drive": cfg.drive.to_vector(result.spring)})

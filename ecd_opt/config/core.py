@@ -22,6 +22,8 @@ task of ``docs/conventions.md``):
   ``[efficiency]`` is accepted as the old name of this table (not both)
 - ``[springs]``: ``stiffness``, ``rest`` or ``stiffness_max``, ``rest_range``
   (:class:`~ecd_opt.config.springs.SpringSettings`)
+- ``[ecd]``: ``spring_energy``, ``rotor_energy``, the link the drive's stored
+  energy is booked to (:class:`~ecd_opt.config.ecd.EcdSettings`)
 - ``[solve]``: bounds, constraints, multi-start and verification of the
   efficiency NLP (:class:`~ecd_opt.config.solve.SolveSettings`)
 - ``[gamma]``: ``starts``, ``seed``, ``T_min``, ``T_max``, ``amplitude``,
@@ -52,6 +54,7 @@ from ..params import ArmParams, ChainParams, two_link_arm
 from ..task import Task
 from .classify import ClassifySettings
 from .drive import DriveParams
+from .ecd import EcdSettings
 from .gamma import GammaSettings
 from .solve import SolveSettings
 from .springs import SpringSettings
@@ -181,6 +184,10 @@ class Config:
         ``[classify]``: the sign classification.
     sweep : SweepSettings
         ``[sweep]``: the parameter sweep.
+    springs : SpringSettings
+        ``[springs]``: parallel joint springs.
+    ecd : EcdSettings
+        ``[ecd]``: the booking of the springs' and rotors' energy (drive or link).
     """
 
     arm: ArmParams | ChainParams = field(default_factory=ArmParams)
@@ -193,6 +200,7 @@ class Config:
     classify: ClassifySettings = field(default_factory=ClassifySettings)
     sweep: SweepSettings = field(default_factory=SweepSettings)
     springs: SpringSettings = field(default_factory=SpringSettings)
+    ecd: EcdSettings = field(default_factory=EcdSettings)
 
     def __post_init__(self) -> None:
         if isinstance(self.arm, ChainParams) and self.arm.n_links == 2:
@@ -208,6 +216,10 @@ class Config:
             raise InputError(f"Config.{name} must be an instance of {kinds} or a "
                              f"mapping of the keys of [{name}], got {_show(value)}")
         n = self.n_links  # per-joint settings: one value for all joints or one per joint
+        if n != 2 and not self.ecd.default:
+            raise InputError(f"ecd: booking the drive's energy to the links is implemented for "
+                             f"two links; the arm has {n} (use spring_energy = rotor_energy "
+                             '= "drive")')
         object.__setattr__(self, "drive", self.drive.for_joints(n))
         object.__setattr__(self, "springs", self.springs.for_joints(n))
         object.__setattr__(self, "solve", self.solve.for_joints(n))
@@ -315,7 +327,7 @@ TABLE_TYPES: dict[str, type] = {
     "arm": ArmParams, "task": Task, "fourier": FourierSettings,
     "quadrature": QuadratureSettings, "drive": DriveParams, "solve": SolveSettings,
     "gamma": GammaSettings, "classify": ClassifySettings, "sweep": SweepSettings,
-    "springs": SpringSettings,
+    "springs": SpringSettings, "ecd": EcdSettings,
 }
 
 

@@ -105,8 +105,9 @@ def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
         drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
         drive[6] = 0.0
     rr = np.asarray(config.springs.rest_range or ((0.0, 0.0), (0.0, 0.0)), float)
+    g = gamma if np.isfinite(gamma) else 0.0  # gamma = inf: the second-law row is dropped
     return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
-                           rr[:, 0], rr[:, 1], [gamma, W_out]])
+                           rr[:, 0], rr[:, 1], [g, W_out]])
 
 
 def box(config: Config, names: Sequence[str], fixed: Mapping[str, float] | None = None
@@ -224,7 +225,8 @@ class SolveInstance:
         lbg[nlp.rows["epigraph"]] = 0.0
         if self.ecd:
             lbg[nlp.rows["ecd_class"]] = st.phi_min
-            ubg[nlp.rows["second_law"]] = 0.0
+            if np.isfinite(self.gamma):  # gamma = inf (unbounded): the row is vacuous
+                ubg[nlp.rows["second_law"]] = 0.0
         missing = limit_rows(cfg) - set(nlp.rows)
         if missing:
             raise AssertionError(f"NLP built without the rows {sorted(missing)}")

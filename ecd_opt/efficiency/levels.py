@@ -26,6 +26,7 @@ import numpy as np
 
 from ..averages import CycleAverages, build_cycle_averages
 from ..config.core import Config
+from ..config.ecd import EcdSettings
 from ..model import ArmModel
 from ._epigraph import EpigraphNlp, build_epigraph_nlp
 
@@ -71,6 +72,8 @@ class NlpLevels:
         Whether the parallel springs are decision variables.
     build_rows : frozenset of str
         The rows of the build config (:attr:`base`).
+    booking : EcdSettings
+        The ``[ecd]`` energy booking of the refined levels' averages (as the base's).
     """
 
     model: ArmModel
@@ -80,6 +83,7 @@ class NlpLevels:
     ipopt_options: dict[str, Any]
     codesign: bool
     build_rows: frozenset[str]
+    booking: EcdSettings = field(default_factory=EcdSettings)
     _nlps: dict[tuple[int, frozenset[str]], EpigraphNlp] = field(
         default_factory=dict, repr=False, compare=False)
 
@@ -103,7 +107,7 @@ class NlpLevels:
             points = self.averages.points * 2**level
             logger.info("building the efficiency NLP at N = %d nodes", points)
             avg = build_cycle_averages(self.model, harmonics=self.harmonics, points=points,
-                                       tb_fraction=self.tb_fraction)
+                                       tb_fraction=self.tb_fraction, booking=self.booking)
         nlp = build_epigraph_nlp(avg, ipopt_options=opts, springs=self.codesign,
                                  families=rows)
         self._nlps[key] = nlp

@@ -218,7 +218,8 @@ class EfficiencyProblem:
         codesign = config.springs.mode == "codesign"
         nlps = NlpLevels(model=model, averages=ev.averages, harmonics=config.fourier.harmonics,
                          tb_fraction=config.task.tb_fraction, ipopt_options=opts,
-                         codesign=codesign, build_rows=limit_rows(config))
+                         codesign=codesign, build_rows=limit_rows(config),
+                         booking=config.ecd)
         prob = cls(config=config, model=model, evaluator=ev, ipopt_options=opts,
                    screener=ScreenEvaluator.from_averages(ev.averages, springs=codesign),
                    nlps=nlps, lower=lower)
@@ -269,10 +270,12 @@ class EfficiencyProblem:
         base = self.config
         if (config.fourier != base.fourier or config.quadrature != base.quadrature
                 or config.task.tb_fraction != base.task.tb_fraction
-                or (config.springs.mode == "codesign") != self.codesign):
+                or (config.springs.mode == "codesign") != self.codesign
+                or config.ecd != base.ecd):
             raise InputError(
-                "config: fourier.harmonics, quadrature.points, task.tb_fraction and whether "
-                "springs are co-designed must match the ones the EfficiencyProblem was built with"
+                "config: fourier.harmonics, quadrature.points, task.tb_fraction, whether "
+                "springs are co-designed and the [ecd] booking must match the ones the "
+                "EfficiencyProblem was built with"
             )
         top = base.solve.max_refinements
         if config.solve.max_refinements > top:
@@ -374,7 +377,7 @@ class EfficiencyProblem:
         """
         cfg = self._config_for(config)
         st = cfg.solve
-        gamma = v.positive("gamma", gamma)
+        gamma = _weight(gamma)
         plan = self._plan(cfg, starts=starts, seed=seed, initial=initial, screen=screen,
                           workers=workers)
         base = v.integer("level", level, 0, st.max_refinements)
@@ -430,7 +433,7 @@ class EfficiencyProblem:
         EfficiencyResult
         """
         cfg = self._config_for(config)
-        gamma = v.positive("gamma", gamma)
+        gamma = _weight(gamma)
         plan = self._plan(cfg, starts=0, seed=seed, initial=initial, screen=None, workers=None)
         inst = SolveInstance.make(self.nlps, self.evaluator, cfg, gamma, low.ecd, None)
         return self._continued(inst, low, plan, strict)
@@ -657,7 +660,15 @@ def solve_efficiency(
     config = Config() if config is None else config
     check_efficiency_task(config)
     model = build_arm_model() if model is None else model
-    g = config.solve.gamma if gamma is None else v.positive("gamma", gamma)
+    g = config.solve.gamma if gamma is None else _weight(gamma)
     if g is None:
         g = solve_gamma(config, model=model, strict=strict).gamma_21
     return EfficiencyProblem.build(config, model=model).solve(g, ecd=ecd, strict=strict)
+
+
+def _weight(gamma: float) -> float:
+    """The second-law weight: positive and finite, or ``inf`` (an unbounded ``gamma_21``,
+    :mod:`ecd_opt.booking`: the second-law row is then vacuous and dropped)."""
+    if isinstance(gamma, (int, float)) and gamma == float("inf"):
+        return float("inf")
+    return v.positive("gamma", gamma)

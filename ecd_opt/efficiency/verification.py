@@ -250,7 +250,9 @@ def verify_solution(
     eta_fine = float(ev.eta)
     rel = abs(eta_nodes - eta_fine) / max(abs(eta_fine), 1e-300)
     gap = energy_gap(rel, eta_nodes)
-    second = ev.phi12_avg * (ev.E1_avg - gamma * ev.E2_avg)
+    # gamma = inf (an unbounded gamma_21): the second-law inequality is vacuous
+    second = (ev.phi12_avg * (ev.E1_avg - gamma * ev.E2_avg) if np.isfinite(gamma)
+              else float("-inf"))
     checks = [
         _check("boundary_conditions", ev.boundary_residual, "<=", 0.0, boundary_tol),
         _check("eta_nodes_vs_fine", gap, "<=", 0.0, eta_rtol),
@@ -258,7 +260,9 @@ def verify_solution(
     if ecd:
         e_scale = abs(ev.E1_avg) + abs(ev.E2_avg)
         checks.append(_check("ecd_class", ev.phi12_avg, ">=", phi_min, avg_atol))
-        checks.append(_check("second_law", second, "<=", 0.0, avg_atol * max(1.0, e_scale)))
+        if np.isfinite(gamma):
+            checks.append(_check("second_law", second, "<=", 0.0,
+                                 avg_atol * max(1.0, e_scale)))
     if tau_max is not None:
         for i in range(2):
             checks.append(_check(f"torque_{i + 1}", float(max_tau[i]), "<=", tau_max[i],
