@@ -135,3 +135,17 @@ def test_issue_28_answer_is_the_near_free_optimum_reported_as_such(model):
     assert any(n.startswith("near-free motion") for n in job.notes)
     assert job.to_dict()["near_free"]["eta_bounded"] is False
     assert a.E_in > 0.0
+
+
+def test_lossless_drive_with_springs_never_gives_a_negative_energy(model):
+    """E_in >= oint P dt >= 0 for regen <= 1: no drive the config accepts goes negative."""
+    from ecd_opt.evaluate import Evaluator
+
+    rng = np.random.default_rng(3)
+    spring = {"stiffness": [7.0, 20.0], "rest": [0.5, 2.0]}
+    for drive in ({}, {"model": "electrical", "R": 1e-6, "regen": 0.9}):
+        ev = Evaluator.from_config(Config.from_dict({"drive": drive, "springs": spring}),
+                                   model=model)
+        for _ in range(5):
+            e = ev.evaluate(ev.trajectory(rng.uniform(-0.2, 0.2, 10), rng.uniform(1.0, 5.0)))
+            assert e.E_in >= 0.0 and e.eta > 0.0

@@ -112,7 +112,16 @@ class NearFree:
 def near_free(E_in: float, W_out: float, drive: DriveParams | None) -> NearFree | None:
     """The :class:`NearFree` report of an optimum, or ``None`` when it is not near-free.
 
-    ``drive`` ``None`` reads as a drive without friction.
+    Parameters
+    ----------
+    E_in, W_out : float
+        Input energy and useful work per cycle [J].
+    drive : DriveParams or None
+        The drive (``None`` reads as a drive without friction).
+
+    Returns
+    -------
+    NearFree or None
     """
     if not is_near_free(E_in, W_out):
         return None
