@@ -140,6 +140,7 @@ def test_the_worker_dies_with_a_killed_parent(tmp_path):
         proc.stdout.close()
 
 
+@pytest.mark.slow  # a full solve in a subprocess or two: the long suite
 def test_job_with_a_second_process_gives_the_serial_answers_bit_for_bit(
         serial_job, quick_config, model, tmp_path):
     """The relaxed solve in the second process: the same optima, landscape and re-solves;
@@ -163,6 +164,7 @@ def test_job_with_a_second_process_gives_the_serial_answers_bit_for_bit(
         assert (tmp_path / "h" / name).read_bytes() == (tmp_path / "s" / name).read_bytes()
 
 
+@pytest.mark.slow  # a full solve in a subprocess or two: the long suite
 def test_job_solves_here_when_the_process_is_lost(serial_job, quick_config, model, caplog):
     s = SideProcess()
     os.kill(s.pid, signal.SIGKILL)
@@ -196,13 +198,16 @@ def test_the_script_closes_its_early_process_on_bad_input(tmp_path):
 
 
 def test_no_second_process_is_a_warning_and_none(monkeypatch, caplog):
+    from ecd_opt import job
     from ecd_opt.cli import _solve
 
     def refuse() -> None:
         raise OSError("no processes here")
 
-    monkeypatch.setattr(_solve, "SideProcess", refuse)
-    monkeypatch.setattr(_solve, "side_process_pays", lambda n: True)
-    with caplog.at_level(logging.WARNING), _solve.job_side_process(Config()) as s:
-        assert s is None
-    assert any("no second process" in r.getMessage() for r in caplog.records)
+    monkeypatch.setattr(job, "SideProcess", refuse)
+    monkeypatch.setattr(job, "side_process_pays", lambda n: True)
+    for block in (_solve.job_side_process(Config()), job.second_process(Config())):
+        caplog.clear()
+        with caplog.at_level(logging.WARNING), block as s:
+            assert s is None
+        assert any("no second process" in r.getMessage() for r in caplog.records)

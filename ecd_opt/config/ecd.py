@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from .._repr import RoundedRepr
 from ..errors import InputError
 
 __all__ = ["EcdSettings", "BOOKINGS"]
@@ -31,8 +32,8 @@ __all__ = ["EcdSettings", "BOOKINGS"]
 BOOKINGS: tuple[str, ...] = ("drive", "link")
 
 
-@dataclass(frozen=True)
-class EcdSettings:
+@dataclass(frozen=True, repr=False)
+class EcdSettings(RoundedRepr):
     """``[ecd]``: the energy booking of the ECD quantities ``E1``, ``E2``, ``phi12``.
 
     Parameters
