@@ -25,7 +25,9 @@ motion).
 
 The ECD quantities (``E1``, ``E2``, ``phi12``) use the rigid-body torque
 ``tau``; the drive terms only change ``motor_torque``, the powers and
-``E_in``.
+``E_in``. That is the default ``[ecd]`` booking (springs and rotors in the
+drive); with ``spring_energy`` or ``rotor_energy = "link"`` (``booking``)
+their stored energy is part of the links (:mod:`ecd_opt.booking`).
 
 The Fourier basis at the nodes depends only on ``N``; it is precomputed as
 constants and the time derivatives are scaled by ``w = 2 pi / T``.
