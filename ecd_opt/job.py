@@ -32,9 +32,13 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._side import SideProcess, side_process_pays
+from .booking import link_gamma_note, shoulder_spring
 from .config.core import Config, require_two_links, resolve_config
+from .config.drive import DriveParams
 from .efficiency.continuation import HarmonicContinuation, continue_pair, probe_next_level
+from .efficiency.landscape import LocalOptimum
 from .efficiency.limits import diagnose_limits
+from .efficiency.near_free import NEAR_FREE, NearFree, near_free
 from .efficiency.pair import price_of_second_law, solve_pair, warm_problem
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .efficiency.springs import SpringReport, spring_report, spring_summary
@@ -44,13 +48,10 @@ from .model import ArmModel, build_arm_model
 from .result import ResultContract
 from .status import SolveStatus
 
-__all__ = ["JobResult", "run_job"]
+__all__ = ["JobResult", "run_job", "NEAR_FREE"]
 
 logger = logging.getLogger(__name__)
 
-#: ``E_in < NEAR_FREE * W_out`` (``eta > 1000``) at the ECD optimum is reported as a
-#: near-free motion: a lossless, spring-loaded arm needs almost no input energy
-NEAR_FREE = 1e-3
 
 Progress = Callable[[str], None]
 
@@ -73,7 +74,9 @@ class JobResult(ResultContract):
     gamma : float
         The second-law weight used [-].
     gamma_source : str
-        ``"computed"`` (``gamma_21`` from :func:`solve_gamma`) or ``"config"``.
+        ``"computed"`` (``gamma_21`` from :func:`solve_gamma`), ``"config"``, or
+        ``"unbounded"`` (``gamma = inf``: ``[ecd] spring_energy = "link"`` with a
+        shoulder spring, :mod:`ecd_opt.booking`; the second-law row is vacuous).
     gamma_result : GammaResult or None
         The gamma solve, when computed.
     with_ecd, without_ecd : EfficiencyResult
@@ -119,7 +122,7 @@ class JobResult(ResultContract):
 
     _headline: ClassVar[tuple[str, ...]] = ("gamma", "gamma_source", "eta_with_ecd",
                                             "eta_without_ecd", "delta_eta")
-    _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21",)
+    _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21", "near_free")
     _json_exclude: ClassVar[tuple[str, ...]] = ("spring_report", "problem")
 
     @property
@@ -131,6 +134,14 @@ class JobResult(ResultContract):
     def gamma_21(self) -> float | None:
         """``gamma_21`` when it was computed, else ``None``."""
         return None if self.gamma_result is None else self.gamma_result.gamma_21
+
+    @property
+    def near_free(self) -> NearFree | None:
+        """The ECD optimum as a near-free motion (``E_in < NEAR_FREE W_out``), else ``None``:
+        its share of ``W_out`` and whether a loss of the drive bounds ``eta``
+        (:mod:`ecd_opt.efficiency.near_free`)."""
+        a = self.with_ecd
+        return near_free(a.E_in, a.W_out, self.config.drive)
 
     @property
     def eta_with_ecd(self) -> float:
@@ -175,7 +186,8 @@ class JobResult(ResultContract):
     def summary(self) -> str:
         """The short table printed by ``ecd-opt solve``."""
         a, b = self.with_ecd, self.without_ecd
-        src = "gamma_21, computed" if self.gamma_source == "computed" else "from config"
+        src = {"computed": "gamma_21, computed", "unbounded": "gamma_21 unbounded under the "
+               "link booking"}.get(self.gamma_source, "from config")
 
         def cells(fmt: str, get: Any) -> str:  # an unverified iterate is not a result
             return "".join(f"{get(r):{fmt}}" if r.success else f"{'-':>14s}" for r in (a, b))
@@ -312,7 +324,10 @@ def run_job(
     model = build_arm_model() if model is None else model
     stats: dict[str, Any] = {}
     gres: GammaResult | None = None
-    if config.solve.gamma is None:
+    if config.solve.gamma is None and config.ecd.springs_to_links and shoulder_spring(config):
+        gamma, source = float("inf"), "unbounded"  # the link booking's gamma_21 (booking notes)
+        _say(progress, "gamma_21 = inf (spring_energy = link with a shoulder spring)")
+    elif config.solve.gamma is None:
         t = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
@@ -340,7 +355,10 @@ def run_job(
             _say(progress, f"more harmonics: {harmonics.message}")
     stats["harmonics_seconds"] = time.perf_counter() - t
     stats["seconds"] = time.perf_counter() - t0
-    notes = _notes(gres, gamma, res_ecd, res_free)
+    notes = _notes(gres, gamma, res_ecd, res_free, drive=config.drive)
+    booked = link_gamma_note(config) if config.solve.gamma is None else None
+    if booked:
+        notes.insert(0, booked)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
     if limited and not res_ecd.success and problem is not None:
         notes.append(diagnose_limits(problem, solved, gamma).message())
@@ -403,21 +421,22 @@ def _harmonics_lines(h: HarmonicContinuation | None) -> list[str]:
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
-           b: EfficiencyResult) -> list[str]:
+           b: EfficiencyResult, drive: DriveParams | None = None) -> list[str]:
     notes = []
     if gres is not None and not gres.success:
         notes.append(f"gamma_21 solve did not converge ({gres.message})")
-    if np.isfinite(a.E_in) and 0.0 <= a.E_in < NEAR_FREE * a.W_out:
-        notes.append(
-            f"near-free motion: the optimum needs E_in = {a.E_in:.3g} J for W_out = "
-            f"{a.W_out:.3g} J (eta = {a.eta:.3g}); gravity, the task force and the springs are "
-            "conservative, so without losses the arm can almost oscillate through A and B by "
-            "itself and eta has no finite maximum (a fine-grid check of so small an E_in is "
-            "relative to almost nothing); add friction (drive.viscous, drive.coulomb) or "
-            "copper loss for a meaningful optimum")
+    free = near_free(a.E_in, a.W_out, drive)
+    if free is not None:
+        notes.append(free.note())
+    for what, r in (("with ECD", a), ("without ECD", b)):
+        better = getattr(r, "better_unverified", None)
+        if better is not None:
+            notes.append(unverified_note(what, r, better))
     if not a.success:  # what binds at an unverified iterate is no finding
         return notes
-    if not a.active.get("second_law", False):
+    if not np.isfinite(gamma):
+        pass  # the booking's note says why the row is vacuous
+    elif not a.active.get("second_law", False):
         notes.append(
             f"the second-law row does not bind: E1_avg / E2_avg = {a.energy_ratio:.4g} < "
             f"gamma = {gamma:.4g}, so with phi12_avg >= 0 it is implied by the ECD class "
@@ -438,6 +457,16 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
         notes.append("the relaxed optimum is below the ECD one: a local optimum of the "
                      "relaxed problem")
     return notes
+
+
+def unverified_note(what: str, r: EfficiencyResult, better: LocalOptimum) -> str:
+    """The note of an optimum ``better`` than the answer ``r`` that did not verify."""
+    fails = ", ".join(better.failures) or "Ipopt's convergence"
+    answer = (f"the best verified one, eta = {r.eta:.6g}" if r.success
+              else f"an unverified iterate, eta = {r.eta:.6g}")
+    return (f"{what}: a better optimum did not verify: eta = {better.eta:.6g} at T = "
+            f"{better.T:.4g} s (failed: {fails}); the answer is {answer} (both in the "
+            "landscape, result.json local_optima)")
 
 
 def _say(progress: Progress | None, line: str) -> None:
