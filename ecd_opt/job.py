@@ -23,22 +23,28 @@ optimisation decision of its own. Writing ``result.json``,
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
+import os
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
-from ._side import SideProcess
-from .config.core import Config, require_two_links
+from ._side import SideProcess, side_process_pays
+from .booking import link_gamma_note, shoulder_spring
+from .config.core import Config, require_two_links, resolve_config
+from .config.drive import DriveParams
 from .efficiency.continuation import HarmonicContinuation, continue_pair, probe_next_level
 from .efficiency.fixed_period import EtaAlongPeriod
+from .efficiency.landscape import LocalOptimum
 from .efficiency.limits import diagnose_limits
-from .efficiency.pair import price_of_second_law, solve_pair
+from .efficiency.near_free import NEAR_FREE, NearFree, near_free
+from .efficiency.pair import price_of_second_law, solve_pair, warm_problem
 from .efficiency.period_stage import ETA_T_POINTS, along_period
 from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
 from .efficiency.springs import SpringReport, spring_report, spring_summary
@@ -51,13 +57,10 @@ from .result import ResultContract
 from .status import SolveStatus
 from .symmetry import TimeSymmetry, time_symmetry
 
-__all__ = ["JobResult", "run_job"]
+__all__ = ["JobResult", "run_job", "NEAR_FREE"]
 
 logger = logging.getLogger(__name__)
 
-#: ``E_in < NEAR_FREE * W_out`` (``eta > 1000``) at the ECD optimum is reported as a
-#: near-free motion: a lossless, spring-loaded arm needs almost no input energy
-NEAR_FREE = 1e-3
 
 Progress = Callable[[str], None]
 
@@ -80,7 +83,9 @@ class JobResult(ResultContract):
     gamma : float
         The second-law weight used [-].
     gamma_source : str
-        ``"computed"`` (``gamma_21`` from :func:`solve_gamma`) or ``"config"``.
+        ``"computed"`` (``gamma_21`` from :func:`solve_gamma`), ``"config"``, or
+        ``"unbounded"`` (``gamma = inf``: ``[ecd] spring_energy = "link"`` with a
+        shoulder spring, :mod:`ecd_opt.booking`; the second-law row is vacuous).
     gamma_result : GammaResult or None
         The gamma solve, when computed.
     with_ecd, without_ecd : EfficiencyResult
@@ -149,7 +154,7 @@ class JobResult(ResultContract):
 
     _headline: ClassVar[tuple[str, ...]] = ("gamma", "gamma_source", "eta_with_ecd",
                                             "eta_without_ecd", "delta_eta")
-    _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21",)
+    _json_properties: ClassVar[tuple[str, ...]] = ("gamma_21", "near_free")
     _json_exclude: ClassVar[tuple[str, ...]] = ("spring_report", "problem")
 
     @property
@@ -161,6 +166,14 @@ class JobResult(ResultContract):
     def gamma_21(self) -> float | None:
         """``gamma_21`` when it was computed, else ``None``."""
         return None if self.gamma_result is None else self.gamma_result.gamma_21
+
+    @property
+    def near_free(self) -> NearFree | None:
+        """The ECD optimum as a near-free motion (``E_in < NEAR_FREE W_out``), else ``None``:
+        its share of ``W_out`` and whether a loss of the drive bounds ``eta``
+        (:mod:`ecd_opt.efficiency.near_free`)."""
+        a = self.with_ecd
+        return near_free(a.E_in, a.W_out, self.config.drive)
 
     @property
     def eta_with_ecd(self) -> float:
@@ -182,14 +195,31 @@ class JobResult(ResultContract):
         return {"with_ecd": self.with_ecd.series(points),
                 "without_ecd": self.without_ecd.series(points)}
 
-    def plot(self, ax: Any = None) -> Any:
-        """The standard figure set of the ECD optimum (:meth:`EfficiencyResult.plot`)."""
-        return self.with_ecd.plot(ax=ax)
+    def plot(self, names: Collection[str] | None = None, *, ax: None = None) -> dict[str, Any]:
+        """The figures ``ecd-opt solve`` draws of the job, as a dict of figures by name.
+
+        The ECD optimum with the optimum without ECD overlaid (when it succeeded),
+        :meth:`EfficiencyResult.plot` with ``free=self.without_ecd``.
+
+        Parameters
+        ----------
+        names : collection of str, optional
+            Draw only these (default: all).
+        ax : None
+            Not taken (a ``TypeError`` names what to use), as in
+            :meth:`EfficiencyResult.plot`.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+        """
+        return self.with_ecd.plot(names, free=self.without_ecd, ax=ax)
 
     def summary(self) -> str:
         """The short table printed by ``ecd-opt solve``."""
         a, b = self.with_ecd, self.without_ecd
-        src = "gamma_21, computed" if self.gamma_source == "computed" else "from config"
+        src = {"computed": "gamma_21, computed", "unbounded": "gamma_21 unbounded under the "
+               "link booking"}.get(self.gamma_source, "from config")
 
         def cells(fmt: str, get: Any) -> str:  # an unverified iterate is not a result
             return "".join(f"{get(r):{fmt}}" if r.success else f"{'-':>14s}" for r in (a, b))
@@ -222,8 +252,50 @@ class JobResult(ResultContract):
         return "\n".join(lines)
 
 
+@contextlib.contextmanager
+def second_process(config: Config, *,
+                   started: SideProcess | None = None) -> Iterator[SideProcess | None]:
+    """A second process warmed with ``config``'s efficiency problem, for :func:`run_job`
+    (its ``side=``) and :func:`ecd_opt.reports.write_job_outputs`, or ``None`` where it
+    would not pay (one CPU, or ``solve.workers > 1``).
+
+    The solve without ECD then runs there while this process solves the ECD problem;
+    the answers are the same bit for bit. The process is started with ``spawn``: a
+    script that uses it guards its entry point with ``if __name__ == "__main__":``.
+    Leaving the block closes the process; on an exception (an interrupt) it is ended at
+    once. If it cannot start, a warning is logged and ``None`` is yielded.
+
+    Parameters
+    ----------
+    config : Config
+        The job's config (validated).
+    started : SideProcess, optional
+        A process started earlier; this block takes it over (and closes it when it does
+        not pay).
+
+    Examples
+    --------
+    >>> with second_process(cfg) as side:             # doctest: +SKIP
+    ...     job = run_job(cfg, side=side)
+    """
+    if not side_process_pays(config.solve.n_workers):
+        if started is not None:
+            started.close(abort=True)
+        yield None
+        return
+    try:
+        side = SideProcess() if started is None else started
+    except (OSError, RuntimeError, ValueError) as exc:  # no second process here: one does all
+        logger.warning("no second process for the job (%s): solving in this one", exc)
+        yield None
+        return
+    with side:
+        side.submit(warm_problem, config)
+        yield side
+
+
 def run_job(
-    config: Config | None = None,
+    config: Config | str | os.PathLike[str] | None = None,
     *,
     starts: int | None = None,
     model: ArmModel | None = None,
@@ -234,6 +306,7 @@ def run_job(
     side: SideProcess | None = None,
     next_level: bool = False,
     periods: int = ETA_T_POINTS,
+    **overrides: Any,
 ) -> JobResult:
     """Compute gamma, then the efficiency optimum with and without ECD.
 
@@ -242,8 +315,8 @@ def run_job(
 
     Parameters
     ----------
-    config : Config, optional
-        The run (default: the embedded one).
+    config : Config, path-like or None
+        The run: a config, a TOML file, or ``None`` for the embedded one.
     starts : int, optional
         Multi-start count of both efficiency solves (default ``solve.starts``).
     model : ArmModel, optional
@@ -274,6 +347,11 @@ def run_job(
         around the ECD optimum; a better motion it finds becomes the answer);
         0 skips it (then :attr:`JobResult.eta_T` is ``None``; a sweep does), as does an
         ECD optimum that is not verified.
+    **overrides
+        Keys of ``[solve]`` for this run, as ``ecd-opt solve``'s options set them
+        (``seed``, ``T_min``, ``T_max``, ``tau_max``, ``speed_max``, ``q_min``,
+        ``q_max``, ``phi_min`` ...), validated like the file; an unknown key raises
+        :class:`~ecd_opt.errors.InputError` naming the closest one.
 
     Returns
     -------
@@ -281,13 +359,16 @@ def run_job(
         Without ``strict``, never raises on non-convergence.
     """
     t0 = time.perf_counter()
-    config = Config() if config is None else config
+    config = resolve_config(config, **overrides)
     require_two_links(config, "run_job")
     check_efficiency_task(config)
     model = build_arm_model() if model is None else model
     stats: dict[str, Any] = {}
     gres: GammaResult | None = None
-    if config.solve.gamma is None:
+    if config.solve.gamma is None and config.ecd.springs_to_links and shoulder_spring(config):
+        gamma, source = float("inf"), "unbounded"  # the link booking's gamma_21 (booking notes)
+        _say(progress, "gamma_21 = inf (spring_energy = link with a shoulder spring)")
+    elif config.solve.gamma is None:
         t = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
@@ -336,8 +417,11 @@ def run_job(
            "without_ecd": time_symmetry(res_free.c, res_free.harmonics, f)}
     rows = binding_rows(res_ecd, res_free, symmetric=sym["with_ecd"].symmetric, tolerance=tol)
     price = price_of_second_law(res_ecd, res_free, tol)
-    notes = _notes(gres, gamma, res_ecd, res_free, rows=rows, symmetry=sym["with_ecd"],
-                   price=price)
+    notes = _notes(gres, gamma, res_ecd, res_free, drive=config.drive, rows=rows,
+                   symmetry=sym["with_ecd"], price=price)
+    booked = link_gamma_note(config) if config.solve.gamma is None else None
+    if booked:
+        notes.insert(0, booked)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
     if limited and not res_ecd.success and problem is not None:
         notes.append(diagnose_limits(problem, solved, gamma).message())
@@ -433,26 +517,28 @@ def _period_lines(curve: EtaAlongPeriod | None, adopted: tuple[float, ...],
 
 
 def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
-           b: EfficiencyResult, *, rows: dict[str, dict[str, Any]] | None = None,
+           b: EfficiencyResult, drive: DriveParams | None = None, *,
+           rows: dict[str, dict[str, Any]] | None = None,
            symmetry: TimeSymmetry | None = None,
            price: dict[str, Any] | None = None) -> list[str]:
     notes = []
     if gres is not None and not gres.success:
         notes.append(f"gamma_21 solve did not converge ({gres.message})")
-    if np.isfinite(a.E_in) and 0.0 <= a.E_in < NEAR_FREE * a.W_out:
-        notes.append(
-            f"near-free motion: the optimum needs E_in = {a.E_in:.3g} J for W_out = "
-            f"{a.W_out:.3g} J (eta = {a.eta:.3g}); gravity, the task force and the springs are "
-            "conservative, so without losses the arm can almost oscillate through A and B by "
-            "itself and eta has no finite maximum (a fine-grid check of so small an E_in is "
-            "relative to almost nothing); add friction (drive.viscous, drive.coulomb) or "
-            "copper loss for a meaningful optimum")
+    free = near_free(a.E_in, a.W_out, drive)
+    if free is not None:
+        notes.append(free.note())
+    for what, r in (("with ECD", a), ("without ECD", b)):
+        better = getattr(r, "better_unverified", None)
+        if better is not None:
+            notes.append(unverified_note(what, r, better))
     if not a.success:  # what binds at an unverified iterate is no finding
         return notes
     rows = binding_rows(a, b) if rows is None else rows
     price = price_of_second_law(a, b) if price is None else price
     law, cls = rows["second_law"], rows["ecd_class"]
-    if not law["active"]:
+    if not np.isfinite(gamma):
+        pass  # the booking's note says why the row is vacuous
+    elif not law["active"]:
         notes.append(
             f"the second-law row does not bind: E1_avg / E2_avg = {a.energy_ratio:.4g} < "
             f"gamma = {gamma:.4g}, so with phi12_avg >= 0 it is implied by the ECD class "
@@ -492,6 +578,16 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
         notes.append("the relaxed optimum is below the ECD one beyond the tolerance: a local "
                      "optimum of the relaxed problem")
     return notes
+
+
+def unverified_note(what: str, r: EfficiencyResult, better: LocalOptimum) -> str:
+    """The note of an optimum ``better`` than the answer ``r`` that did not verify."""
+    fails = ", ".join(better.failures) or "Ipopt's convergence"
+    answer = (f"the best verified one, eta = {r.eta:.6g}" if r.success
+              else f"an unverified iterate, eta = {r.eta:.6g}")
+    return (f"{what}: a better optimum did not verify: eta = {better.eta:.6g} at T = "
+            f"{better.T:.4g} s (failed: {fails}); the answer is {answer} (both in the "
+            "landscape, result.json local_optima)")
 
 
 def _say(progress: Progress | None, line: str) -> None:

@@ -20,17 +20,26 @@ PRINTED_DECIMALS = 3  # the paper's P and Q
 GAMMA_21 = 1.64 / 0.75
 
 
-@pytest.fixture(scope="module")
-def reproduced(tmp_path_factory):
-    out = tmp_path_factory.mktemp("repro")
+def _reproduce(out, *extra):
     import contextlib
     import io
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         rc = main(["-q", "reproduce", "--samples", "20000", "--starts", "1", "--out", str(out),
-                   "--json"])
+                   "--json", *extra])
     return rc, json.loads(buf.getvalue()), out
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    """The paper's section (the three-link one is the long suite's)."""
+    return _reproduce(tmp_path_factory.mktemp("repro"), "--no-chain")
+
+
+@pytest.fixture(scope="module")
+def reproduced_chain(tmp_path_factory):
+    return _reproduce(tmp_path_factory.mktemp("repro-chain"))
 
 
 def test_exit_and_every_row_filled(reproduced):
@@ -70,3 +79,41 @@ def test_markdown_and_figures_written(reproduced):
     for name in REPRODUCTION_FIGURES:
         assert (out / name).stat().st_size > 1000, name
         assert f"]({name})" in text
+
+
+@pytest.mark.slow  # the chain's gamma table: about 20 s
+def test_chain_section(reproduced_chain):
+    """The three-link section: gamma_21 of the chain is the static 2.5555... =
+    m1 (H - lc1) / (m2 (H - l1 - lc2)) (docs/gamma_and_variation.md), every other ratio
+    unbounded; the sign vector classified on the run's samples (at most 200,000)."""
+    rc, doc, out = reproduced_chain
+    assert rc == 0
+    ch = doc["chain"]
+    assert ch["n_links"] == 3 and ch["success"]
+    rows = {r["label"]: r for r in ch["gamma"]}
+    assert rows["gamma_21"]["finite"] and rows["gamma_21"]["sup"] == pytest.approx(
+        2.0 * (1.45 - 0.3) / (1.5 * (1.45 - 0.6 - 0.25)), rel=1e-8)
+    assert not any(rows[k]["finite"] for k in ("gamma_12", "gamma_32", "gamma_23"))
+    var = {v["interface"]: v for v in ch["variation"]}
+    assert var[1]["verdict"] == "weak minimum" and var[1]["conjugate_point"] is None
+    assert var[2]["verdict"] == "neither"
+    cls = ch["classification"]
+    assert cls["samples"] == 20000 and [x["interface"] for x in cls["interfaces"]] == [1, 2]
+    assert cls["joint"][0]["classes"] == ["++", "+-", "-+", "--"]
+    text = (out / "reproduction.md").read_text()
+    head, _ = text.split("## Beyond the paper")
+    assert "## A three-link chain (beyond the paper)" in head  # printed by the CLI too
+    assert "| gamma_21 | E1/E2 | 2.55555556 | finite |" in head
+    assert "sign-vector accuracy" in head
+
+
+def test_chain_config_is_the_shipped_arm():
+    from pathlib import Path
+
+    from ecd_opt.config.core import load_config
+    from ecd_opt.reproduce_chain import three_link_config
+
+    shipped = Path(__file__).resolve().parent.parent / "examples" / "three_link.toml"
+    cfg = three_link_config()
+    assert cfg.arm == load_config(shipped).arm and cfg.n_links == 3
+    assert cfg.task.joint_endpoints(cfg.arm)[0].shape == (3,)

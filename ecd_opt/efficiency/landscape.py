@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._repr import RoundedRepr
 from .instance import Candidate, SolveInstance
 from .local import LocalSolves
 from .verification import VerificationReport
@@ -40,8 +41,8 @@ T_RTOL = 1e-3
 C_ATOL = 1e-3
 
 
-@dataclass(frozen=True)
-class LocalOptimum:
+@dataclass(frozen=True, repr=False)
+class LocalOptimum(RoundedRepr):
     """One distinct local optimum of the efficiency NLP (fine-grid figures).
 
     Attributes
@@ -64,6 +65,8 @@ class LocalOptimum:
         Indices of the starts that reached it.
     z : ndarray
         Free coefficients [rad] of its best start.
+    failures : tuple of str
+        The fine-grid checks it failed (empty when verified).
     """
 
     eta: float
@@ -79,6 +82,7 @@ class LocalOptimum:
     verified: bool
     starts: tuple[int, ...]
     z: NDArray[np.float64]
+    failures: tuple[str, ...] = ()
 
     @classmethod
     def from_report(cls, rep: VerificationReport, z: NDArray[np.float64], T: float,
@@ -90,7 +94,7 @@ class LocalOptimum:
             E2_avg=e.E2_avg, energy_ratio=e.E1_avg / e.E2_avg, count=len(starts),
             elbow_flip=bool(rep.q_range[1][0] < 0.0 < rep.q_range[1][1]),
             tau_peak=rep.max_abs_tau, verified=rep.passed, starts=starts,
-            z=np.asarray(z, float))
+            z=np.asarray(z, float), failures=rep.failures)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (without ``z``)."""
@@ -98,7 +102,8 @@ class LocalOptimum:
                 "phi12_avg": self.phi12_avg, "E1_avg": self.E1_avg, "E2_avg": self.E2_avg,
                 "energy_ratio": self.energy_ratio, "count": self.count,
                 "elbow_flip": self.elbow_flip, "tau_peak": list(self.tau_peak),
-                "verified": self.verified, "starts": list(self.starts)}
+                "verified": self.verified, "starts": list(self.starts),
+                "failures": list(self.failures)}
 
 
 def cluster(c: Sequence[NDArray[np.float64]], T: Sequence[float], score: Sequence[float],

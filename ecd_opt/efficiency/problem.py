@@ -50,6 +50,7 @@ the motion onto ``phi12_avg = 0``) or make the problem infeasible.
 from __future__ import annotations
 
 import dataclasses
+import os
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -61,7 +62,13 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _validate as v
 from .._cache import cached
 from ..batch import ScreenEvaluator
-from ..config.core import BASE_HARMONICS, DEFAULT_POINTS, Config, require_two_links
+from ..config.core import (
+    BASE_HARMONICS,
+    DEFAULT_POINTS,
+    Config,
+    require_two_links,
+    resolve_config,
+)
 from ..config.solve import SCREENS
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
@@ -218,7 +225,8 @@ class EfficiencyProblem:
         codesign = config.springs.mode == "codesign"
         nlps = NlpLevels(model=model, averages=ev.averages, harmonics=config.fourier.harmonics,
                          tb_fraction=config.task.tb_fraction, ipopt_options=opts,
-                         codesign=codesign, build_rows=limit_rows(config))
+                         codesign=codesign, build_rows=limit_rows(config),
+                         booking=config.ecd)
         prob = cls(config=config, model=model, evaluator=ev, ipopt_options=opts,
                    screener=ScreenEvaluator.from_averages(ev.averages, springs=codesign),
                    nlps=nlps, lower=lower)
@@ -269,10 +277,12 @@ class EfficiencyProblem:
         base = self.config
         if (config.fourier != base.fourier or config.quadrature != base.quadrature
                 or config.task.tb_fraction != base.task.tb_fraction
-                or (config.springs.mode == "codesign") != self.codesign):
+                or (config.springs.mode == "codesign") != self.codesign
+                or config.ecd != base.ecd):
             raise InputError(
-                "config: fourier.harmonics, quadrature.points, task.tb_fraction and whether "
-                "springs are co-designed must match the ones the EfficiencyProblem was built with"
+                "config: fourier.harmonics, quadrature.points, task.tb_fraction, whether "
+                "springs are co-designed and the [ecd] booking must match the ones the "
+                "EfficiencyProblem was built with"
             )
         top = base.solve.max_refinements
         if config.solve.max_refinements > top:
@@ -374,7 +384,7 @@ class EfficiencyProblem:
         """
         cfg = self._config_for(config)
         st = cfg.solve
-        gamma = v.positive("gamma", gamma)
+        gamma = _weight(gamma)
         plan = self._plan(cfg, starts=starts, seed=seed, initial=initial, screen=screen,
                           workers=workers)
         base = v.integer("level", level, 0, st.max_refinements)
@@ -430,7 +440,7 @@ class EfficiencyProblem:
         EfficiencyResult
         """
         cfg = self._config_for(config)
-        gamma = v.positive("gamma", gamma)
+        gamma = _weight(gamma)
         plan = self._plan(cfg, starts=0, seed=seed, initial=initial, screen=None, workers=None)
         inst = SolveInstance.make(self.nlps, self.evaluator, cfg, gamma, low.ecd, None)
         return self._continued(inst, low, plan, strict)
@@ -620,12 +630,13 @@ def shared_problem(config: Config) -> EfficiencyProblem:
 
 
 def solve_efficiency(
-    config: Config | None = None,
+    config: Config | str | os.PathLike[str] | None = None,
     gamma: float | None = None,
     *,
     ecd: bool = True,
     model: ArmModel | None = None,
     strict: bool = False,
+    **overrides: Any,
 ) -> EfficiencyResult:
     """Build the problem and solve it once (the common case in a few lines).
 
@@ -638,8 +649,8 @@ def solve_efficiency(
 
     Parameters
     ----------
-    config : Config, optional
-        The run (default: the embedded one).
+    config : Config, path-like or None
+        The run: a config, a TOML file, or ``None`` for the embedded one.
     gamma : float, optional
         Second-law weight [-] (default ``config.solve.gamma``, else computed).
     ecd : bool
@@ -648,16 +659,29 @@ def solve_efficiency(
         Reuse a built model.
     strict : bool
         Raise :class:`SolverError` on failure.
+    **overrides
+        Keys of ``[solve]`` for this run, as ``ecd-opt solve``'s options set them:
+        ``starts``, ``seed``, ``T_min``, ``T_max``, ``tau_max``, ``speed_max``,
+        ``q_min``, ``q_max``, ``phi_min`` ... (validated like the file; an unknown
+        key raises :class:`~ecd_opt.errors.InputError` naming the closest one).
 
     Returns
     -------
     EfficiencyResult
         The verified optimum (check ``success``).
     """
-    config = Config() if config is None else config
+    config = resolve_config(config, **overrides)
     check_efficiency_task(config)
     model = build_arm_model() if model is None else model
-    g = config.solve.gamma if gamma is None else v.positive("gamma", gamma)
+    g = config.solve.gamma if gamma is None else _weight(gamma)
     if g is None:
         g = solve_gamma(config, model=model, strict=strict).gamma_21
     return EfficiencyProblem.build(config, model=model).solve(g, ecd=ecd, strict=strict)
+
+
+def _weight(gamma: float) -> float:
+    """The second-law weight: positive and finite, or ``inf`` (an unbounded ``gamma_21``,
+    :mod:`ecd_opt.booking`: the second-law row is then vacuous and dropped)."""
+    if isinstance(gamma, (int, float)) and gamma == float("inf"):
+        return float("inf")
+    return v.positive("gamma", gamma)

@@ -41,9 +41,14 @@ __all__ = ["price_of_second_law", "binding_rows", "pair_tolerance", "ECD_ROWS"]
 ECD_ROWS: tuple[str, ...] = ("ecd_class", "second_law")
 
 
+def _get(r: Any, name: str, default: float = float("nan")) -> float:
+    """A figure of a result (``default`` where a partial result, e.g. a stand-in, lacks it)."""
+    return float(getattr(r, name, default))
+
+
 def pair_tolerance(with_ecd: EfficiencyResult) -> EtaTolerance:
     """The statement tolerance of a pair: of the ECD optimum's ``[solve]`` settings."""
-    cfg = with_ecd.config
+    cfg = getattr(with_ecd, "config", None)
     return eta_tolerance(cfg.solve if cfg is not None else SolveSettings())
 
 
@@ -69,12 +74,12 @@ def price_of_second_law(with_ecd: EfficiencyResult, without_ecd: EfficiencyResul
         sentence the job prints (module notes).
     """
     def row(r: EfficiencyResult) -> dict[str, Any]:
-        return {"success": r.success, "eta": r.eta, "T": r.T, "phi12_avg": r.phi12_avg,
-                "energy_ratio": r.energy_ratio, "E_in": r.E_in}
+        return {"success": r.success, **{k: _get(r, k) for k in
+                                          ("eta", "T", "phi12_avg", "energy_ratio", "E_in")}}
 
     tol = pair_tolerance(with_ecd) if tolerance is None else tolerance
     both = with_ecd.success and without_ecd.success
-    d_eta = without_ecd.eta - with_ecd.eta if both else float("nan")
+    d_eta = _get(without_ecd, "eta") - _get(with_ecd, "eta") if both else float("nan")
     bound = tol.bound(with_ecd.eta, without_ecd.eta) if both else float("nan")
     if not both:
         measurable, text = None, ("not available (an optimum is not verified; result.json "
@@ -122,16 +127,17 @@ def binding_rows(with_ecd: EfficiencyResult, without_ecd: EfficiencyResult, *,
     both = a.success and b.success
     measurable = both and tol.above(b.eta, a.eta)
     tol_lam = tol.tol
-    violation = {"ecd_class": a.phi_min - b.phi12_avg if b.success else float("nan"),
-                 "second_law": b.second_law if b.success else float("nan")}
-    scale = {"ecd_class": AVG_ATOL,
-             "second_law": AVG_ATOL * max(1.0, abs(b.E1_avg) + abs(b.E2_avg))}
+    violation = {"ecd_class": _get(a, "phi_min") - _get(b, "phi12_avg") if b.success
+                 else float("nan"), "second_law": _get(b, "second_law") if b.success
+                 else float("nan")}
+    e_scale = abs(_get(b, "E1_avg", 0.0)) + abs(_get(b, "E2_avg", 0.0))
+    scale = {"ecd_class": AVG_ATOL, "second_law": AVG_ATOL * max(1.0, e_scale)}
     out: dict[str, dict[str, Any]] = {}
     for name in ECD_ROWS:
-        active = bool(a.success and a.ecd and a.active.get(name, False))
-        lam = float(a.multipliers.get(name, 0.0))
+        active = bool(a.success and getattr(a, "ecd", True) and a.active.get(name, False))
+        lam = float(getattr(a, "multipliers", {}).get(name, 0.0))
         shapes = abs(lam) > tol_lam or violation[name] > scale[name]
-        met_sym = bool(active and symmetric and name == "ecd_class" and a.phi_min == 0.0)
+        met_sym = bool(active and symmetric and name == "ecd_class" and _get(a, "phi_min") == 0)
         out[name] = {"active": active, "binds": bool(active and measurable and shapes),
                      "multiplier": lam, "relaxed_violation": float(violation[name]),
                      "met_by_symmetry": met_sym}
