@@ -351,11 +351,24 @@ def cumulative_input_energy(t: ArrayLike, power: ArrayLike, *, regen: float = 0.
 
 def input_energy_of(series: Mapping[str, Any], *, power_key: str = "joint_power",
                     regen: float = 0.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The times [s] (M + 1,) and running input energy [J] (M + 1,) that ``input_energy`` draws.
+    """The times [s] and running input energy [J] that ``input_energy`` draws.
 
-    The series' ``input_energy`` when it has one (the drive's own input power,
-    integrated exactly: its last value is the solve's ``E_in``), else
-    :func:`cumulative_input_energy` of ``series[power_key]``.
+    Parameters
+    ----------
+    series : mapping
+        Fine-grid series (``t``, and ``input_energy`` or ``power_key``).
+    power_key : str
+        Without ``input_energy``: the power rows integrated.
+    regen : float
+        Without ``input_energy``: the regeneration share ``rho``.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(t, E)``, each ``(M + 1,)``: the samples and ``T``; the series'
+        ``input_energy`` when it has one (the drive's own input power,
+        integrated exactly: its last value is the solve's ``E_in``), else
+        :func:`cumulative_input_energy` of ``series[power_key]``.
     """
     t = np.asarray(series["t"], dtype=float)
     tt = np.r_[t, t[-1] + (t[1] - t[0])]
