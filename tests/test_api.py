@@ -92,9 +92,14 @@ def test_reprs_round_floats_as_the_summary_does():
 
 
 def test_job_plot_overlays_the_optimum_without_ecd(default_job):
-    figs = default_job.plot(names=("path", "landscape"))
-    assert set(figs) == {"path", "landscape"}
-    labels = [ln.get_label() for ln in figs["path"].axes[0].get_lines()]
-    assert any("without ECD" in lb for lb in labels), labels
-    with pytest.raises(TypeError):
-        default_job.plot(ax=object())
+    import matplotlib.pyplot as plt
+
+    try:
+        figs = default_job.plot(names=("path", "landscape"))
+        assert set(figs) == {"path", "landscape"}
+        labels = [ln.get_label() for ln in figs["path"].axes[0].get_lines()]
+        assert any("without ECD" in lb for lb in labels), labels
+        with pytest.raises(TypeError):
+            default_job.plot(ax=object())
+    finally:
+        plt.close("all")
