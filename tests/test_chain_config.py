@@ -226,10 +226,11 @@ def test_gamma_problem_solve_refuses_a_chain(chain3):
         problem.solve(chain3.arm)
 
 
-@pytest.mark.parametrize("command", ["solve", "classify", "reproduce", "sweep"])
+@pytest.mark.parametrize("command", ["solve", "reproduce", "sweep"])
 def test_every_command_refuses_a_chain_with_exit_2(command, tmp_path, capsys):
-    """Every command but ``evaluate`` (tests/test_chain_figures.py), ``gamma`` and
-    ``variation`` (tests/test_chain_gamma.py, test_chain_variation.py) refuses."""
+    """Every command but ``evaluate`` (tests/test_chain_figures.py), ``gamma``,
+    ``variation`` and ``classify`` (tests/test_chain_gamma.py, test_chain_variation.py,
+    test_chain_classify.py) refuses."""
     from ecd_opt.cli.main import main
 
     rows = ", ".join("{ " + ", ".join(f"{k} = {x!r}" for k, x in link.items()) + " }"
@@ -237,7 +238,7 @@ def test_every_command_refuses_a_chain_with_exit_2(command, tmp_path, capsys):
     toml = tmp_path / "c.toml"
     toml.write_text(f"[arm]\nlinks = [{rows}]\n")
     args = [command, "--config", str(toml)]
-    if command in ("solve", "classify", "reproduce", "sweep"):
+    if command in ("solve", "reproduce", "sweep"):
         args += ["--out", str(tmp_path / "out")]
     assert main(args) == 2
     err = capsys.readouterr().err
