@@ -44,6 +44,7 @@ def test_classify_writes_everything_and_prints_json(tmp_path, vm_config, capsys)
     assert json.loads((out / "model.json").read_text())["model"] == "qda"
 
 
+@pytest.mark.slow  # a whole job (about 10 s alone): the long suite
 def test_classify_compiled_text_output(tmp_path, capsys):
     code = main(["classify", "--samples", "2000", "--model", "logistic",
                  "--out", str(tmp_path / "r")])

@@ -63,6 +63,7 @@ def test_solve_progress_lines(solved):
     assert any("verified on the fine grid" in x for x in lines)
 
 
+@pytest.mark.slow  # a whole job (about 10 s alone): the long suite
 def test_quiet_solve_prints_no_progress(tmp_path, capsys):
     cfg = tmp_path / "c.toml"
     cfg.write_text("[solve]\nstarts = 1\ngamma = 2.5\n")

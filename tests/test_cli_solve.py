@@ -34,6 +34,7 @@ def test_solve_default_json(tmp_path, capsys):
     assert not (out / "cycle.gif").exists()
 
 
+@pytest.mark.slow  # a whole job (about 10 s alone): the long suite
 def test_solve_table_and_figures(tmp_path, capsys):
     out = tmp_path / "res"
     cfg = write(tmp_path, "[solve]\nstarts = 1\ngamma = 2.5\n")

@@ -371,6 +371,7 @@ def test_bad_limits_screen_workers_exit_2_nothing_written(tmp_path, capsys, toml
     assert not out.exists()
 
 
+@pytest.mark.slow  # a whole job (about 10 s alone): the long suite
 def test_result_json_lists_local_optima(tmp_path, capsys):
     cfg = tmp_path / "c.toml"
     cfg.write_text("[solve]\nstarts = 1\ngamma = 2.5\nscreen_budget = 300\npolish = 1\n")

@@ -211,6 +211,7 @@ def _manifest_matches(folder: Path) -> None:
         assert hashlib.sha256((folder / name).read_bytes()).hexdigest() == digest
 
 
+@pytest.mark.slow  # a whole job (about 10 s alone): the long suite
 def test_earlier_run_is_replaced_not_mixed(tmp_path, capsys):
     # an earlier run: files its manifest lists (this one had figures, the new one has none)
     import hashlib

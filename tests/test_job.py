@@ -110,6 +110,7 @@ def test_figures_and_gif(outdir):
     assert total / 1000 == pytest.approx(float(data["T"]), rel=0.02)
 
 
+@pytest.mark.slow  # a whole job (about 10 s alone): the long suite
 def test_side_process_writes_the_same_figures(outdir, job, tmp_path):
     """The cycle figures drawn in a second process are the serial ones, byte for byte."""
     out = tmp_path / "side"
@@ -122,6 +123,7 @@ def test_side_process_writes_the_same_figures(outdir, job, tmp_path):
         b"", (outdir / "cycle.html").read_bytes())
 
 
+@pytest.mark.slow  # a whole job (about 10 s alone): the long suite
 def test_given_gamma_skips_gamma_solve(model):
     cfg = Config.from_dict({"solve": {"gamma": 3.0, "starts": 1}})
     res = run_job(cfg, model=model, periods=0)  # no eta_T stage: this is about gamma

@@ -89,6 +89,7 @@ def test_cross_seeding_skips_ties(default_job):
         assert default_job.stats["cross_seed_rounds"] == (1 if ecd_binds(a) else 0)
 
 
+@pytest.mark.slow  # a whole job (about 10 s alone): the long suite
 def test_eta_along_period_follow_matches_and_is_cheaper(model, monkeypatch):
     """Following the optimum on its nodes: every period verified, the optimum's own period
     is the optimum, no period above it (beyond the check tolerance), fewer Ipopt solves
