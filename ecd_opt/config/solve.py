@@ -25,10 +25,13 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .. import _validate as v
 from ..errors import InputError
 
-__all__ = ["SolveSettings", "SCREENS"]
+__all__ = ["SolveSettings", "SCREENS", "FREE"]
 
 #: global phases before Ipopt: differential evolution, random screening, none
 SCREENS: tuple[str, ...] = ("de", "random", "none")
@@ -36,6 +39,46 @@ SCREENS: tuple[str, ...] = ("de", "random", "none")
 
 def _positions(name: str, value: Any) -> tuple[float, ...] | None:
     return None if value is None else v.per_joint(name, value)
+
+#: the ``phi_min`` entry of an interface left unconstrained (chains of 3 links or more)
+FREE = "free"
+
+
+def _class_entry(name: str, value: Any) -> float | str:
+    if isinstance(value, str):
+        if value == FREE:
+            return FREE
+        raise InputError(f'{name} must be a number in [0, {LIMIT_MAX:g}] or "{FREE}", '
+                         f"got {value!r}")
+    return v.nonnegative(name, value, LIMIT_MAX)
+
+
+def _class_bounds(value: Any) -> float | str | tuple[float | str, ...]:
+    """``solve.phi_min`` validated: a number, ``"free"`` or a list of them (one per interface)."""
+    if isinstance(value, (list, tuple)):
+        if not 1 <= len(value) <= 5:
+            raise InputError("solve.phi_min must be a number, \"free\" or a list of 1 to 5 "
+                             f"entries (one per interface), got {len(value)} entries")
+        return tuple(_class_entry(f"solve.phi_min[{i}]", x) for i, x in enumerate(value))
+    return _class_entry("solve.phi_min", value)
+
+
+def _class_bounds_for(value: float | str | tuple[float | str, ...], n: int
+                      ) -> float | str | tuple[float | str, ...]:
+    """``phi_min`` for ``n`` links: a number for two links (the two-link form), else as given,
+    a list checked to have ``n - 1`` entries."""
+    if isinstance(value, tuple) and len(value) != n - 1:
+        raise InputError(f"solve.phi_min must have one entry per interface, n - 1 = {n - 1} "
+                         f"for {n} links, got {len(value)}; or give one number for all")
+    if n == 2:
+        x = value[0] if isinstance(value, tuple) else value
+        if x == FREE:
+            raise InputError('solve.phi_min = "free" needs a chain of 3 to 6 links (the two-link '
+                             "arm has one interface: solve without ECD to leave it free); "
+                             f"allowed: a number in [0, {LIMIT_MAX:g}]")
+        return float(x)
+    return value
+
 
 #: largest torque [N m] / speed [rad/s] limit, class bound [W] and gamma [-] accepted
 LIMIT_MAX = 1e9
@@ -68,8 +111,12 @@ class SolveSettings:
         geometrically over ``[T_min, T_max]``.
     seed : int
         Seed of the random ``z`` starts (>= 0).
-    phi_min : float
-        ECD class bound ``phi12_avg >= phi_min`` [W], in ``[0, 1e9]``.
+    phi_min : float, "free" or sequence of them
+        ECD class bound ``phi12_avg >= phi_min`` [W], in ``[0, 1e9]``. A chain of ``n``
+        links has ``n - 1`` interfaces and one row ``phi_{i,i+1}_avg >= phi_min_i``
+        each: one number for all of them, or a list of ``n - 1`` entries, each a
+        number in ``[0, 1e9]`` or ``"free"`` (that interface unconstrained; a chain
+        only). See :meth:`interface_bounds`.
     gamma : float or None
         Second-law weight [-], in ``(0, 1e9]``; ``None`` (key absent) means
         the computed ``gamma_21``.
@@ -121,7 +168,7 @@ class SolveSettings:
     z_max: float = 1.5
     starts: int = 4
     seed: int = 0
-    phi_min: float = 0.0
+    phi_min: float | str | tuple[float | str, ...] = 0.0
     gamma: float | None = None
     tau_max: tuple[float, ...] | None = None
     speed_max: tuple[float, ...] | None = None
@@ -150,8 +197,7 @@ class SolveSettings:
                                                                   v.COEFFICIENT_MAX))
         object.__setattr__(self, "starts", v.integer("solve.starts", self.starts, 1, 1000))
         object.__setattr__(self, "seed", v.integer("solve.seed", self.seed, 0))
-        object.__setattr__(self, "phi_min", v.nonnegative("solve.phi_min", self.phi_min,
-                                                                        LIMIT_MAX))
+        object.__setattr__(self, "phi_min", _class_bounds(self.phi_min))
         if self.gamma is not None:
             object.__setattr__(self, "gamma", v.positive("solve.gamma", self.gamma, LIMIT_MAX))
         object.__setattr__(self, "tau_max", _limits("solve.tau_max", self.tau_max))
@@ -202,12 +248,21 @@ class SolveSettings:
         """These settings with the per-joint limits for ``n`` joints (one value for all joints,
         or one per joint)."""
         names = ("tau_max", "speed_max", "q_min", "q_max")
+        phi = _class_bounds_for(self.phi_min, n)
+        if phi != self.phi_min:
+            return dataclasses.replace(self, phi_min=phi).for_joints(n)
         if all(getattr(self, k) is None or len(getattr(self, k)) == n for k in names):
             return self
         fitted: dict[str, Any] = {k: None if getattr(self, k) is None else
                                   v.fit_joints(f"solve.{k}", getattr(self, k), n)
                                   for k in names}
         return dataclasses.replace(self, **fitted)
+
+    def interface_bounds(self, n_links: int) -> NDArray[np.float64]:
+        """Lower bounds [W] of the ``n_links - 1`` interface averages (``-inf``: ``"free"``)."""
+        phi = _class_bounds_for(self.phi_min, n_links)
+        entries = phi if isinstance(phi, tuple) else (phi,) * (n_links - 1)
+        return np.array([-np.inf if x == FREE else float(x) for x in entries])
 
     @property
     def screen_half_width(self) -> float:

@@ -100,6 +100,10 @@ class EpigraphNlp:
         and speeds at the nodes (``2 x N`` each), for the inner spring solve.
     inner : InnerSpringSolver or None
         The exact best spring of a fixed motion (with springs only).
+    n_links : int
+        Joints ``n``: 2 here; a chain's NLP
+        (:mod:`ecd_opt.efficiency._chain_epigraph`) has ``n N`` slacks and its
+        ``node_powers`` gives the ``n x N`` bus rows themselves.
     averages : casadi.Function
         ``(x, par) -> (E_in, phi12_avg, E1_avg, E2_avg, second_law)`` at the
         nodes, for reporting and tests.
@@ -114,6 +118,7 @@ class EpigraphNlp:
     springs: bool = False
     node_motion: ca.Function | None = None
     inner: InnerSpringSolver | None = None
+    n_links: int = 2
 
     def best_spring(self, z: NDArray[np.float64], T: float, par: NDArray[np.float64],
                     k_max: Any, rest_range: Any) -> InnerSpringResult | None:
@@ -134,7 +139,7 @@ class EpigraphNlp:
     @property
     def nx(self) -> int:
         """Length of ``x = (z, T, s)`` (plus ``sp`` with springs)."""
-        return self.n_free + 1 + 2 * self.points + (N_SPRING if self.springs else 0)
+        return self.n_free + 1 + self.n_links * self.points + (N_SPRING if self.springs else 0)
 
     @property
     def ng(self) -> int:
@@ -145,6 +150,8 @@ class EpigraphNlp:
                     margin: float = 1e-3) -> NDArray[np.float64]:
         """Feasible slacks ``s = max(P, 0) + margin`` for a start ``(z, T)``."""
         P = np.asarray(self.node_powers(z, T, par))
+        if self.n_links != 2:  # a chain's node_powers are its bus rows
+            return np.maximum(P, 0.0).T.ravel() + margin
         beta = par[_drive_offset() + DRIVE_INDEX["bus"].start]
         rows = np.vstack([P[0] + beta * P[1], (1 - beta) * P[1]])
         return np.maximum(rows, 0.0).T.ravel() + margin
@@ -153,7 +160,7 @@ class EpigraphNlp:
                                                       NDArray[np.float64]]:
         """``(z, T, s)`` of a decision vector."""
         nf = self.n_free
-        return x[:nf], float(x[nf]), x[nf + 1:nf + 1 + 2 * self.points]
+        return x[:nf], float(x[nf]), x[nf + 1:nf + 1 + self.n_links * self.points]
 
     def spring_of(self, x: NDArray[np.float64]) -> NDArray[np.float64] | None:
         """``(k1, k2, kq1, kq2)`` of a decision vector, ``None`` without springs."""

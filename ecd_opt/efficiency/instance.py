@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from .. import _validate as v
 from .._nlp import NlpOutcome
 from ..config.core import Config
+from ..config.drive import drive_layout
 from ..errors import InputError
 from ..evaluate import Evaluator
 from ._epigraph import EpigraphNlp, with_spring
@@ -41,7 +42,7 @@ from .springs import spring_bounds
 from .verification import VerificationReport, verify_solution
 
 __all__ = ["Candidate", "SolveInstance", "check_efficiency_task", "position_bounds",
-           "parameters", "box"]
+           "parameters", "box", "class_bounds"]
 
 
 def check_efficiency_task(config: Config) -> float:
@@ -70,7 +71,7 @@ def check_efficiency_task(config: Config) -> float:
     lo, hi = position_bounds(config)
     qA, qB = config.task.joint_endpoints(config.arm)
     for name, q in (("A", qA), ("B", qB)):
-        for i in range(2):
+        for i in range(config.n_links):
             if not lo[i] <= q[i] <= hi[i]:
                 raise InputError(
                     f"solve.q_min / solve.q_max / solve.keep_elbow: task.{name} needs "
@@ -80,14 +81,20 @@ def check_efficiency_task(config: Config) -> float:
 
 
 def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Lower and upper bounds [rad] of ``q1``, ``q2`` at every node (``-inf``/``inf``: none).
+    """Lower and upper bounds [rad] of ``q1 .. qn`` at every node (``-inf``/``inf``: none).
 
-    ``solve.q_min``/``q_max`` intersected with the elbow branch of
-    ``solve.keep_elbow`` (``elbow * q2 >= solve.elbow_margin``).
+    ``solve.q_min``/``q_max`` intersected, for two links, with the elbow branch of
+    ``solve.keep_elbow`` (``elbow * q2 >= solve.elbow_margin``; an input error for a
+    chain).
     """
     st = config.solve
-    lo = np.full(2, -np.inf) if st.q_min is None else np.array(st.q_min, float)
-    hi = np.full(2, np.inf) if st.q_max is None else np.array(st.q_max, float)
+    n = config.n_links
+    lo = np.full(n, -np.inf) if st.q_min is None else np.array(st.q_min, float)
+    hi = np.full(n, np.inf) if st.q_max is None else np.array(st.q_max, float)
+    if st.keep_elbow and n != 2:
+        raise InputError(f"solve.keep_elbow: the elbow branch is kept for the two-link arm "
+                         f"only, this arm has {n} links; bound the joints with solve.q_min / "
+                         "solve.q_max instead (allowed: keep_elbow = false)")
     if st.keep_elbow:
         if config.task.elbow > 0:
             lo[1] = max(lo[1], st.elbow_margin)
@@ -97,9 +104,22 @@ def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.flo
 
 
 def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
-    """The NLP parameter vector ``(qAB, F, p, drive, rest_lo, rest_hi, gamma, W_scale)``."""
+    """The NLP parameter vector ``(qAB, F, p, drive, rest_lo, rest_hi, gamma, W_scale)``.
+
+    A chain's has no ``rest_lo``, ``rest_hi``
+    (:func:`~ecd_opt.efficiency._chain_epigraph.chain_layout`).
+    """
     W_out = check_efficiency_task(config)
     qA, qB = config.task.joint_endpoints(config.arm)
+    n = config.n_links
+    if n != 2:
+        drive = config.drive.to_vector(config.springs.fixed_vector(n))
+        if config.drive.model == "mechanical":
+            idx = drive_layout(n)[0]
+            drive[idx["R"]] = 0.0  # no copper loss and no regeneration: P = tau dq
+            drive[idx["regen"]] = 0.0
+        return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
+                               [gamma, W_out]])
     drive = config.drive.to_vector(config.springs.fixed_vector())
     if config.drive.model == "mechanical":
         drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
@@ -107,6 +127,13 @@ def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
     rr = np.asarray(config.springs.rest_range or ((0.0, 0.0), (0.0, 0.0)), float)
     return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
                            rr[:, 0], rr[:, 1], [gamma, W_out]])
+
+
+def class_bounds(config: Config) -> Any:
+    """The ECD class bound(s): ``solve.phi_min`` [W] for two links; for a chain the ``n - 1``
+    interface bounds (``-inf`` for a ``"free"`` interface)."""
+    st = config.solve
+    return st.phi_min if config.n_links == 2 else st.interface_bounds(config.n_links)
 
 
 def box(config: Config, names: Sequence[str], fixed: Mapping[str, float] | None = None
@@ -195,7 +222,8 @@ class SolveInstance:
              ecd: bool, fixed: Mapping[str, float] | None = None) -> SolveInstance:
         """The instance of ``config`` (parameters, joint end points, box with ``fixed``)."""
         par = parameters(config, gamma)
-        ev = dataclasses.replace(evaluator, config=config, qA=par[0:2], qB=par[2:4])
+        n = config.n_links
+        ev = dataclasses.replace(evaluator, config=config, qA=par[0:n], qB=par[n:2 * n])
         lo, hi = box(config, evaluator.averages.bmap.free_names(), fixed)
         return cls(levels=levels, evaluator=ev, config=config, gamma=gamma, ecd=ecd, par=par,
                    lo=lo, hi=hi)
@@ -214,8 +242,9 @@ class SolveInstance:
         cfg = self.config
         st = cfg.solve
         N = nlp.points
-        lbx = np.concatenate([self.lo, np.zeros(2 * N)])
-        ubx = np.concatenate([self.hi, np.full(2 * N, np.inf)])
+        n_s = nlp.n_links * N
+        lbx = np.concatenate([self.lo, np.zeros(n_s)])
+        ubx = np.concatenate([self.hi, np.full(n_s, np.inf)])
         if nlp.springs:  # co-design: (k, k q0) within their bounds
             sp_lo, sp_hi = spring_bounds(cfg)
             lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
@@ -223,7 +252,8 @@ class SolveInstance:
         ubg = np.full(nlp.ng, np.inf)
         lbg[nlp.rows["epigraph"]] = 0.0
         if self.ecd:
-            lbg[nlp.rows["ecd_class"]] = st.phi_min
+            lbg[nlp.rows["ecd_class"]] = (st.phi_min if nlp.n_links == 2
+                                          else st.interface_bounds(nlp.n_links))
             ubg[nlp.rows["second_law"]] = 0.0
         missing = limit_rows(cfg) - set(nlp.rows)
         if missing:
@@ -272,7 +302,7 @@ class SolveInstance:
         q_lo, q_hi = position_bounds(self.config)
         ev = self.evaluator
         return verify_solution(ev, ev.trajectory(z, T), eta_nodes=eta_nodes, ecd=self.ecd,
-                               phi_min=st.phi_min, gamma=self.gamma, tau_max=st.tau_max,
+                               phi_min=class_bounds(self.config), gamma=self.gamma, tau_max=st.tau_max,
                                speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
                                eta_rtol=st.eta_rtol, spring=nlp.spring_of(o.x))
 

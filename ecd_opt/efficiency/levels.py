@@ -26,7 +26,8 @@ import numpy as np
 
 from ..averages import CycleAverages, build_cycle_averages
 from ..config.core import Config
-from ..model import ArmModel
+from ..model import Model
+from ._chain_epigraph import build_chain_epigraph_nlp
 from ._epigraph import EpigraphNlp, build_epigraph_nlp
 
 __all__ = ["NlpLevels", "limit_rows"]
@@ -57,8 +58,9 @@ class NlpLevels:
 
     Attributes
     ----------
-    model : ArmModel
-        The arm's Functions.
+    model : ArmModel or ChainModel
+        The arm's Functions (a chain's NLPs are those of
+        :mod:`ecd_opt.efficiency._chain_epigraph`).
     averages : CycleAverages
         The base nodes' Functions (level 0).
     harmonics : int
@@ -73,7 +75,7 @@ class NlpLevels:
         The rows of the build config (:attr:`base`).
     """
 
-    model: ArmModel
+    model: Model
     averages: CycleAverages
     harmonics: int
     tb_fraction: float
@@ -104,8 +106,11 @@ class NlpLevels:
             logger.info("building the efficiency NLP at N = %d nodes", points)
             avg = build_cycle_averages(self.model, harmonics=self.harmonics, points=points,
                                        tb_fraction=self.tb_fraction)
-        nlp = build_epigraph_nlp(avg, ipopt_options=opts, springs=self.codesign,
-                                 families=rows)
+        if self.model.n_links != 2:
+            nlp = build_chain_epigraph_nlp(avg, ipopt_options=opts, families=rows)
+        else:
+            nlp = build_epigraph_nlp(avg, ipopt_options=opts, springs=self.codesign,
+                                     families=rows)
         self._nlps[key] = nlp
         return nlp
 

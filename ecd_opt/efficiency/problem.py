@@ -61,18 +61,20 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _validate as v
 from .._cache import cached
 from ..batch import ScreenEvaluator
-from ..config.core import BASE_HARMONICS, DEFAULT_POINTS, Config, require_two_links
+from ..config.core import BASE_HARMONICS, DEFAULT_POINTS, Config
 from ..config.solve import SCREENS
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
+from ..chain_gamma import solve_chain_gamma
 from ..gamma import solve_gamma
-from ..model import ArmModel, build_arm_model, shared_arm_model
+from ..model import ArmModel, Model, build_model, shared_model
 from ..status import SolveStatus
 from ._epigraph import EpigraphNlp
 from .instance import (
     Candidate,
     SolveInstance,
     check_efficiency_task,
+    class_bounds,
     parameters,
     position_bounds,
 )
@@ -88,7 +90,7 @@ from .verification import verify_solution
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "WarmStart", "solve_efficiency",
            "check_efficiency_task", "position_bounds", "limit_rows", "next_level",
            "pad_harmonics", "efficiency_key", "shared_problem", "BASE_HARMONICS",
-           "MANY_HARMONICS_OPTIONS"]
+           "MANY_HARMONICS_OPTIONS", "check_chain_features", "default_gamma"]
 
 #: Ipopt options of the NLPs with more than :data:`BASE_HARMONICS` harmonics: every node row
 #: depends on every coefficient, and MUMPS's default pivot threshold (1e-6) then costs twice
@@ -151,7 +153,7 @@ class EfficiencyProblem:
     """
 
     config: Config
-    model: ArmModel
+    model: Model
     evaluator: Evaluator
     ipopt_options: dict[str, Any]
     screener: ScreenEvaluator = field(repr=False)
@@ -163,7 +165,7 @@ class EfficiencyProblem:
         cls,
         config: Config | None = None,
         *,
-        model: ArmModel | None = None,
+        model: Model | None = None,
         ipopt_options: Mapping[str, Any] | None = None,
         chain: bool = True,
     ) -> EfficiencyProblem:
@@ -196,7 +198,7 @@ class EfficiencyProblem:
             option.
         """
         config = Config() if config is None else config
-        require_two_links(config, "EfficiencyProblem.build")
+        check_chain_features(config)
         check_efficiency_task(config)
         st = config.solve
         if st.fine_factor < 2 ** (st.max_refinements + 1):
@@ -205,7 +207,7 @@ class EfficiencyProblem:
                 f"{2 ** (st.max_refinements + 1)} so the fine grid stays finer than the "
                 f"refined nodes, got {st.fine_factor}"
             )
-        model = build_arm_model() if model is None else model
+        model = build_model(config.n_links) if model is None else model
         ev = Evaluator.from_config(config, model=model, fine_factor=st.fine_factor)
         opts: dict[str, Any] = {"tol": st.tol, "max_iter": st.max_iter,
                                 "mu_strategy": "adaptive"}
@@ -529,7 +531,7 @@ class EfficiencyProblem:
         ev = dataclasses.replace(self.evaluator, config=cfg, qA=qA, qB=qB)
         q_lo, q_hi = position_bounds(cfg)
         rep = verify_solution(ev, result.trajectory, eta_nodes=result.eta_nodes, ecd=False,
-                              phi_min=st.phi_min, gamma=result.gamma, tau_max=st.tau_max,
+                              phi_min=class_bounds(cfg), gamma=result.gamma, tau_max=st.tau_max,
                               speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
                               eta_rtol=st.eta_rtol, spring=result.spring)
         dropped = ("ecd_class", "second_law")
@@ -599,13 +601,50 @@ def _lower_config(config: Config) -> Config:
         quadrature=dataclasses.replace(config.quadrature, points=points))
 
 
+def check_chain_features(config: Config) -> None:
+    """Refuse what the efficiency NLP of a chain (3 to 6 links) does not do yet.
+
+    Raises
+    ------
+    InputError
+        For a chain with co-designed springs (``[springs]`` ``stiffness_max``) or more
+        than :data:`BASE_HARMONICS` harmonics (the harmonic continuation): two links only.
+    """
+    n = config.n_links
+    if n == 2:
+        return
+    if config.springs.mode == "codesign":
+        raise InputError(f"springs.stiffness_max: spring co-design is for the two-link arm "
+                         f"only, this arm has {n} links; give fixed springs (springs.stiffness, "
+                         "springs.rest) or none")
+    if config.fourier.harmonics > BASE_HARMONICS:
+        raise InputError(f"fourier.harmonics: a chain of {n} links is solved with at most "
+                         f"{BASE_HARMONICS} harmonics (the continuation to more is for the "
+                         f"two-link arm only), got {config.fourier.harmonics}")
+
+
+def default_gamma(config: Config, *, model: Model | None = None, strict: bool = False) -> float:
+    """The second-law weight of ``config`` when ``solve.gamma`` is not given: ``gamma_21``.
+
+    Two links: :func:`ecd_opt.gamma.solve_gamma`. A chain:
+    :func:`ecd_opt.chain_gamma.solve_chain_gamma` of its first interface, whose
+    ``gamma_21 = sup E1_avg / E2_avg`` is the only finite ratio of adjacent links.
+    """
+    if config.n_links == 2:
+        arm_model = model if isinstance(model, ArmModel) else None
+        return solve_gamma(config, model=arm_model, strict=strict).gamma_21
+    res = solve_chain_gamma(config, interfaces=[1], strict=strict)
+    row = next(r for r in res.rows if r.numerator == 1 and r.denominator == 2)
+    return float(row.sup)
+
+
 def efficiency_key(config: Config) -> tuple[Any, ...]:
     """Structural key of the efficiency NLP of ``config`` (what :meth:`EfficiencyProblem.build`
     bakes in; everything else is a parameter or a bound of its solves)."""
     st = config.solve
     return ("efficiency", config.fourier.harmonics, config.quadrature.points,
             config.task.tb_fraction, st.fine_factor, st.max_refinements, st.tol, st.max_iter,
-            config.springs.mode == "codesign")
+            config.springs.mode == "codesign", config.n_links)
 
 
 def shared_problem(config: Config) -> EfficiencyProblem:
@@ -616,7 +655,7 @@ def shared_problem(config: Config) -> EfficiencyProblem:
     and bounds are parameters of the built NLP.
     """
     return cached(efficiency_key(config),
-                  lambda: EfficiencyProblem.build(config, model=shared_arm_model()))
+                  lambda: EfficiencyProblem.build(config, model=shared_model(config.n_links)))
 
 
 def solve_efficiency(
@@ -624,14 +663,14 @@ def solve_efficiency(
     gamma: float | None = None,
     *,
     ecd: bool = True,
-    model: ArmModel | None = None,
+    model: Model | None = None,
     strict: bool = False,
 ) -> EfficiencyResult:
     """Build the problem and solve it once (the common case in a few lines).
 
     ``gamma`` defaults to ``config.solve.gamma``; when neither is given,
-    ``gamma_21`` is computed with :func:`ecd_opt.gamma.solve_gamma` on the
-    same config, exactly as ``ecd-opt solve`` does. The result carries its
+    ``gamma_21`` is computed (:func:`default_gamma`) on the same config,
+    exactly as ``ecd-opt solve`` does. The result carries its
     config: ``solve_efficiency().plot()`` and ``.series()`` need nothing else.
     ``strict=True`` raises :class:`SolverError` when gamma or the optimum is
     not converged and verified.
@@ -656,8 +695,8 @@ def solve_efficiency(
     """
     config = Config() if config is None else config
     check_efficiency_task(config)
-    model = build_arm_model() if model is None else model
+    model = build_model(config.n_links) if model is None else model
     g = config.solve.gamma if gamma is None else v.positive("gamma", gamma)
     if g is None:
-        g = solve_gamma(config, model=model, strict=strict).gamma_21
+        g = default_gamma(config, model=model, strict=strict)
     return EfficiencyProblem.build(config, model=model).solve(g, ecd=ecd, strict=strict)

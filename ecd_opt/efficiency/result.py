@@ -81,7 +81,8 @@ class EfficiencyResult(ResultContract):
     ecd : bool
         Whether the ECD class and second-law constraints were imposed.
     gamma, phi_min : float
-        Second-law weight [-] and class bound [W].
+        Second-law weight [-] and class bound [W] (a chain: ``solve.phi_min`` as
+        given, one entry per interface or one for all).
     z, c : ndarray
         Free and full Fourier coefficients [rad].
     T : float
@@ -101,7 +102,10 @@ class EfficiencyResult(ResultContract):
     constraint_slacks : dict
         Distance to each imposed bound (positive inside), fine grid.
     multipliers : dict
-        Ipopt's multipliers of the ECD, second-law and ``T`` bounds.
+        Ipopt's multipliers of the ECD, second-law and ``T`` bounds; a chain's
+        also per interface, ``ecd_class_12``, ``ecd_class_23``, ... (the price of
+        each interface's class row: the rate of ``E_in / W_out`` per watt of its
+        bound; ``ecd_class`` is that of the first).
     active : dict
         Which constraints bind: ``ecd_class`` when ``phi12_avg`` is within
         1e-5 W (:data:`ACTIVE_TOL`) of ``phi_min``; ``second_law`` when ``E1_avg >= gamma E2_avg``
@@ -132,6 +136,10 @@ class EfficiencyResult(ResultContract):
         Ipopt's last point and multipliers (not written by :meth:`to_dict`),
         to follow the optimum into a related problem (e.g. other periods,
         :func:`~ecd_opt.efficiency.fixed_period.eta_along_period`).
+    E_avg, phi_avg : ndarray
+        A chain's average link energies [J] (``n``) and interface powers
+        ``phi_{i,i+1}_avg`` [W] (``n - 1``); empty for the two-link arm, whose
+        ``E1_avg``, ``E2_avg``, ``phi12_avg`` say it all.
     """
 
     success: bool
@@ -171,13 +179,14 @@ class EfficiencyResult(ResultContract):
     @property
     def harmonics(self) -> int:
         """Harmonics ``m`` of the motion."""
-        return (self.c.size // 2 - 1) // 2
+        return (self.c.size // self.n_links - 1) // 2
 
     @property
-    def tau_peak(self) -> tuple[float, float]:
-        """Fine-grid peaks of ``|tau_1|``, ``|tau_2|`` (motor torques) [N m]; NaN unchecked."""
+    def tau_peak(self) -> tuple[float, ...]:
+        """Fine-grid peaks of ``|tau_1|``, ``|tau_2|``, ... (motor torques) [N m]; NaN
+        unchecked."""
         ver = self.verification
-        return (float("nan"), float("nan")) if ver is None else ver.max_abs_tau
+        return (float("nan"),) * self.n_links if ver is None else ver.max_abs_tau
 
     @property
     def torque_high_share(self) -> float:
@@ -240,11 +249,18 @@ class EfficiencyResult(ResultContract):
     local_optima: tuple[LocalOptimum, ...] = ()
     screen: ScreenReport | None = None
     warm_start: WarmStart | None = field(default=None, compare=False)
+    E_avg: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    phi_avg: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def n_links(self) -> int:
+        """Links of the arm (``E_avg`` has one entry per link; 2 when it is not stored)."""
+        return int(self.E_avg.size) if self.E_avg.size else 2
 
     @property
     def trajectory(self) -> FourierTrajectory:
         """The optimal trajectory."""
-        return FourierTrajectory.from_coefficients(self.c, self.T)
+        return FourierTrajectory.from_coefficients(self.c, self.T, self.n_links)
 
     def summary(self) -> str:
         """A short human-readable table."""
@@ -256,7 +272,9 @@ class EfficiencyResult(ResultContract):
             f"eta               {self.eta:.6g}  (nodes {self.eta_nodes:.6g})",
             f"E_in              {self.E_in:.6g} J   W_out {self.W_out:.6g} J",
             f"T                 {self.T:.6g} s",
-            f"phi12_avg         {self.phi12_avg:.6g} W",
+            f"phi12_avg         {self.phi12_avg:.6g} W" if self.n_links == 2 else
+            f"phi_avg           {', '.join(f'{x:.6g}' for x in self.phi_avg)} W (interfaces "
+            f"12..{self.n_links - 1}{self.n_links})",
             f"E1_avg / E2_avg   {self.energy_ratio:.6g}  (gamma {self.gamma:.6g})",
             f"starts            {self.stats.get('converged', 0)}/{len(self.starts)} converged, "
             f"N = {self.stats.get('points')}",
@@ -270,8 +288,8 @@ class EfficiencyResult(ResultContract):
 
     def regularity_line(self) -> str:
         """Peak motor torques and the share of their power above the base harmonics."""
-        t1, t2 = self.tau_peak
-        return (f"peak torque {t1:.3g}, {t2:.3g} N m; {100 * self.torque_high_share:.2g}% of the "
+        peaks = ", ".join(f"{t:.3g}" for t in self.tau_peak)
+        return (f"peak torque {peaks} N m; {100 * self.torque_high_share:.2g}% of the "
                 f"torque power above harmonic {BASE_HARMONICS} ({self.harmonics} harmonics)")
 
     def landscape_line(self) -> str:
@@ -307,21 +325,29 @@ def make_result(inst: SolveInstance, chosen: Candidate, stats: dict[str, Any],
         status = o.status
     nf = nlp.n_free
     lam_T = float(o.lam_x[nf])
+    n = nlp.n_links
     mult = {"ecd_class": float(o.lam_g[nlp.rows["ecd_class"]][0]),
             "second_law": float(o.lam_g[nlp.rows["second_law"]][0]),
             "T": lam_T}
+    if n == 2:
+        class_slack = e.phi12_avg - st.phi_min
+    else:  # a chain: the price of each interface's class row, the least slack of them
+        lam_c = o.lam_g[nlp.rows["ecd_class"]]
+        mult.update({f"ecd_class_{i + 1}{i + 2}": float(lam_c[i]) for i in range(n - 1)})
+        gaps = np.asarray(e.phi_avg, float) - st.interface_bounds(n)
+        class_slack = float(np.min(gaps[np.isfinite(gaps)], initial=np.inf))
     slacks: dict[str, float | None] = {
         "T_min": T - float(lo[nf]), "T_max": float(hi[nf]) - T,
-        "ecd_class": e.phi12_avg - st.phi_min if ecd else None,
+        "ecd_class": class_slack if ecd else None,
         "second_law": -rep.second_law if ecd else None,
-        "torque": (float(min(st.tau_max[i] - rep.max_abs_tau[i] for i in range(2)))
+        "torque": (float(min(st.tau_max[i] - rep.max_abs_tau[i] for i in range(n)))
                    if st.tau_max is not None else None),
-        "speed": (float(min(st.speed_max[i] - rep.max_abs_speed[i] for i in range(2)))
+        "speed": (float(min(st.speed_max[i] - rep.max_abs_speed[i] for i in range(n)))
                   if st.speed_max is not None else None),
     }
     e_scale = abs(e.E1_avg) + abs(e.E2_avg)
     active = {
-        "ecd_class": ecd and e.phi12_avg - st.phi_min <= ACTIVE_TOL,
+        "ecd_class": ecd and class_slack <= ACTIVE_TOL,
         # phi12 (E1 - gamma E2) <= 0 is implied by phi12 >= 0 while E1 < gamma E2
         "second_law": ecd and e.E1_avg - gamma * e.E2_avg >= -ACTIVE_TOL * e_scale,
         "T": min(T - float(lo[nf]), float(hi[nf]) - T) <= ACTIVE_TOL,
@@ -343,4 +369,6 @@ def make_result(inst: SolveInstance, chosen: Candidate, stats: dict[str, Any],
         warm_start=WarmStart(level=inst.levels.level_of(nlp), x=np.asarray(o.x, float),
                              lam_x=np.asarray(o.lam_x, float),
                              lam_g=np.asarray(o.lam_g, float)),
+        **({} if n == 2 else {"E_avg": np.asarray(e.E_avg, float),
+                              "phi_avg": np.asarray(e.phi_avg, float)}),
     )

@@ -80,22 +80,27 @@ class ScreenBounds:
     ecd : bool
         Whether the ECD class and second-law rows are imposed.
     phi_min, gamma : float
-        ECD class bound [W] and second-law weight [-].
-    tau_max, speed_max : ndarray (2,)
+        ECD class bound [W] and second-law weight [-]; for a chain ``phi_min`` holds
+        one bound per interface (``-inf``: free).
+    tau_max, speed_max : ndarray (n,)
         Limits [N m], [rad/s] (``inf`` when absent).
-    q_lo, q_hi : ndarray (2,)
+    q_lo, q_hi : ndarray (n,)
         Position bounds [rad] (``-inf``/``inf`` when absent; they include the
         elbow branch of ``keep_elbow``).
+    outputs : tuple of str
+        The columns of the screen's figures (:attr:`ecd_opt.batch.ScreenEvaluator.outputs`;
+        a chain of ``n`` links has ``n - 1`` interfaces and ``n`` joints).
     """
 
     W_out: float
     ecd: bool
-    phi_min: float
+    phi_min: Any
     gamma: float
     tau_max: NDArray[np.float64]
     speed_max: NDArray[np.float64]
     q_lo: NDArray[np.float64]
     q_hi: NDArray[np.float64]
+    outputs: tuple[str, ...] = SCREEN_OUTPUTS
 
 
 @dataclass(frozen=True)
@@ -115,7 +120,9 @@ class ScreenReport:
 
 
 def merit(fig: NDArray[np.float64], b: ScreenBounds) -> NDArray[np.float64]:
-    """Penalised ``1 / eta`` of the rows of ``fig`` (columns :data:`SCREEN_OUTPUTS`)."""
+    """Penalised ``1 / eta`` of the rows of ``fig`` (columns ``b.outputs``)."""
+    if b.outputs != SCREEN_OUTPUTS:
+        return _chain_merit(fig, b)
     E_in, phi, E1, E2 = (fig[:, _COL[k]] for k in ("E_in", "phi12_avg", "E1_avg", "E2_avg"))
     E_in = np.where(E_in > 0, E_in, np.inf)
     viol = np.zeros(fig.shape[0])
@@ -134,6 +141,38 @@ def merit(fig: NDArray[np.float64], b: ScreenBounds) -> NDArray[np.float64]:
             viol += np.maximum(b.q_lo[i] - fig[:, _COL[f"q{i + 1}_min"]], 0.0)
         if np.isfinite(b.q_hi[i]):
             viol += np.maximum(fig[:, _COL[f"q{i + 1}_max"]] - b.q_hi[i], 0.0)
+    out: NDArray[np.float64] = E_in / b.W_out + PENALTY * viol
+    return np.where(np.isfinite(out), out, 1e300)
+
+
+def _chain_merit(fig: NDArray[np.float64], b: ScreenBounds) -> NDArray[np.float64]:
+    """:func:`merit` of a chain: a class term per constrained interface, the second law of
+    the pair (2, 1), the limits of every joint."""
+    col = {name: i for i, name in enumerate(b.outputs)}
+    n = sum(1 for k in b.outputs if k.startswith("tau"))
+    E_in = fig[:, col["E_in"]]
+    E_in = np.where(E_in > 0, E_in, np.inf)
+    E = fig[:, [col[f"E{i + 1}_avg"] for i in range(n)]]
+    phi = fig[:, [col[f"phi{i + 1}{i + 2}_avg"] for i in range(n - 1)]]
+    viol = np.zeros(fig.shape[0])
+    e_scale = np.abs(E).sum(axis=1) + 1e-12
+    if b.ecd:
+        bounds = np.broadcast_to(np.asarray(b.phi_min, float), (n - 1,))
+        for i in range(n - 1):
+            if np.isfinite(bounds[i]):
+                viol += np.maximum(bounds[i] - phi[:, i], 0.0) / (
+                    e_scale + abs(bounds[i]) + 1e-12)
+        viol += np.maximum(phi[:, 0], 0.0) * np.maximum(E[:, 0] - b.gamma * E[:, 1], 0.0) / (
+            (np.abs(phi[:, 0]) + 1e-12) * e_scale)
+    for key, lim in (("tau", b.tau_max), ("dq", b.speed_max)):
+        for i in range(n):
+            if np.isfinite(lim[i]):
+                viol += np.maximum(fig[:, col[f"{key}{i + 1}_peak"]] - lim[i], 0.0) / lim[i]
+    for i in range(n):
+        if np.isfinite(b.q_lo[i]):
+            viol += np.maximum(b.q_lo[i] - fig[:, col[f"q{i + 1}_min"]], 0.0)
+        if np.isfinite(b.q_hi[i]):
+            viol += np.maximum(fig[:, col[f"q{i + 1}_max"]] - b.q_hi[i], 0.0)
     out: NDArray[np.float64] = E_in / b.W_out + PENALTY * viol
     return np.where(np.isfinite(out), out, 1e300)
 

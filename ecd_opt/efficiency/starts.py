@@ -23,11 +23,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
-from ..batch import SCREEN_PARAMS, ScreenEvaluator
+from ..batch import SCREEN_PARAMS, ScreenEvaluator, screen_outputs
 from ..config.core import Config
 from ..errors import InputError
 from ..fourier import BoundaryMap
-from .instance import SolveInstance, position_bounds
+from .instance import SolveInstance, class_bounds, position_bounds
 from .screen import ScreenBounds, ScreenReport, merit, screen
 
 __all__ = ["StartPlan", "StartSet", "gather_starts", "continuation_starts", "pad_harmonics",
@@ -237,12 +237,14 @@ def _bounds(inst: SolveInstance) -> ScreenBounds:
     """The screen's merit bounds of ``inst`` (class, second law, limits)."""
     st = inst.config.solve
     q_lo, q_hi = position_bounds(inst.config)
-    inf2 = np.full(2, np.inf)
+    n = inst.config.n_links
+    inf_n = np.full(n, np.inf)
     return ScreenBounds(
-        W_out=float(inst.par[-1]), ecd=inst.ecd, phi_min=st.phi_min, gamma=inst.gamma,
-        tau_max=inf2 if st.tau_max is None else np.array(st.tau_max),
-        speed_max=inf2 if st.speed_max is None else np.array(st.speed_max),
-        q_lo=q_lo, q_hi=q_hi)
+        W_out=float(inst.par[-1]), ecd=inst.ecd, phi_min=class_bounds(inst.config),
+        gamma=inst.gamma,
+        tau_max=inf_n if st.tau_max is None else np.array(st.tau_max),
+        speed_max=inf_n if st.speed_max is None else np.array(st.speed_max),
+        q_lo=q_lo, q_hi=q_hi, outputs=screen_outputs(n))
 
 
 def _screened(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator
@@ -273,6 +275,8 @@ def screen_parameters(screener: ScreenEvaluator, cfg: Config, par: NDArray[np.fl
     """The screener's ``par``: the NLP's, and with co-design the rest range and ``k_max``."""
     if screener.n_par == SCREEN_PARAMS:
         return par
+    if screener.n_links != 2:  # a chain (no co-design): the NLP's first entries
+        return np.asarray(par[:screener.n_par], float)
     k_max = np.asarray(cfg.springs.stiffness_max or (0.0, 0.0), float)
     return np.concatenate([par[:SCREEN_PARAMS + 4], k_max])
 

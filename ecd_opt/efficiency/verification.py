@@ -42,6 +42,8 @@ __all__ = ["Check", "VerificationReport", "verify_solution", "high_harmonic_shar
 BOUNDARY_TOL = 1e-10
 #: absolute tolerance of the averaged constraints [W] and [W J]
 AVG_ATOL = 1e-6
+#: the checks of node limits (one per joint: ``torque_1``, ...), which more nodes can fix
+_REFINABLE = ("torque_", "speed_", "q_min_", "q_max_")
 
 
 @dataclass(frozen=True)
@@ -94,9 +96,9 @@ class VerificationReport(ResultContract):
     second_law : float
         ``phi12_avg (E1_avg - gamma E2_avg)`` [W J] on the fine grid.
     max_abs_tau, max_abs_speed : tuple of float
-        Fine-grid peaks of ``|tau_i|`` [N m] and ``|dq_i|`` [rad/s].
+        Fine-grid peaks of ``|tau_i|`` [N m] and ``|dq_i|`` [rad/s], one per joint.
     q_range : tuple of (float, float)
-        Fine-grid ``(min, max)`` of ``q1`` and of ``q2`` [rad].
+        Fine-grid ``(min, max)`` of each joint angle [rad].
     torque_high_share : float
         Share of the motor torques' power above :data:`BASE_HARMONICS`
         harmonics (:func:`high_harmonic_share`): the smoothness figure.
@@ -112,11 +114,11 @@ class VerificationReport(ResultContract):
     eta_rel_diff: float
     evaluation: CycleEvaluation
     second_law: float
-    max_abs_tau: tuple[float, float]
-    max_abs_speed: tuple[float, float]
+    max_abs_tau: tuple[float, ...]
+    max_abs_speed: tuple[float, ...]
     checks: tuple[Check, ...]
     fine_points: int
-    q_range: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
+    q_range: tuple[tuple[float, float], ...] = ((0.0, 0.0), (0.0, 0.0))
     torque_high_share: float = float("nan")
 
     _headline: ClassVar[tuple[str, ...]] = ("eta_nodes", "eta_fine", "eta_rel_diff",
@@ -153,9 +155,8 @@ class VerificationReport(ResultContract):
     @property
     def needs_refinement(self) -> bool:
         """True when only node-resolution checks failed (eta or limits between nodes)."""
-        refinable = {"eta_nodes_vs_fine", "torque_1", "torque_2", "speed_1", "speed_2",
-                     "q_min_1", "q_min_2", "q_max_1", "q_max_2"}
-        return bool(self.failures) and set(self.failures) <= refinable
+        return bool(self.failures) and all(
+            f == "eta_nodes_vs_fine" or f.startswith(_REFINABLE) for f in self.failures)
 
 
 def verify_solution(
@@ -164,7 +165,7 @@ def verify_solution(
     *,
     eta_nodes: float,
     ecd: bool,
-    phi_min: float,
+    phi_min: Any,
     gamma: float,
     tau_max: tuple[float, ...] | None = None,
     speed_max: tuple[float, ...] | None = None,
@@ -189,7 +190,9 @@ def verify_solution(
     ecd : bool
         Whether the ECD class and second-law constraints were imposed.
     phi_min, gamma : float
-        Their bounds [W] and weight [-].
+        Their bounds [W] and weight [-]; for a chain ``phi_min`` is one bound per
+        interface (``-inf``: free, not checked), checked as ``ecd_class_12``,
+        ``ecd_class_23``, ..., and the second law is that of the pair (2, 1).
     tau_max, speed_max : pair of float, optional
         Node limits [N m], [rad/s] that were imposed.
     q_min, q_max : pair of float, optional
@@ -224,19 +227,28 @@ def verify_solution(
         _check("boundary_conditions", ev.boundary_residual, "<=", 0.0, boundary_tol),
         _check("eta_nodes_vs_fine", rel, "<=", 0.0, eta_rtol),
     ]
-    if ecd:
+    n = evaluator.n_links
+    if ecd and n == 2:
         e_scale = abs(ev.E1_avg) + abs(ev.E2_avg)
         checks.append(_check("ecd_class", ev.phi12_avg, ">=", phi_min, avg_atol))
         checks.append(_check("second_law", second, "<=", 0.0, avg_atol * max(1.0, e_scale)))
+    elif ecd:  # a chain: one class row per constrained interface, the second law of (2, 1)
+        e_scale = abs(ev.E1_avg) + abs(ev.E2_avg)
+        bounds = np.broadcast_to(np.asarray(phi_min, float), (n - 1,))
+        for i in range(n - 1):
+            if np.isfinite(bounds[i]):
+                checks.append(_check(f"ecd_class_{i + 1}{i + 2}", float(ev.phi_avg[i]), ">=",
+                                     float(bounds[i]), avg_atol))
+        checks.append(_check("second_law", second, "<=", 0.0, avg_atol * max(1.0, e_scale)))
     if tau_max is not None:
-        for i in range(2):
+        for i in range(n):
             checks.append(_check(f"torque_{i + 1}", float(max_tau[i]), "<=", tau_max[i],
                                  eta_rtol * tau_max[i]))
     if speed_max is not None:
-        for i in range(2):
+        for i in range(n):
             checks.append(_check(f"speed_{i + 1}", float(max_dq[i]), "<=", speed_max[i],
                                  eta_rtol * speed_max[i]))
-    for i in range(2):
+    for i in range(n):
         if q_min is not None and np.isfinite(q_min[i]):
             checks.append(_check(f"q_min_{i + 1}", float(q_lo[i]), ">=", float(q_min[i]),
                                  eta_rtol * max(1.0, abs(float(q_min[i])))))
@@ -246,10 +258,10 @@ def verify_solution(
     return VerificationReport(
         success=all(c.ok for c in checks), eta_nodes=float(eta_nodes), eta_fine=eta_fine,
         eta_rel_diff=float(rel), evaluation=ev, second_law=float(second),
-        max_abs_tau=(float(max_tau[0]), float(max_tau[1])),
-        max_abs_speed=(float(max_dq[0]), float(max_dq[1])),
+        max_abs_tau=tuple(float(x) for x in max_tau),
+        max_abs_speed=tuple(float(x) for x in max_dq),
         checks=tuple(checks), fine_points=int(evaluator.fine.points),
-        q_range=((float(q_lo[0]), float(q_hi[0])), (float(q_lo[1]), float(q_hi[1]))),
+        q_range=tuple((float(a), float(b)) for a, b in zip(q_lo, q_hi)),
         torque_high_share=high_harmonic_share(tau, BASE_HARMONICS),
     )
 

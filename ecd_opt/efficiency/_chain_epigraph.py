@@ -1,0 +1,133 @@
+"""The efficiency NLP of a chain of ``n`` links in epigraph form (private).
+
+Notation
+--------
+As in :mod:`ecd_opt.efficiency._epigraph`, for ``n`` joints: ``N`` nodes,
+``P_ik`` the electrical power of joint ``i`` at node ``k`` [W] (the
+mechanical power ``tau dq`` when ``R = 0``), ``rho`` the regeneration
+efficiency, ``beta`` the bus flag, slacks ``s_ik >= 0``, ``s >= bus(P)``
+stored node-major (``s[n k + i]``). The bus rows are ``P_1k + beta (P_2k +
+.. + P_nk)`` and ``(1 - beta) P_ik`` for ``i >= 2``.
+
+Decision vector ``x = (z, T, s)`` (``n N`` slacks). Parameter vector
+(:func:`chain_layout`) ``(qAB[2 n], F[2], p[4 n + 2], drive[8 n + 3],
+gamma, W_scale)``: its first entries are the screen's
+(:func:`ecd_opt.batch.screen_params`), ``W_scale`` (the useful work) is last.
+
+Constraint rows, in this order: ``epigraph`` (``n N``), ``ecd_class``
+(``n - 1`` rows ``phi_{i,i+1}_avg``, one per interface, bounded below by
+``phi_min_i`` or free), ``second_law`` (one row ``phi_12_avg (E1_avg -
+gamma E2_avg) <= 0``: the averaged second law of the pair (2, 1), the only
+pair whose sup-ratio is finite; every other pair's ``gamma`` is unbounded,
+which makes its row vacuous, so it is not built), then ``torque``,
+``speed``, ``position`` (``n N`` each, only when asked for).
+
+The derivatives are CasADi's own of the graph unrolled over the nodes (the
+two-link NLP's one-node derivatives index two joints).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Mapping
+from typing import Any
+
+import casadi as ca
+
+from .._nlp import NlpSolver
+from ..averages import CycleAverages
+from ..config.drive import drive_layout
+from ..errors import InputError
+from ._epigraph import LIMIT_ROWS, EpigraphNlp
+
+__all__ = ["build_chain_epigraph_nlp", "chain_layout", "CHAIN_ROW_NAMES"]
+
+CHAIN_ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "torque", "speed",
+                                    "position")
+
+
+def chain_layout(n: int) -> tuple[tuple[str, int], ...]:
+    """The parameter layout of the chain NLP of ``n`` links (name, length)."""
+    return (("qAB", 2 * n), ("F", 2), ("p", 4 * n + 2), ("drive", drive_layout(n)[1]),
+            ("gamma", 1), ("W_scale", 1))
+
+
+def build_chain_epigraph_nlp(
+    averages: CycleAverages, *, ipopt_options: Mapping[str, Any] | None = None,
+    families: Collection[str] | None = None,
+) -> EpigraphNlp:
+    """Build the efficiency NLP of a chain on the nodes of ``averages`` (solver built once).
+
+    Parameters
+    ----------
+    averages : CycleAverages
+        The chain's cycle averages (SX) at the NLP's nodes.
+    ipopt_options : mapping, optional
+        Ipopt options (without the ``ipopt.`` prefix).
+    families : collection of str, optional
+        The optional row families (:data:`~ecd_opt.efficiency._epigraph.LIMIT_ROWS`;
+        default all).
+
+    Returns
+    -------
+    EpigraphNlp
+        With ``n_links = n``; ``node_powers`` gives the ``n x N`` bus rows and
+        ``averages`` ``(E_in, phi_avg (n - 1), E_avg (n), second_law)``.
+    """
+    wanted = set(LIMIT_ROWS if families is None else families)
+    if not wanted <= set(LIMIT_ROWS):
+        raise InputError(f"families: unknown row families {sorted(wanted - set(LIMIT_ROWS))}; "
+                         f"allowed: {', '.join(LIMIT_ROWS)}")
+    n = averages.bmap.joints
+    N = averages.points
+    nf = averages.bmap.n_free
+    layout = chain_layout(n)
+    z = ca.SX.sym("z", nf)
+    T = ca.SX.sym("T")
+    s = ca.SX.sym("s", n * N)
+    par = ca.SX.sym("par", sum(k for _, k in layout))
+    parts: dict[str, ca.SX] = {}
+    i0 = 0
+    for name, k in layout:
+        parts[name] = par[i0:i0 + k]
+        i0 += k
+    idx = drive_layout(n)[0]
+    c = averages.coefficients_expr(z, parts["qAB"])
+    drive = parts["drive"]
+    nd = dict(zip(averages.nodes.name_out(),
+                  averages.nodes(c, T, parts["F"], parts["p"], drive)))
+    P = nd["electrical_power"]  # n x N
+    beta = drive[idx["bus"]][0]
+    rho = drive[idx["regen"]][0]
+    rest = P[1, :]
+    for i in range(2, n):
+        rest = rest + P[i, :]
+    bus = ca.vertcat(P[0, :] + beta * rest, *((1 - beta) * P[i, :] for i in range(1, n)))
+    P_flat = ca.reshape(P, n * N, 1)  # column-major: node-major, joint fastest
+    E_in = T / N * ca.sum1((1 - rho) * s + rho * P_flat)
+    phi = ca.sum2(nd["phi"]) / N  # n - 1
+    E = ca.sum2(nd["E"]) / N  # n
+    second = phi[0] * (E[0] - parts["gamma"] * E[1])
+    g_parts = {
+        "epigraph": s - ca.reshape(bus, n * N, 1),
+        "ecd_class": phi,
+        "second_law": second,
+        "torque": ca.reshape(nd["motor_torque"], n * N, 1),
+        "speed": ca.reshape(nd["dq"], n * N, 1),
+        "position": ca.reshape(nd["q"], n * N, 1),
+    }
+    names = tuple(k for k in CHAIN_ROW_NAMES if k not in LIMIT_ROWS or k in wanted)
+    rows: dict[str, slice] = {}
+    j0 = 0
+    for name in names:
+        k = int(g_parts[name].numel())
+        rows[name] = slice(j0, j0 + k)
+        j0 += k
+    x = ca.vertcat(z, T, s)
+    g = ca.vertcat(*(g_parts[name] for name in names))
+    solver = NlpSolver.build(x, par, E_in / parts["W_scale"], g, ipopt_options=ipopt_options,
+                             name="chain_efficiency")
+    node_powers = ca.Function("node_powers", [z, T, par], [bus], ["z", "T", "par"], ["P"])
+    avg = ca.Function("epigraph_averages", [x, par], [E_in, phi, E, second], ["x", "par"],
+                      ["E_in", "phi_avg", "E_avg", "second_law"])
+    return EpigraphNlp(solver=solver, points=N, n_free=nf, rows=rows, node_powers=node_powers,
+                       averages=avg, n_links=n)
