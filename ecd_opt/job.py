@@ -30,15 +30,21 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._side import SideProcess
-from .config.core import Config, require_two_links
+from .config.core import Config
 from .efficiency.continuation import HarmonicContinuation, continue_pair, probe_next_level
 from .efficiency.limits import diagnose_limits
 from .efficiency.pair import price_of_second_law, solve_pair
-from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
+from .efficiency.problem import (
+    EfficiencyProblem,
+    EfficiencyResult,
+    check_chain_features,
+    check_efficiency_task,
+    default_gamma,
+)
 from .efficiency.springs import SpringReport, spring_report, spring_summary
 from .errors import ConvergenceWarning, SolverError
 from .gamma import GammaProblem, GammaResult, solve_gamma
-from .model import ArmModel, build_arm_model
+from .model import ArmModel, Model, build_model
 from .result import ResultContract
 from .status import SolveStatus
 
@@ -192,7 +198,7 @@ def run_job(
     config: Config | None = None,
     *,
     starts: int | None = None,
-    model: ArmModel | None = None,
+    model: Model | None = None,
     problem: EfficiencyProblem | None = None,
     gamma_problem: GammaProblem | None = None,
     strict: bool = False,
@@ -211,7 +217,7 @@ def run_job(
         The run (default: the embedded one).
     starts : int, optional
         Multi-start count of both efficiency solves (default ``solve.starts``).
-    model : ArmModel, optional
+    model : ArmModel or ChainModel, optional
         Reuse a built model.
     problem : EfficiencyProblem, optional
         Reuse a built efficiency NLP (its harmonics, nodes and
@@ -241,16 +247,27 @@ def run_job(
     """
     t0 = time.perf_counter()
     config = Config() if config is None else config
-    require_two_links(config, "run_job")
+    check_chain_features(config)
     check_efficiency_task(config)
-    model = build_arm_model() if model is None else model
+    chain = config.n_links != 2
+    model = build_model(config.n_links) if model is None else model
     stats: dict[str, Any] = {}
     gres: GammaResult | None = None
-    if config.solve.gamma is None:
+    if config.solve.gamma is None and chain:  # gamma_21 of the chain's first interface
         t = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            gres = solve_gamma(config, model=model, problem=gamma_problem)
+            gamma = default_gamma(config)
+        stats["gamma_seconds"] = time.perf_counter() - t
+        source = "computed"
+        _say(progress, f"gamma_21 = {gamma:.9g} (chain of {config.n_links} links, interface "
+                       f"12; {stats['gamma_seconds']:.1f} s)")
+    elif config.solve.gamma is None:
+        t = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            gres = solve_gamma(config, model=model if isinstance(model, ArmModel) else None,
+                               problem=gamma_problem)
         stats["gamma_seconds"] = time.perf_counter() - t
         gamma, source = float(gres.gamma_21), "computed"
         _say(progress, f"gamma_21 = {gamma:.9g} ({gres.status.value}, "
@@ -268,15 +285,16 @@ def run_job(
         res_ecd, res_free, problem = cont.with_ecd, cont.without_ecd, cont.problem
         harmonics = cont.continuation
         solved = problem.config
-    elif next_level:
-        harmonics = probe_next_level(res_ecd, gamma, config, model=model)
+    elif next_level and not chain:
+        harmonics = probe_next_level(res_ecd, gamma, config,
+                                     model=model if isinstance(model, ArmModel) else None)
         if harmonics is not None:
             _say(progress, f"more harmonics: {harmonics.message}")
     stats["harmonics_seconds"] = time.perf_counter() - t
     stats["seconds"] = time.perf_counter() - t0
     notes = _notes(gres, gamma, res_ecd, res_free)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
-    if limited and not res_ecd.success and problem is not None:
+    if limited and not res_ecd.success and problem is not None and not chain:
         notes.append(diagnose_limits(problem, solved, gamma).message())
         _say(progress, notes[-1])
     parts = [(gres.success if gres is not None else True,
@@ -290,7 +308,7 @@ def run_job(
     for w in notes:
         logger.info("%s", w)
     report = summary = None
-    if config.springs.enabled and problem is not None:
+    if config.springs.enabled and problem is not None and not chain:
         qA, qB = config.task.joint_endpoints(config.arm)
         ev = dataclasses.replace(problem.evaluator, config=solved, qA=qA, qB=qB)
         report = spring_report(ev, res_ecd.trajectory, res_ecd.spring)
@@ -364,9 +382,13 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
                      f"solve.z_max = {a.config.solve.z_max if a.config else float('nan'):g} "
                      "rad: the box of the trajectory class binds, and a larger solve.z_max "
                      "may give a better motion")
-    if a.active.get("ecd_class", False):
+    if a.active.get("ecd_class", False) and a.n_links == 2:
         notes.append(f"the ECD class bound binds: phi12_avg = {a.phi12_avg:.3g} W at "
                      f"phi_min = {a.phi_min:.3g} W")
+    elif a.active.get("ecd_class", False):
+        phis = ", ".join(f"{x:.3g}" for x in a.phi_avg)
+        notes.append(f"an ECD class bound binds: phi_avg = {phis} W (interfaces 12, 23, ...) "
+                     f"at phi_min = {a.phi_min}")
     tol = max(a.verification.eta_rel_diff if a.verification else 0.0, 1e-9)
     if a.success and b.success and b.eta < a.eta * (1 - 2 * tol):
         notes.append("the relaxed optimum is below the ECD one: a local optimum of the "

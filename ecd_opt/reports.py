@@ -35,7 +35,7 @@ from ._side import SideLost, SideProcess
 from .cycle_files import write_cycle_files  # moved there: `ecd-opt evaluate` writes them too
 from .efficiency.problem import EfficiencyProblem
 from .job import JobResult
-from .model import ArmModel, build_arm_model
+from .model import Model, build_model
 from .series import trajectory_series
 
 __all__ = ["write_job_outputs", "import_plotting", "FIGURE_NAMES", "HARMONICS_FIGURE"]
@@ -61,7 +61,7 @@ _CYCLE_STEMS: tuple[str, ...] = tuple(n.removesuffix(".png") for n in FIGURE_NAM
 
 
 def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
-                      plots: bool = True, model: ArmModel | None = None,
+                      plots: bool = True, model: Model | None = None,
                       problem: EfficiencyProblem | None = None,
                       progress: Callable[[str], None] | None = None,
                       side_process: bool = False,
@@ -76,7 +76,7 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         Output folder (created when missing).
     plots : bool
         Also write :data:`FIGURE_NAMES`.
-    model : ArmModel, optional
+    model : ArmModel or ChainModel, optional
         Reuse a built arm model for the series.
     problem : EfficiencyProblem, optional
         The job's built efficiency NLP, reused for ``eta_T.png`` (built from
@@ -99,7 +99,7 @@ def write_job_outputs(result: JobResult, out_dir: str | os.PathLike[str], *,
         The written files.
     """
     out = Path(out_dir)
-    model = build_arm_model() if model is None else model
+    model = build_model(result.config.n_links) if model is None else model
     if result.problem is not None:  # the problem the optima were solved on (auto: the last level)
         problem = result.problem
     fine = None if problem is None else problem.evaluator.fine  # built: reuse its nodes

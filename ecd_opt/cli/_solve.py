@@ -34,7 +34,7 @@ from ..efficiency.ladder import rung_config
 from ..efficiency.pair import warm_problem
 from ..efficiency.problem import EfficiencyProblem
 from ..job import run_job
-from ..model import build_arm_model
+from ..model import build_model
 from ..reports import FIGURE_NAMES, HARMONICS_FIGURE, import_plotting, write_job_outputs
 from ._common import add_config_argument, add_json_argument, config_from, emit, progress_printer
 
@@ -61,7 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the job, write the files, print the table; return the exit code."""
     starts = None if args.starts is None else v.integer("--starts", _int(args.starts), 1, 1000)
-    config = config_from(args)
+    config = config_from(args, chains=True)
     check_solve_size(config)
     if config.fourier.auto:  # the last level of the continuation must be solvable too
         check_solve_size(rung_config(config, config.fourier.max_harmonics))
@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
             job_side_process(config, plots=plots, started=getattr(args, "started_side", None)) \
             as side:  # builds beside this process
         progress = progress_printer(args)
-        model = build_arm_model()
+        model = build_model(config.n_links)
         problem = EfficiencyProblem.build(config, model=model)  # built once: job and figures
         result = run_job(config, starts=starts, model=model, problem=problem, progress=progress,
                          side=side, next_level=True)

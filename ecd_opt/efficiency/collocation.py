@@ -321,7 +321,7 @@ def _transcribe(opti: ca.Opti, config: Config, gamma: float, mesh: _Mesh, ecd: b
         Phi, D = opti.variable(), opti.variable()
         opti.subject_to(Phi * T == simpson(phi_k, phi_m))
         opti.subject_to(D * T == simpson(E1_k - gamma * E2_k, E1_m - gamma * E2_m))
-        opti.subject_to(Phi >= st.phi_min)
+        opti.subject_to(Phi >= float(st.interface_bounds(2)[0]))
         opti.subject_to(Phi * D <= 0)
     _limits(opti, config, ca.horzcat(Q, Qm), ca.horzcat(V, Vm), ca.horzcat(tau_k, tau_mid))
     opti.minimize(E_in / config.task.W_out)

@@ -113,7 +113,7 @@ class Level:
     eta_free: float
     gain: float
     T: float
-    tau_peak: tuple[float, float]
+    tau_peak: tuple[float, ...]
     torque_high_share: float
     held: bool
     nodes_eta: float

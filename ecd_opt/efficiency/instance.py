@@ -302,7 +302,8 @@ class SolveInstance:
         q_lo, q_hi = position_bounds(self.config)
         ev = self.evaluator
         return verify_solution(ev, ev.trajectory(z, T), eta_nodes=eta_nodes, ecd=self.ecd,
-                               phi_min=class_bounds(self.config), gamma=self.gamma, tau_max=st.tau_max,
+                               phi_min=class_bounds(self.config), gamma=self.gamma,
+                               tau_max=st.tau_max,
                                speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
                                eta_rtol=st.eta_rtol, spring=nlp.spring_of(o.x))
 

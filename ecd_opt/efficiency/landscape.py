@@ -75,7 +75,7 @@ class LocalOptimum:
     energy_ratio: float
     count: int
     elbow_flip: bool
-    tau_peak: tuple[float, float]
+    tau_peak: tuple[float, ...]
     verified: bool
     starts: tuple[int, ...]
     z: NDArray[np.float64]

@@ -32,17 +32,19 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from .._side import SideLost, SideProcess
 from ..config.core import Config
 from ..config.springs import SpringSettings
 from ..errors import ConvergenceWarning
-from ..model import ArmModel
+from ..model import Model
 from .landscape import merge
 from .problem import EfficiencyProblem, EfficiencyResult, shared_problem
 
 __all__ = ["SolvedPair", "solve_pair", "cross_seed", "relaxed_from", "ecd_binds",
-           "price_of_second_law", "solve_without_ecd", "warm_problem", "CROSS_ROUNDS",
-           "CROSS_RTOL"]
+           "price_of_second_law", "interface_prices", "solve_without_ecd", "warm_problem",
+           "CROSS_ROUNDS", "CROSS_RTOL"]
 
 logger = logging.getLogger(__name__)
 
@@ -82,7 +84,7 @@ class SolvedPair:
 
 
 def solve_pair(config: Config, gamma: float, *, starts: int | None = None,
-               model: ArmModel | None = None, problem: EfficiencyProblem | None = None,
+               model: Model | None = None, problem: EfficiencyProblem | None = None,
                side: SideProcess | None = None, progress: Progress | None = None
                ) -> SolvedPair:
     """The optimum with and without ECD of ``config``'s task, cross-seeded.
@@ -199,8 +201,38 @@ def price_of_second_law(with_ecd: EfficiencyResult,
 
     both = with_ecd.success and without_ecd.success
     d_eta = without_ecd.eta - with_ecd.eta if both else float("nan")
-    return {"with_ecd": row(with_ecd), "without_ecd": row(without_ecd), "delta_eta": d_eta,
-            "relative": d_eta / without_ecd.eta if both and without_ecd.eta else float("nan")}
+    out = {"with_ecd": row(with_ecd), "without_ecd": row(without_ecd), "delta_eta": d_eta,
+           "relative": d_eta / without_ecd.eta if both and without_ecd.eta else float("nan")}
+    if with_ecd.n_links != 2:
+        out["interfaces"] = interface_prices(with_ecd, without_ecd)
+    return out
+
+
+def interface_prices(with_ecd: EfficiencyResult, without_ecd: EfficiencyResult
+                     ) -> list[dict[str, Any]]:
+    """A chain's price of the second law per interface ``i, i + 1``.
+
+    Each row: the interface average with and without ECD [W], its class
+    bound [W] (``None``: free), Ipopt's multiplier of its class row at the ECD
+    optimum (the rate of ``E_in / W_out`` per watt of the bound, 0 when it does
+    not bind) and whether it binds (within ``1e-5`` W).
+    """
+    n = with_ecd.n_links
+    st = with_ecd.config.solve if with_ecd.config is not None else None
+    bounds = st.interface_bounds(n) if st is not None else np.full(n - 1, np.nan)
+    rows = []
+    for i in range(n - 1):
+        key = f"ecd_class_{i + 1}{i + 2}"
+        lo = float(bounds[i])
+        phi = float(with_ecd.phi_avg[i]) if with_ecd.phi_avg.size else float("nan")
+        rows.append({
+            "interface": f"{i + 1}{i + 2}", "phi_avg_with_ecd": phi,
+            "phi_avg_without_ecd": (float(without_ecd.phi_avg[i]) if without_ecd.phi_avg.size
+                                    else float("nan")),
+            "phi_min": lo if np.isfinite(lo) else None,
+            "multiplier": float(with_ecd.multipliers.get(key, 0.0)),
+            "binds": bool(np.isfinite(lo) and phi - lo <= 1e-5)})
+    return rows
 
 
 def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,

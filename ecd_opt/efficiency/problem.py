@@ -61,11 +61,11 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _validate as v
 from .._cache import cached
 from ..batch import ScreenEvaluator
+from ..chain_gamma import solve_chain_gamma
 from ..config.core import BASE_HARMONICS, DEFAULT_POINTS, Config
 from ..config.solve import SCREENS
 from ..errors import ConvergenceWarning, InputError, SolverError
 from ..evaluate import Evaluator
-from ..chain_gamma import solve_chain_gamma
 from ..gamma import solve_gamma
 from ..model import ArmModel, Model, build_model, shared_model
 from ..status import SolveStatus
@@ -534,10 +534,12 @@ class EfficiencyProblem:
                               phi_min=class_bounds(cfg), gamma=result.gamma, tau_max=st.tau_max,
                               speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
                               eta_rtol=st.eta_rtol, spring=result.spring)
-        dropped = ("ecd_class", "second_law")
-        slacks = {k: (None if k in dropped else x) for k, x in result.constraint_slacks.items()}
-        active = {k: (False if k in dropped else x) for k, x in result.active.items()}
-        mult = {k: (0.0 if k in dropped else x) for k, x in result.multipliers.items()}
+        def dropped(k: str) -> bool:  # the ECD rows (a chain's per interface too)
+            return k == "second_law" or k.startswith("ecd_class")
+
+        slacks = {k: (None if dropped(k) else x) for k, x in result.constraint_slacks.items()}
+        active = {k: (False if dropped(k) else x) for k, x in result.active.items()}
+        mult = {k: (0.0 if dropped(k) else x) for k, x in result.multipliers.items()}
         ok = result.success and rep.passed
         return dataclasses.replace(
             result, ecd=False, success=ok,

@@ -148,7 +148,7 @@ class EfficiencyResult(ResultContract):
     stats: dict[str, Any]
     ecd: bool
     gamma: float
-    phi_min: float
+    phi_min: float | str | tuple[float | str, ...]
     model: str
     z: NDArray[np.float64]
     c: NDArray[np.float64]
@@ -330,7 +330,7 @@ def make_result(inst: SolveInstance, chosen: Candidate, stats: dict[str, Any],
             "second_law": float(o.lam_g[nlp.rows["second_law"]][0]),
             "T": lam_T}
     if n == 2:
-        class_slack = e.phi12_avg - st.phi_min
+        class_slack = e.phi12_avg - float(st.interface_bounds(2)[0])
     else:  # a chain: the price of each interface's class row, the least slack of them
         lam_c = o.lam_g[nlp.rows["ecd_class"]]
         mult.update({f"ecd_class_{i + 1}{i + 2}": float(lam_c[i]) for i in range(n - 1)})
