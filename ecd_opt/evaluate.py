@@ -270,11 +270,14 @@ class Evaluator:
 
     @classmethod
     def from_config(
-        cls, config: Config | None = None, *, model: Model | None = None, fine_factor: int = 16
+        cls, config: Config | None = None, *, model: Model | None = None, fine_factor: int = 16,
+        postures: tuple[ArrayLike, ArrayLike] | None = None,
     ) -> Evaluator:
         """Build the model (unless given), the averages at N and 2N, and the fine grid.
 
-        A chain's postures at A and B come from its task (:mod:`ecd_opt.task`).
+        A chain's postures at A and B come from its task (:mod:`ecd_opt.task`), unless
+        ``postures = (qA, qB)`` [rad] gives them (the start of free postures of the
+        efficiency NLP, :mod:`ecd_opt.efficiency.postures`).
         """
         config = Config() if config is None else config
         model = build_model(config.n_links) if model is None else model
@@ -288,7 +291,11 @@ class Evaluator:
             return build_cycle_averages(model, harmonics=m, points=n, tb_fraction=f,
                                         symbolic=symbolic)
 
-        qA, qB = config.task.joint_endpoints(config.arm)
+        if postures is None:
+            qA, qB = config.task.joint_endpoints(config.arm)
+        else:
+            qA, qB = (v.array(f"postures[{i}]", q, (config.n_links,))
+                      for i, q in enumerate(postures))
         # the N nodes are the NLPs' (differentiated, code-generated); 2N and the fine grid
         # are only evaluated
         return cls(config=config, model=model, averages=build(N, "SX"),

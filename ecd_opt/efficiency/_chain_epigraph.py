@@ -9,17 +9,20 @@ efficiency, ``beta`` the bus flag, slacks ``s_ik >= 0``, ``s >= bus(P)``
 stored node-major (``s[n k + i]``). The bus rows are ``P_1k + beta (P_2k +
 .. + P_nk)`` and ``(1 - beta) P_ik`` for ``i >= 2``.
 
-Decision vector ``x = (z, T, s)`` (``n N`` slacks). Parameter vector
-(:func:`chain_layout`) ``(qAB[2 n], F[2], p[4 n + 2], drive[8 n + 3],
+Decision vector ``x = (z, T, s)`` (``n N`` slacks); with free postures
+(:mod:`ecd_opt.efficiency.postures`) ``x = (z, T, s, qAB)``. Parameter vector
+(:func:`chain_layout`) ``(qAB[2 n], F[2], p[4 n + 2], drive[8 n + 3], AB[4],
 gamma, W_scale)``: its first entries are the screen's
-(:func:`ecd_opt.batch.screen_params`), ``W_scale`` (the useful work) is last.
+(:func:`ecd_opt.batch.screen_params`; with free postures ``qAB`` is the start's),
+``AB`` the task points, ``W_scale`` (the useful work) is last.
 
 Constraint rows, in this order: ``epigraph`` (``n N``), ``ecd_class``
 (``n - 1`` rows ``phi_{i,i+1}_avg``, one per interface, bounded below by
 ``phi_min_i`` or free), ``second_law`` (one row ``phi_12_avg (E1_avg -
 gamma E2_avg) <= 0``: the averaged second law of the pair (2, 1), the only
 pair whose sup-ratio is finite; every other pair's ``gamma`` is unbounded,
-which makes its row vacuous, so it is not built), then ``torque``,
+which makes its row vacuous, so it is not built), with free postures ``tip``
+(4 rows ``tip(qA) - A``, ``tip(qB) - B``, equal to 0), then ``torque``,
 ``speed``, ``position`` (``n N`` each, only when asked for).
 
 The derivatives are CasADi's own of the graph unrolled over the nodes (the
@@ -41,19 +44,19 @@ from ._epigraph import LIMIT_ROWS, EpigraphNlp
 
 __all__ = ["build_chain_epigraph_nlp", "chain_layout", "CHAIN_ROW_NAMES"]
 
-CHAIN_ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "torque", "speed",
-                                    "position")
+CHAIN_ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "tip", "torque",
+                                    "speed", "position")
 
 
 def chain_layout(n: int) -> tuple[tuple[str, int], ...]:
     """The parameter layout of the chain NLP of ``n`` links (name, length)."""
     return (("qAB", 2 * n), ("F", 2), ("p", 4 * n + 2), ("drive", drive_layout(n)[1]),
-            ("gamma", 1), ("W_scale", 1))
+            ("AB", 4), ("gamma", 1), ("W_scale", 1))
 
 
 def build_chain_epigraph_nlp(
     averages: CycleAverages, *, ipopt_options: Mapping[str, Any] | None = None,
-    families: Collection[str] | None = None,
+    families: Collection[str] | None = None, free_postures: bool = False,
 ) -> EpigraphNlp:
     """Build the efficiency NLP of a chain on the nodes of ``averages`` (solver built once).
 
@@ -66,6 +69,9 @@ def build_chain_epigraph_nlp(
     families : collection of str, optional
         The optional row families (:data:`~ecd_opt.efficiency._epigraph.LIMIT_ROWS`;
         default all).
+    free_postures : bool
+        The postures ``qAB`` are unknowns (``x = (z, T, s, qAB)``) with the ``tip``
+        rows; else they are the parameter's ``qAB``.
 
     Returns
     -------
@@ -91,7 +97,8 @@ def build_chain_epigraph_nlp(
         parts[name] = par[i0:i0 + k]
         i0 += k
     idx = drive_layout(n)[0]
-    c = averages.coefficients_expr(z, parts["qAB"])
+    qAB = ca.SX.sym("qAB", 2 * n) if free_postures else parts["qAB"]
+    c = averages.coefficients_expr(z, qAB)
     drive = parts["drive"]
     nd = dict(zip(averages.nodes.name_out(),
                   averages.nodes(c, T, parts["F"], parts["p"], drive)))
@@ -107,27 +114,36 @@ def build_chain_epigraph_nlp(
     phi = ca.sum2(nd["phi"]) / N  # n - 1
     E = ca.sum2(nd["E"]) / N  # n
     second = phi[0] * (E[0] - parts["gamma"] * E[1])
+    lengths = parts["p"][2 * n:3 * n]
+
+    def tip(q: ca.SX) -> ca.SX:
+        th = ca.cumsum(q)
+        return ca.vertcat(ca.dot(lengths, ca.cos(th)), ca.dot(lengths, ca.sin(th)))
+
     g_parts = {
         "epigraph": s - ca.reshape(bus, n * N, 1),
         "ecd_class": phi,
         "second_law": second,
+        "tip": ca.vertcat(tip(qAB[:n]), tip(qAB[n:])) - parts["AB"],
         "torque": ca.reshape(nd["motor_torque"], n * N, 1),
         "speed": ca.reshape(nd["dq"], n * N, 1),
         "position": ca.reshape(nd["q"], n * N, 1),
     }
-    names = tuple(k for k in CHAIN_ROW_NAMES if k not in LIMIT_ROWS or k in wanted)
+    names = tuple(k for k in CHAIN_ROW_NAMES if (k not in LIMIT_ROWS or k in wanted)
+                  and (free_postures or k != "tip"))
     rows: dict[str, slice] = {}
     j0 = 0
     for name in names:
         k = int(g_parts[name].numel())
         rows[name] = slice(j0, j0 + k)
         j0 += k
-    x = ca.vertcat(z, T, s)
+    x = ca.vertcat(z, T, s, qAB) if free_postures else ca.vertcat(z, T, s)
     g = ca.vertcat(*(g_parts[name] for name in names))
     solver = NlpSolver.build(x, par, E_in / parts["W_scale"], g, ipopt_options=ipopt_options,
                              name="chain_efficiency")
-    node_powers = ca.Function("node_powers", [z, T, par], [bus], ["z", "T", "par"], ["P"])
+    bus_par = ca.substitute(bus, qAB, parts["qAB"]) if free_postures else bus
+    node_powers = ca.Function("node_powers", [z, T, par], [bus_par], ["z", "T", "par"], ["P"])
     avg = ca.Function("epigraph_averages", [x, par], [E_in, phi, E, second], ["x", "par"],
                       ["E_in", "phi_avg", "E_avg", "second_law"])
     return EpigraphNlp(solver=solver, points=N, n_free=nf, rows=rows, node_powers=node_powers,
-                       averages=avg, n_links=n)
+                       averages=avg, n_links=n, free_postures=free_postures)

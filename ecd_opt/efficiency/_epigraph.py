@@ -104,6 +104,8 @@ class EpigraphNlp:
         Joints ``n``: 2 here; a chain's NLP
         (:mod:`ecd_opt.efficiency._chain_epigraph`) has ``n N`` slacks and its
         ``node_powers`` gives the ``n x N`` bus rows themselves.
+    free_postures : bool
+        A chain's ``x`` ends with the postures ``qAB`` (:meth:`postures_of`).
     averages : casadi.Function
         ``(x, par) -> (E_in, phi12_avg, E1_avg, E2_avg, second_law)`` at the
         nodes, for reporting and tests.
@@ -119,6 +121,7 @@ class EpigraphNlp:
     node_motion: ca.Function | None = None
     inner: InnerSpringSolver | None = None
     n_links: int = 2
+    free_postures: bool = False
 
     def best_spring(self, z: NDArray[np.float64], T: float, par: NDArray[np.float64],
                     k_max: Any, rest_range: Any) -> InnerSpringResult | None:
@@ -139,7 +142,8 @@ class EpigraphNlp:
     @property
     def nx(self) -> int:
         """Length of ``x = (z, T, s)`` (plus ``sp`` with springs)."""
-        return self.n_free + 1 + self.n_links * self.points + (N_SPRING if self.springs else 0)
+        return (self.n_free + 1 + self.n_links * self.points + (N_SPRING if self.springs else 0)
+                + (2 * self.n_links if self.free_postures else 0))
 
     @property
     def ng(self) -> int:
@@ -161,6 +165,12 @@ class EpigraphNlp:
         """``(z, T, s)`` of a decision vector."""
         nf = self.n_free
         return x[:nf], float(x[nf]), x[nf + 1:nf + 1 + self.n_links * self.points]
+
+    def postures_of(self, x: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """``qAB = (qA, qB)`` [rad] of a decision vector with free postures, else ``None``."""
+        if not self.free_postures:
+            return None
+        return np.asarray(x[-2 * self.n_links:], float)
 
     def spring_of(self, x: NDArray[np.float64]) -> NDArray[np.float64] | None:
         """``(k1, k2, kq1, kq2)`` of a decision vector, ``None`` without springs."""

@@ -38,6 +38,7 @@ from ..errors import InputError
 from ..evaluate import Evaluator
 from ._epigraph import EpigraphNlp, with_spring
 from .levels import NlpLevels, limit_rows
+from .postures import endpoints, free_postures
 from .springs import spring_bounds
 from .verification import VerificationReport, verify_solution
 
@@ -45,12 +46,17 @@ __all__ = ["Candidate", "SolveInstance", "check_efficiency_task", "position_boun
            "parameters", "box", "class_bounds"]
 
 
+#: bound of the free postures' joint angles [rad]
+POSTURE_MAX = 2 * np.pi
+
+
 def check_efficiency_task(config: Config) -> float:
     """Return ``W_out`` [J] of the config's task, raising unless it is > 0.
 
     Also raises when the joint-position limits (``solve.q_min``,
     ``solve.q_max``, ``solve.keep_elbow``) exclude ``A`` or ``B``: then no
-    motion is feasible.
+    motion is feasible (free postures, :mod:`ecd_opt.efficiency.postures`, are
+    the NLP's to choose within them).
 
     Parameters
     ----------
@@ -69,6 +75,8 @@ def check_efficiency_task(config: Config) -> float:
             "(the force must oppose the motion from A to B)"
         )
     lo, hi = position_bounds(config)
+    if free_postures(config):  # the NLP chooses them (within the limits at every node)
+        return w
     qA, qB = config.task.joint_endpoints(config.arm)
     for name, q in (("A", qA), ("B", qB)):
         for i in range(config.n_links):
@@ -110,7 +118,7 @@ def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
     (:func:`~ecd_opt.efficiency._chain_epigraph.chain_layout`).
     """
     W_out = check_efficiency_task(config)
-    qA, qB = config.task.joint_endpoints(config.arm)
+    qA, qB = endpoints(config)
     n = config.n_links
     if n != 2:
         drive = config.drive.to_vector(config.springs.fixed_vector(n))
@@ -119,7 +127,7 @@ def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
             drive[idx["R"]] = 0.0  # no copper loss and no regeneration: P = tau dq
             drive[idx["regen"]] = 0.0
         return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
-                               [gamma, W_out]])
+                               config.task.A, config.task.B, [gamma, W_out]])
     drive = config.drive.to_vector(config.springs.fixed_vector())
     if config.drive.model == "mechanical":
         drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
@@ -245,6 +253,10 @@ class SolveInstance:
         n_s = nlp.n_links * N
         lbx = np.concatenate([self.lo, np.zeros(n_s)])
         ubx = np.concatenate([self.hi, np.full(n_s, np.inf)])
+        if nlp.free_postures:  # qAB: one turn either way
+            n_q = 2 * nlp.n_links
+            lbx = np.concatenate([lbx, np.full(n_q, -POSTURE_MAX)])
+            ubx = np.concatenate([ubx, np.full(n_q, POSTURE_MAX)])
         if nlp.springs:  # co-design: (k, k q0) within their bounds
             sp_lo, sp_hi = spring_bounds(cfg)
             lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
@@ -270,12 +282,21 @@ class SolveInstance:
                                                                      np.tile(q_hi, N))
         if nlp.springs:
             lbg[nlp.rows["spring_rest"]] = 0.0
+        if "tip" in nlp.rows:
+            lbg[nlp.rows["tip"]] = ubg[nlp.rows["tip"]] = 0.0
         return lbx, ubx, lbg, ubg
 
     def x0(self, nlp: EpigraphNlp, z0: NDArray[np.float64], T0: float,
-           sp0: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
-        """Start vector; with co-design the spring is the exact best spring of ``(z0, T0)``."""
+           sp0: NDArray[np.float64] | None = None, q0: NDArray[np.float64] | None = None
+           ) -> NDArray[np.float64]:
+        """Start vector; with co-design the spring is the exact best spring of ``(z0, T0)``;
+        with free postures they start at ``q0`` (default: the start postures of ``par``)."""
         par = self.par
+        if nlp.free_postures:
+            n = nlp.n_links
+            q = par[:2 * n] if q0 is None else np.asarray(q0, float)
+            p_q = np.concatenate([q, par[2 * n:]])
+            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, p_q), q])
         if not nlp.springs:
             return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
         cfg = self.config
@@ -285,11 +306,12 @@ class SolveInstance:
 
     def solve_at(self, nlp: EpigraphNlp, z0: NDArray[np.float64], T0: float,
                  sp0: NDArray[np.float64] | None = None,
-                 lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-                 ) -> NlpOutcome:
-        """One Ipopt solve of ``nlp`` from ``(z0, T0)`` (optionally warm multipliers)."""
+                 lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+                 q0: NDArray[np.float64] | None = None) -> NlpOutcome:
+        """One Ipopt solve of ``nlp`` from ``(z0, T0)`` (optionally warm multipliers; with
+        free postures from ``q0``)."""
         lbx, ubx, lbg, ubg = self.bounds(nlp)
-        x0 = self.x0(nlp, z0, T0, sp0)
+        x0 = self.x0(nlp, z0, T0, sp0, q0)
         lam_x0, lam_g0 = (None, None) if lam is None else lam
         return nlp.solver.solve(x0, p=self.par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
                                 lam_x0=lam_x0, lam_g0=lam_g0)
@@ -300,12 +322,20 @@ class SolveInstance:
         st = self.config.solve
         eta_nodes = 1.0 / o.f if o.f > 0 else float("nan")
         q_lo, q_hi = position_bounds(self.config)
-        ev = self.evaluator
+        ev = self.evaluator_for(nlp, o.x)
         return verify_solution(ev, ev.trajectory(z, T), eta_nodes=eta_nodes, ecd=self.ecd,
                                phi_min=class_bounds(self.config), gamma=self.gamma,
                                tau_max=st.tau_max,
                                speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
                                eta_rtol=st.eta_rtol, spring=nlp.spring_of(o.x))
+
+    def evaluator_for(self, nlp: EpigraphNlp, x: NDArray[np.float64]) -> Evaluator:
+        """The evaluator with the postures of ``x`` (with free postures; else this solve's)."""
+        q = nlp.postures_of(x)
+        if q is None:
+            return self.evaluator
+        n = nlp.n_links
+        return dataclasses.replace(self.evaluator, qA=q[:n], qB=q[n:])
 
     def candidate(self, nlp: EpigraphNlp, o: Any, level: int) -> Candidate:
         """Outcome ``o`` of ``nlp`` (at ``level``) with its fine-grid check."""

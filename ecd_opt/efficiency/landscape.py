@@ -159,10 +159,10 @@ class Entry:
 def survey(inst: SolveInstance, local: LocalSolves) -> tuple[Entry, ...]:
     """Distinct optima of the converged starts (best node ``eta`` first), each verified."""
     nlp, outcomes = local.nlp, local.outcomes
-    ev = inst.evaluator
     good = [k for k, o in enumerate(outcomes) if o.success]
     zs = [nlp.split(outcomes[k].x)[0] for k in good]
-    cs = [ev.averages.bmap.coefficients(z, ev.qA, ev.qB) for z in zs]
+    evs = [inst.evaluator_for(nlp, outcomes[k].x) for k in good]
+    cs = [e.averages.bmap.coefficients(z, e.qA, e.qB) for z, e in zip(zs, evs)]
     Ts = [nlp.split(outcomes[k].x)[1] for k in good]
     groups = cluster(cs, Ts, [-outcomes[k].f for k in good])
     entries = []

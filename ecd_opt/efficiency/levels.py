@@ -73,6 +73,8 @@ class NlpLevels:
         Whether the parallel springs are decision variables.
     build_rows : frozenset of str
         The rows of the build config (:attr:`base`).
+    free_postures : bool
+        A chain's postures at A and B are unknowns (:mod:`ecd_opt.efficiency.postures`).
     """
 
     model: Model
@@ -82,6 +84,7 @@ class NlpLevels:
     ipopt_options: dict[str, Any]
     codesign: bool
     build_rows: frozenset[str]
+    free_postures: bool = False
     _nlps: dict[tuple[int, frozenset[str]], EpigraphNlp] = field(
         default_factory=dict, repr=False, compare=False)
 
@@ -107,7 +110,8 @@ class NlpLevels:
             avg = build_cycle_averages(self.model, harmonics=self.harmonics, points=points,
                                        tb_fraction=self.tb_fraction)
         if self.model.n_links != 2:
-            nlp = build_chain_epigraph_nlp(avg, ipopt_options=opts, families=rows)
+            nlp = build_chain_epigraph_nlp(avg, ipopt_options=opts, families=rows,
+                                           free_postures=self.free_postures)
         else:
             nlp = build_epigraph_nlp(avg, ipopt_options=opts, springs=self.codesign,
                                      families=rows)

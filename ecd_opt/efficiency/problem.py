@@ -81,6 +81,7 @@ from .instance import (
 from .landscape import Entry, sort_key, survey, with_refined
 from .levels import NlpLevels, limit_rows
 from .local import LocalSolves, solve_local
+from .postures import endpoints, free_postures
 from .refine import hold_padded, next_level, select
 from .result import EfficiencyResult, StartOutcome, WarmStart, make_result
 from .screen import ScreenReport
@@ -208,7 +209,8 @@ class EfficiencyProblem:
                 f"refined nodes, got {st.fine_factor}"
             )
         model = build_model(config.n_links) if model is None else model
-        ev = Evaluator.from_config(config, model=model, fine_factor=st.fine_factor)
+        ev = Evaluator.from_config(config, model=model, fine_factor=st.fine_factor,
+                                   postures=endpoints(config))
         opts: dict[str, Any] = {"tol": st.tol, "max_iter": st.max_iter,
                                 "mu_strategy": "adaptive"}
         if config.fourier.harmonics > BASE_HARMONICS:
@@ -220,7 +222,8 @@ class EfficiencyProblem:
         codesign = config.springs.mode == "codesign"
         nlps = NlpLevels(model=model, averages=ev.averages, harmonics=config.fourier.harmonics,
                          tb_fraction=config.task.tb_fraction, ipopt_options=opts,
-                         codesign=codesign, build_rows=limit_rows(config))
+                         codesign=codesign, build_rows=limit_rows(config),
+                         free_postures=free_postures(config))
         prob = cls(config=config, model=model, evaluator=ev, ipopt_options=opts,
                    screener=ScreenEvaluator.from_averages(ev.averages, springs=codesign),
                    nlps=nlps, lower=lower)
@@ -271,10 +274,13 @@ class EfficiencyProblem:
         base = self.config
         if (config.fourier != base.fourier or config.quadrature != base.quadrature
                 or config.task.tb_fraction != base.task.tb_fraction
-                or (config.springs.mode == "codesign") != self.codesign):
+                or (config.springs.mode == "codesign") != self.codesign
+                or config.n_links != base.n_links
+                or free_postures(config) != self.nlps.free_postures):
             raise InputError(
-                "config: fourier.harmonics, quadrature.points, task.tb_fraction and whether "
-                "springs are co-designed must match the ones the EfficiencyProblem was built with"
+                "config: fourier.harmonics, quadrature.points, task.tb_fraction, the number of "
+                "links, whether the postures at A and B are free and whether springs are "
+                "co-designed must match the ones the EfficiencyProblem was built with"
             )
         top = base.solve.max_refinements
         if config.solve.max_refinements > top:
@@ -527,7 +533,11 @@ class EfficiencyProblem:
         """
         cfg = self._config_for(config)
         st = cfg.solve
-        qA, qB = cfg.task.joint_endpoints(cfg.arm)
+        if free_postures(cfg):  # the optimum's own postures
+            q, _, _ = result.trajectory.evaluate([0.0, cfg.task.tb_fraction * result.T])
+            qA, qB = q[:, 0], q[:, 1]
+        else:
+            qA, qB = cfg.task.joint_endpoints(cfg.arm)
         ev = dataclasses.replace(self.evaluator, config=cfg, qA=qA, qB=qB)
         q_lo, q_hi = position_bounds(cfg)
         rep = verify_solution(ev, result.trajectory, eta_nodes=result.eta_nodes, ecd=False,
@@ -646,7 +656,7 @@ def efficiency_key(config: Config) -> tuple[Any, ...]:
     st = config.solve
     return ("efficiency", config.fourier.harmonics, config.quadrature.points,
             config.task.tb_fraction, st.fine_factor, st.max_refinements, st.tol, st.max_iter,
-            config.springs.mode == "codesign", config.n_links)
+            config.springs.mode == "codesign", config.n_links, free_postures(config))
 
 
 def shared_problem(config: Config) -> EfficiencyProblem:

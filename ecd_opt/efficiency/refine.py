@@ -109,7 +109,7 @@ def refine(inst: SolveInstance, cand: Candidate, top: int | None = None) -> Refi
                     ", ".join(rep.failures), level)
         nlp_r = inst.nlp(level)
         z_b, T_b, _ = nlp.split(o.x)
-        o = inst.solve_at(nlp_r, z_b, T_b, sp0=nlp.spring_of(o.x))
+        o = inst.solve_at(nlp_r, z_b, T_b, sp0=nlp.spring_of(o.x), q0=nlp.postures_of(o.x))
         seconds += o.seconds
         nlp = nlp_r
         rep = inst.verify(nlp, o)

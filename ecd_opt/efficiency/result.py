@@ -312,7 +312,7 @@ def make_result(inst: SolveInstance, chosen: Candidate, stats: dict[str, Any],
     """The result of a solve whose answer is ``chosen`` (its fine-grid figures)."""
     o, nlp, rep = chosen.outcome, chosen.nlp, chosen.report
     z, T, _ = nlp.split(o.x)
-    ev = inst.evaluator
+    ev = inst.evaluator_for(nlp, o.x)
     cfg = ev.config
     st = cfg.solve
     ecd, gamma, lo, hi = inst.ecd, inst.gamma, inst.lo, inst.hi
