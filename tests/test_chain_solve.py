@@ -17,11 +17,13 @@ from ecd_opt.config.core import Config
 from ecd_opt.config.solve import SolveSettings
 from ecd_opt.efficiency._chain_epigraph import build_chain_epigraph_nlp, chain_layout
 from ecd_opt.efficiency.instance import parameters
+from ecd_opt.efficiency.postures import TIP_TOL, free_postures, start_postures
 from ecd_opt.efficiency.problem import EfficiencyProblem
 from ecd_opt.efficiency.verification import AVG_ATOL
 from ecd_opt.errors import InputError
 from ecd_opt.evaluate import Evaluator
 from ecd_opt.model import build_chain_model
+from ecd_opt.task import chain_tip
 
 #: eta of the default optimum through the chain NLP of two links (relative)
 ETA_RTOL = 1e-9
@@ -180,3 +182,36 @@ def test_a_free_interface_is_not_checked_and_never_loses(three_link):
     names = {c.name for c in rf.verification.checks}
     assert "ecd_class_12" in names and "ecd_class_23" not in names
     assert rf.eta >= r.eta * (1 - cfg.solve.eta_rtol)
+
+
+# --- free postures ---------------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_free_postures_never_lose_against_a_fixed_feasible_pair_and_verify():
+    free = Config.from_dict({"arm": {"links": LINKS},
+                             "task": {"A": TASK["A"], "B": TASK["B"], "force": TASK["force"]},
+                             "solve": {"screen": "none", "starts": 1, "gamma": 3.0}})
+    assert free_postures(free)
+    qA, qB = start_postures(free)  # a feasible pair: the tip at A and at B
+    lengths = [x["l"] for x in LINKS]
+    np.testing.assert_allclose(chain_tip(qA, lengths), TASK["A"], atol=TIP_TOL)
+    np.testing.assert_allclose(chain_tip(qB, lengths), TASK["B"], atol=TIP_TOL)
+    fixed = free.updated(task={"qA": qA.tolist(), "qB": qB.tolist()})
+    assert not free_postures(fixed)
+    rf = EfficiencyProblem.build(fixed).solve(3.0)
+    assert rf.success
+    prob = EfficiencyProblem.build(free)
+    assert "tip" in prob.nlp.rows and prob.nlp.free_postures
+    r = prob.solve(3.0, initial=[(rf.z, rf.T)])
+    assert r.success and r.verification.passed, r.summary()
+    assert r.eta >= rf.eta * (1 - free.solve.eta_rtol)
+    q, dq, _ = r.trajectory.evaluate([0.0, free.task.tb_fraction * r.T])
+    np.testing.assert_allclose(chain_tip(q[:, 0], lengths), TASK["A"], atol=1e-8)
+    np.testing.assert_allclose(chain_tip(q[:, 1], lengths), TASK["B"], atol=1e-8)
+    assert np.max(np.abs(dq)) < 1e-10
+
+
+def test_free_postures_start_out_of_reach_is_an_input_error():
+    cfg = Config.from_dict({"arm": {"links": LINKS}, "task": {"A": [1.0, -0.8], "B": [3.0, 0.0]}})
+    with pytest.raises(InputError, match="task.B.*out of reach"):
+        start_postures(cfg)
