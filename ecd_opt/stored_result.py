@@ -101,7 +101,7 @@ def stored_config(data: Any, source: str = "result.json") -> Config:
 
 
 def stored_trajectory(data: Any, which: Which = "with_ecd",
-                      source: str = "result.json") -> FourierTrajectory:
+                      source: str = "result.json", joints: int = 2) -> FourierTrajectory:
     """One optimum of a ``result.json`` document as a trajectory.
 
     Parameters
@@ -112,6 +112,8 @@ def stored_trajectory(data: Any, which: Which = "with_ecd",
         Which optimum.
     source : str
         File name for error messages.
+    joints : int
+        Joints ``n`` of the arm (its config's ``n_links``).
 
     Returns
     -------
@@ -133,18 +135,19 @@ def stored_trajectory(data: Any, which: Which = "with_ecd",
         T = v.period(f"{which}.T", opt["T"])
         raw = opt["c"]
         n = len(raw) if isinstance(raw, list) else -1
-        if n < 10 or n % 4 != 2:
-            raise InputError(f"{which}.c must be a list of 2 (2m + 1) numbers with m >= 2 "
-                             f"[rad], got {v.show(raw)}")
+        if n < 5 * joints or n % joints or (n // joints) % 2 != 1:
+            raise InputError(f"{which}.c must be a list of {joints} (2m + 1) numbers with "
+                             f"m >= 2 [rad], got {v.show(raw)}")
         c = v.array(f"{which}.c", raw, (n,), v.COEFFICIENT_MAX)
-        return FourierTrajectory.from_coefficients(c, T)
+        return FourierTrajectory.from_coefficients(c, T, joints)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{source}: {exc}") from None
 
 
 def stored_spring(data: Any, which: Which = "with_ecd",
-                  source: str = "result.json") -> NDArray[np.float64] | None:
-    """The parallel spring ``(k1, k2, k1 q01, k2 q02)`` stored with one optimum.
+                  source: str = "result.json", joints: int = 2) -> NDArray[np.float64] | None:
+    """The parallel spring ``(k1, k2, k1 q01, k2 q02)`` stored with one optimum
+    (``(k1..kn, k1 q01..kn q0n)`` of ``joints`` joints).
 
     ``None`` when the document stores none (a result written before springs
     existed); zeros for the rigid arm.
@@ -160,19 +163,21 @@ def stored_spring(data: Any, which: Which = "with_ecd",
     if raw is None:
         return None
     name = f"{which}.spring"
+    n = joints
     try:
-        sp = v.array(name, raw, (4,))
+        sp = v.array(name, raw, (2 * n,))
     except InputError:
-        raise InputError(f"{source}: {name} must be 4 finite numbers (k1, k2, k1 q01, k2 q02) "
+        what = "(k1, k2, k1 q01, k2 q02)" if n == 2 else "(k1..kn, k1 q01..kn q0n)"
+        raise InputError(f"{source}: {name} must be {2 * n} finite numbers {what} "
                          f"[N m/rad, N m], got {v.show(raw)}") from None
-    for i in range(2):  # as in a [springs] table: 0 <= k <= STIFFNESS_MAX, |q0| <= ANGLE_MAX
-        k, kq = float(sp[i]), float(sp[2 + i])
+    for i in range(n):  # as in a [springs] table: 0 <= k <= STIFFNESS_MAX, |q0| <= ANGLE_MAX
+        k, kq = float(sp[i]), float(sp[n + i])
         try:
             v.nonnegative(f"{name}[{i}] (k{i + 1})", k, STIFFNESS_MAX)
         except InputError as exc:
             raise InputError(f"{source}: {exc}") from None
         if abs(kq) > k * ANGLE_MAX * (1 + 1e-12):
-            raise InputError(f"{source}: {name}[{2 + i}] (k{i + 1} q0{i + 1}) = {kq!r} means a "
+            raise InputError(f"{source}: {name}[{n + i}] (k{i + 1} q0{i + 1}) = {kq!r} means a "
                              f"rest angle beyond +-{ANGLE_MAX:g} rad (or a spring of zero "
                              "stiffness with a torque)")
     return sp

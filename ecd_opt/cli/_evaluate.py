@@ -41,7 +41,8 @@ from numpy.typing import NDArray
 from .. import _validate as v
 from .._io import write_json, write_npz
 from .._rundir import run_folder
-from ..config.core import Config, require_two_links
+from ..config.core import Config
+from ..efficiency.postures import free_postures
 from ..errors import InputError, SolverError
 from ..evaluate import CycleEvaluation, Evaluator
 from ..fourier import FourierTrajectory
@@ -139,10 +140,14 @@ def _trajectory_work(args: argparse.Namespace) -> Any:
     if is_result_document(data):
         config = (config_from(args, chains=True) if args.config is not None
                   else stored_config(data, args.trajectory))
-        # a result.json stores two-link optima (solve takes two links)
-        require_two_links(config, "ecd-opt evaluate of a result.json")
-        ev = Evaluator.from_config(config, fine_factor=config.solve.fine_factor)
-        traj = stored_trajectory(data, args.which or "with_ecd", args.trajectory)
+        traj = stored_trajectory(data, args.which or "with_ecd", args.trajectory,
+                                 joints=config.n_links)
+        postures = None
+        if free_postures(config):  # the optimum's own postures at A and B
+            q, _, _ = traj.evaluate([0.0, config.task.tb_fraction * traj.T])
+            postures = (q[:, 0], q[:, 1])
+        ev = Evaluator.from_config(config, fine_factor=config.solve.fine_factor,
+                                   postures=postures)
     else:
         if args.which is not None:
             raise InputError("--which applies only to a result.json of ecd-opt solve")
@@ -246,7 +251,7 @@ def _spring(ev: Evaluator, traj: FourierTrajectory, data: Any,
     if mode == "fixed" and args.config is not None:
         return None
     if is_result_document(data):
-        sp = stored_spring(data, args.which or "with_ecd", args.trajectory)
+        sp = stored_spring(data, args.which or "with_ecd", args.trajectory, joints=ev.n_links)
         if sp is not None:
             return sp
     if mode == "codesign":
