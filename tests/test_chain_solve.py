@@ -215,3 +215,35 @@ def test_free_postures_start_out_of_reach_is_an_input_error():
     cfg = Config.from_dict({"arm": {"links": LINKS}, "task": {"A": [1.0, -0.8], "B": [3.0, 0.0]}})
     with pytest.raises(InputError, match="task.B.*out of reach"):
         start_postures(cfg)
+
+
+# --- the one-node derivatives of a chain's NLP -------------------------------------------------
+
+@pytest.mark.parametrize("n, bus", [(3, "per_axis"), (4, "shared")])
+def test_chain_node_derivatives_equal_casadi_s(n, bus):
+    length = 1.2 / n
+    links = [{"m": 1.0 + 0.1 * i, "I": 0.05, "l": length, "lc": 0.4 * length}
+             for i in range(n)]
+    q = np.r_[-0.6, np.full(n - 1, 0.3)]
+    qB = np.r_[0.2, np.full(n - 1, 0.25)]
+    lengths = [length] * n
+    cfg = Config.from_dict({
+        "arm": {"links": links},
+        "task": {"A": chain_tip(q, lengths).tolist(), "B": chain_tip(qB, lengths).tolist(),
+                 "qA": q.tolist(), "qB": qB.tolist()},
+        "drive": {"model": "electrical", "regen": 0.5, "R": 0.4, "bus": bus,
+                  "viscous": 0.05}})
+    par = parameters(cfg, 2.0)
+    av = build_cycle_averages(build_chain_model(n), harmonics=2, points=9)
+    a = build_chain_epigraph_nlp(av, node_derivatives=True)
+    b = build_chain_epigraph_nlp(av, node_derivatives=False)
+    rng = np.random.default_rng(n)
+    x = np.concatenate([rng.normal(0, 0.1, a.n_free), [1.7], rng.uniform(0, 3, n * 9)])
+    lam = rng.normal(size=a.ng)
+    (ga, Ja), (gb, Jb) = (tuple(m.full() for m in nlp.solver.solver.get_function(
+        "nlp_jac_g")(x, par)) for nlp in (a, b))
+    Ha, Hb = (np.triu(nlp.solver.solver.get_function("nlp_hess_l")(x, par, 0.7, lam).full())
+              for nlp in (a, b))
+    np.testing.assert_allclose(ga, gb, rtol=0, atol=1e-12 * np.abs(gb).max())
+    np.testing.assert_allclose(Ja, Jb, rtol=0, atol=1e-12 * np.abs(Jb).max())
+    np.testing.assert_allclose(Ha, Hb, rtol=0, atol=1e-12 * np.abs(Hb).max())

@@ -25,8 +25,10 @@ which makes its row vacuous, so it is not built), with free postures ``tip``
 (4 rows ``tip(qA) - A``, ``tip(qB) - B``, equal to 0), then ``torque``,
 ``speed``, ``position`` (``n N`` each, only when asked for).
 
-The derivatives are CasADi's own of the graph unrolled over the nodes (the
-two-link NLP's one-node derivatives index two joints).
+The Jacobian and the Hessian come from one node's derivatives in its ``3 n + 1``
+states (:mod:`ecd_opt.efficiency._chain_derivatives`) with fixed postures; with free
+postures (and for the test route of two links) they are CasADi's own of the graph
+unrolled over the nodes.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ from .._nlp import NlpSolver
 from ..averages import CycleAverages
 from ..config.drive import drive_layout
 from ..errors import InputError
+from ._chain_derivatives import chain_constraint_jacobian, chain_lagrangian_hessian
 from ._epigraph import LIMIT_ROWS, EpigraphNlp
 
 __all__ = ["build_chain_epigraph_nlp", "chain_layout", "CHAIN_ROW_NAMES"]
@@ -57,6 +60,7 @@ def chain_layout(n: int) -> tuple[tuple[str, int], ...]:
 def build_chain_epigraph_nlp(
     averages: CycleAverages, *, ipopt_options: Mapping[str, Any] | None = None,
     families: Collection[str] | None = None, free_postures: bool = False,
+    node_derivatives: bool = True,
 ) -> EpigraphNlp:
     """Build the efficiency NLP of a chain on the nodes of ``averages`` (solver built once).
 
@@ -72,6 +76,11 @@ def build_chain_epigraph_nlp(
     free_postures : bool
         The postures ``qAB`` are unknowns (``x = (z, T, s, qAB)``) with the ``tip``
         rows; else they are the parameter's ``qAB``.
+    node_derivatives : bool
+        With fixed postures and ``n >= 3``, build the Jacobian and the Hessian from one
+        node's derivatives (:mod:`ecd_opt.efficiency._chain_derivatives`); ``False`` (and
+        always with free postures or two links) lets CasADi differentiate the graph
+        unrolled over the nodes. The values are the same to rounding.
 
     Returns
     -------
@@ -139,8 +148,13 @@ def build_chain_epigraph_nlp(
         j0 += k
     x = ca.vertcat(z, T, s, qAB) if free_postures else ca.vertcat(z, T, s)
     g = ca.vertcat(*(g_parts[name] for name in names))
+    hess = jac = None
+    if node_derivatives and not free_postures and n > 2:
+        hess = chain_lagrangian_hessian(averages, layout, rows, int(x.numel()),
+                                        int(g.numel()))
+        jac = chain_constraint_jacobian(averages, layout, rows, int(x.numel()))
     solver = NlpSolver.build(x, par, E_in / parts["W_scale"], g, ipopt_options=ipopt_options,
-                             name="chain_efficiency")
+                             name="chain_efficiency", hess_lag=hess, jac_g=jac)
     bus_par = ca.substitute(bus, qAB, parts["qAB"]) if free_postures else bus
     node_powers = ca.Function("node_powers", [z, T, par], [bus_par], ["z", "T", "par"], ["P"])
     avg = ca.Function("epigraph_averages", [x, par], [E_in, phi, E, second], ["x", "par"],
