@@ -124,7 +124,7 @@ def test_two_links_through_the_chain_nlp_give_the_default_optimum(default_job):
                                    ipopt_options=opts, families=())
     par2 = parameters(cfg, default_job.gamma)  # (qAB, F, p, drive, rest_lo, rest_hi, gamma, W)
     base = 4 + 2 + 10 + 19
-    par = np.concatenate([par2[:base], par2[-2:]])
+    par = np.concatenate([par2[:base], cfg.task.A, cfg.task.B, par2[-2:]])
     assert par.size == sum(k for _, k in chain_layout(2))
     lbx = np.concatenate([np.full(r.z.size, -cfg.solve.z_max), [cfg.solve.T_min],
                           np.zeros(2 * N)])
