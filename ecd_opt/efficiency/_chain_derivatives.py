@@ -173,8 +173,8 @@ def chain_lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, i
            + ca.dot(lam_t, nd["tau_m"]) + ca.dot(lam_s, nd["dq"]))
     H, _ = ca.hessian(ell, y)
     node_hess = ca.Function("chain_node_hessian", [y, lam_e, lam_t, lam_s, wt, par],
-                            [ca.reshape(H, ny * ny, 1), ca.gradient(nd["phi"][0], y),
-                             ca.gradient(nd["D"], y)])
+                            ca.cse([ca.reshape(H, ny * ny, 1), ca.gradient(nd["phi"][0], y),
+                                    ca.gradient(nd["D"], y)]))
     node_value = ca.Function("chain_node_phi_D", [y, par], [nd["phi"], nd["D"]])
     hess_map = node_hess.map(N, [False, False, False, False, True, True],
                              [False, False, False])
@@ -233,9 +233,9 @@ def chain_constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, 
     fam = ("bus", "tau_m", "dq", "q")
     node_jac = ca.Function(
         "chain_node_jacobian", [y, par],
-        [*(ca.jacobian(nd[k], y).T for k in fam), phi, D,
-         *(ca.gradient(phi[i], y) for i in range(n - 1)), ca.gradient(D, y),
-         *(nd[k] for k in fam)])
+        ca.cse([*(ca.jacobian(nd[k], y).T for k in fam), phi, D,
+                *(ca.gradient(phi[i], y) for i in range(n - 1)), ca.gradient(D, y),
+                *(nd[k] for k in fam)]))
     reduce = [False] * 4 + [True] * 2 + [False] * (n - 1 + 1 + 4)
     jac_map = node_jac.map(N, [False, True], reduce)
     x = ca.MX.sym("x", nx)
