@@ -247,3 +247,28 @@ def test_chain_node_derivatives_equal_casadi_s(n, bus):
     np.testing.assert_allclose(ga, gb, rtol=0, atol=1e-12 * np.abs(gb).max())
     np.testing.assert_allclose(Ja, Jb, rtol=0, atol=1e-12 * np.abs(Jb).max())
     np.testing.assert_allclose(Ha, Hb, rtol=0, atol=1e-12 * np.abs(Hb).max())
+
+
+# --- ecd-opt solve on a chain ------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_cli_solve_of_a_chain_writes_its_result(tmp_path, capsys):
+    import json
+
+    links = ",\n".join(f"{{ m = {x['m']}, I = {x['I']}, l = {x['l']}, lc = {x['lc']} }}"
+                       for x in LINKS)
+    cfg = tmp_path / "chain.toml"
+    cfg.write_text(f"[arm]\nlinks = [\n{links}\n]\n[task]\nphi_A = -1.0\nphi_B = 0.5\n"
+                   "[solve]\ngamma = 3.0\nstarts = 1\nscreen = \"none\"\n"
+                   "phi_min = [0.0, \"free\"]\n")
+    out = tmp_path / "res"
+    assert main(["-q", "solve", "--config", str(cfg), "--out", str(out), "--no-plots"]) == 0
+    doc = json.loads((out / "result.json").read_text())
+    w = doc["with_ecd"]
+    assert len(w["E_avg"]) == 3 and len(w["phi_avg"]) == 2 and w["success"]
+    assert {"ecd_class_12", "ecd_class_23"} <= set(w["multipliers"])
+    rows = doc["price_of_second_law"]["interfaces"]
+    assert [r["interface"] for r in rows] == ["12", "23"] and rows[1]["phi_min"] is None
+    assert main(["evaluate", "--trajectory", str(out / "result.json")]) == 0
+    text = capsys.readouterr().out
+    assert "phi23_avg" in text

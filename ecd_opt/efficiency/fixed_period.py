@@ -298,7 +298,8 @@ def _continue(problem: EfficiencyProblem, cfg: Config, gamma: float, T: float,
     inst = problem.instance(gamma, config=cfg, ecd=ecd, fixed={"T": T})
     lam = None if warm is None else (warm.lam_x, warm.lam_g)
     sp0 = None if warm is None else nlp.spring_of(warm.x)  # cold: the best spring of z0
-    o = inst.solve_at(nlp, z0, T, sp0=sp0, lam=lam)
+    q0 = nlp.postures_of(src.x if warm is None else warm.x)  # free postures: the known ones
+    o = inst.solve_at(nlp, z0, T, sp0=sp0, lam=lam, q0=q0)
     if not o.success:
         return None
     got = refine(inst, inst.candidate(nlp, o, src.level)).candidate
