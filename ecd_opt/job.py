@@ -177,6 +177,8 @@ class JobResult(ResultContract):
             f"{'E_in [J]':22s}" + cells("14.6g", lambda r: r.E_in),
             f"{'T [s]':22s}" + cells("14.6g", lambda r: r.T),
             f"{'phi12_avg [W]':22s}" + cells("14.4g", lambda r: r.phi12_avg),
+            *(f"{f'phi{i + 1}{i + 2}_avg [W]':22s}" + cells("14.4g", lambda r, i=i: r.phi_avg[i])
+              for i in range(1, a.n_links - 1)),
             f"{'E1_avg / E2_avg':22s}" + cells("14.6g", lambda r: r.energy_ratio),
             f"{'verified':22s}" + "".join(
                 f"{'yes' if r.success else r.status.value:>14s}" for r in (a, b)),
