@@ -50,7 +50,8 @@ def _node(averages: CycleAverages, layout: tuple[tuple[str, int], ...]) -> dict[
     par = ca.SX.sym("par", sum(k for _, k in layout))
     part = _parts(par, layout)
     idx = drive_layout(n)[0]
-    P, phi, E, tau_m, dq, q = averages.state_node(y, part["F"], part["p"], part["drive"])
+    P, phi, E, tau_m, dq, q = ca.cse(list(averages.state_node(y, part["F"], part["p"],
+                                                              part["drive"])))
     beta = part["drive"][idx["bus"]][0]
     rest = P[1]
     for i in range(2, n):
