@@ -219,8 +219,9 @@ def test_free_postures_start_out_of_reach_is_an_input_error():
 
 # --- the one-node derivatives of a chain's NLP -------------------------------------------------
 
-@pytest.mark.parametrize("n, bus", [(3, "per_axis"), (4, "shared")])
-def test_chain_node_derivatives_equal_casadi_s(n, bus):
+@pytest.mark.parametrize("n, bus, free", [(3, "per_axis", False), (4, "shared", False),
+                                          (3, "shared", True)])
+def test_chain_node_derivatives_equal_casadi_s(n, bus, free):
     length = 1.2 / n
     links = [{"m": 1.0 + 0.1 * i, "I": 0.05, "l": length, "lc": 0.4 * length}
              for i in range(n)]
@@ -235,10 +236,12 @@ def test_chain_node_derivatives_equal_casadi_s(n, bus):
                   "viscous": 0.05}})
     par = parameters(cfg, 2.0)
     av = build_cycle_averages(build_chain_model(n), harmonics=2, points=9)
-    a = build_chain_epigraph_nlp(av, node_derivatives=True)
-    b = build_chain_epigraph_nlp(av, node_derivatives=False)
+    a = build_chain_epigraph_nlp(av, node_derivatives=True, free_postures=free)
+    b = build_chain_epigraph_nlp(av, node_derivatives=False, free_postures=free)
+    assert ("tip" in a.rows) == free and a.nx == b.nx
     rng = np.random.default_rng(n)
-    x = np.concatenate([rng.normal(0, 0.1, a.n_free), [1.7], rng.uniform(0, 3, n * 9)])
+    x = np.concatenate([rng.normal(0, 0.1, a.n_free), [1.7], rng.uniform(0, 3, n * 9),
+                        par[:2 * n] + rng.normal(0, 0.2, 2 * n) if free else []])
     lam = rng.normal(size=a.ng)
     (ga, Ja), (gb, Jb) = (tuple(m.full() for m in nlp.solver.solver.get_function(
         "nlp_jac_g")(x, par)) for nlp in (a, b))

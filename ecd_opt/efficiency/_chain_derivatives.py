@@ -16,8 +16,10 @@ derivative of order ``a``: row ``n a + i`` of ``y``). With ``Phi_i = avg(phi_{i,
 ``w_i = lambda_ecd_i / N`` (plus ``lambda_2 D / N`` for ``i = 1``), ``w_D = lambda_2 Phi_1 /
 N``, and the second-law row adds ``lambda_2 (g_Phi1 g_D' + g_D g_Phi1')``. One node's
 ``hess_y l_k`` is differentiated once and mapped over the nodes, then pulled back by ``E``;
-the only other entries are ``d^2 L / dT ds = sigma (1 - rho) / (N W)``. The postures are
-data here (with free postures the NLP keeps CasADi's derivatives of the unrolled graph).
+the only other entries are ``d^2 L / dT ds = sigma (1 - rho) / (N W)``. With free postures
+``v = (z, T, qAB)``: the states are affine in ``qAB`` too (``c = S qAB + N_s z``, joint
+``i``'s coefficients depend on ``qA_i``, ``qB_i`` only), and the four ``tip`` rows, in
+``qAB`` only, are differentiated directly.
 """
 
 from __future__ import annotations
@@ -80,14 +82,34 @@ def _joint_columns(averages: CycleAverages) -> list[slice]:
     return out
 
 
-def _state_maps(averages: CycleAverages) -> dict[tuple[int, int], ca.DM]:
-    """``E[a, i]`` (``N x n_z,i``): ``d y_k[n a + i] / d z_i`` over the nodes."""
+def _state_maps(averages: CycleAverages, free: bool = False) -> dict[tuple[int, int], ca.DM]:
+    """``E[a, i]`` (``N x n_v,i``): ``d y_k[n a + i] / d v_i`` over the nodes, ``v_i`` joint
+    ``i``'s free coefficients (with free postures then ``qA_i``, ``qB_i``)."""
     bmap = averages.bmap
     nj, n = averages.basis.n_joint, bmap.joints
     _, *B = averages.basis.nodes(averages.points)
     cols = _joint_columns(averages)
-    return {(a, i): ca.DM(B[a] @ bmap.Ns[i * nj:(i + 1) * nj, cols[i]])
-            for a in range(3) for i in range(n)}
+    out = {}
+    for i in range(n):
+        rows = slice(i * nj, (i + 1) * nj)
+        M = bmap.Ns[rows, cols[i]]
+        if free:
+            M = np.hstack([M, bmap.S[rows][:, [i, n + i]]])
+        for a in range(3):
+            out[a, i] = ca.DM(B[a] @ M)
+    return out
+
+
+def _v_positions(averages: CycleAverages, nx: int, free: bool) -> list[int]:
+    """Where each entry of ``v`` (joint by joint: ``z_i`` [, ``qA_i``, ``qB_i``]; then ``T``)
+    sits in ``x = (z, T, s[, qAB])``."""
+    n, nf = averages.bmap.joints, averages.bmap.n_free
+    pos: list[int] = []
+    for i, cols in enumerate(_joint_columns(averages)):
+        pos += list(range(cols.start, cols.stop))
+        if free:
+            pos += [nx - 2 * n + i, nx - n + i]
+    return pos + [nf]
 
 
 def _node_states(averages: CycleAverages, V: Any, qAB: Any) -> Any:
@@ -135,15 +157,35 @@ def _pull_hessian(E: dict[tuple[int, int], ca.DM], H: Any, n: int) -> Any:
     return ca.blockcat([[Z, ZT], [ZT.T, tt]])
 
 
-def _selection(nf: int, nx: int) -> ca.DM:
-    """The sparse ``(nf + 1) x n_x`` matrix that places ``v = (z, T)`` in ``x``."""
-    select = np.zeros((nf + 1, nx))
-    select[np.arange(nf + 1), np.arange(nf + 1)] = 1.0
+def _selection(positions: list[int], nx: int) -> ca.DM:
+    """The sparse ``n_v x n_x`` matrix that places ``v`` at ``positions`` in ``x``."""
+    select = np.zeros((len(positions), nx))
+    select[np.arange(len(positions)), positions] = 1.0
     return ca.DM(ca.sparsify(ca.DM(select)))
 
 
+def _tip_rows(n: int, layout: tuple[tuple[str, int], ...]) -> tuple[ca.Function, ca.Function]:
+    """``(qAB, par) -> (g_tip, d g_tip / d qAB)`` and ``(qAB, par, lam) -> hess`` of the tip
+    rows ``tip(qA) - A``, ``tip(qB) - B``."""
+    qAB = ca.SX.sym("qAB", 2 * n)
+    par = ca.SX.sym("par", sum(k for _, k in layout))
+    part = _parts(par, layout)
+    lengths = part["p"][2 * n:3 * n]
+
+    def tip(q: ca.SX) -> ca.SX:
+        th = ca.cumsum(q)
+        return ca.vertcat(ca.dot(lengths, ca.cos(th)), ca.dot(lengths, ca.sin(th)))
+
+    g = ca.vertcat(tip(qAB[:n]), tip(qAB[n:])) - part["AB"]
+    lam = ca.SX.sym("lam", 4)
+    H, _ = ca.hessian(ca.dot(lam, g), qAB)
+    return (ca.Function("tip_rows", [qAB, par], [g, ca.jacobian(g, qAB)]),
+            ca.Function("tip_hessian", [qAB, par, lam], [H]))
+
+
 def chain_lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, int], ...],
-                             rows: Mapping[str, slice], nx: int, ng: int) -> ca.Function:
+                             rows: Mapping[str, slice], nx: int, ng: int,
+                             free_postures: bool = False) -> ca.Function:
     """``(x, p, lam_f, lam_g) -> hess`` (upper triangle) of a chain NLP's Lagrangian.
 
     Parameters
@@ -156,6 +198,9 @@ def chain_lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, i
         Row family -> slice of ``g``, as built.
     nx, ng : int
         Sizes of ``x`` and ``g``.
+    free_postures : bool
+        ``x`` ends with the postures ``qAB`` (the states are affine in them too) and
+        ``g`` has the ``tip`` rows.
 
     Returns
     -------
@@ -186,7 +231,8 @@ def chain_lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, i
     lam_f = ca.MX.sym("lam_f")
     lam_g = ca.MX.sym("lam_g", ng)
     mp = _parts(p, layout)
-    Y = _node_states(averages, x[:nf + 1], mp["qAB"])
+    qAB = x[nx - 2 * n:] if free_postures else mp["qAB"]
+    Y = _node_states(averages, x[:nf + 1], qAB)
 
     def per_node(name: str) -> Any:
         sl = rows.get(name)
@@ -200,26 +246,32 @@ def chain_lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, i
     weights = ca.vertcat(lam_f, w_phi, lam_2 * phi_sum[0] / N**2)
     H_y, gy_phi, gy_D = hess_map(Y, per_node("epigraph"), per_node("torque"),
                                  per_node("speed"), weights, p)
-    E = _state_maps(averages)
+    E = _state_maps(averages, free_postures)
     g_phi, g_D = _pull_gradient(E, gy_phi, n) / N, _pull_gradient(E, gy_D, n) / N
     H_v = _pull_hessian(E, H_y, n) + lam_2 * (ca.mtimes(g_phi, g_D.T) + ca.mtimes(g_D, g_phi.T))
-    S = _selection(nf, nx)
+    S = _selection(_v_positions(averages, nx, free_postures), nx)
     T_s = np.zeros((nx, nx))  # d^2 L / dT ds: the objective's T (1 - rho) / (N W) sum(s)
     T_s[nf, nf + 1:nf + 1 + n * N] = 1.0
     rho_p = mp["drive"][drive_layout(n)[0]["regen"]][0]
-    hess = (ca.mtimes(S.T, ca.mtimes(ca.triu(H_v), S))
+    hess = (ca.triu(ca.mtimes(S.T, ca.mtimes(H_v, S)))
             + lam_f * (1 - rho_p) / (N * mp["W_scale"]) * ca.DM(ca.sparsify(ca.DM(T_s))))
+    if free_postures:  # the tip rows: in qAB only
+        _, tip_hess = _tip_rows(n, layout)
+        Sq = _selection(list(range(nx - 2 * n, nx)), nx)
+        hess = hess + ca.triu(ca.mtimes(Sq.T, ca.mtimes(tip_hess(qAB, p, lam_g[rows["tip"]]),
+                                                         Sq)))
     return ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess],
                        ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
 
 
 def chain_constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, int], ...],
-                              rows: Mapping[str, slice], nx: int) -> ca.Function:
+                              rows: Mapping[str, slice], nx: int,
+                              free_postures: bool = False) -> ca.Function:
     """``(x, p) -> (g, jac_g_x)`` of a chain NLP (for ``nlpsol``'s ``jac_g`` option).
 
     Parameters
     ----------
-    averages, layout, rows, nx
+    averages, layout, rows, nx, free_postures
         As in :func:`chain_lagrangian_hessian`.
 
     Returns
@@ -242,17 +294,18 @@ def chain_constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, 
     x = ca.MX.sym("x", nx)
     p = ca.MX.sym("p", sum(k for _, k in layout))
     mp = _parts(p, layout)
-    out = jac_map(_node_states(averages, x[:nf + 1], mp["qAB"]), p)
+    qAB = x[nx - 2 * n:] if free_postures else mp["qAB"]
+    out = jac_map(_node_states(averages, x[:nf + 1], qAB), p)
     J = dict(zip(fam, out[0:4]))
     phi_sum, D_sum = out[4], out[5]
     gy_phi = out[6:6 + n - 1]
     gy_D = out[6 + n - 1]
     vals = dict(zip(fam, out[6 + n:]))
-    E = _state_maps(averages)
+    E = _state_maps(averages, free_postures)
     En = {key: ca.DM(np.repeat(np.asarray(M), n, axis=0)) for key, M in E.items()}
     g_phi = [_pull_gradient(E, G, n).T / N for G in gy_phi]
     g_D = _pull_gradient(E, gy_D, n).T / N
-    S = _selection(nf, nx)
+    S = _selection(_v_positions(averages, nx, free_postures), nx)
 
     def stacked(M: Any) -> Any:
         """The node-major rows (``n N x n_v``) of ``[J_0', ..., J_{N-1}']`` (``n_y x n N``)."""
@@ -272,9 +325,16 @@ def chain_constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, 
     values = {"epigraph": x[nf + 1:nf + 1 + n * N] - flat(vals["bus"]), "ecd_class": Phi,
               "second_law": Phi[0] * Dm, "torque": flat(vals["tau_m"]),
               "speed": flat(vals["dq"]), "position": flat(vals["q"])}
+    if free_postures:
+        tip_rows, _ = _tip_rows(n, layout)
+        g_tip, J_tip = tip_rows(qAB, p)
+        values["tip"] = g_tip
     g_out, j_out = [], []
     for name in sorted(rows, key=lambda k: rows[k].start):
         g_out.append(values[name])
+        if name == "tip":
+            j_out.append(ca.horzcat(ca.MX(4, nx - 2 * n), J_tip))
+            continue
         Jr = ca.mtimes(blocks[name], S)
         if name == "epigraph":
             eye = np.zeros((n * N, nx))

@@ -26,9 +26,8 @@ which makes its row vacuous, so it is not built), with free postures ``tip``
 ``speed``, ``position`` (``n N`` each, only when asked for).
 
 The Jacobian and the Hessian come from one node's derivatives in its ``3 n + 1``
-states (:mod:`ecd_opt.efficiency._chain_derivatives`) with fixed postures; with free
-postures (and for the test route of two links) they are CasADi's own of the graph
-unrolled over the nodes.
+states (:mod:`ecd_opt.efficiency._chain_derivatives`, fixed or free postures); for the
+test route of two links they are CasADi's own of the graph unrolled over the nodes.
 """
 
 from __future__ import annotations
@@ -77,10 +76,10 @@ def build_chain_epigraph_nlp(
         The postures ``qAB`` are unknowns (``x = (z, T, s, qAB)``) with the ``tip``
         rows; else they are the parameter's ``qAB``.
     node_derivatives : bool
-        With fixed postures and ``n >= 3``, build the Jacobian and the Hessian from one
-        node's derivatives (:mod:`ecd_opt.efficiency._chain_derivatives`); ``False`` (and
-        always with free postures or two links) lets CasADi differentiate the graph
-        unrolled over the nodes. The values are the same to rounding.
+        With ``n >= 3``, build the Jacobian and the Hessian from one node's derivatives
+        (:mod:`ecd_opt.efficiency._chain_derivatives`); ``False`` (and always with two
+        links) lets CasADi differentiate the graph unrolled over the nodes. The values
+        are the same to rounding.
 
     Returns
     -------
@@ -149,10 +148,10 @@ def build_chain_epigraph_nlp(
     x = ca.vertcat(z, T, s, qAB) if free_postures else ca.vertcat(z, T, s)
     g = ca.vertcat(*(g_parts[name] for name in names))
     hess = jac = None
-    if node_derivatives and not free_postures and n > 2:
+    if node_derivatives and n > 2:
         hess = chain_lagrangian_hessian(averages, layout, rows, int(x.numel()),
-                                        int(g.numel()))
-        jac = chain_constraint_jacobian(averages, layout, rows, int(x.numel()))
+                                        int(g.numel()), free_postures)
+        jac = chain_constraint_jacobian(averages, layout, rows, int(x.numel()), free_postures)
     solver = NlpSolver.build(x, par, E_in / parts["W_scale"], g, ipopt_options=ipopt_options,
                              name="chain_efficiency", hess_lag=hess, jac_g=jac)
     bus_par = ca.substitute(bus, qAB, parts["qAB"]) if free_postures else bus
