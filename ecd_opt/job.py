@@ -37,7 +37,7 @@ import numpy as np
 
 from ._side import SideProcess, side_process_pays
 from .booking import link_gamma_note, shoulder_spring
-from .config.core import Config, require_two_links, resolve_config
+from .config.core import Config, resolve_config
 from .config.drive import DriveParams
 from .efficiency.continuation import HarmonicContinuation, continue_pair, probe_next_level
 from .efficiency.fixed_period import EtaAlongPeriod
@@ -46,13 +46,19 @@ from .efficiency.limits import diagnose_limits
 from .efficiency.near_free import NEAR_FREE, NearFree, near_free
 from .efficiency.pair import price_of_second_law, solve_pair, warm_problem
 from .efficiency.period_stage import ETA_T_POINTS, along_period
-from .efficiency.problem import EfficiencyProblem, EfficiencyResult, check_efficiency_task
+from .efficiency.problem import (
+    EfficiencyProblem,
+    EfficiencyResult,
+    check_chain_features,
+    check_efficiency_task,
+    default_gamma,
+)
 from .efficiency.springs import SpringReport, spring_report, spring_summary
 from .efficiency.statements import binding_rows
 from .efficiency.tolerance import EtaTolerance, eta_tolerance
 from .errors import ConvergenceWarning, SolverError
 from .gamma import GammaProblem, GammaResult, solve_gamma
-from .model import ArmModel, build_arm_model
+from .model import ArmModel, Model, build_model
 from .result import ResultContract
 from .status import SolveStatus
 from .symmetry import TimeSymmetry, time_symmetry
@@ -233,6 +239,8 @@ class JobResult(ResultContract):
             f"{'E_in [J]':22s}" + cells("14.6g", lambda r: r.E_in),
             f"{'T [s]':22s}" + cells("14.6g", lambda r: r.T),
             f"{'phi12_avg [W]':22s}" + cells("14.4g", lambda r: r.phi12_avg),
+            *(f"{f'phi{i + 1}{i + 2}_avg [W]':22s}" + cells("14.4g", lambda r, i=i: r.phi_avg[i])
+              for i in range(1, a.n_links - 1)),
             f"{'E1_avg / E2_avg':22s}" + cells("14.6g", lambda r: r.energy_ratio),
             f"{'verified':22s}" + "".join(
                 f"{'yes' if r.success else r.status.value:>14s}" for r in (a, b)),
@@ -298,7 +306,7 @@ def run_job(
     config: Config | str | os.PathLike[str] | None = None,
     *,
     starts: int | None = None,
-    model: ArmModel | None = None,
+    model: Model | None = None,
     problem: EfficiencyProblem | None = None,
     gamma_problem: GammaProblem | None = None,
     strict: bool = False,
@@ -319,7 +327,7 @@ def run_job(
         The run: a config, a TOML file, or ``None`` for the embedded one.
     starts : int, optional
         Multi-start count of both efficiency solves (default ``solve.starts``).
-    model : ArmModel, optional
+    model : ArmModel or ChainModel, optional
         Reuse a built model.
     problem : EfficiencyProblem, optional
         Reuse a built efficiency NLP (its harmonics, nodes and
@@ -360,19 +368,30 @@ def run_job(
     """
     t0 = time.perf_counter()
     config = resolve_config(config, **overrides)
-    require_two_links(config, "run_job")
+    check_chain_features(config)
     check_efficiency_task(config)
-    model = build_arm_model() if model is None else model
+    chain = config.n_links != 2
+    model = build_model(config.n_links) if model is None else model
     stats: dict[str, Any] = {}
     gres: GammaResult | None = None
     if config.solve.gamma is None and config.ecd.springs_to_links and shoulder_spring(config):
         gamma, source = float("inf"), "unbounded"  # the link booking's gamma_21 (booking notes)
         _say(progress, "gamma_21 = inf (spring_energy = link with a shoulder spring)")
+    elif config.solve.gamma is None and chain:  # gamma_21 of the chain's first interface
+        t = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            gamma = default_gamma(config)
+        stats["gamma_seconds"] = time.perf_counter() - t
+        source = "computed"
+        _say(progress, f"gamma_21 = {gamma:.9g} (chain of {config.n_links} links, interface "
+                       f"12; {stats['gamma_seconds']:.1f} s)")
     elif config.solve.gamma is None:
         t = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            gres = solve_gamma(config, model=model, problem=gamma_problem)
+            gres = solve_gamma(config, model=model if isinstance(model, ArmModel) else None,
+                               problem=gamma_problem)
         stats["gamma_seconds"] = time.perf_counter() - t
         gamma, source = float(gres.gamma_21), "computed"
         _say(progress, f"gamma_21 = {gamma:.9g} ({gres.status.value}, "
@@ -405,8 +424,9 @@ def run_job(
         solved = problem.config
     stats["harmonics_seconds"] = time.perf_counter() - t
     t = time.perf_counter()
-    if not config.fourier.auto and next_level:
-        harmonics = probe_next_level(res_ecd, gamma, config, model=model)
+    if not config.fourier.auto and next_level and not chain:
+        harmonics = probe_next_level(res_ecd, gamma, config,
+                                     model=model if isinstance(model, ArmModel) else None)
         if harmonics is not None:
             _say(progress, f"more harmonics: {harmonics.message}")
     stats["harmonics_seconds"] += time.perf_counter() - t
@@ -423,7 +443,7 @@ def run_job(
     if booked:
         notes.insert(0, booked)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
-    if limited and not res_ecd.success and problem is not None:
+    if limited and not res_ecd.success and problem is not None and not chain:
         notes.append(diagnose_limits(problem, solved, gamma).message())
         _say(progress, notes[-1])
     parts = [(gres.success if gres is not None else True,
@@ -437,7 +457,7 @@ def run_job(
     for w in notes:
         logger.info("%s", w)
     report = summary = None
-    if config.springs.enabled and problem is not None:
+    if config.springs.enabled and problem is not None and not chain:
         qA, qB = config.task.joint_endpoints(config.arm)
         ev = dataclasses.replace(problem.evaluator, config=solved, qA=qA, qB=qB)
         report = spring_report(ev, res_ecd.trajectory, res_ecd.spring)
@@ -556,11 +576,21 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
                      f"solve.z_max = {a.config.solve.z_max if a.config else float('nan'):g} "
                      "rad: the box of the trajectory class binds, and a larger solve.z_max "
                      "may give a better motion")
-    if cls["binds"]:
+    chain = getattr(a, "n_links", 2) != 2
+    phis = ", ".join(f"{x:.3g}" for x in a.phi_avg) if chain else ""
+    if cls["binds"] and chain:
+        notes.append(f"an ECD class bound binds: phi_avg = {phis} W (interfaces 12, 23, ...) "
+                     f"at phi_min = {a.phi_min} (price {price['statement']})")
+    elif cls["binds"]:
         notes.append(f"the ECD class bound binds: phi12_avg = {a.phi12_avg:.3g} W at "
                      f"phi_min = {a.phi_min:.3g} W (multiplier {cls['multiplier']:.3g}; the "
                      f"optimum without ECD has phi12_avg = {b.phi12_avg:.3g} W; price "
                      f"{price['statement']})")
+    elif cls["met_by_symmetry"] and symmetry is not None and chain:
+        notes.append(f"the ECD class bounds are met by symmetry: the ECD optimum is "
+                     f"time-symmetric about t_b (asymmetry {symmetry.asymmetry:.2g}), so every "
+                     f"interface average vanishes for it (computed: {phis} W), not by a "
+                     f"trade-off ({price['statement']} against the optimum without ECD)")
     elif cls["met_by_symmetry"] and symmetry is not None:
         notes.append(f"the ECD class bound is met by symmetry: the ECD optimum is "
                      f"time-symmetric about t_b (asymmetry {symmetry.asymmetry:.2g}), so "
@@ -569,6 +599,10 @@ def _notes(gres: GammaResult | None, gamma: float, a: EfficiencyResult,
                      "phi12_avg >= phi_min = 0 holds with equality by "
                      f"symmetry, not by a trade-off ({price['statement']} against the "
                      "optimum without ECD)")
+    elif cls["active"] and chain:
+        notes.append(f"an ECD class bound is met (phi_avg = {phis} W at phi_min = "
+                     f"{a.phi_min}) but does not shape the answer: {price['statement']} "
+                     "against the optimum without ECD")
     elif cls["active"]:
         notes.append(f"the ECD class bound is met (phi12_avg = {a.phi12_avg:.3g} W at "
                      f"phi_min = {a.phi_min:.3g} W) but does not shape the answer: "

@@ -33,15 +33,21 @@ from numpy.typing import NDArray
 from .. import _validate as v
 from .._nlp import NlpOutcome
 from ..config.core import Config
+from ..config.drive import drive_layout
 from ..errors import InputError
 from ..evaluate import Evaluator
 from ._epigraph import EpigraphNlp, with_spring
 from .levels import NlpLevels, limit_rows
+from .postures import endpoints, free_postures
 from .springs import spring_bounds
 from .verification import VerificationReport, verify_solution
 
 __all__ = ["Candidate", "SolveInstance", "check_efficiency_task", "position_bounds",
-           "parameters", "box"]
+           "parameters", "box", "class_bounds"]
+
+
+#: bound of the free postures' joint angles [rad]
+POSTURE_MAX = 2 * np.pi
 
 
 def check_efficiency_task(config: Config) -> float:
@@ -49,7 +55,8 @@ def check_efficiency_task(config: Config) -> float:
 
     Also raises when the joint-position limits (``solve.q_min``,
     ``solve.q_max``, ``solve.keep_elbow``) exclude ``A`` or ``B``: then no
-    motion is feasible.
+    motion is feasible (free postures, :mod:`ecd_opt.efficiency.postures`, are
+    the NLP's to choose within them).
 
     Parameters
     ----------
@@ -68,9 +75,11 @@ def check_efficiency_task(config: Config) -> float:
             "(the force must oppose the motion from A to B)"
         )
     lo, hi = position_bounds(config)
+    if free_postures(config):  # the NLP chooses them (within the limits at every node)
+        return w
     qA, qB = config.task.joint_endpoints(config.arm)
     for name, q in (("A", qA), ("B", qB)):
-        for i in range(2):
+        for i in range(config.n_links):
             if not lo[i] <= q[i] <= hi[i]:
                 raise InputError(
                     f"solve.q_min / solve.q_max / solve.keep_elbow: task.{name} needs "
@@ -80,14 +89,20 @@ def check_efficiency_task(config: Config) -> float:
 
 
 def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Lower and upper bounds [rad] of ``q1``, ``q2`` at every node (``-inf``/``inf``: none).
+    """Lower and upper bounds [rad] of ``q1 .. qn`` at every node (``-inf``/``inf``: none).
 
-    ``solve.q_min``/``q_max`` intersected with the elbow branch of
-    ``solve.keep_elbow`` (``elbow * q2 >= solve.elbow_margin``).
+    ``solve.q_min``/``q_max`` intersected, for two links, with the elbow branch of
+    ``solve.keep_elbow`` (``elbow * q2 >= solve.elbow_margin``; an input error for a
+    chain).
     """
     st = config.solve
-    lo = np.full(2, -np.inf) if st.q_min is None else np.array(st.q_min, float)
-    hi = np.full(2, np.inf) if st.q_max is None else np.array(st.q_max, float)
+    n = config.n_links
+    lo = np.full(n, -np.inf) if st.q_min is None else np.array(st.q_min, float)
+    hi = np.full(n, np.inf) if st.q_max is None else np.array(st.q_max, float)
+    if st.keep_elbow and n != 2:
+        raise InputError(f"solve.keep_elbow: the elbow branch is kept for the two-link arm "
+                         f"only, this arm has {n} links; bound the joints with solve.q_min / "
+                         "solve.q_max instead (allowed: keep_elbow = false)")
     if st.keep_elbow:
         if config.task.elbow > 0:
             lo[1] = max(lo[1], st.elbow_margin)
@@ -97,9 +112,22 @@ def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.flo
 
 
 def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
-    """The NLP parameter vector ``(qAB, F, p, drive, rest_lo, rest_hi, gamma, W_scale)``."""
+    """The NLP parameter vector ``(qAB, F, p, drive, rest_lo, rest_hi, gamma, W_scale)``.
+
+    A chain's has no ``rest_lo``, ``rest_hi``
+    (:func:`~ecd_opt.efficiency._chain_epigraph.chain_layout`).
+    """
     W_out = check_efficiency_task(config)
-    qA, qB = config.task.joint_endpoints(config.arm)
+    qA, qB = endpoints(config)
+    n = config.n_links
+    if n != 2:
+        drive = config.drive.to_vector(config.springs.fixed_vector(n))
+        if config.drive.model == "mechanical":
+            idx = drive_layout(n)[0]
+            drive[idx["R"]] = 0.0  # no copper loss and no regeneration: P = tau dq
+            drive[idx["regen"]] = 0.0
+        return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
+                               config.task.A, config.task.B, [gamma, W_out]])
     drive = config.drive.to_vector(config.springs.fixed_vector())
     if config.drive.model == "mechanical":
         drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
@@ -108,6 +136,13 @@ def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
     g = gamma if np.isfinite(gamma) else 0.0  # gamma = inf: the second-law row is dropped
     return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
                            rr[:, 0], rr[:, 1], [g, W_out]])
+
+
+def class_bounds(config: Config) -> Any:
+    """The ECD class bound(s): ``solve.phi_min`` [W] for two links; for a chain the ``n - 1``
+    interface bounds (``-inf`` for a ``"free"`` interface)."""
+    st = config.solve
+    return st.phi_min if config.n_links == 2 else st.interface_bounds(config.n_links)
 
 
 def box(config: Config, names: Sequence[str], fixed: Mapping[str, float] | None = None
@@ -196,7 +231,8 @@ class SolveInstance:
              ecd: bool, fixed: Mapping[str, float] | None = None) -> SolveInstance:
         """The instance of ``config`` (parameters, joint end points, box with ``fixed``)."""
         par = parameters(config, gamma)
-        ev = dataclasses.replace(evaluator, config=config, qA=par[0:2], qB=par[2:4])
+        n = config.n_links
+        ev = dataclasses.replace(evaluator, config=config, qA=par[0:n], qB=par[n:2 * n])
         lo, hi = box(config, evaluator.averages.bmap.free_names(), fixed)
         return cls(levels=levels, evaluator=ev, config=config, gamma=gamma, ecd=ecd, par=par,
                    lo=lo, hi=hi)
@@ -215,8 +251,13 @@ class SolveInstance:
         cfg = self.config
         st = cfg.solve
         N = nlp.points
-        lbx = np.concatenate([self.lo, np.zeros(2 * N)])
-        ubx = np.concatenate([self.hi, np.full(2 * N, np.inf)])
+        n_s = nlp.n_links * N
+        lbx = np.concatenate([self.lo, np.zeros(n_s)])
+        ubx = np.concatenate([self.hi, np.full(n_s, np.inf)])
+        if nlp.free_postures:  # qAB: one turn either way
+            n_q = 2 * nlp.n_links
+            lbx = np.concatenate([lbx, np.full(n_q, -POSTURE_MAX)])
+            ubx = np.concatenate([ubx, np.full(n_q, POSTURE_MAX)])
         if nlp.springs:  # co-design: (k, k q0) within their bounds
             sp_lo, sp_hi = spring_bounds(cfg)
             lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
@@ -224,7 +265,8 @@ class SolveInstance:
         ubg = np.full(nlp.ng, np.inf)
         lbg[nlp.rows["epigraph"]] = 0.0
         if self.ecd:
-            lbg[nlp.rows["ecd_class"]] = st.phi_min
+            lbg[nlp.rows["ecd_class"]] = (st.phi_min if nlp.n_links == 2
+                                          else st.interface_bounds(nlp.n_links))
             if np.isfinite(self.gamma):  # gamma = inf (unbounded): the row is vacuous
                 ubg[nlp.rows["second_law"]] = 0.0
         missing = limit_rows(cfg) - set(nlp.rows)
@@ -242,12 +284,21 @@ class SolveInstance:
                                                                      np.tile(q_hi, N))
         if nlp.springs:
             lbg[nlp.rows["spring_rest"]] = 0.0
+        if "tip" in nlp.rows:
+            lbg[nlp.rows["tip"]] = ubg[nlp.rows["tip"]] = 0.0
         return lbx, ubx, lbg, ubg
 
     def x0(self, nlp: EpigraphNlp, z0: NDArray[np.float64], T0: float,
-           sp0: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
-        """Start vector; with co-design the spring is the exact best spring of ``(z0, T0)``."""
+           sp0: NDArray[np.float64] | None = None, q0: NDArray[np.float64] | None = None
+           ) -> NDArray[np.float64]:
+        """Start vector; with co-design the spring is the exact best spring of ``(z0, T0)``;
+        with free postures they start at ``q0`` (default: the start postures of ``par``)."""
         par = self.par
+        if nlp.free_postures:
+            n = nlp.n_links
+            q = par[:2 * n] if q0 is None else np.asarray(q0, float)
+            p_q = np.concatenate([q, par[2 * n:]])
+            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, p_q), q])
         if not nlp.springs:
             return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
         cfg = self.config
@@ -257,11 +308,12 @@ class SolveInstance:
 
     def solve_at(self, nlp: EpigraphNlp, z0: NDArray[np.float64], T0: float,
                  sp0: NDArray[np.float64] | None = None,
-                 lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-                 ) -> NlpOutcome:
-        """One Ipopt solve of ``nlp`` from ``(z0, T0)`` (optionally warm multipliers)."""
+                 lam: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+                 q0: NDArray[np.float64] | None = None) -> NlpOutcome:
+        """One Ipopt solve of ``nlp`` from ``(z0, T0)`` (optionally warm multipliers; with
+        free postures from ``q0``)."""
         lbx, ubx, lbg, ubg = self.bounds(nlp)
-        x0 = self.x0(nlp, z0, T0, sp0)
+        x0 = self.x0(nlp, z0, T0, sp0, q0)
         lam_x0, lam_g0 = (None, None) if lam is None else lam
         return nlp.solver.solve(x0, p=self.par, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
                                 lam_x0=lam_x0, lam_g0=lam_g0)
@@ -272,11 +324,20 @@ class SolveInstance:
         st = self.config.solve
         eta_nodes = 1.0 / o.f if o.f > 0 else float("nan")
         q_lo, q_hi = position_bounds(self.config)
-        ev = self.evaluator
+        ev = self.evaluator_for(nlp, o.x)
         return verify_solution(ev, ev.trajectory(z, T), eta_nodes=eta_nodes, ecd=self.ecd,
-                               phi_min=st.phi_min, gamma=self.gamma, tau_max=st.tau_max,
+                               phi_min=class_bounds(self.config), gamma=self.gamma,
+                               tau_max=st.tau_max,
                                speed_max=st.speed_max, q_min=q_lo, q_max=q_hi,
                                eta_rtol=st.eta_rtol, spring=nlp.spring_of(o.x))
+
+    def evaluator_for(self, nlp: EpigraphNlp, x: NDArray[np.float64]) -> Evaluator:
+        """The evaluator with the postures of ``x`` (with free postures; else this solve's)."""
+        q = nlp.postures_of(x)
+        if q is None:
+            return self.evaluator
+        n = nlp.n_links
+        return dataclasses.replace(self.evaluator, qA=q[:n], qB=q[n:])
 
     def candidate(self, nlp: EpigraphNlp, o: Any, level: int) -> Candidate:
         """Outcome ``o`` of ``nlp`` (at ``level``) with its fine-grid check."""

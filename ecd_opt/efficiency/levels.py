@@ -27,7 +27,8 @@ import numpy as np
 from ..averages import CycleAverages, build_cycle_averages
 from ..config.core import Config
 from ..config.ecd import EcdSettings
-from ..model import ArmModel
+from ..model import Model
+from ._chain_epigraph import build_chain_epigraph_nlp
 from ._epigraph import EpigraphNlp, build_epigraph_nlp
 
 __all__ = ["NlpLevels", "limit_rows"]
@@ -58,8 +59,9 @@ class NlpLevels:
 
     Attributes
     ----------
-    model : ArmModel
-        The arm's Functions.
+    model : ArmModel or ChainModel
+        The arm's Functions (a chain's NLPs are those of
+        :mod:`ecd_opt.efficiency._chain_epigraph`).
     averages : CycleAverages
         The base nodes' Functions (level 0).
     harmonics : int
@@ -74,9 +76,11 @@ class NlpLevels:
         The rows of the build config (:attr:`base`).
     booking : EcdSettings
         The ``[ecd]`` energy booking of the refined levels' averages (as the base's).
+    free_postures : bool
+        A chain's postures at A and B are unknowns (:mod:`ecd_opt.efficiency.postures`).
     """
 
-    model: ArmModel
+    model: Model
     averages: CycleAverages
     harmonics: int
     tb_fraction: float
@@ -84,6 +88,7 @@ class NlpLevels:
     codesign: bool
     build_rows: frozenset[str]
     booking: EcdSettings = field(default_factory=EcdSettings)
+    free_postures: bool = False
     _nlps: dict[tuple[int, frozenset[str]], EpigraphNlp] = field(
         default_factory=dict, repr=False, compare=False)
 
@@ -108,8 +113,12 @@ class NlpLevels:
             logger.info("building the efficiency NLP at N = %d nodes", points)
             avg = build_cycle_averages(self.model, harmonics=self.harmonics, points=points,
                                        tb_fraction=self.tb_fraction, booking=self.booking)
-        nlp = build_epigraph_nlp(avg, ipopt_options=opts, springs=self.codesign,
-                                 families=rows)
+        if self.model.n_links != 2:
+            nlp = build_chain_epigraph_nlp(avg, ipopt_options=opts, families=rows,
+                                           free_postures=self.free_postures)
+        else:
+            nlp = build_epigraph_nlp(avg, ipopt_options=opts, springs=self.codesign,
+                                     families=rows)
         self._nlps[key] = nlp
         return nlp
 

@@ -36,14 +36,14 @@ from .._side import SideLost, SideProcess
 from ..config.core import Config
 from ..config.springs import SpringSettings
 from ..errors import ConvergenceWarning
-from ..model import ArmModel
+from ..model import Model
 from .landscape import merge
 from .problem import EfficiencyProblem, EfficiencyResult, shared_problem
-from .statements import price_of_second_law
+from .statements import interface_prices, price_of_second_law
 
 __all__ = ["SolvedPair", "solve_pair", "cross_seed", "relaxed_from", "ecd_binds",
-           "price_of_second_law", "solve_without_ecd", "warm_problem", "CROSS_ROUNDS",
-           "CROSS_RTOL"]
+           "price_of_second_law", "interface_prices", "solve_without_ecd", "warm_problem",
+           "CROSS_ROUNDS", "CROSS_RTOL"]
 
 logger = logging.getLogger(__name__)
 
@@ -83,7 +83,7 @@ class SolvedPair:
 
 
 def solve_pair(config: Config, gamma: float, *, starts: int | None = None,
-               model: ArmModel | None = None, problem: EfficiencyProblem | None = None,
+               model: Model | None = None, problem: EfficiencyProblem | None = None,
                side: SideProcess | None = None, progress: Progress | None = None
                ) -> SolvedPair:
     """The optimum with and without ECD of ``config``'s task, cross-seeded.

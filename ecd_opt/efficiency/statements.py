@@ -30,6 +30,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from ..config.solve import SolveSettings
 from .problem import EfficiencyResult
 from .tolerance import EtaTolerance, eta_tolerance
@@ -95,9 +98,55 @@ def price_of_second_law(with_ecd: EfficiencyResult, without_ecd: EfficiencyResul
         text = (f"not available: the optimum without ECD is {-d_eta:.2g} below the ECD one, "
                 f"beyond the tolerance {bound:.2g} (a worse local optimum of the relaxed "
                 "problem)")
-    return {"with_ecd": row(with_ecd), "without_ecd": row(without_ecd), "delta_eta": d_eta,
-            "relative": d_eta / without_ecd.eta if both and without_ecd.eta else float("nan"),
-            "bound": bound, "measurable": measurable, "statement": text}
+    out = {"with_ecd": row(with_ecd), "without_ecd": row(without_ecd), "delta_eta": d_eta,
+           "relative": d_eta / without_ecd.eta if both and without_ecd.eta else float("nan"),
+           "bound": bound, "measurable": measurable, "statement": text}
+    if getattr(with_ecd, "n_links", 2) != 2:
+        out["interfaces"] = interface_prices(with_ecd, without_ecd)
+    return out
+
+
+def interface_prices(with_ecd: EfficiencyResult, without_ecd: EfficiencyResult
+                     ) -> list[dict[str, Any]]:
+    """A chain's price of the second law per interface ``i, i + 1``.
+
+    Each row: the interface average with and without ECD [W], its class
+    bound [W] (``None``: free), Ipopt's multiplier of its class row at the ECD
+    optimum (the rate of ``E_in / W_out`` per watt of the bound, 0 when it does
+    not bind) and whether it binds (within ``1e-5`` W).
+    """
+    n = with_ecd.n_links
+    st = with_ecd.config.solve if with_ecd.config is not None else None
+    bounds = st.interface_bounds(n) if st is not None else np.full(n - 1, np.nan)
+    rows = []
+    for i in range(n - 1):
+        key = f"ecd_class_{i + 1}{i + 2}"
+        lo = float(bounds[i])
+        phi = float(with_ecd.phi_avg[i]) if with_ecd.phi_avg.size else float("nan")
+        rows.append({
+            "interface": f"{i + 1}{i + 2}", "phi_avg_with_ecd": phi,
+            "phi_avg_without_ecd": (float(without_ecd.phi_avg[i]) if without_ecd.phi_avg.size
+                                    else float("nan")),
+            "phi_min": lo if np.isfinite(lo) else None,
+            "multiplier": float(with_ecd.multipliers.get(key, 0.0)),
+            "binds": bool(np.isfinite(lo) and phi - lo <= 1e-5)})
+    return rows
+
+
+def _class_bounds(r: Any) -> NDArray[np.float64]:
+    """The class bounds of ``r``'s rows [W]: ``phi_min`` for two links, one per interface of
+    a chain (``-inf`` for a free one)."""
+    n, cfg = getattr(r, "n_links", 2), getattr(r, "config", None)
+    if n != 2 and cfg is not None:
+        return np.asarray(cfg.solve.interface_bounds(n), float)
+    return np.array([_get(r, "phi_min")])
+
+
+def _interface_averages(r: Any) -> NDArray[np.float64]:
+    """``phi12_avg`` for two links, the interface averages of a chain [W]."""
+    if getattr(r, "n_links", 2) != 2:
+        return np.asarray(r.phi_avg, float)
+    return np.array([_get(r, "phi12_avg")])
 
 
 def binding_rows(with_ecd: EfficiencyResult, without_ecd: EfficiencyResult, *,
@@ -127,9 +176,12 @@ def binding_rows(with_ecd: EfficiencyResult, without_ecd: EfficiencyResult, *,
     both = a.success and b.success
     measurable = both and tol.above(b.eta, a.eta)
     tol_lam = tol.tol
-    violation = {"ecd_class": _get(a, "phi_min") - _get(b, "phi12_avg") if b.success
-                 else float("nan"), "second_law": _get(b, "second_law") if b.success
-                 else float("nan")}
+    lo = _class_bounds(a)
+    bounded = np.isfinite(lo)
+    gap = (float(np.max(lo[bounded] - _interface_averages(b)[bounded])) if bounded.any()
+           else float("nan"))
+    violation = {"ecd_class": gap if b.success else float("nan"),
+                 "second_law": _get(b, "second_law") if b.success else float("nan")}
     e_scale = abs(_get(b, "E1_avg", 0.0)) + abs(_get(b, "E2_avg", 0.0))
     scale = {"ecd_class": AVG_ATOL, "second_law": AVG_ATOL * max(1.0, e_scale)}
     out: dict[str, dict[str, Any]] = {}
@@ -137,7 +189,8 @@ def binding_rows(with_ecd: EfficiencyResult, without_ecd: EfficiencyResult, *,
         active = bool(a.success and getattr(a, "ecd", True) and a.active.get(name, False))
         lam = float(getattr(a, "multipliers", {}).get(name, 0.0))
         shapes = abs(lam) > tol_lam or violation[name] > scale[name]
-        met_sym = bool(active and symmetric and name == "ecd_class" and _get(a, "phi_min") == 0)
+        met_sym = bool(active and symmetric and name == "ecd_class" and bounded.any()
+                       and np.all(lo[bounded] == 0.0))
         out[name] = {"active": active, "binds": bool(active and measurable and shapes),
                      "multiplier": lam, "relaxed_violation": float(violation[name]),
                      "met_by_symmetry": met_sym}
