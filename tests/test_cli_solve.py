@@ -23,6 +23,7 @@ def write(tmp_path, text: str) -> str:
     return str(p)
 
 
+@pytest.mark.slow  # several solves (5-15 s): the long suite
 def test_solve_default_json(tmp_path, capsys):
     out = tmp_path / "res"
     assert main(["solve", "--out", str(out), "--starts", "2", "--json", "--no-plots"]) == 0

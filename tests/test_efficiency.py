@@ -178,6 +178,7 @@ def test_electrical_drive_optimum(problem, model):
     assert res.phi12_avg >= -CONSTR_ATOL
 
 
+@pytest.mark.slow  # several solves (5-15 s): the long suite
 def test_gamma_below_gamma21_binds_or_is_infeasible(problem, optimum):
     """gamma = 1 < E1_avg / E2_avg at the optimum: the second law must act."""
     assert optimum.energy_ratio > 1.0
@@ -250,6 +251,7 @@ def test_feasible_torque_limit_holds_on_fine_grid(problem, optimum):
     assert res.eta <= optimum.eta * (1 + ETA_RTOL)
 
 
+@pytest.mark.slow  # several solves (5-15 s): the long suite
 def test_sweep_reuses_the_solver(problem):
     solver = problem.nlp.solver
     cfg = dataclasses.replace(Config(), task=Task(force=(0.0, -8.0)))

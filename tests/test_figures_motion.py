@@ -210,6 +210,7 @@ def test_animation_axes_in_metres_with_power_panel(cycle):
     plt.close(fig)
 
 
+@pytest.mark.slow  # several solves (5-15 s): the long suite
 def test_eta_along_period_peaks_at_the_optimum(model):
     """At the optimal T the fixed-T optimum is the free one; elsewhere it is not better."""
     from ecd_opt.efficiency.fixed_period import default_periods, eta_along_period

@@ -210,6 +210,7 @@ def test_screen_box_defaults_to_the_nlp_box():
     assert "screen_z" not in SolveSettings().to_dict()
 
 
+@pytest.mark.slow  # several solves (5-15 s): the long suite
 def test_serial_and_parallel_starts_give_the_same_result(el_problem):
     kw = {"starts": 2, "seed": 5, "screen": "random"}
     cfg = electrical(screen_budget=300, polish=2, max_refinements=0, fine_factor=16)

@@ -234,6 +234,7 @@ def test_explicit_harmonics_continue_from_the_global_4_harmonic_optimum():
                                            "points": low.stats["points"]}
 
 
+@pytest.mark.slow  # several solves (5-15 s): the long suite
 def test_the_probe_leaves_the_reported_optimum_bit_for_bit():
     """The stored golden electrical case, solved with the probe of the next level."""
     stored = json.loads(golden.GOLDEN.read_text())

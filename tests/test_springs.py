@@ -176,6 +176,7 @@ def test_write_spring_figures(evaluator, tmp_path):
     assert all(p.stat().st_size > 0 for p in paths)
 
 
+@pytest.mark.slow  # several solves (5-15 s): the long suite
 def test_springs_never_lose_and_zero_stiffness_is_rigid(model):
     rigid_cfg = config(SpringSettings())
     with warnings.catch_warnings():
