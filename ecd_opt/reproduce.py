@@ -172,7 +172,7 @@ class Reproduction:
                  "| --- | --- | --- | --- | --- | --- |"]
         for r in self.rows:
             lines.append(f"| {r.section} | {r.quantity} | {_cell(r.paper)} | {_cell(r.ours)} "
-                         f"| {_cell(r.abs_diff, '.2g')} | {r.note} |")
+                         f"| {_cell(r.abs_diff, '.2g')} | {_cell(r.note)} |")
         if self.chain is not None:
             lines += ["", self.chain.markdown().rstrip()]
         lines += ["", "## Beyond the paper", ""]
@@ -194,7 +194,7 @@ def _cell(x: float | str | None, fmt: str = ".6g") -> str:
     if x is None:
         return "-"
     if isinstance(x, str):
-        return x
+        return x.replace("|", "\\|")  # a table cell: a bar would end it
     if float(x).is_integer() and abs(x) >= 1e4:
         return f"{x:,.0f}"
     return f"{x:{fmt}}"
@@ -288,7 +288,8 @@ def reproduce(
         cfg, solve=dataclasses.replace(cfg.solve, gamma=g.gamma_21))
     job = run_job(job_cfg, starts=starts, model=model, progress=progress)
     say(f"efficiency optimum: eta = {job.with_ecd.eta:.6g} ({job.status.value})")
-    three = reproduce_chain(cfg, samples=min(n, CHAIN_SAMPLES), progress=say) if chain else None
+    three = (reproduce_chain(cfg, samples=min(n, CHAIN_SAMPLES), starts=starts, progress=say)
+             if chain else None)
     return Reproduction(rows=_rows(cfg, cls, g, wit, st, job),
                         beyond=_beyond(cls, g, st, job), classification=cls, gamma=g,
                         witness=wit, static=st, job=job, config=cfg, chain=three)
@@ -358,8 +359,10 @@ def _rows(cfg: Config, cls: ClassificationResult, g: GammaResult, wit: Gamma12Wi
         _row("efficiency", "eta without ECD", None,
              b.eta if b.success else f"not verified ({b.status.value})", "not given"),
         _row("efficiency", "price of the second law (delta eta)", None,
-             job.price["delta_eta"] if a.success and b.success else "not available",
-             "not given"),
+             # a number only where it is measurable (beyond the job's tolerance), else the
+             # job's own statement: never a negative price
+             job.price["delta_eta"] if job.price.get("measurable")
+             else job.price.get("statement", "not available"), "not given"),
     ]
     return tuple(rows)
 

@@ -12,9 +12,12 @@ and ``i + 1``; ``gamma_{b,a} = sup avg(E_a) / avg(E_b)`` [-]
 E_{i+1} / E_i`` at the interface's best static extremal, with Jacobi's
 verdict (:mod:`ecd_opt.variation.chain_point`); the sign vector of the
 interface averages ``phi_{i,i+1}_avg`` [W] classified by one quadratic per
-interface on :data:`CHAIN_SAMPLES` samples (:mod:`ecd_opt.classify.chain_pipeline`).
+interface on :data:`CHAIN_SAMPLES` samples (:mod:`ecd_opt.classify.chain_pipeline`);
+the efficiency optimum ``eta = W_out / E_in`` [-] of the chain's task with and without
+the ECD rows (:func:`ecd_opt.job.run_job`, ``gamma_21`` from the gamma table) and the
+interface classes (the signs of ``phi_{i,i+1}_avg``) of both optima.
 
-:func:`reproduce_chain` runs the three steps and returns a
+:func:`reproduce_chain` runs the four steps and returns a
 :class:`ChainReproduction`, whose :meth:`~ChainReproduction.markdown` is the
 section of ``reproduction.md``.
 """
@@ -33,6 +36,8 @@ from numpy.typing import NDArray
 from .chain_gamma import ChainGammaResult, solve_chain_gamma
 from .classify.chain_pipeline import ChainClassificationResult, classify_chain
 from .config.core import Config
+from .efficiency.verification import AVG_ATOL
+from .job import JobResult, run_job
 from .variation.chain_point import ChainPointAnalysis, analyse_chain_static_point
 
 __all__ = ["ChainReproduction", "reproduce_chain", "three_link_config", "CHAIN_SAMPLES",
@@ -92,21 +97,27 @@ class ChainReproduction:
         Per interface, ``P``, ``Q`` and Jacobi's verdict at its best static extremal.
     classification : ChainClassificationResult
         The sign-vector classification.
+    job : JobResult or None
+        The efficiency optimum with and without ECD (``None``: not solved).
     seconds : dict of str to float
-        Wall time of each step [s] (``gamma``, ``variation``, ``classification``).
+        Wall time of each step [s] (``gamma``, ``variation``, ``classification``,
+        ``efficiency``).
     """
 
     config: Config = field(repr=False)
     gamma: ChainGammaResult = field(repr=False)
     static: tuple[ChainPointAnalysis, ...] = field(repr=False)
     classification: ChainClassificationResult = field(repr=False)
+    job: JobResult | None = field(default=None, repr=False)
     seconds: dict[str, float] = field(default_factory=dict)
 
     @property
     def success(self) -> bool:
-        """Every gamma row confirmed, every Jacobi test run, every fit converged."""
+        """Every gamma row confirmed, every Jacobi test run, every fit converged, both
+        optima verified (when solved)."""
         return bool(self.gamma.success and all(s.success for s in self.static)
-                    and self.classification.success)
+                    and self.classification.success
+                    and (self.job is None or self.job.success))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: ``gamma`` (table), ``variation`` (per interface), ``classification``."""
@@ -119,6 +130,12 @@ class ChainReproduction:
                            "conjugate_point": s.conjugate_point, "verdict": s.verdict}
                           for s in self.static],
             "classification": self.classification.to_dict(),
+            "efficiency": None if self.job is None else {
+                which: {"success": o.success, "eta": o.eta, "T": o.T, "E_in": o.E_in,
+                        "phi_avg": [float(x) for x in o.phi_avg],
+                        "classes": _signs(o.phi_avg)}
+                for which, o in (("with_ecd", self.job.with_ecd),
+                                 ("without_ecd", self.job.without_ecd))},
         }
 
     def markdown(self) -> str:
@@ -171,9 +188,33 @@ class ChainReproduction:
         for c, name in enumerate(m0.classes):
             lines.append(f"| `{name}` | {m0.frequency[c] / m0.samples:.4f} | "
                          f"{_acc(acc[c])} |")
+        if self.job is not None:
+            a, b = self.job.with_ecd, self.job.without_ecd
+            lines += ["", f"### Efficiency optimum (gamma_21 = {self.job.gamma:.9g}, "
+                          f"{cfg.fourier.harmonics} harmonics)", "",
+                      "The multi-start optimum with and without the ECD rows "
+                      "(`phi_min = 0` on every interface); a class `0` is an average within "
+                      f"{AVG_ATOL:g} W of zero.", "",
+                      "| | eta | T [s] | E_in [J] | " + " | ".join(
+                          f"phi{i}{i + 1}_avg [W]" for i in range(1, k + 1))
+                      + " | interface classes | verified |",
+                      "| --- " * (k + 6) + "|"]
+            for name, opt in (("with ECD", a), ("without ECD", b)):
+                phis = " | ".join(f"{float(x):.4g}" for x in opt.phi_avg)
+                ok = "yes" if opt.success else opt.status.value
+                lines.append(f"| {name} | {opt.eta:.6g} | {opt.T:.4g} | {opt.E_in:.6g} | "
+                             f"{phis} | `{_signs(opt.phi_avg)}` | {ok} |")
         secs = ", ".join(f"{k} {x:.1f} s" for k, x in self.seconds.items())
         lines += ["", f"Wall time: {secs}."]
         return "\n".join(lines) + "\n"
+
+
+def _signs(phi: Any) -> str:
+    """The sign vector of interface averages: ``+``, ``-``, or ``0`` within the verification's
+    tolerance :data:`~ecd_opt.efficiency.verification.AVG_ATOL` of zero (a time-symmetric
+    motion's averages vanish)."""
+    return "".join("0" if abs(float(x)) <= AVG_ATOL else "+" if float(x) > 0.0 else "-"
+                   for x in phi)
 
 
 def _acc(x: float | None) -> str:
@@ -201,6 +242,8 @@ def reproduce_chain(
     base: Config | None = None,
     *,
     samples: int = CHAIN_SAMPLES,
+    starts: int | None = None,
+    efficiency: bool = True,
     progress: Progress | None = None,
 ) -> ChainReproduction:
     """Gamma per interface, ``P``, ``Q`` with Jacobi's verdict and the sign vector of the chain.
@@ -211,6 +254,10 @@ def reproduce_chain(
         Settings kept for the chain (:func:`three_link_config`).
     samples : int
         Samples of the classification (default :data:`CHAIN_SAMPLES`).
+    starts : int, optional
+        Multi-start count of the efficiency solves (default ``solve.starts``).
+    efficiency : bool
+        Solve the efficiency optimum too.
     progress : callable, optional
         Called with one line per finished step.
 
@@ -239,5 +286,17 @@ def reproduce_chain(
     say(f"three links, sign vector: {cls.samples:,} samples, accuracy at eps = 0 "
         f"{cls.accuracy if cls.accuracy is not None else float('nan'):.4f} "
         f"({seconds['classification']:.1f} s)")
+    job = None
+    if efficiency:
+        t0 = time.perf_counter()
+        g21 = next((r.sup for r in g.rows if r.label == "gamma_21" and r.finite), None)
+        # the multi-start optimum (no eta_T stage: ecd-opt solve on the chain draws it)
+        job = run_job(cfg.updated(solve={"gamma": g21}) if g21 is not None else cfg,
+                      starts=starts, periods=0)
+        seconds["efficiency"] = time.perf_counter() - t0
+        say(f"three links, efficiency optimum: eta = {job.with_ecd.eta:.6g} with ECD "
+            f"(classes {_signs(job.with_ecd.phi_avg)}), {job.without_ecd.eta:.6g} without "
+            f"({_signs(job.without_ecd.phi_avg)}), {job.status.value} "
+            f"({seconds['efficiency']:.1f} s)")
     return ChainReproduction(config=cfg, gamma=g, static=static, classification=cls,
-                             seconds=seconds)
+                             job=job, seconds=seconds)

@@ -75,6 +75,13 @@ def test_markdown_and_figures_written(reproduced):
     _, doc, out = reproduced
     text = (out / "reproduction.md").read_text()
     assert "| P12 at (-pi/2, 0) | 0.04 |" in text
+    import re
+
+    head = text.split("## Beyond the paper")[0].split("\n\n## ")[0]
+    rows = [ln for ln in head.splitlines() if ln.startswith("| ")]
+    assert len(rows) >= 20
+    for ln in rows:  # six cells each: a bar inside a cell is escaped
+        assert len(re.findall(r"(?<!\\)\|", ln)) == 7, ln
     assert "## Beyond the paper" in text and len(doc["beyond"]) == 4
     for name in REPRODUCTION_FIGURES:
         assert (out / name).stat().st_size > 1000, name
@@ -105,6 +112,14 @@ def test_chain_section(reproduced_chain):
     assert "## A three-link chain (beyond the paper)" in head  # printed by the CLI too
     assert "| gamma_21 | E1/E2 | 2.55555556 | finite |" in head
     assert "sign-vector accuracy" in head
+    # the efficiency optimum of the chain: verified, the ECD classes respected (phi_min = 0 on
+    # both interfaces), never better than the optimum without ECD beyond the tolerance
+    eff = ch["efficiency"]
+    a, b = eff["with_ecd"], eff["without_ecd"]
+    assert a["success"] and b["success"]
+    assert all(x >= -1e-6 for x in a["phi_avg"]) and set(a["classes"]) <= {"+", "0"}
+    assert a["eta"] <= b["eta"] * (1 + 2e-3)
+    assert "### Efficiency optimum" in head and "| with ECD |" in head
 
 
 def test_chain_config_is_the_shipped_arm():
