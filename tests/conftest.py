@@ -11,6 +11,16 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 matplotlib.use("Agg")
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Each test starts with no open figure (a test that checks that a function closes its
+    figures must not see another test's)."""
+    import matplotlib.pyplot as plt
+
+    yield
+    plt.close("all")
+
+
 @pytest.fixture(scope="session")
 def model():
     """The arm's CasADi Functions (built once per test session)."""

@@ -257,6 +257,7 @@ def test_chain_limits_fit_the_joints():
         s_cfg.updated(solve={"tau_max": [20.0, 10.0]})  # refused with the config
 
 
+@pytest.mark.slow  # several solves or a whole CLI run: the long suite
 def test_two_link_figures_from_the_chain_layout_are_the_same_files(evaluator, tmp_path):
     """Two links drawn through the chain's layout (``E``, ``phi``, ``lengths``) give the
     two-link figures byte for byte; a drive's motor torque is drawn beside the link torque."""
@@ -307,6 +308,7 @@ def three_link_toml(tmp_path):
     return path
 
 
+@pytest.mark.slow  # several solves or a whole CLI run: the long suite
 def test_cli_evaluate_a_chain(tmp_path, capsys):
     from ecd_opt.cli.main import main
 

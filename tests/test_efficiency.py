@@ -132,6 +132,7 @@ def test_starts_are_kept_and_spread(optimum):
 
 # -- independent references ----------------------------------------------------------------
 
+@pytest.mark.slow  # several solves or a whole CLI run: the long suite
 def test_reduced_problem_matches_brute_force(problem):
     """One free coefficient (a12), T fixed: Ipopt vs a grid search of the fine-grid eta."""
     names = problem.evaluator.averages.bmap.free_names()
@@ -241,6 +242,7 @@ def test_torque_limit_below_holding_torque_is_infeasible(problem, model):
         problem.solve(GAMMA_21, config=bad, starts=1, strict=True, screen="none")
 
 
+@pytest.mark.slow  # several solves or a whole CLI run: the long suite
 def test_feasible_torque_limit_holds_on_fine_grid(problem, optimum):
     peak = optimum.verification.max_abs_tau
     limits = (0.9 * peak[0], 1.5 * peak[1])

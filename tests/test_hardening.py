@@ -304,6 +304,7 @@ def test_bad_mplbackend_still_writes_figures(tmp_path):
     assert (tmp_path / "h.png").stat().st_size > 0
 
 
+@pytest.mark.slow  # several solves or a whole CLI run: the long suite
 def test_solver_failure_prints_no_casadi_or_numpy_warnings(tmp_path, capsys):
     cfg = tmp_path / "c.toml"
     cfg.write_text(SMALL_SOLVE + "tau_max = [3.0, 3.0]\n")
