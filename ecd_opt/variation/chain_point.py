@@ -38,7 +38,6 @@ from ..errors import InputError
 from ..model import build_chain_model
 from ..params import ArmParams, ChainParams
 from ..result import ResultContract
-from ..status import SolveStatus
 from .chain_variation import (
     ChainSecondVariation,
     ChainStaticExtremal,
@@ -51,8 +50,8 @@ from .static_point import (
     EL_ATOL,
     HORIZON_MAX,
     HORIZON_WARN,
-    NOT_APPLICABLE,
     SECONDS_PER_HORIZON_SECOND,
+    JacobiAtPoint,
 )
 
 __all__ = ["ChainPointAnalysis", "analyse_chain_static_point"]
@@ -92,7 +91,7 @@ def _vec(x: NDArray[Any]) -> str:
 
 
 @dataclass(frozen=True, repr=False)
-class ChainPointAnalysis(ResultContract):
+class ChainPointAnalysis(JacobiAtPoint, ResultContract):
     """``P``, ``Q``, the Euler-Lagrange residual and Jacobi's test at one static point.
 
     Attributes
@@ -152,21 +151,6 @@ class ChainPointAnalysis(ResultContract):
         return int(self.q.size)
 
     @property
-    def is_extremal(self) -> bool:
-        """Every Euler-Lagrange residual <= ``EL_ATOL``."""
-        return bool(np.max(np.abs(self.el_residual)) <= EL_ATOL)
-
-    @property
-    def success(self) -> bool:
-        """The Jacobi integration succeeded at an extremal."""
-        return self.is_extremal and self.jacobi.success
-
-    @property
-    def status(self) -> SolveStatus:
-        """Of the Jacobi integration (``not_applicable`` off an extremal)."""
-        return self.jacobi.status if self.is_extremal else SolveStatus.NOT_APPLICABLE
-
-    @property
     def message(self) -> str:
         """Of the Jacobi integration, or why the test does not apply."""
         if self.is_extremal:
@@ -175,26 +159,6 @@ class ChainPointAnalysis(ResultContract):
         return (f"the Jacobi test does not apply at q = {_vec(self.q)} rad: it is not a static "
                 f"extremal of E{self.interface + 1}/E{self.interface} (Euler-Lagrange "
                 f"residual {r:.3g} > {EL_ATOL:g} 1/rad)")
-
-    @property
-    def stats(self) -> dict[str, Any]:
-        """Of the Jacobi integration."""
-        return self.jacobi.stats
-
-    @property
-    def horizon(self) -> float:
-        """End of the Jacobi interval [s]."""
-        return self.jacobi.b
-
-    @property
-    def conjugate_point(self) -> float | None:
-        """First conjugate point in ``(0, horizon]`` [s], or ``None``."""
-        return self.jacobi.conjugate_point
-
-    @property
-    def verdict(self) -> str:
-        """Jacobi's verdict, :data:`NOT_APPLICABLE` off an extremal."""
-        return self.jacobi.verdict if self.is_extremal else NOT_APPLICABLE
 
     def summary(self) -> str:
         """Readable report."""

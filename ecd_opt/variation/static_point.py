@@ -37,7 +37,7 @@ from .second_variation import (
     static_extremals,
 )
 
-__all__ = ["StaticPointAnalysis", "analyse_static_point", "PAPER_P", "PAPER_Q",
+__all__ = ["StaticPointAnalysis", "JacobiAtPoint", "analyse_static_point", "PAPER_P", "PAPER_Q",
            "DEFAULT_HORIZON", "EL_ATOL", "NOT_APPLICABLE"]
 
 #: the paper's printed P and Q at q = (-pi/2, 0) (three decimals)
@@ -64,8 +64,55 @@ HORIZON_WARN = 100.0
 SECONDS_PER_HORIZON_SECOND = 1e-2
 
 
+class JacobiAtPoint:
+    """What a static point's analysis reads off its Jacobi test (``jacobi``), gated by
+    whether the point is an extremal (``el_residual`` within :data:`EL_ATOL`).
+
+    A mixin of :class:`StaticPointAnalysis` and the chain's point analysis: both
+    hold ``el_residual`` and ``jacobi``.
+    """
+
+    el_residual: NDArray[np.float64]
+    jacobi: JacobiResult
+
+    @property
+    def is_extremal(self) -> bool:
+        """Whether ``q`` is a static extremal: every Euler-Lagrange residual <= :data:`EL_ATOL`."""
+        return bool(np.max(np.abs(self.el_residual)) <= EL_ATOL)
+
+    @property
+    def success(self) -> bool:
+        """The Jacobi integration succeeded at an extremal."""
+        return self.is_extremal and self.jacobi.success
+
+    @property
+    def status(self) -> SolveStatus:
+        """Of the Jacobi integration (``not_applicable`` off an extremal)."""
+        return self.jacobi.status if self.is_extremal else SolveStatus.NOT_APPLICABLE
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """Of the Jacobi integration."""
+        return self.jacobi.stats
+
+    @property
+    def horizon(self) -> float:
+        """End of the Jacobi interval [s]."""
+        return self.jacobi.b
+
+    @property
+    def conjugate_point(self) -> float | None:
+        """First conjugate point in ``(0, horizon]`` [s], or ``None``."""
+        return self.jacobi.conjugate_point
+
+    @property
+    def verdict(self) -> str:
+        """Jacobi's verdict (``weak minimum`` ...), :data:`NOT_APPLICABLE` off an extremal."""
+        return self.jacobi.verdict if self.is_extremal else NOT_APPLICABLE
+
+
 @dataclass(frozen=True, repr=False)
-class StaticPointAnalysis(ResultContract):
+class StaticPointAnalysis(JacobiAtPoint, ResultContract):
     """``P``, ``Q``, the Euler-Lagrange residual and the Jacobi test at one point.
 
     Attributes
@@ -116,21 +163,6 @@ class StaticPointAnalysis(ResultContract):
                                                    "paper_P", "paper_Q", "is_extremal")
 
     @property
-    def is_extremal(self) -> bool:
-        """Whether ``q`` is a static extremal: every Euler-Lagrange residual <= :data:`EL_ATOL`."""
-        return bool(np.max(np.abs(self.el_residual)) <= EL_ATOL)
-
-    @property
-    def success(self) -> bool:
-        """The Jacobi integration succeeded at an extremal."""
-        return self.is_extremal and self.jacobi.success
-
-    @property
-    def status(self) -> SolveStatus:
-        """Of the Jacobi integration (``not_applicable`` off an extremal)."""
-        return self.jacobi.status if self.is_extremal else SolveStatus.NOT_APPLICABLE
-
-    @property
     def message(self) -> str:
         """Of the Jacobi integration, or why the test does not apply."""
         if self.is_extremal:
@@ -139,16 +171,6 @@ class StaticPointAnalysis(ResultContract):
         return (f"the Jacobi test does not apply at q = ({self.q[0]:.6g}, {self.q[1]:.6g}) "
                 f"rad: it is not a static extremal (Euler-Lagrange residual {r:.3g} > "
                 f"{EL_ATOL:g} 1/rad)")
-
-    @property
-    def stats(self) -> dict[str, Any]:
-        """Of the Jacobi integration."""
-        return self.jacobi.stats
-
-    @property
-    def horizon(self) -> float:
-        """End of the Jacobi interval [s]."""
-        return self.jacobi.b
 
     @property
     def paper_P(self) -> list[list[float]] | None:
@@ -161,20 +183,10 @@ class StaticPointAnalysis(ResultContract):
         return [list(r) for r in PAPER_Q] if self.at_paper_point else None
 
     @property
-    def conjugate_point(self) -> float | None:
-        """First conjugate point in ``(0, horizon]`` [s], or ``None``."""
-        return self.jacobi.conjugate_point
-
-    @property
     def at_paper_point(self) -> bool:
         """The paper's arm at its static point ``q = (-pi/2, 0)`` (where its table applies)."""
         return bool(self.arm == ArmParams()
                     and np.allclose(self.q, (-np.pi / 2, 0.0), rtol=0.0, atol=PAPER_POINT_ATOL))
-
-    @property
-    def verdict(self) -> str:
-        """Jacobi's verdict (``weak minimum`` ...), :data:`NOT_APPLICABLE` off an extremal."""
-        return self.jacobi.verdict if self.is_extremal else NOT_APPLICABLE
 
     def summary(self) -> str:
         """Readable report."""
