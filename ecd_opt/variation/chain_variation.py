@@ -43,7 +43,7 @@ from .._links import as_chain
 from ..errors import InputError
 from ..model import Model
 from ..params import ArmParams, ChainParams
-from .second_variation import _ddt, _kind, _wrap
+from .second_variation import _kind, _wrap, variation_functions
 
 __all__ = ["ChainSecondVariation", "ChainStaticExtremal", "build_chain_second_variation",
            "chain_static_extremals"]
@@ -136,29 +136,10 @@ def build_chain_second_variation(model: Model, interface: int = 1) -> ChainSecon
     q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
     p = ca.SX.sym("p", 4 * n + 2)
     en = model.energies.call({"q": q, "dq": dq, "p": p})
-    F = en[f"E{i + 1}"] / en[f"E{i}"]
-    F_q = ca.gradient(F, q)
-    F_dq = ca.gradient(F, dq)
-    P = 0.5 * ca.jacobian(F_dq, dq)
-    Q0 = 0.5 * ca.jacobian(F_q, q)
-    R = 0.5 * ca.jacobian(F_q, dq)
-    Rs = 0.5 * (R + R.T)
-    Q = Q0 - _ddt(Rs, q, dq, ddq)
-    S = R - R.T
-    el = _ddt(F_dq, q, dq, ddq) - F_q
-    grad = ca.gradient(en[f"V{i + 1}"] / en[f"V{i}"], q)
-    qdp, names = [q, dq, ddq, p], ["q", "dq", "ddq", "p"]
     return ChainSecondVariation(
-        n_links=n, interface=i,
-        integrand=ca.Function("integrand", [q, dq, p], [F], ["q", "dq", "p"], ["F"]),
-        coefficients=ca.Function("second_variation", qdp, [P, Q, R, Q0, S], names,
-                                 ["P", "Q", "R", "Q0", "S"]),
-        euler_lagrange=ca.Function("euler_lagrange", qdp, [el], names, ["residual"]),
-        static_gradient=ca.Function("static_gradient", [q, p], [grad], ["q", "p"], ["grad"]),
-        static_hessian=ca.Function("static_hessian", [q, p], [ca.jacobian(grad, q)],
-                                   ["q", "p"], ["hess"]),
-        energies=model.energies,
-    )
+        n_links=n, interface=i, energies=model.energies,
+        **variation_functions(en[f"E{i + 1}"] / en[f"E{i}"], en[f"V{i + 1}"] / en[f"V{i}"],
+                              (q, dq, ddq, p)))
 
 
 @dataclass(frozen=True)

@@ -148,8 +148,31 @@ def build_second_variation(model: ArmModel | None = None) -> SecondVariation:
     q, dq, ddq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2), ca.SX.sym("ddq", 2)
     p = ca.SX.sym("p", 10)
     en = model.energies.call({"q": q, "dq": dq, "p": p})
-    V1, V2, E1, E2 = en["V1"], en["V2"], en["E1"], en["E2"]
-    F = E2 / E1
+    return SecondVariation(**variation_functions(en["E2"] / en["E1"], en["V2"] / en["V1"],
+                                                 (q, dq, ddq, p)),
+                           energies=model.energies)
+
+
+def variation_functions(F: ca.SX, potential_ratio: ca.SX,
+                        qdp: tuple[ca.SX, ca.SX, ca.SX, ca.SX]) -> dict[str, ca.Function]:
+    """The Functions of the second variation of ``int F dt`` (two links or a chain).
+
+    Parameters
+    ----------
+    F : casadi.SX
+        The integrand ``E_{i+1} / E_i`` of ``(q, dq, p)``.
+    potential_ratio : casadi.SX
+        ``V_{i+1} / V_i`` of ``(q, p)``, whose critical points are the static extremals.
+    qdp : tuple of casadi.SX
+        The symbols ``q``, ``dq``, ``ddq`` and ``p``.
+
+    Returns
+    -------
+    dict
+        ``integrand`` (``F``), ``coefficients`` (``P, Q, R, Q0, S``),
+        ``euler_lagrange``, ``static_gradient`` and ``static_hessian``.
+    """
+    q, dq, ddq, p = qdp
     F_q = ca.gradient(F, q)
     F_dq = ca.gradient(F, dq)
     P = 0.5 * ca.jacobian(F_dq, dq)
@@ -159,20 +182,19 @@ def build_second_variation(model: ArmModel | None = None) -> SecondVariation:
     Q = Q0 - _ddt(Rs, q, dq, ddq)
     S = R - R.T
     el = _ddt(F_dq, q, dq, ddq) - F_q
-    ratio = V2 / V1
-    grad = ca.gradient(ratio, q)
-    qdp = [q, dq, ddq, p]
+    grad = ca.gradient(potential_ratio, q)
     names = ["q", "dq", "ddq", "p"]
-    return SecondVariation(
-        integrand=ca.Function("integrand", [q, dq, p], [F], ["q", "dq", "p"], ["F"]),
-        coefficients=ca.Function("second_variation", qdp, [P, Q, R, Q0, S], names,
-                                 ["P", "Q", "R", "Q0", "S"]),
-        euler_lagrange=ca.Function("euler_lagrange", qdp, [el], names, ["residual"]),
-        static_gradient=ca.Function("static_gradient", [q, p], [grad], ["q", "p"], ["grad"]),
-        static_hessian=ca.Function("static_hessian", [q, p], [ca.jacobian(grad, q)],
-                                   ["q", "p"], ["hess"]),
-        energies=model.energies,
-    )
+    return {
+        "integrand": ca.Function("integrand", [q, dq, p], [F], ["q", "dq", "p"], ["F"]),
+        "coefficients": ca.Function("second_variation", list(qdp), [P, Q, R, Q0, S], names,
+                                    ["P", "Q", "R", "Q0", "S"]),
+        "euler_lagrange": ca.Function("euler_lagrange", list(qdp), [el], names,
+                                      ["residual"]),
+        "static_gradient": ca.Function("static_gradient", [q, p], [grad], ["q", "p"],
+                                       ["grad"]),
+        "static_hessian": ca.Function("static_hessian", [q, p], [ca.jacobian(grad, q)],
+                                      ["q", "p"], ["hess"]),
+    }
 
 
 @dataclass(frozen=True)
