@@ -149,7 +149,6 @@ def three_link():
     return cfg, EfficiencyProblem.build(cfg).solve(3.0)
 
 
-@pytest.mark.slow
 def test_three_link_fixed_postures_solve_verifies(three_link):
     cfg, r = three_link
     assert r.success and r.verification.passed, r.summary()
@@ -161,7 +160,6 @@ def test_three_link_fixed_postures_solve_verifies(three_link):
     assert set(r.multipliers) >= {"ecd_class_12", "ecd_class_23", "second_law", "T"}
 
 
-@pytest.mark.slow
 def test_three_link_energy_balance_and_net_work(three_link):
     cfg, r = three_link
     ev = Evaluator.from_config(cfg, fine_factor=cfg.solve.fine_factor)
