@@ -66,7 +66,7 @@ class _Progress:
 
 def run(args: argparse.Namespace) -> int:
     """Validate, run the sweep, write the files, print the summary."""
-    config = config_from(args)
+    config = config_from(args, chains=True)
     be = backend_from(args)
     progress = None if args.quiet else _Progress()  # -q: no line per point
     try:

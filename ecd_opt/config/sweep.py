@@ -3,18 +3,22 @@
 Notation
 --------
 A *dotted key* ``"table.key"`` names one config value (``"arm.m2"``,
-``"task.force"``, ``"drive.R"``, ``"fourier.harmonics"``); its *grid*
-is the list of values it takes. The sweep solves the full product of the
-grids (the last key varies fastest), each point a whole config.
+``"task.force"``, ``"drive.R"``, ``"fourier.harmonics"``); one field of one
+link of a chain is ``"arm.links.<i>.<key>"`` (``i`` 0-based as in
+``arm.links[i]``, ``key`` one of ``m I l lc``: ``"arm.links.0.m"``), and
+``"arm.n_links"`` takes the first ``n`` tables of ``[arm] links``
+(:mod:`ecd_opt.sweep.keys`); its *grid* is the list of values it takes.
+The sweep solves the full product of the grids (the last key varies
+fastest), each point a whole config.
 
 In TOML, quote the dotted keys (``"arm.m2" = [0.5, 1.0]``) or write them
 bare (``arm.m2 = [0.5, 1.0]``, which TOML reads as a nested table); both
 mean the same. A value that is itself a list is one grid entry:
 ``"task.force" = [[0, -2], [0, -5]]`` is a grid of two forces.
 
-This module only checks the shape of the table (keys, each given once,
-quoted or bare; non-empty grids without repeats, ``1`` and ``1.0`` being one
-value; the product size); whether each key exists and each value
+This module only checks the shape of the table (keys of these forms, each
+given once, quoted or bare; non-empty grids without repeats, ``1`` and
+``1.0`` being one value; the product size); whether each key exists and each value
 is accepted is checked by :func:`ecd_opt.sweep.grid.expand_grid` against
 the rest of the config, before any work starts.
 """
@@ -49,6 +53,17 @@ def _flatten(table: Mapping[str, Any], prefix: str = "",
         else:
             out[name] = val
     return out
+
+
+def _dotted(key: Any) -> bool:
+    """Whether ``key`` is ``"table.key"`` or ``"arm.links.<i>.<key>"`` (``i`` a 0-based index)."""
+    if not isinstance(key, str):
+        return False
+    parts = key.split(".")
+    if len(parts) == 2:
+        return all(parts)
+    return (len(parts) == 4 and parts[:2] == ["arm", "links"] and parts[2].isdigit()
+            and parts[2].isascii() and bool(parts[3]))
 
 
 def canonical(value: Any) -> str:
@@ -127,9 +142,10 @@ class SweepSettings(RoundedRepr):
             except (TypeError, ValueError):
                 raise InputError(f"sweep: each entry must be (key, values), got {item!r}"
                                  ) from None
-            if not isinstance(key, str) or key.count(".") != 1 or not all(key.split(".")):
+            if not _dotted(key):
                 raise InputError(f"sweep: key {key!r} must be a dotted config key "
-                                 "'table.key', e.g. \"arm.m2\"")
+                                 "'table.key', e.g. \"arm.m2\", or 'arm.links.<i>.<key>' for "
+                                 "one link of a chain, e.g. \"arm.links.0.m\"")
             if key in seen:
                 raise InputError(f"sweep: key {key!r} is given twice")
             seen.add(key)

@@ -7,7 +7,9 @@ Notation
 combination, the full product in ``itertools.product`` order (the last key
 varies fastest), numbered from 0. Each point is a whole :class:`Config`:
 the base config (the file without its ``[sweep]`` table) with the point's
-values put in.
+values put in. On a chain the arm's keys include one field of one link,
+``"arm.links.<i>.<key>"``, and the number of links, ``"arm.n_links"``
+(:mod:`ecd_opt.sweep.keys`).
 
 :func:`expand_grid` checks, in this order, and raises
 :class:`~ecd_opt.errors.InputError` naming the key, the value and the
@@ -24,8 +26,12 @@ config (``quadrature.points >= 4 m + 1``, a fine grid of at most
 accepts (``harmonics x points`` at most
 :data:`~ecd_opt.config.size.SIZE_MAX`, the fine grid finer than the refined
 nodes) and a valid efficiency problem (``W_out > 0``, A and B reachable
-within the joint limits). So the time taken grows with the distinct values
-of the keys that are checked together, not with the number of points.
+within the joint limits; for a chain, at most
+:data:`~ecd_opt.config.core.BASE_HARMONICS` harmonics and no spring
+co-design). So the time taken grows with the distinct values of the keys
+that are checked together, not with the number of points; a sweep over
+``arm.n_links``, which changes the per-joint lists of other tables too, is
+checked point by point.
 """
 
 from __future__ import annotations
@@ -40,6 +46,8 @@ from ..config.core import Config, build_table
 from ..config.size import check_solve_size
 from ..config.sweep import SweepSettings, canonical, identity, thaw
 from ..errors import InputError
+from ..params import ArmParams
+from .keys import N_LINKS, arm_keys, check_arm_keys, point_mapping, split, table_mapping
 
 __all__ = ["SweepPoint", "expand_grid", "sweepable_keys"]
 
@@ -68,34 +76,48 @@ class SweepPoint:
         return identity(self.values)
 
 
-def sweepable_keys() -> dict[str, tuple[str, ...]]:
-    """``{table: keys}`` that a sweep may set (every config table but ``sweep``)."""
-    base = Config()
+def sweepable_keys(config: Config | None = None) -> dict[str, tuple[str, ...]]:
+    """``{table: keys}`` that a sweep may set on ``config`` (default: the default config);
+    every config table but ``sweep``, ``[arm]`` with its link keys
+    (:func:`ecd_opt.sweep.keys.arm_keys`)."""
+    base = Config() if config is None else config
     out = {}
     for f in dataclasses.fields(Config):
         if f.name == "sweep":
+            continue
+        if f.name == "arm":
+            out["arm"] = arm_keys(base)
             continue
         kind = type(getattr(base, f.name))
         out[f.name] = tuple(g.name for g in dataclasses.fields(kind) if g.init)
     return out
 
 
-#: old table names accepted in dotted keys (``"efficiency.R"`` sets ``[drive] R``)
-_ALIASES = {"efficiency": "drive"}
-
-
-def _split(key: str) -> tuple[str, str]:
-    table, name = key.split(".")
-    return _ALIASES.get(table, table), name
+_split = split  # the (table, name) of a dotted key
 
 
 #: cross-table checks of a point, each with the fields of every table it reads (``None``:
 #: the whole table): the combinations of only these are checked, not every point
-_FIELDS_SOLVE_SIZE: dict[str, tuple[str, ...] | None] = {
+def _lengths(arm: Any) -> tuple[str, ...]:
+    """The link lengths of an arm (all that the task's reach depends on), as texts."""
+    if isinstance(arm, ArmParams):
+        return (repr(arm.l1), repr(arm.l2))
+    return tuple(repr(link.l) for link in arm.links)
+
+
+def _links(arm: Any) -> int:
+    return 2 if isinstance(arm, ArmParams) else int(arm.n_links)
+
+
+#: the fields a check reads of a table: their names, a projection of the table object, or
+#: ``None`` (the whole table)
+_Fields = dict[str, tuple[str, ...] | Callable[[Any], Any] | None]
+_FIELDS_SOLVE_SIZE: _Fields = {
     "fourier": None, "quadrature": None, "solve": ("fine_factor", "max_refinements")}
-_FIELDS_EFFICIENCY: dict[str, tuple[str, ...] | None] = {
-    "task": None, "arm": ("l1", "l2"),
+_FIELDS_EFFICIENCY: _Fields = {
+    "task": None, "arm": _lengths,
     "solve": ("q_min", "q_max", "keep_elbow", "elbow_margin")}
+_FIELDS_CHAIN: _Fields = {"arm": _links, "fourier": ("harmonics",), "springs": None}
 
 
 def _check_solve_size(cfg: Config) -> None:
@@ -113,6 +135,13 @@ def _check_efficiency(cfg: Config) -> None:
     from ..efficiency.problem import check_efficiency_task
 
     check_efficiency_task(cfg)
+
+
+def _check_chain(cfg: Config) -> None:
+    # what the efficiency NLP of a chain does not do (more harmonics, spring co-design)
+    from ..efficiency.problem import check_chain_features
+
+    check_chain_features(cfg)
 
 
 def _where(keys: list[str], values: list[tuple[Any, ...]], idx: dict[int, int]) -> str:
@@ -138,7 +167,8 @@ class _Tables:
                 changes = {_split(self.keys[i])[1]: self.values[i][j]
                            for i, j in zip(cols, combo)}
                 try:
-                    built[combo] = build_table(table, {**base.get(table, {}), **changes})
+                    built[combo] = build_table(
+                        table, table_mapping(table, base.get(table, {}), changes))
                 except InputError as exc:
                     where = _where(self.keys, self.values, dict(zip(cols, combo)))
                     raise InputError(f"sweep: {where}: {exc}") from None
@@ -149,8 +179,7 @@ class _Tables:
         return {t: self.objects[t][tuple(combo[i] for i in cols)]
                 for t, cols in self.columns.items()}
 
-    def check(self, fields: dict[str, tuple[str, ...] | None],
-              check: Callable[[Config], None]) -> None:
+    def check(self, fields: _Fields, check: Callable[[Config], None]) -> None:
         """Run ``check`` once per distinct combination of the ``fields`` it reads."""
         options: list[list[tuple[dict[int, int], Any]]] = []
         names: list[str] = []
@@ -160,7 +189,8 @@ class _Tables:
             cols = self.columns[table]
             seen: dict[Any, tuple[dict[int, int], Any]] = {}
             for combo, obj in self.objects[table].items():
-                proj = obj if wanted is None else tuple(repr(getattr(obj, f)) for f in wanted)
+                proj = (obj if wanted is None else wanted(obj) if callable(wanted)
+                        else tuple(repr(getattr(obj, f)) for f in wanted))
                 seen.setdefault(proj, (dict(zip(cols, combo)), obj))
             options.append(list(seen.values()))
             names.append(table)
@@ -215,22 +245,54 @@ def expand_grid(config: Config) -> list[SweepPoint]:
         if table not in allowed:
             raise InputError(f"sweep: unknown key \"{key}\": no table [{table}]; tables: "
                              f"{', '.join(allowed)}")
-        if name not in allowed[table]:
+        if table != "arm" and name not in allowed[table]:
             raise InputError(f"sweep: unknown key \"{key}\": [{table}] has no key {name!r}; "
                              f"allowed: {', '.join(allowed[table])}")
+    check_arm_keys(config, [_split(k)[1] for k, _ in grid if _split(k)[0] == "arm"])
     base = dataclasses.replace(config, sweep=SweepSettings())
     keys = [k for k, _ in grid]
     values = [tuple(thaw(x) for x in vals) for _, vals in grid]
     _check_each_value(base, keys, values)
     tabs = _Tables(base, keys, values)
     tabs.build()
+    combos = list(itertools.product(*(range(len(v)) for v in values)))
+    if f"arm.{N_LINKS}" in keys:  # the other tables' per-joint lists follow the links
+        return _points_by_links(base, keys, values, combos)
     tabs.check(_FIELDS_SOLVE_SIZE, _check_solve_size)
     tabs.check(_FIELDS_EFFICIENCY, _check_efficiency)
+    tabs.check(_FIELDS_CHAIN, _check_chain)
     points = []
-    for i, combo in enumerate(itertools.product(*(range(len(v)) for v in values))):
-        cfg = dataclasses.replace(base, **tabs.of_point(combo))
+    for i, combo in enumerate(combos):
+        try:
+            cfg = dataclasses.replace(base, **tabs.of_point(combo))
+        except InputError as exc:
+            where = _where(keys, values, dict(enumerate(combo)))
+            raise InputError(f"sweep: {where}: {exc}") from None
         points.append(SweepPoint(index=i, values={k: values[c][j] for c, (k, j) in
                                                   enumerate(zip(keys, combo))}, config=cfg))
+    return points
+
+
+def _points_by_links(base: Config, keys: list[str], values: list[tuple[Any, ...]],
+                     combos: list[tuple[int, ...]]) -> list[SweepPoint]:
+    """The points of a sweep over ``arm.n_links``, each config built and checked alone.
+
+    The number of links changes the per-joint lists of other tables
+    (:func:`ecd_opt.sweep.keys.point_mapping`), so the checks run per point, not per
+    table combination.
+    """
+    d = base.to_dict()
+    points = []
+    for i, combo in enumerate(combos):
+        vals = {k: values[c][j] for c, (k, j) in enumerate(zip(keys, combo))}
+        try:
+            cfg = Config.from_dict(point_mapping(d, vals))
+            for check in (_check_solve_size, _check_efficiency, _check_chain):
+                check(cfg)
+        except InputError as exc:
+            raise InputError(f"sweep: {_where(keys, values, dict(enumerate(combo)))}: {exc}"
+                             ) from None
+        points.append(SweepPoint(index=i, values=vals, config=cfg))
     return points
 
 
@@ -243,9 +305,10 @@ def _check_each_value(base: Config, keys: list[str], values: list[tuple[Any, ...
                   if c != i and _split(k)[0] == table}
         for val in values[i]:
             try:
-                build_table(table, {**d.get(table, {}), name: val})
+                build_table(table, table_mapping(table, d.get(table, {}), {name: val}))
             except InputError as exc:
                 try:  # a key that needs another swept key (springs.rest_range)
-                    build_table(table, {**d.get(table, {}), **others, name: val})
+                    build_table(table, table_mapping(table, d.get(table, {}),
+                                                     {**others, name: val}))
                 except InputError:
                     raise InputError(f"sweep: \"{key}\" = {canonical(val)}: {exc}") from None

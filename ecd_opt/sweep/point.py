@@ -25,7 +25,7 @@ from ..config.core import Config
 from ..efficiency.problem import shared_problem
 from ..gamma import shared_gamma_problem
 from ..job import run_job
-from ..model import shared_arm_model
+from ..model import shared_model
 from .table import error_row, point_row
 
 __all__ = ["PointTask", "solve_point"]
@@ -33,11 +33,13 @@ __all__ = ["PointTask", "solve_point"]
 
 @dataclass(frozen=True)
 class PointTask:
-    """One sweep point: its grid index, swept values and full config (plain data)."""
+    """One sweep point: its grid index, swept values and full config (plain data); ``chain``
+    when some point of the sweep is a chain (its row gets the chain columns)."""
 
     index: int
     values: dict[str, Any]
     config: dict[str, Any]
+    chain: bool = False  # the sweep has chains: the row gets their columns
 
 
 def solve_point(task: PointTask) -> dict[str, Any]:
@@ -56,11 +58,12 @@ def solve_point(task: PointTask) -> dict[str, Any]:
         cfg = dataclasses.replace(cfg, solve=dataclasses.replace(cfg.solve, workers=1))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            gp = shared_gamma_problem(cfg) if cfg.solve.gamma is None else None
-            job = run_job(cfg, model=shared_arm_model(), problem=shared_problem(cfg),
+            two = cfg.n_links == 2  # a chain's gamma_21 is run_job's own (its interface 12)
+            gp = shared_gamma_problem(cfg) if cfg.solve.gamma is None and two else None
+            job = run_job(cfg, model=shared_model(cfg.n_links), problem=shared_problem(cfg),
                           gamma_problem=gp, periods=0)  # no eta_T figure per point
         return point_row(task.index, task.values, job, seconds=time.perf_counter() - t0,
-                         worker=worker_name())
+                         worker=worker_name(), chain=task.chain)
     except Exception as exc:  # noqa: BLE001 - a failed point is a row, never a crash
         return error_row(task.index, task.values, exc, seconds=time.perf_counter() - t0,
                          worker=worker_name())

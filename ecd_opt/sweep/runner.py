@@ -37,13 +37,14 @@ from typing import Any, ClassVar
 from .. import _interrupt
 from .._io import save_figure
 from .._rundir import check_out_dir, lock_folder
-from ..config.core import Config, require_two_links
+from ..config.core import Config
 from ..efficiency.problem import efficiency_key
 from ..parallel import Backend, open_executor, run_tasks
 from ..result import ResultContract
 from ..status import SolveStatus
 from . import point
 from .grid import SweepPoint, expand_grid
+from .keys import point_mapping
 from .table import (
     JOURNAL_NAME,
     TABLE_NAMES,
@@ -53,6 +54,7 @@ from .table import (
     record_files,
     write_tables,
 )
+from .table import columns as table_columns
 
 __all__ = ["SweepProgress", "SweepResult", "run_sweep", "figure_names"]
 
@@ -106,6 +108,9 @@ class SweepResult(ResultContract):
         One row per point, in point order (:mod:`ecd_opt.sweep.table`).
     files : tuple of Path
         Files written (tables, figures); not in :meth:`to_dict`.
+    columns : tuple of str
+        The columns of the table, in order (:func:`ecd_opt.sweep.table.columns`: a sweep
+        with chains has per-interface and per-link ones); not in :meth:`to_dict`.
     """
 
     success: bool
@@ -115,9 +120,10 @@ class SweepResult(ResultContract):
     keys: tuple[str, ...]
     rows: tuple[dict[str, Any], ...]
     files: tuple[Path, ...] = field(default=())
+    columns: tuple[str, ...] = field(default=())
 
     _headline: ClassVar[tuple[str, ...]] = ("keys", "failed", "best_eta")
-    _json_exclude: ClassVar[tuple[str, ...]] = ("files",)
+    _json_exclude: ClassVar[tuple[str, ...]] = ("files", "columns")
     _json_properties: ClassVar[tuple[str, ...]] = ("failed",)
 
     @property
@@ -130,6 +136,31 @@ class SweepResult(ResultContract):
         """The largest verified ``eta`` (with ECD) of the sweep, or ``None``."""
         etas = [r["eta"] for r in self.rows if r.get("eta") is not None]
         return max(etas) if etas else None
+
+    def to_pandas(self) -> Any:
+        """The table as a :class:`pandas.DataFrame`: one row per point, :attr:`columns` in order.
+
+        Empty cells (an unverified optimum, an interface a point's chain lacks) are NaN
+        in number columns; list values (``task.force``, springs) stay lists.
+
+        Raises
+        ------
+        ImportError
+            Without pandas (``pip install pandas``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:  # pragma: no cover - pandas is optional
+            raise ImportError("SweepResult.to_pandas needs pandas: "
+                              "pip install 'ecd_opt[pandas]' (or pandas)") from None
+        cols = list(self.columns or table_columns(self.keys))
+        frame = pd.DataFrame([{c: r.get(c) for c in cols} for r in self.rows], columns=cols)
+        for c in cols:  # empty cells of a number column are NaN, not None
+            if frame[c].dtype == object and all(
+                    x is None or (isinstance(x, (int, float)) and not isinstance(x, bool))
+                    for x in frame[c]):
+                frame[c] = pd.to_numeric(frame[c])
+        return frame
 
     def summary(self) -> str:
         """A few lines: counts, time, the best point."""
@@ -195,7 +226,6 @@ def run_sweep(
         For a bad grid, backend or output folder, before any work.
     """
     t0 = time.perf_counter()
-    require_two_links(config, "run_sweep")
     points = expand_grid(config)
     be = backend if isinstance(backend, Backend) else Backend(backend, workers)
     be.check_reachable()
@@ -237,13 +267,7 @@ def _fewer_workers(be: Backend, tasks: int) -> Backend:
 
 def _task_config(base: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
     """The point's config as a mapping: ``base`` with the swept values (already validated)."""
-    from .grid import _split
-
-    d = dict(base)
-    for key, val in values.items():
-        table, name = _split(key)
-        d[table] = {**d.get(table, {}), name: val}
-    return d
+    return point_mapping(base, values)
 
 
 def _interrupted(row: dict[str, Any]) -> bool:
@@ -279,8 +303,9 @@ def _run(plan: _Plan, on_point: Callable[[SweepProgress], None] | None,
         journal.open()
     rows = dict(done)
     t_run = time.perf_counter()
-    tasks = [point.PointTask(index=p.index, values=p.values,
-                             config=_task_config(base, p.values)) for p in todo]
+    n_max = max(p.config.n_links for p in points)  # the chains' columns (table notes)
+    tasks = [point.PointTask(index=p.index, values=p.values, config=_task_config(base, p.values),
+                             chain=n_max > 2) for p in todo]
 
     def finished(i: int, row: dict[str, Any]) -> None:
         # an interrupted point is not a result: after a Ctrl-C or SIGTERM here (perhaps one
@@ -309,7 +334,10 @@ def _run(plan: _Plan, on_point: Callable[[SweepProgress], None] | None,
         if journal is not None:
             journal.close()
     _interrupt.check()
+    cols = table_columns(keys, n_max)
     ordered = tuple(rows[p.key] for p in points)
+    if n_max > 2:  # a point of fewer links has empty cells for what its chain lacks
+        ordered = tuple({**dict.fromkeys(cols), **r} for r in ordered)
     failed = sum(1 for r in ordered if not r.get("success"))
     stats = {"seconds": time.perf_counter() - t0, "points": len(points),
              "computed": len(todo), "reused": reused, "failed": failed,
@@ -320,13 +348,13 @@ def _run(plan: _Plan, on_point: Callable[[SweepProgress], None] | None,
     if out_dir is not None:
         meta = {"success": not failed, "message": message, "stats": stats, "config": base}
         record_files(out_dir, TABLE_NAMES + (figure_names(keys) if plots else ()))
-        files += write_tables(out_dir, keys, ordered, meta)
+        files += write_tables(out_dir, keys, ordered, meta, n_max)
         if plots:
             files += _write_figures(out_dir, keys, ordered)
     return SweepResult(success=not failed,
                        status=SolveStatus.FAILED if failed else SolveStatus.SOLVED,
                        message=message, stats=stats, keys=keys, rows=ordered,
-                       files=tuple(files))
+                       files=tuple(files), columns=cols)
 
 
 def _row_key(row: dict[str, Any], keys: tuple[str, ...]) -> str:

@@ -19,6 +19,21 @@ solve; with ``[springs]`` on, ``spring_stiffness`` [N m/rad] and
 Figures of an optimum that is not verified are left empty (``null``): an
 unverified iterate is not a result.
 
+A sweep whose points include a chain of ``n > 2`` links (at most ``n``,
+:func:`columns` with ``n_links``) has per interface and per link more
+columns, each beside its two-link column: ``price_12`` ... ``price_<n-1><n>``
+[1/W] after ``price``, the price of each interface's ECD class row (Ipopt's
+multiplier of the row ``phi_{i,i+1}_avg >= phi_min_i`` at the ECD optimum,
+the result's ``multipliers["ecd_class_<i><i+1>"]``, ``"ecd_class"`` on a
+two-link point: the rate of ``E_in / W_out`` per watt of the bound; 0 for
+a free interface); ``phi23_avg`` ... ``phi<n-1><n>_avg`` [W] after
+``phi12_avg``; ``E3_avg`` ... ``E<n>_avg`` [J] after ``E2_avg``. A point of
+fewer links has no such interface or link: its cells are empty (``null``
+in JSON, NaN in :meth:`~ecd_opt.sweep.runner.SweepResult.to_pandas`).
+``gamma_21`` of a chain is that of its first interface, as
+:func:`~ecd_opt.job.run_job` computes it. The two-link table has none of
+these columns.
+
 The journal ``sweep.rows.jsonl`` in the output folder has a header line
 (the fingerprint of the base config and the swept keys) and then one JSON
 row per finished point, appended and flushed as each point finishes, so an
@@ -48,8 +63,8 @@ from .._rundir import MANIFEST, SWEEP_MANIFEST, foreign_entries
 from ..errors import InputError
 
 __all__ = ["JOURNAL_NAME", "RESULT_COLUMNS", "TABLE_NAMES", "SweepJournal",
-           "check_sweep_folder", "columns", "error_row", "fingerprint", "point_row",
-           "record_files", "sweep_files", "write_tables"]
+           "chain_columns", "chain_row", "check_sweep_folder", "columns", "error_row",
+           "fingerprint", "point_row", "record_files", "sweep_files", "write_tables"]
 
 _log = logging.getLogger(__name__)
 
@@ -68,9 +83,22 @@ _ETA_RTOL = 1e-6  # starts whose node eta agree to this are one local optimum ..
 _T_RTOL = 1e-4  # ... if their periods agree to this
 
 
-def columns(keys: Sequence[str]) -> tuple[str, ...]:
-    """All columns of a sweep over ``keys``."""
-    return ("point", *keys, *RESULT_COLUMNS)
+def chain_columns(n_links: int) -> dict[str, tuple[str, ...]]:
+    """The columns a chain of up to ``n_links`` links adds, by the column they follow."""
+    return {"price": tuple(f"price_{i}{i + 1}" for i in range(1, n_links)),
+            "phi12_avg": tuple(f"phi{i}{i + 1}_avg" for i in range(2, n_links)),
+            "E2_avg": tuple(f"E{k}_avg" for k in range(3, n_links + 1))}
+
+
+def columns(keys: Sequence[str], n_links: int = 2) -> tuple[str, ...]:
+    """All columns of a sweep over ``keys`` whose points have at most ``n_links`` links."""
+    if n_links <= 2:
+        return ("point", *keys, *RESULT_COLUMNS)
+    extra = chain_columns(n_links)
+    out: list[str] = []
+    for c in RESULT_COLUMNS:
+        out += [c, *extra.get(c, ())]
+    return ("point", *keys, *out)
 
 
 def _num(x: Any) -> float | None:
@@ -102,8 +130,12 @@ def count_local_optima(result: Any) -> int:
 
 
 def point_row(index: int, values: dict[str, Any], job: Any, *, seconds: float,
-              worker: str) -> dict[str, Any]:
-    """The row of one solved point from its :class:`~ecd_opt.job.JobResult`."""
+              worker: str, chain: bool = False) -> dict[str, Any]:
+    """The row of one solved point from its :class:`~ecd_opt.job.JobResult`.
+
+    ``chain``: the sweep has chains, so the row gets the per-interface and per-link
+    columns (:func:`chain_row`).
+    """
     a, b = job.with_ecd, job.without_ecd
     ok = a.success
     gres = job.gamma_result
@@ -118,7 +150,8 @@ def point_row(index: int, values: dict[str, Any], job: Any, *, seconds: float,
         "E2_avg": _num(a.E2_avg) if ok else None,
         "energy_ratio": _num(a.energy_ratio) if ok else None,
         "gamma": _num(job.gamma),
-        "gamma_21": _num(gres.gamma_21) if gres is not None else None,
+        "gamma_21": (_num(gres.gamma_21) if gres is not None else
+                     _num(job.gamma) if job.gamma_source == "computed" else None),
         "local_optima": count_local_optima(a),
         **_spring_columns(getattr(job, "springs", None)),
         "success": bool(job.success),
@@ -127,7 +160,30 @@ def point_row(index: int, values: dict[str, Any], job: Any, *, seconds: float,
         "seconds": float(seconds),
         "worker": worker,
     })
+    if chain:
+        row.update(chain_row(a))
     return row
+
+
+def chain_row(result: Any) -> dict[str, Any]:
+    """The per-interface prices and averages and the link energies of an ECD optimum.
+
+    ``price_<i><i+1>`` [1/W], ``phi<i><i+1>_avg`` (from interface 23) [W] and
+    ``E<k>_avg`` (from link 3) [J] of its links (module notes); empty (``None``)
+    unless the optimum is verified.
+    """
+    n = result.n_links
+    ok = result.success
+    mult = result.multipliers
+    out: dict[str, Any] = {}
+    for i in range(1, n):
+        name = "ecd_class" if n == 2 else f"ecd_class_{i}{i + 1}"
+        out[f"price_{i}{i + 1}"] = _num(mult.get(name)) if ok else None
+    for i in range(2, n):
+        out[f"phi{i}{i + 1}_avg"] = _num(result.phi_avg[i - 1]) if ok else None
+    for k in range(3, n + 1):
+        out[f"E{k}_avg"] = _num(result.E_avg[k - 1]) if ok else None
+    return out
 
 
 def _spring_columns(s: dict[str, Any] | None) -> dict[str, Any]:
@@ -343,9 +399,12 @@ def _cell(x: Any) -> str:
 
 
 def write_tables(out: Path, keys: Sequence[str], rows: Sequence[dict[str, Any]],
-                 meta: dict[str, Any]) -> list[Path]:
-    """Write ``sweep.csv`` and ``sweep.json`` (rows in point order) atomically."""
-    cols = columns(keys)
+                 meta: dict[str, Any], n_links: int = 2) -> list[Path]:
+    """Write ``sweep.csv`` and ``sweep.json`` (rows in point order) atomically.
+
+    ``n_links``: the most links of any point (:func:`columns`).
+    """
+    cols = columns(keys, n_links)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)
