@@ -196,17 +196,16 @@ def test_require_two_links(chain3):
 
 
 def test_every_two_link_entry_point_refuses_a_chain(chain3):
-    """``run_job`` and ``EfficiencyProblem.build`` take chains (tests/test_chain_solve.py)."""
+    """``run_job`` and ``EfficiencyProblem.build`` take chains (tests/test_chain_solve.py),
+    and so does ``run_sweep`` (tests/test_chain_sweep.py)."""
     from ecd_opt.classify.pipeline import classify_phi12
     from ecd_opt.gamma import solve_gamma
-    from ecd_opt.sweep.runner import run_sweep
     from ecd_opt.variation.static_point import analyse_static_point
     from ecd_opt.witness import gamma12_witness
 
     calls = {
         "solve_gamma": lambda: solve_gamma(chain3),
         "classify_phi12": lambda: classify_phi12(chain3),
-        "run_sweep": lambda: run_sweep(chain3.updated(sweep={"arm.g": [9.0, 9.81]})),
         "analyse_static_point": lambda: analyse_static_point(None, chain3.arm),
         "gamma12_witness": lambda: gamma12_witness(chain3.arm),
     }
@@ -223,11 +222,12 @@ def test_gamma_problem_solve_refuses_a_chain(chain3):
         problem.solve(chain3.arm)
 
 
-@pytest.mark.parametrize("command", ["reproduce", "sweep"])
+@pytest.mark.parametrize("command", ["reproduce"])
 def test_every_command_refuses_a_chain_with_exit_2(command, tmp_path, capsys):
     """Every command but ``evaluate`` (tests/test_chain_figures.py), ``gamma``,
-    ``variation``, ``classify`` and ``solve`` (tests/test_chain_gamma.py,
-    test_chain_variation.py, test_chain_classify.py, test_chain_solve.py) refuses."""
+    ``variation``, ``classify``, ``solve`` and ``sweep`` (tests/test_chain_gamma.py,
+    test_chain_variation.py, test_chain_classify.py, test_chain_solve.py,
+    test_chain_sweep.py) refuses."""
     from ecd_opt.cli.main import main
 
     rows = ", ".join("{ " + ", ".join(f"{k} = {x!r}" for k, x in link.items()) + " }"
