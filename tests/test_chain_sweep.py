@@ -247,3 +247,30 @@ def test_a_chain_sweep_is_the_same_on_processes_and_dask(tmp_path):
     for other in (procs, dask):
         assert [{c: r[c] for c in same} for r in other.rows] == \
             [{c: r[c] for c in same} for r in serial.rows]
+
+
+@pytest.mark.slow  # six points on two worker processes (about half a minute)
+def test_a_larger_chain_sweep_over_links_and_a_link_s_mass(tmp_path, capsys):
+    spec = FOUR.replace('0.5, "free"', '0.0, "free"') + \
+        '[sweep]\n"arm.n_links" = [2, 3, 4]\n"arm.links.3.m" = [0.3, 0.6]\n'
+    out = tmp_path / "out"
+    code = main(["-q", "sweep", "--config", str(_config(tmp_path, spec)), "--scheduler",
+                 "processes", "--workers", "2", "--out", str(out)])
+    assert code == 0, capsys.readouterr().err
+    with open(out / "sweep.csv", newline="") as fh:
+        table = list(csv.DictReader(fh))
+    assert [(r["arm.n_links"], r["arm.links.3.m"]) for r in table] == [
+        (n, m) for n in ("2", "3", "4") for m in ("0.3", "0.6")]
+    for r in table:
+        n = int(r["arm.n_links"])
+        assert r["success"] == "true" and float(r["eta"]) > 0
+        for i in range(1, 4):  # the interfaces of the point's chain, blank beyond
+            assert (r[f"price_{i}{i + 1}"] != "") == (i < n)
+        assert (r["E4_avg"] != "") == (n == 4) and (r["phi34_avg"] != "") == (n == 4)
+    # the mass of link 4 is no part of the chains of 2 and 3 links: the same optimum
+    assert table[0]["eta"] == table[1]["eta"] and table[2]["eta"] == table[3]["eta"]
+    doc = json.loads((out / "sweep.json").read_text())
+    assert doc["columns"] == list(columns(("arm.n_links", "arm.links.3.m"), 4))
+    assert doc["rows"][0]["E3_avg"] is None
+    for name in ("eta_vs_arm.n_links.png", "eta_vs_arm.links.3.m.png", "heatmap.png"):
+        assert (out / name).stat().st_size > 0

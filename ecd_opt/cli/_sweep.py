@@ -1,5 +1,9 @@
 """``ecd-opt sweep``: the main job at every point of a ``[sweep]`` grid, on any backend.
 
+The arm may be a chain of 2 to 6 links; its keys include one field of one link
+(``"arm.links.1.m"``) and the number of links (``"arm.n_links"``,
+:mod:`ecd_opt.sweep.keys`).
+
 Writes into ``--out DIR`` (default ``sweep-results/``): ``sweep.rows.jsonl``
 (the journal, one row appended per finished point), ``sweep.csv`` and
 ``sweep.json`` (one row per point in grid order), ``eta_vs_<key>.png`` per

@@ -32,7 +32,8 @@ task of ``docs/conventions.md``):
   ``eps``, ``model``, ``logistic_samples``, ``chunk``, ``compile`` of the sign
   classification (:class:`~ecd_opt.config.classify.ClassifySettings`)
 - ``[sweep]``: grids over dotted config keys, ``"arm.m2" = [0.5, 1.0]``, for
-  ``ecd-opt sweep`` (:class:`~ecd_opt.config.sweep.SweepSettings`)
+  ``ecd-opt sweep`` (:class:`~ecd_opt.config.sweep.SweepSettings`); on a chain
+  also ``"arm.links.<i>.<key>"`` and ``"arm.n_links"``
 
 Unknown tables and keys are errors naming them.
 """

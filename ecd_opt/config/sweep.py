@@ -120,7 +120,8 @@ class SweepSettings(RoundedRepr):
     ----------
     grid : tuple of (str, tuple)
         ``(dotted key, values)`` pairs in the order of the file; each key
-        is ``"table.key"``, each grid a non-empty list without repeated
+        is ``"table.key"`` or ``"arm.links.<i>.<key>"`` (one field of one
+        link of a chain), each grid a non-empty list without repeated
         values. Empty (the default) means no sweep.
 
     Raises
