@@ -274,3 +274,14 @@ def test_a_larger_chain_sweep_over_links_and_a_link_s_mass(tmp_path, capsys):
     assert doc["rows"][0]["E3_avg"] is None
     for name in ("eta_vs_arm.n_links.png", "eta_vs_arm.links.3.m.png", "heatmap.png"):
         assert (out / name).stat().st_size > 0
+
+
+def test_a_journal_row_with_a_bad_chain_number_is_skipped(tmp_path):
+    from ecd_opt.sweep.table import SweepJournal
+
+    path = tmp_path / "sweep.rows.jsonl"
+    good = {"point": 0, "success": True, "status": "solved", "eta": 0.5, "price_23": -1e-3,
+            "phi23_avg": 0.0, "E3_avg": 8.0}
+    bad = {**good, "point": 1, "price_23": "cheap"}
+    path.write_text("\n".join(json.dumps(x) for x in ({"fingerprint": "f"}, good, bad)) + "\n")
+    assert SweepJournal.read_rows(path, "f") == [good]

@@ -54,6 +54,7 @@ import json
 import logging
 import math
 import os
+import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import IO, Any
@@ -216,6 +217,9 @@ def fingerprint(base: dict[str, Any], keys: Sequence[str]) -> str:
 _NUMBER_COLUMNS = ("eta", "eta_free", "price", "T", "phi12_avg", "E1_avg", "E2_avg",
                    "energy_ratio", "gamma", "gamma_21", "eta_rigid", "saving", "seconds")
 
+#: the number columns of a chain sweep (:func:`chain_columns`)
+_CHAIN_NUMBER = re.compile(r"price_\d\d|phi\d\d_avg|E\d_avg")
+
 
 def _is_row(row: Any) -> bool:
     """Whether a parsed journal line is a row this package wrote (else it is skipped)."""
@@ -223,7 +227,7 @@ def _is_row(row: Any) -> bool:
         return False
     if not isinstance(row.get("success"), bool) or not isinstance(row.get("status"), str):
         return False
-    for c in _NUMBER_COLUMNS:
+    for c in (*_NUMBER_COLUMNS, *(k for k in row if _CHAIN_NUMBER.fullmatch(str(k)))):
         x = row.get(c)
         if x is not None and (isinstance(x, bool) or not isinstance(x, (int, float))
                               or not math.isfinite(x)):
