@@ -96,8 +96,6 @@ def sweepable_keys(config: Config | None = None) -> dict[str, tuple[str, ...]]:
 _split = split  # the (table, name) of a dotted key
 
 
-#: cross-table checks of a point, each with the fields of every table it reads (``None``:
-#: the whole table): the combinations of only these are checked, not every point
 def _lengths(arm: Any) -> tuple[str, ...]:
     """The link lengths of an arm (all that the task's reach depends on), as texts."""
     if isinstance(arm, ArmParams):
@@ -112,6 +110,8 @@ def _links(arm: Any) -> int:
 #: the fields a check reads of a table: their names, a projection of the table object, or
 #: ``None`` (the whole table)
 _Fields = dict[str, tuple[str, ...] | Callable[[Any], Any] | None]
+#: cross-table checks of a point, each with the fields of every table it reads: the
+#: combinations of only these are checked, not every point
 _FIELDS_SOLVE_SIZE: _Fields = {
     "fourier": None, "quadrature": None, "solve": ("fine_factor", "max_refinements")}
 _FIELDS_EFFICIENCY: _Fields = {
