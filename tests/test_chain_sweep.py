@@ -123,6 +123,11 @@ def test_one_link_s_field_and_per_joint_lists_go_where_the_links_have_them(tmp_p
     # the two-link arm has links 0 and 1 too: the same numbers as its keys m1 ... lc2
     two = expand_grid(Config(sweep={"arm.links.1.m": [0.5]}))[0].config
     assert two.arm == ArmParams(m2=0.5)
+    # and a whole list of links makes a two-link base a chain (H and g of the base kept)
+    link = {"m": 1.0, "I": 0.1, "l": 0.7, "lc": 0.3}
+    pts = expand_grid(Config(task={"A": [1.0, -0.8], "B": [1.0, 0.4]},
+                             sweep={"arm.links": [[link] * 2, [link] * 3]}))
+    assert [p.config.n_links for p in pts] == [2, 3] and pts[1].config.arm.H == ArmParams().H
 
 
 def test_n_links_takes_the_first_link_tables_and_their_joints(tmp_path):

@@ -75,7 +75,7 @@ def link_count(arm: Mapping[str, Any]) -> int:
 def arm_keys(config: Config) -> tuple[str, ...]:
     """The names of ``[arm]`` a sweep may set on ``config``'s arm (for messages)."""
     n = config.n_links
-    own = ArmParams.field_names() if n == 2 else ("links", "H", "g")
+    own = (*ArmParams.field_names(), "links") if n == 2 else ("links", "H", "g")
     return (*own, N_LINKS, *(f"links.{i}.{k}" for i in range(n) for k in LINK_KEYS))
 
 
