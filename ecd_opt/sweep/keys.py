@@ -16,7 +16,10 @@ table of a chain of ``n`` links (``links = [{m, I, l, lc}, ...]``) also has
   per-joint list of ``[drive]``, ``[springs]`` and ``[solve]`` that has
   one entry per listed link, the first ``n`` entries (of a ``solve.phi_min``
   list with one entry per listed interface, the first ``n - 1``). A point
-  with ``n = 2`` is the two-link arm of those two links.
+  with ``n = 2`` is the two-link arm of those two links. Postures
+  (``task.qA``, ``task.qB``) and tip orientations (``task.phi_A``,
+  ``task.phi_B``) fit one number of links: without them the NLP chooses
+  the postures.
 
 These keys exist on the two-link arm too (its links 0 and 1, ``n_links = 2``
 only); the two-link keys ``m1 ... lc2`` and the link keys are two forms of
