@@ -34,13 +34,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bench_global import HIT_RTOL, best_eta  # the two-link suite's hit and best
 
 from ecd_opt.config.core import Config, load_config
 from ecd_opt.efficiency.pair import solve_pair
-from ecd_opt.efficiency.problem import EfficiencyProblem, EfficiencyResult, default_gamma
+from ecd_opt.efficiency.problem import EfficiencyProblem, default_gamma
 from ecd_opt.errors import ConvergenceWarning
 
-HIT_RTOL = 1e-3
 CACHE = Path(__file__).with_name("chain_global_reference.json")
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "three_link.toml"
 EL = {"model": "electrical", "R": 1.0, "k": 1.0, "gear": 1.0, "regen": 0.0}
@@ -68,11 +68,6 @@ def config_of(tables: dict[str, Any], gamma: float | None = None, **solve: Any) 
     if gamma is not None:
         data["solve"]["gamma"] = gamma
     return load_config(EXAMPLE).updated(**data)
-
-
-def best_eta(results: list[EfficiencyResult]) -> float:
-    etas = [r.eta for r in results if r.success]
-    return max(etas) if etas else float("nan")
 
 
 def long_search(prob: EfficiencyProblem, tables: dict[str, Any], gamma: float,
