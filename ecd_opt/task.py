@@ -8,13 +8,17 @@ effector (default ``(0, -5)``, pushing down); ``elbow = +1`` selects the
 branch with ``q2 > 0``, ``-1`` the one with ``q2 < 0``; ``tb_fraction`` is
 ``t_b / T``, the share of the period spent going from A to B.
 
+A chain's ``elbow`` is one sign per joint ``2 .. n`` (``s_i = +1``: ``q_i > 0``),
+a list of ``n - 1`` entries, or one sign for every joint (:meth:`Task.elbow_signs`).
+
 A chain of ``n > 2`` links reaches a point in many postures. Its postures
 at A and B come from ``qA``, ``qB`` (``n`` joint angles each [rad], checked by
 forward kinematics) or, for three links, from the tip's orientation
 ``phi_A``, ``phi_B`` [rad] (the absolute angle ``q1 + q2 + q3`` of link 3:
 the wrist ``P - l3 (cos phi, sin phi)`` is then a two-link problem on the
-``elbow`` branch). For the two-link arm they are the inverse kinematics of
-``elbow``; given postures are checked against it.
+branch of joint 2's sign; ``q3`` follows from ``phi``). For the two-link arm
+they are the inverse kinematics of ``elbow``; given postures are checked
+against it.
 
 Useful work per cycle [J]: ``W_out = -F_ext . (p_B - p_A)``, the work done
 against the force while moving from A to B.
@@ -22,6 +26,7 @@ against the force while moving from A to B.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,7 +38,8 @@ from ._repr import RoundedRepr
 from .errors import InputError
 from .params import ArmParams, ChainParams
 
-__all__ = ["Task", "inverse_kinematics", "forward_kinematics", "chain_tip", "POSTURE_ATOL"]
+__all__ = ["Task", "inverse_kinematics", "forward_kinematics", "chain_tip", "POSTURE_ATOL",
+           "ELBOW_ALLOWED"]
 
 #: largest distance [m], relative to the arm's reach, between a given posture's tip and its point
 POSTURE_ATOL = 1e-9
@@ -42,6 +48,29 @@ POSTURE_ATOL = 1e-9
 _SINGULAR_MARGIN = 1e-6
 #: largest magnitude of each force component [N]
 FORCE_MAX = 1e6
+#: the allowed values of ``task.elbow`` (said by its input errors)
+ELBOW_ALLOWED = ("+1 or -1 (the same sign for every joint after the first), or a list of one "
+                 "sign +1 or -1 per joint 2..n")
+
+
+def _is_sign(x: Any) -> bool:
+    return v.is_number(x) and x in (1, -1)
+
+
+def _elbow(value: Any) -> int | tuple[int, ...]:
+    """``task.elbow`` checked: one sign, or a list of 1 to 5 signs (joints 2..n)."""
+    if _is_sign(value):
+        return int(value)
+    if isinstance(value, (list, tuple, np.ndarray)) and not isinstance(value, (str, bytes)):
+        if not 1 <= len(value) <= v.JOINTS_MAX - 1:
+            raise InputError(f"task.elbow must be {ELBOW_ALLOWED} (1 to {v.JOINTS_MAX - 1} "
+                             f"entries), got a list of {len(value)}")
+        for i, x in enumerate(value):
+            if not _is_sign(x):
+                raise InputError(f"task.elbow[{i}] (joint {i + 2}) must be +1 or -1, got "
+                                 f"{x!r}; task.elbow must be {ELBOW_ALLOWED}")
+        return tuple(int(x) for x in value)
+    raise InputError(f"task.elbow must be {ELBOW_ALLOWED}, got {value!r}")
 
 
 def chain_tip(q: ArrayLike, lengths: ArrayLike) -> NDArray[np.float64]:
@@ -118,8 +147,12 @@ class Task(RoundedRepr):
     force : tuple of float
         ``F_ext = (Fx, Fy)`` [N], constant, at the end effector; each
         component in ``[-1e6, 1e6]``.
-    elbow : {+1, -1}
-        Inverse-kinematics branch (``+1``: ``q2 > 0``).
+    elbow : {+1, -1} or tuple of {+1, -1}
+        Inverse-kinematics branch (``+1``: ``q2 > 0``). A chain of ``n`` links takes
+        one sign per joint ``2 .. n`` (``n - 1`` entries; one sign: the same for every
+        joint); it picks the start postures, the wrist branch of ``phi_A``/``phi_B``
+        and, with ``[solve] keep_elbow``, the side each joint keeps
+        (:meth:`elbow_signs`).
     tb_fraction : float
         ``t_b / T`` in ``(0, 1)``, time of arrival at B as a share of ``T``.
     qA, qB : tuple of float, optional
@@ -133,7 +166,7 @@ class Task(RoundedRepr):
     A: tuple[float, float] = (1.0, -0.8)
     B: tuple[float, float] = (1.0, 0.4)
     force: tuple[float, float] = (0.0, -5.0)
-    elbow: int = 1
+    elbow: int | tuple[int, ...] = 1
     tb_fraction: float = 0.5
     qA: tuple[float, ...] | None = None
     qB: tuple[float, ...] | None = None
@@ -149,9 +182,7 @@ class Task(RoundedRepr):
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "force", v.vector("task.force", self.force, 2,
                                                          -FORCE_MAX, FORCE_MAX))
-        if not v.is_number(self.elbow) or self.elbow not in (1, -1):
-            raise InputError(f"task.elbow must be +1 or -1, got {self.elbow!r}")
-        object.__setattr__(self, "elbow", int(self.elbow))
+        object.__setattr__(self, "elbow", _elbow(self.elbow))
         object.__setattr__(
             self, "tb_fraction", v.in_open("task.tb_fraction", self.tb_fraction, 0.0, 1.0)
         )
@@ -174,6 +205,30 @@ class Task(RoundedRepr):
             object.__setattr__(self, "phi_A", v.number("task.phi_A", self.phi_A, -1e3, 1e3))
             object.__setattr__(self, "phi_B", v.number("task.phi_B", self.phi_B, -1e3, 1e3))
 
+    def elbow_signs(self, n_links: int) -> tuple[int, ...]:
+        """The branch sign of each joint ``2 .. n_links`` (``n_links - 1`` entries).
+
+        Raises
+        ------
+        InputError
+            When ``elbow`` is a list whose length is not ``n_links - 1``.
+        """
+        if isinstance(self.elbow, int):
+            return (self.elbow,) * (n_links - 1)
+        if len(self.elbow) != n_links - 1:
+            raise InputError(f"task.elbow must be {ELBOW_ALLOWED}: {n_links - 1} "
+                             f"{'entry' if n_links == 2 else 'entries'} for {n_links} links, "
+                             f"got {len(self.elbow)}")
+        return self.elbow
+
+    def for_joints(self, n_links: int) -> Task:
+        """This task for an arm of ``n_links`` links: ``elbow`` checked against it (the
+        two-link arm's one-entry list is its sign)."""
+        signs = self.elbow_signs(n_links)
+        if n_links == 2 and isinstance(self.elbow, tuple):
+            return dataclasses.replace(self, elbow=signs[0])
+        return self
+
     def joint_endpoints(self, arm: ArmParams | ChainParams
                         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(qA, qB)`` [rad]: the given postures (checked), or by inverse kinematics.
@@ -195,8 +250,9 @@ class Task(RoundedRepr):
             raise InputError("task.phi_A / task.phi_B fix the tip orientation of a chain of "
                              "three links; the two-link arm's postures follow from A, B and "
                              "task.elbow")
-        qA = inverse_kinematics(self.A, arm, self.elbow, name="task.A")
-        qB = inverse_kinematics(self.B, arm, self.elbow, name="task.B")
+        side = self.elbow_signs(2)[0]
+        qA = inverse_kinematics(self.A, arm, side, name="task.A")
+        qB = inverse_kinematics(self.B, arm, side, name="task.B")
         # take the shoulder angle of B nearest to A's: no needless full turn
         qB[0] = qA[0] + (qB[0] - qA[0] + np.pi) % (2 * np.pi) - np.pi
         return qA, qB
@@ -227,11 +283,12 @@ class Task(RoundedRepr):
             return self._checked_postures(lengths)
         if self.phi_A is not None and n == 3:
             two = ArmParams(l1=lengths[0], l2=lengths[1])
+            side = self.elbow_signs(n)[0]
             out = []
             for name, point, phi in (("A", self.A, float(self.phi_A)),
                                      ("B", self.B, float(self.phi_B or 0.0))):
                 wrist = np.asarray(point) - lengths[2] * np.array([np.cos(phi), np.sin(phi)])
-                q12 = inverse_kinematics(wrist, two, self.elbow, name=f"task.{name}'s wrist")
+                q12 = inverse_kinematics(wrist, two, side, name=f"task.{name}'s wrist")
                 out.append(np.array([q12[0], q12[1], phi - q12[0] - q12[1]]))
             qA, qB = out
             qB[0] = qA[0] + (qB[0] - qA[0] + np.pi) % (2 * np.pi) - np.pi
@@ -245,7 +302,9 @@ class Task(RoundedRepr):
     def to_dict(self) -> dict[str, Any]:
         """The keys of ``[task]`` (the postures and orientations only when given)."""
         out: dict[str, Any] = {"A": list(self.A), "B": list(self.B), "force": list(self.force),
-                               "elbow": self.elbow, "tb_fraction": self.tb_fraction}
+                               "elbow": (self.elbow if isinstance(self.elbow, int)
+                                         else list(self.elbow)),
+                               "tb_fraction": self.tb_fraction}
         for name in ("qA", "qB", "phi_A", "phi_B"):
             x = getattr(self, name)
             if x is not None:

@@ -94,8 +94,6 @@ def test_chain_features_not_yet_there_are_input_errors():
     with pytest.raises(InputError, match="springs.stiffness_max"):
         EfficiencyProblem.build(chain_config().updated(
             springs={"stiffness_max": [1.0, 1.0, 1.0], "rest_range": [[-2, 2]] * 3}))
-    with pytest.raises(InputError, match="solve.keep_elbow"):
-        EfficiencyProblem.build(chain_config(keep_elbow=True))
 
 
 def test_chain_nlp_rows_are_sized_by_n():

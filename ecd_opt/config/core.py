@@ -11,8 +11,8 @@ task of ``docs/conventions.md``):
   (:func:`ecd_opt.urdf.read_urdf`; a relative path is relative to the TOML file's folder).
   Two links given as ``links`` or ``urdf`` are the same :class:`~ecd_opt.params.ArmParams`
   as the two-link keys; 3 to 6 give a :class:`~ecd_opt.params.ChainParams`
-- ``[task]``: ``A = [x, y]``, ``B = [x, y]``, ``force = [fx, fy]``, ``elbow``,
-  ``tb_fraction`` (:class:`~ecd_opt.task.Task`)
+- ``[task]``: ``A = [x, y]``, ``B = [x, y]``, ``force = [fx, fy]``, ``elbow`` (a sign,
+  or for a chain one sign per joint 2..n), ``tb_fraction`` (:class:`~ecd_opt.task.Task`)
 - ``[fourier]``: ``harmonics`` (a number or ``"auto"``), ``max_harmonics``,
   ``harmonics_rtol`` (:class:`FourierSettings`)
 - ``[quadrature]``: ``points`` (:class:`QuadratureSettings`)
@@ -221,6 +221,7 @@ class Config(RoundedRepr):
             raise InputError(f"ecd: booking the drive's energy to the links is implemented for "
                              f"two links; the arm has {n} (use spring_energy = rotor_energy "
                              '= "drive")')
+        object.__setattr__(self, "task", self.task.for_joints(n))
         object.__setattr__(self, "drive", self.drive.for_joints(n))
         object.__setattr__(self, "springs", self.springs.for_joints(n))
         object.__setattr__(self, "solve", self.solve.for_joints(n))

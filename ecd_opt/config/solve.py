@@ -159,7 +159,8 @@ class SolveSettings(RoundedRepr):
         the nodes and verified on the fine grid; ``q_min < q_max``.
     keep_elbow : bool
         Keep ``q2`` on the task's elbow branch over the whole cycle
-        (``elbow * q2 >= elbow_margin``).
+        (``elbow * q2 >= elbow_margin``); a chain keeps every joint ``i >= 2`` on its
+        side ``s_i`` of ``task.elbow`` (``s_i q_i >= elbow_margin``).
     elbow_margin : float
         Margin of ``keep_elbow`` [rad], in ``[0, 1]``.
     """

@@ -340,7 +340,7 @@ def _limits(opti: ca.Opti, config: Config, q: Any, dq: Any, tau: Any) -> None:
     lo = np.full(2, -np.inf) if st.q_min is None else np.array(st.q_min, float)
     hi = np.full(2, np.inf) if st.q_max is None else np.array(st.q_max, float)
     if st.keep_elbow:
-        if config.task.elbow > 0:
+        if config.task.elbow_signs(2)[0] > 0:
             lo[1] = max(lo[1], st.elbow_margin)
         else:
             hi[1] = min(hi[1], -st.elbow_margin)

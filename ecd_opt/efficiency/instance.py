@@ -38,7 +38,7 @@ from ..errors import InputError
 from ..evaluate import Evaluator
 from ._epigraph import EpigraphNlp, with_spring
 from .levels import NlpLevels, limit_rows
-from .postures import endpoints, free_postures
+from .postures import elbow_bounds, endpoints, free_postures
 from .springs import spring_bounds
 from .verification import VerificationReport, verify_solution
 
@@ -75,40 +75,40 @@ def check_efficiency_task(config: Config) -> float:
             "(the force must oppose the motion from A to B)"
         )
     lo, hi = position_bounds(config)
+    for i in range(config.n_links):
+        if not lo[i] < hi[i]:
+            raise InputError(
+                f"solve.q_min / solve.q_max / solve.keep_elbow: joint {i + 1} has no room, "
+                f"its allowed range is [{lo[i]:.6g}, {hi[i]:.6g}] rad (task.elbow sets the "
+                "side of the joints 2..n kept by keep_elbow, elbow_margin its margin)")
     if free_postures(config):  # the NLP chooses them (within the limits at every node)
         return w
     qA, qB = config.task.joint_endpoints(config.arm)
     for name, q in (("A", qA), ("B", qB)):
         for i in range(config.n_links):
             if not lo[i] <= q[i] <= hi[i]:
+                side = (f" (keep_elbow keeps joint {i + 1} on its side of task.elbow)"
+                        if config.solve.keep_elbow and i > 0 else "")
                 raise InputError(
                     f"solve.q_min / solve.q_max / solve.keep_elbow: task.{name} needs "
                     f"q{i + 1} = {q[i]:.6g} rad, outside the allowed range "
-                    f"[{lo[i]:.6g}, {hi[i]:.6g}] rad; no motion can satisfy the limits")
+                    f"[{lo[i]:.6g}, {hi[i]:.6g}] rad{side}; no motion can satisfy the limits")
     return w
 
 
 def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Lower and upper bounds [rad] of ``q1 .. qn`` at every node (``-inf``/``inf``: none).
 
-    ``solve.q_min``/``q_max`` intersected, for two links, with the elbow branch of
-    ``solve.keep_elbow`` (``elbow * q2 >= solve.elbow_margin``; an input error for a
-    chain).
+    ``solve.q_min``/``q_max`` intersected with the elbow branch of ``solve.keep_elbow``
+    (``s_i q_i >= solve.elbow_margin`` for each joint ``i >= 2`` with its side ``s_i`` of
+    ``task.elbow``; :func:`~ecd_opt.efficiency.postures.elbow_bounds`).
     """
     st = config.solve
     n = config.n_links
     lo = np.full(n, -np.inf) if st.q_min is None else np.array(st.q_min, float)
     hi = np.full(n, np.inf) if st.q_max is None else np.array(st.q_max, float)
-    if st.keep_elbow and n != 2:
-        raise InputError(f"solve.keep_elbow: the elbow branch is kept for the two-link arm "
-                         f"only, this arm has {n} links; bound the joints with solve.q_min / "
-                         "solve.q_max instead (allowed: keep_elbow = false)")
-    if st.keep_elbow:
-        if config.task.elbow > 0:
-            lo[1] = max(lo[1], st.elbow_margin)
-        else:
-            hi[1] = min(hi[1], -st.elbow_margin)
-    return lo, hi
+    e_lo, e_hi = elbow_bounds(config)
+    return np.maximum(lo, e_lo), np.minimum(hi, e_hi)
 
 
 def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
@@ -254,10 +254,10 @@ class SolveInstance:
         n_s = nlp.n_links * N
         lbx = np.concatenate([self.lo, np.zeros(n_s)])
         ubx = np.concatenate([self.hi, np.full(n_s, np.inf)])
-        if nlp.free_postures:  # qAB: one turn either way
-            n_q = 2 * nlp.n_links
-            lbx = np.concatenate([lbx, np.full(n_q, -POSTURE_MAX)])
-            ubx = np.concatenate([ubx, np.full(n_q, POSTURE_MAX)])
+        if nlp.free_postures:  # qAB: one turn either way, within the position bounds
+            q_lo, q_hi = position_bounds(cfg)
+            lbx = np.concatenate([lbx, np.maximum(np.tile(q_lo, 2), -POSTURE_MAX)])
+            ubx = np.concatenate([ubx, np.minimum(np.tile(q_hi, 2), POSTURE_MAX)])
         if nlp.springs:  # co-design: (k, k q0) within their bounds
             sp_lo, sp_hi = spring_bounds(cfg)
             lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
