@@ -457,8 +457,12 @@ def run_job(
     for w in notes:
         logger.info("%s", w)
     report = summary = None
-    if config.springs.enabled and problem is not None and not chain:
-        qA, qB = config.task.joint_endpoints(config.arm)
+    if config.springs.enabled and problem is not None:
+        if chain:  # the optimum's own postures at A and B (free postures: the NLP's)
+            q, _, _ = res_ecd.trajectory.evaluate([0.0, config.task.tb_fraction * res_ecd.T])
+            qA, qB = q[:, 0], q[:, 1]
+        else:
+            qA, qB = config.task.joint_endpoints(config.arm)
         ev = dataclasses.replace(problem.evaluator, config=solved, qA=qA, qB=qB)
         report = spring_report(ev, res_ecd.trajectory, res_ecd.spring)
         summary = spring_summary(report, config.springs.mode, res_ecd, rigid)

@@ -91,9 +91,8 @@ def test_cli_bad_phi_min_of_a_chain_exits_2_one_line(tmp_path, capsys):
 
 
 def test_chain_features_not_yet_there_are_input_errors():
-    with pytest.raises(InputError, match="springs.stiffness_max"):
-        EfficiencyProblem.build(chain_config().updated(
-            springs={"stiffness_max": [1.0, 1.0, 1.0], "rest_range": [[-2, 2]] * 3}))
+    with pytest.raises(InputError, match="fourier.harmonics"):
+        EfficiencyProblem.build(chain_config().updated(fourier={"harmonics": 5}))
 
 
 def test_chain_nlp_rows_are_sized_by_n():

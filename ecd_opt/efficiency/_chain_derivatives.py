@@ -19,7 +19,10 @@ N``, and the second-law row adds ``lambda_2 (g_Phi1 g_D' + g_D g_Phi1')``. One n
 the only other entries are ``d^2 L / dT ds = sigma (1 - rho) / (N W)``. With free postures
 ``v = (z, T, qAB)``: the states are affine in ``qAB`` too (``c = S qAB + N_s z``, joint
 ``i``'s coefficients depend on ``qA_i``, ``qB_i`` only), and the four ``tip`` rows, in
-``qAB`` only, are differentiated directly.
+``qAB`` only, are differentiated directly. With co-designed springs (the rows have
+``spring_rest``) ``x = (z, T, s, sp[, qAB])``, ``sp = (k1..kn, kq1..kqn)`` enter the node
+states as themselves after ``T`` (``y = (q, q', q'', T, sp)``, as for two joints) and
+replace the drive's spring entries; the ``2 n`` rest-range rows are linear in ``sp``.
 """
 
 from __future__ import annotations
@@ -44,16 +47,21 @@ def _parts(par: Any, layout: tuple[tuple[str, int], ...]) -> dict[str, Any]:
     return out
 
 
-def _node(averages: CycleAverages, layout: tuple[tuple[str, int], ...]) -> dict[str, Any]:
-    """One node's symbols ``y``, ``par`` and its quantities (``P``, ``phi``, ``D``, ``bus``,
-    ``tau_m``, ``dq``, ``q``)."""
+def _node(averages: CycleAverages, layout: tuple[tuple[str, int], ...],
+          springs: bool = False) -> dict[str, Any]:
+    """One node's symbols ``y`` (with ``springs``: ``(q, q', q'', T, sp)``), ``par`` and its
+    quantities (``P``, ``phi``, ``D``, ``bus``, ``tau_m``, ``dq``, ``q``)."""
     n = averages.bmap.joints
-    y = ca.SX.sym("y", 3 * n + 1)
+    y = ca.SX.sym("y", 3 * n + 1 + (2 * n if springs else 0))
     par = ca.SX.sym("par", sum(k for _, k in layout))
     part = _parts(par, layout)
     idx = drive_layout(n)[0]
-    P, phi, E, tau_m, dq, q = ca.cse(list(averages.state_node(y, part["F"], part["p"],
-                                                              part["drive"])))
+    drive, states = part["drive"], y
+    if springs:  # the springs of the states replace the drive's
+        drive = ca.vertcat(drive[:idx["spring_k"].start], y[3 * n + 1:])
+        states = y[:3 * n + 1]
+    P, phi, E, tau_m, dq, q = ca.cse(list(averages.state_node(states, part["F"], part["p"],
+                                                              drive)))
     beta = part["drive"][idx["bus"]][0]
     rest = P[1]
     for i in range(2, n):
@@ -100,16 +108,31 @@ def _state_maps(averages: CycleAverages, free: bool = False) -> dict[tuple[int, 
     return out
 
 
-def _v_positions(averages: CycleAverages, nx: int, free: bool) -> list[int]:
-    """Where each entry of ``v`` (joint by joint: ``z_i`` [, ``qA_i``, ``qB_i``]; then ``T``)
-    sits in ``x = (z, T, s[, qAB])``."""
+def _v_positions(averages: CycleAverages, nx: int, free: bool, springs: bool) -> list[int]:
+    """Where each entry of ``v`` (joint by joint: ``z_i`` [, ``qA_i``, ``qB_i``]; then ``T``
+    [, ``sp``]) sits in ``x = (z, T, s[, sp][, qAB])``."""
     n, nf = averages.bmap.joints, averages.bmap.n_free
     pos: list[int] = []
     for i, cols in enumerate(_joint_columns(averages)):
         pos += list(range(cols.start, cols.stop))
         if free:
             pos += [nx - 2 * n + i, nx - n + i]
-    return pos + [nf]
+    i_sp = _spring_start(averages)
+    return pos + [nf] + (list(range(i_sp, i_sp + 2 * n)) if springs else [])
+
+
+def _spring_start(averages: CycleAverages) -> int:
+    """Where ``sp`` starts in ``x = (z, T, s, sp[, qAB])``."""
+    return averages.bmap.n_free + 1 + averages.bmap.joints * averages.points
+
+
+def _v(averages: CycleAverages, x: Any, springs: bool) -> Any:
+    """``(z, T[, sp])`` of ``x``: the entries the node states take as themselves after ``z``."""
+    nf, n = averages.bmap.n_free, averages.bmap.joints
+    if not springs:
+        return x[:nf + 1]
+    i_sp = _spring_start(averages)
+    return ca.vertcat(x[:nf + 1], x[i_sp:i_sp + 2 * n])
 
 
 def _node_states(averages: CycleAverages, V: Any, qAB: Any) -> Any:
@@ -128,11 +151,10 @@ def _pull_gradient(E: dict[tuple[int, int], ca.DM], G: Any, n: int) -> Any:
     return ca.vertcat(*z, ca.sum2(G[3 * n:, :]))
 
 
-def _pull_hessian(E: dict[tuple[int, int], ca.DM], H: Any, n: int) -> Any:
+def _pull_hessian(E: dict[tuple[int, int], ca.DM], H: Any, n: int, ny: int) -> Any:
     """``sum_k (d y_k / d v)' H_k (d y_k / d v)`` for the node Hessians ``H`` (``n_y^2 x N``,
     column ``k`` the column-major ``H_k``): ``n_v x n_v``."""
-    ny = 3 * n + 1
-    tail = (3 * n,)
+    tail = tuple(range(3 * n, ny))  # T[, sp]: in y as themselves
 
     def h(r: int, s: int) -> Any:
         return H[s * ny + r, :]
@@ -209,9 +231,10 @@ def chain_lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, i
     """
     N, n = averages.points, averages.bmap.joints
     nf = averages.bmap.n_free
-    nd = _node(averages, layout)
+    springs = "spring_rest" in rows
+    nd = _node(averages, layout, springs)
     y, par, part = nd["y"], nd["par"], nd["part"]
-    ny = 3 * n + 1
+    ny = int(y.numel())
     lam_e, lam_t, lam_s = (ca.SX.sym(s, n) for s in ("lam_e", "lam_t", "lam_s"))
     wt = ca.SX.sym("wt", n + 1)  # sigma, the weights of phi_1 .. phi_{n-1}, of D
     ell = (wt[0] * y[3 * n] * nd["rho"] / (N * part["W_scale"]) * ca.sum1(nd["P"])
@@ -232,7 +255,7 @@ def chain_lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, i
     lam_g = ca.MX.sym("lam_g", ng)
     mp = _parts(p, layout)
     qAB = x[nx - 2 * n:] if free_postures else mp["qAB"]
-    Y = _node_states(averages, x[:nf + 1], qAB)
+    Y = _node_states(averages, _v(averages, x, springs), qAB)
 
     def per_node(name: str) -> Any:
         sl = rows.get(name)
@@ -248,8 +271,8 @@ def chain_lagrangian_hessian(averages: CycleAverages, layout: tuple[tuple[str, i
                                  per_node("speed"), weights, p)
     E = _state_maps(averages, free_postures)
     g_phi, g_D = _pull_gradient(E, gy_phi, n) / N, _pull_gradient(E, gy_D, n) / N
-    H_v = _pull_hessian(E, H_y, n) + lam_2 * (ca.mtimes(g_phi, g_D.T) + ca.mtimes(g_D, g_phi.T))
-    S = _selection(_v_positions(averages, nx, free_postures), nx)
+    H_v = _pull_hessian(E, H_y, n, ny) + lam_2 * (ca.mtimes(g_phi, g_D.T) + ca.mtimes(g_D, g_phi.T))
+    S = _selection(_v_positions(averages, nx, free_postures, springs), nx)
     T_s = np.zeros((nx, nx))  # d^2 L / dT ds: the objective's T (1 - rho) / (N W) sum(s)
     T_s[nf, nf + 1:nf + 1 + n * N] = 1.0
     rho_p = mp["drive"][drive_layout(n)[0]["regen"]][0]
@@ -280,7 +303,8 @@ def chain_constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, 
     """
     N, n = averages.points, averages.bmap.joints
     nf = averages.bmap.n_free
-    nd = _node(averages, layout)
+    springs = "spring_rest" in rows
+    nd = _node(averages, layout, springs)
     y, par = nd["y"], nd["par"]
     phi, D = nd["phi"], nd["D"]
     fam = ("bus", "tau_m", "dq", "q")
@@ -295,7 +319,7 @@ def chain_constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, 
     p = ca.MX.sym("p", sum(k for _, k in layout))
     mp = _parts(p, layout)
     qAB = x[nx - 2 * n:] if free_postures else mp["qAB"]
-    out = jac_map(_node_states(averages, x[:nf + 1], qAB), p)
+    out = jac_map(_node_states(averages, _v(averages, x, springs), qAB), p)
     J = dict(zip(fam, out[0:4]))
     phi_sum, D_sum = out[4], out[5]
     gy_phi = out[6:6 + n - 1]
@@ -305,7 +329,7 @@ def chain_constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, 
     En = {key: ca.DM(np.repeat(np.asarray(M), n, axis=0)) for key, M in E.items()}
     g_phi = [_pull_gradient(E, G, n).T / N for G in gy_phi]
     g_D = _pull_gradient(E, gy_D, n).T / N
-    S = _selection(_v_positions(averages, nx, free_postures), nx)
+    S = _selection(_v_positions(averages, nx, free_postures, springs), nx)
 
     def stacked(M: Any) -> Any:
         """The node-major rows (``n N x n_v``) of ``[J_0', ..., J_{N-1}']`` (``n_y x n N``)."""
@@ -329,11 +353,24 @@ def chain_constraint_jacobian(averages: CycleAverages, layout: tuple[tuple[str, 
         tip_rows, _ = _tip_rows(n, layout)
         g_tip, J_tip = tip_rows(qAB, p)
         values["tip"] = g_tip
+    if springs:
+        i_sp = _spring_start(averages)
+        k, kq = x[i_sp:i_sp + n], x[i_sp + n:i_sp + 2 * n]
+        values["spring_rest"] = ca.vertcat(kq - mp["rest_lo"] * k, mp["rest_hi"] * k - kq)
     g_out, j_out = [], []
     for name in sorted(rows, key=lambda k: rows[k].start):
         g_out.append(values[name])
         if name == "tip":
             j_out.append(ca.horzcat(ca.MX(4, nx - 2 * n), J_tip))
+            continue
+        if name == "spring_rest":  # rows kq_i - lo_i k_i, then hi_i k_i - kq_i
+            J_rest = ca.MX(2 * n, nx)
+            for i in range(n):
+                J_rest[i, i_sp + i] = -mp["rest_lo"][i]
+                J_rest[i, i_sp + n + i] = 1.0
+                J_rest[n + i, i_sp + i] = mp["rest_hi"][i]
+                J_rest[n + i, i_sp + n + i] = -1.0
+            j_out.append(J_rest)
             continue
         Jr = ca.mtimes(blocks[name], S)
         if name == "epigraph":

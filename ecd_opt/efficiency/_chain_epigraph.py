@@ -9,12 +9,15 @@ efficiency, ``beta`` the bus flag, slacks ``s_ik >= 0``, ``s >= bus(P)``
 stored node-major (``s[n k + i]``). The bus rows are ``P_1k + beta (P_2k +
 .. + P_nk)`` and ``(1 - beta) P_ik`` for ``i >= 2``.
 
-Decision vector ``x = (z, T, s)`` (``n N`` slacks); with free postures
-(:mod:`ecd_opt.efficiency.postures`) ``x = (z, T, s, qAB)``. Parameter vector
+Decision vector ``x = (z, T, s)`` (``n N`` slacks); with co-designed springs
+``x = (z, T, s, sp)``, ``sp = (k1..kn, kq1..kqn)`` (they replace the drive's
+spring entries); with free postures (:mod:`ecd_opt.efficiency.postures`) ``qAB``
+comes last: ``x = (z, T, s[, sp], qAB)``. Parameter vector
 (:func:`chain_layout`) ``(qAB[2 n], F[2], p[4 n + 2], drive[8 n + 3], AB[4],
-gamma, W_scale)``: its first entries are the screen's
+[rest_lo[n], rest_hi[n],] gamma, W_scale)``: its first entries are the screen's
 (:func:`ecd_opt.batch.screen_params`; with free postures ``qAB`` is the start's),
-``AB`` the task points, ``W_scale`` (the useful work) is last.
+``AB`` the task points, the rest ranges [rad] only with springs, ``W_scale`` (the
+useful work) is last.
 
 Constraint rows, in this order: ``epigraph`` (``n N``), ``ecd_class``
 (``n - 1`` rows ``phi_{i,i+1}_avg``, one per interface, bounded below by
@@ -23,7 +26,8 @@ gamma E2_avg) <= 0``: the averaged second law of the pair (2, 1), the only
 pair whose sup-ratio is finite; every other pair's ``gamma`` is unbounded,
 which makes its row vacuous, so it is not built), with free postures ``tip``
 (4 rows ``tip(qA) - A``, ``tip(qB) - B``, equal to 0), then ``torque``,
-``speed``, ``position`` (``n N`` each, only when asked for).
+``speed``, ``position`` (``n N`` each, only when asked for), and with springs
+``spring_rest`` (``2 n`` rows ``kq_i - lo_i k_i >= 0``, ``hi_i k_i - kq_i >= 0``).
 
 The Jacobian and the Hessian come from one node's derivatives in its ``3 n + 1``
 states (:mod:`ecd_opt.efficiency._chain_derivatives`, fixed or free postures); for the
@@ -43,23 +47,26 @@ from ..config.drive import drive_layout
 from ..errors import InputError
 from ._chain_derivatives import chain_constraint_jacobian, chain_lagrangian_hessian
 from ._epigraph import LIMIT_ROWS, EpigraphNlp
+from .springs import build_inner_spring_solver
 
 __all__ = ["build_chain_epigraph_nlp", "chain_layout", "CHAIN_ROW_NAMES"]
 
 CHAIN_ROW_NAMES: tuple[str, ...] = ("epigraph", "ecd_class", "second_law", "tip", "torque",
-                                    "speed", "position")
+                                    "speed", "position", "spring_rest")
 
 
-def chain_layout(n: int) -> tuple[tuple[str, int], ...]:
-    """The parameter layout of the chain NLP of ``n`` links (name, length)."""
+def chain_layout(n: int, springs: bool = False) -> tuple[tuple[str, int], ...]:
+    """The parameter layout of the chain NLP of ``n`` links (name, length); with co-designed
+    ``springs`` the rest ranges ``rest_lo``, ``rest_hi`` [rad] sit before ``gamma``."""
+    rest = (("rest_lo", n), ("rest_hi", n)) if springs else ()
     return (("qAB", 2 * n), ("F", 2), ("p", 4 * n + 2), ("drive", drive_layout(n)[1]),
-            ("AB", 4), ("gamma", 1), ("W_scale", 1))
+            ("AB", 4), *rest, ("gamma", 1), ("W_scale", 1))
 
 
 def build_chain_epigraph_nlp(
     averages: CycleAverages, *, ipopt_options: Mapping[str, Any] | None = None,
     families: Collection[str] | None = None, free_postures: bool = False,
-    node_derivatives: bool = True,
+    node_derivatives: bool = True, springs: bool = False,
 ) -> EpigraphNlp:
     """Build the efficiency NLP of a chain on the nodes of ``averages`` (solver built once).
 
@@ -80,6 +87,9 @@ def build_chain_epigraph_nlp(
         (:mod:`ecd_opt.efficiency._chain_derivatives`); ``False`` (and always with two
         links) lets CasADi differentiate the graph unrolled over the nodes. The values
         are the same to rounding.
+    springs : bool
+        Co-design: the parallel springs ``sp`` are unknowns with the ``spring_rest``
+        rows (the parameter layout then has the rest ranges).
 
     Returns
     -------
@@ -94,7 +104,7 @@ def build_chain_epigraph_nlp(
     n = averages.bmap.joints
     N = averages.points
     nf = averages.bmap.n_free
-    layout = chain_layout(n)
+    layout = chain_layout(n, springs)
     z = ca.SX.sym("z", nf)
     T = ca.SX.sym("T")
     s = ca.SX.sym("s", n * N)
@@ -108,8 +118,11 @@ def build_chain_epigraph_nlp(
     qAB = ca.SX.sym("qAB", 2 * n) if free_postures else parts["qAB"]
     c = averages.coefficients_expr(z, qAB)
     drive = parts["drive"]
+    sp = ca.SX.sym("sp", 2 * n)
+    ks = idx["spring_k"].start
+    drive_x = ca.vertcat(drive[:ks], sp) if springs else drive
     nd = dict(zip(averages.nodes.name_out(),
-                  averages.nodes(c, T, parts["F"], parts["p"], drive)))
+                  averages.nodes(c, T, parts["F"], parts["p"], drive_x)))
     P = nd["electrical_power"]  # n x N
     beta = drive[idx["bus"]][0]
     rho = drive[idx["regen"]][0]
@@ -136,16 +149,19 @@ def build_chain_epigraph_nlp(
         "torque": ca.reshape(nd["motor_torque"], n * N, 1),
         "speed": ca.reshape(nd["dq"], n * N, 1),
         "position": ca.reshape(nd["q"], n * N, 1),
+        "spring_rest": (ca.vertcat(sp[n:] - parts["rest_lo"] * sp[:n],
+                                   parts["rest_hi"] * sp[:n] - sp[n:]) if springs
+                        else ca.SX(0, 1)),
     }
     names = tuple(k for k in CHAIN_ROW_NAMES if (k not in LIMIT_ROWS or k in wanted)
-                  and (free_postures or k != "tip"))
+                  and (free_postures or k != "tip") and (springs or k != "spring_rest"))
     rows: dict[str, slice] = {}
     j0 = 0
     for name in names:
         k = int(g_parts[name].numel())
         rows[name] = slice(j0, j0 + k)
         j0 += k
-    x = ca.vertcat(z, T, s, qAB) if free_postures else ca.vertcat(z, T, s)
+    x = ca.vertcat(z, T, s, *([sp] if springs else []), *([qAB] if free_postures else []))
     g = ca.vertcat(*(g_parts[name] for name in names))
     hess = jac = None
     if node_derivatives and n > 2:
@@ -155,8 +171,20 @@ def build_chain_epigraph_nlp(
     solver = NlpSolver.build(x, par, E_in / parts["W_scale"], g, ipopt_options=ipopt_options,
                              name="chain_efficiency", hess_lag=hess, jac_g=jac)
     bus_par = ca.substitute(bus, qAB, parts["qAB"]) if free_postures else bus
+    if springs:  # the slacks' start: the spring of the drive parameter
+        bus_par = ca.substitute(bus_par, sp, drive[ks:ks + 2 * n])
     node_powers = ca.Function("node_powers", [z, T, par], [bus_par], ["z", "T", "par"], ["P"])
     avg = ca.Function("epigraph_averages", [x, par], [E_in, phi, E, second], ["x", "par"],
                       ["E_in", "phi_avg", "E_avg", "second_law"])
+    motion = inner = None
+    if springs:  # the motion's torque without spring, for its exact best spring
+        c_par = averages.coefficients_expr(z, parts["qAB"])
+        nd0 = dict(zip(averages.nodes.name_out(), averages.nodes(
+            c_par, T, parts["F"], parts["p"], ca.vertcat(drive[:ks], ca.DM.zeros(2 * n)))))
+        motion = ca.Function("node_motion", [z, T, par],
+                             [nd0["motor_torque"], nd0["q"], nd0["dq"]],
+                             ["z", "T", "par"], ["a", "q", "dq"])
+        inner = build_inner_spring_solver(N, joints=n)
     return EpigraphNlp(solver=solver, points=N, n_free=nf, rows=rows, node_powers=node_powers,
-                       averages=avg, n_links=n, free_postures=free_postures)
+                       averages=avg, n_links=n, free_postures=free_postures, springs=springs,
+                       node_motion=motion, inner=inner)

@@ -58,7 +58,7 @@ from numpy.typing import NDArray
 
 from .._nlp import NlpSolver
 from ..averages import CycleAverages
-from ..config.drive import DRIVE_INDEX, DRIVE_SIZE
+from ..config.drive import DRIVE_INDEX, DRIVE_SIZE, drive_layout
 from ..errors import InputError
 from ._derivatives import constraint_jacobian, lagrangian_hessian
 from .springs import InnerSpringResult, InnerSpringSolver, build_inner_spring_solver
@@ -130,19 +130,24 @@ class EpigraphNlp:
         if self.inner is None or self.node_motion is None:
             return None
         a, q, dq = (np.asarray(x) for x in self.node_motion(z, T, par))
-        d = par[_drive_offset():_drive_offset() + DRIVE_SIZE]
+        d = par[_drive_slice(self.n_links)]
         return self.inner.solve(a, q, dq, T, d, k_max, rest_range)
 
     def spring_seed(self, z: NDArray[np.float64], T: float, par: NDArray[np.float64],
                     k_max: Any, rest_range: Any) -> NDArray[np.float64]:
         """The exact best spring ``(k, k q0)`` of the motion ``(z, T)`` at the nodes."""
         res = self.best_spring(z, T, par, k_max, rest_range)
-        return np.zeros(N_SPRING) if res is None else res.spring
+        return np.zeros(self.n_spring) if res is None else res.spring
+
+    @property
+    def n_spring(self) -> int:
+        """Spring variables in ``x``: ``(k1..kn, kq1..kqn)`` with co-design, else none."""
+        return 2 * self.n_links if self.springs else 0
 
     @property
     def nx(self) -> int:
-        """Length of ``x = (z, T, s)`` (plus ``sp`` with springs)."""
-        return (self.n_free + 1 + self.n_links * self.points + (N_SPRING if self.springs else 0)
+        """Length of ``x = (z, T, s)`` (plus ``sp`` with springs, then free postures)."""
+        return (self.n_free + 1 + self.n_links * self.points + self.n_spring
                 + (2 * self.n_links if self.free_postures else 0))
 
     @property
@@ -156,7 +161,7 @@ class EpigraphNlp:
         P = np.asarray(self.node_powers(z, T, par))
         if self.n_links != 2:  # a chain's node_powers are its bus rows
             return np.maximum(P, 0.0).T.ravel() + margin
-        beta = par[_drive_offset() + DRIVE_INDEX["bus"].start]
+        beta = par[_drive_slice(2).start + DRIVE_INDEX["bus"].start]
         rows = np.vstack([P[0] + beta * P[1], (1 - beta) * P[1]])
         return np.maximum(rows, 0.0).T.ravel() + margin
 
@@ -173,25 +178,29 @@ class EpigraphNlp:
         return np.asarray(x[-2 * self.n_links:], float)
 
     def spring_of(self, x: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        """``(k1, k2, kq1, kq2)`` of a decision vector, ``None`` without springs."""
-        return np.asarray(x[-N_SPRING:], float) if self.springs else None
+        """``(k1..kn, kq1..kqn)`` of a decision vector, ``None`` without springs."""
+        if not self.springs:
+            return None
+        i0 = self.n_free + 1 + self.n_links * self.points
+        return np.asarray(x[i0:i0 + self.n_spring], float)
 
 
 def with_spring(par: NDArray[np.float64], spring: Any) -> NDArray[np.float64]:
-    """``par`` with the drive's spring entries set to ``spring = (k1, k2, kq1, kq2)``."""
+    """``par`` with the drive's spring entries set to ``spring = (k1..kn, kq1..kqn)`` (the
+    parameter vector of :data:`PARAM_LAYOUT`, or of a chain of ``n`` links)."""
+    sp = np.asarray(spring, float)
+    n = sp.size // 2
     out = np.array(par, dtype=float)
-    i = _drive_offset() + DRIVE_INDEX["spring_k"].start
-    out[i:i + N_SPRING] = np.asarray(spring, float)
+    i = _drive_slice(n).start + drive_layout(n)[0]["spring_k"].start
+    out[i:i + 2 * n] = sp
     return out
 
 
-def _drive_offset() -> int:
-    i0 = 0
-    for name, n in PARAM_LAYOUT:
-        if name == "drive":
-            return i0
-        i0 += n
-    raise AssertionError("PARAM_LAYOUT has no drive")  # pragma: no cover
+def _drive_slice(n: int) -> slice:
+    """Where the drive vector sits in the parameter vector of ``n`` links: after ``qAB``
+    (``2 n``), ``F`` (2) and ``p`` (``4 n + 2``), in :data:`PARAM_LAYOUT` and the chain's."""
+    i0 = 2 * n + 2 + 4 * n + 2
+    return slice(i0, i0 + drive_layout(n)[1])
 
 
 def build_epigraph_nlp(

@@ -114,8 +114,8 @@ def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.flo
 def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
     """The NLP parameter vector ``(qAB, F, p, drive, rest_lo, rest_hi, gamma, W_scale)``.
 
-    A chain's has no ``rest_lo``, ``rest_hi``
-    (:func:`~ecd_opt.efficiency._chain_epigraph.chain_layout`).
+    A chain's has the task points ``AB`` after ``drive``, and ``rest_lo``, ``rest_hi`` only
+    with co-designed springs (:func:`~ecd_opt.efficiency._chain_epigraph.chain_layout`).
     """
     W_out = check_efficiency_task(config)
     qA, qB = endpoints(config)
@@ -126,8 +126,12 @@ def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
             idx = drive_layout(n)[0]
             drive[idx["R"]] = 0.0  # no copper loss and no regeneration: P = tau dq
             drive[idx["regen"]] = 0.0
+        rest: list[NDArray[np.float64]] = []
+        if config.springs.mode == "codesign":
+            rr_n = np.asarray(config.springs.rest_range, float)
+            rest = [rr_n[:, 0], rr_n[:, 1]]
         return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
-                               config.task.A, config.task.B, [gamma, W_out]])
+                               config.task.A, config.task.B, *rest, [gamma, W_out]])
     drive = config.drive.to_vector(config.springs.fixed_vector())
     if config.drive.model == "mechanical":
         drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
@@ -254,13 +258,13 @@ class SolveInstance:
         n_s = nlp.n_links * N
         lbx = np.concatenate([self.lo, np.zeros(n_s)])
         ubx = np.concatenate([self.hi, np.full(n_s, np.inf)])
+        if nlp.springs:  # co-design: (k, k q0) within their bounds
+            sp_lo, sp_hi = spring_bounds(cfg)
+            lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
         if nlp.free_postures:  # qAB: one turn either way, within the position bounds
             q_lo, q_hi = position_bounds(cfg)
             lbx = np.concatenate([lbx, np.maximum(np.tile(q_lo, 2), -POSTURE_MAX)])
             ubx = np.concatenate([ubx, np.minimum(np.tile(q_hi, 2), POSTURE_MAX)])
-        if nlp.springs:  # co-design: (k, k q0) within their bounds
-            sp_lo, sp_hi = spring_bounds(cfg)
-            lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
         lbg = np.full(nlp.ng, -np.inf)
         ubg = np.full(nlp.ng, np.inf)
         lbg[nlp.rows["epigraph"]] = 0.0
@@ -294,17 +298,19 @@ class SolveInstance:
         """Start vector; with co-design the spring is the exact best spring of ``(z0, T0)``;
         with free postures they start at ``q0`` (default: the start postures of ``par``)."""
         par = self.par
-        if nlp.free_postures:
+        tail: list[NDArray[np.float64]] = []
+        if nlp.free_postures:  # the postures come last; the motion starts with them
             n = nlp.n_links
             q = par[:2 * n] if q0 is None else np.asarray(q0, float)
-            p_q = np.concatenate([q, par[2 * n:]])
-            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, p_q), q])
+            par = np.concatenate([q, par[2 * n:]])
+            tail = [q]
         if not nlp.springs:
-            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
+            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par), *tail])
         cfg = self.config
         if sp0 is None:
             sp0 = nlp.spring_seed(z0, T0, par, cfg.springs.stiffness_max, cfg.springs.rest_range)
-        return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, with_spring(par, sp0)), sp0])
+        return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, with_spring(par, sp0)), sp0,
+                               *tail])
 
     def solve_at(self, nlp: EpigraphNlp, z0: NDArray[np.float64], T0: float,
                  sp0: NDArray[np.float64] | None = None,

@@ -115,7 +115,8 @@ class NlpLevels:
                                        tb_fraction=self.tb_fraction, booking=self.booking)
         if self.model.n_links != 2:
             nlp = build_chain_epigraph_nlp(avg, ipopt_options=opts, families=rows,
-                                           free_postures=self.free_postures)
+                                           free_postures=self.free_postures,
+                                           springs=self.codesign)
         else:
             nlp = build_epigraph_nlp(avg, ipopt_options=opts, springs=self.codesign,
                                      families=rows)

@@ -622,16 +622,12 @@ def check_chain_features(config: Config) -> None:
     Raises
     ------
     InputError
-        For a chain with co-designed springs (``[springs]`` ``stiffness_max``) or more
-        than :data:`BASE_HARMONICS` harmonics (the harmonic continuation): two links only.
+        For a chain with more than :data:`BASE_HARMONICS` harmonics (the harmonic
+        continuation): two links only.
     """
     n = config.n_links
     if n == 2:
         return
-    if config.springs.mode == "codesign":
-        raise InputError(f"springs.stiffness_max: spring co-design is for the two-link arm "
-                         f"only, this arm has {n} links; give fixed springs (springs.stiffness, "
-                         "springs.rest) or none")
     if config.fourier.harmonics > BASE_HARMONICS:
         raise InputError(f"fourier.harmonics: a chain of {n} links is solved with at most "
                          f"{BASE_HARMONICS} harmonics (the continuation to more is for the "

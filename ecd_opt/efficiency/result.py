@@ -33,6 +33,7 @@ from ..status import SolveStatus
 from .instance import Candidate, SolveInstance
 from .landscape import LocalOptimum
 from .screen import ScreenReport
+from .springs import feasible_spring
 from .tolerance import eta_tolerance
 from .verification import VerificationReport
 
@@ -391,7 +392,8 @@ def make_result(inst: SolveInstance, chosen: Candidate, stats: dict[str, Any],
         work_net=np.asarray(e.work_net, float), constraint_slacks=slacks,
         multipliers=mult, active=active, starts=records, verification=rep, config=cfg,
         local_optima=optima, screen=screen,
-        spring=ev.spring_vector() if spring is None else spring,
+        spring=(ev.spring_vector() if spring is None
+                else feasible_spring(spring, cfg.springs.rest_range)),
         warm_start=WarmStart(level=inst.levels.level_of(nlp), x=np.asarray(o.x, float),
                              lam_x=np.asarray(o.lam_x, float),
                              lam_g=np.asarray(o.lam_g, float)),

@@ -3,7 +3,9 @@
 Notation
 --------
 Joint ``i`` carries a torsion spring ``tau_s,i = -k_i (q_i - q0_i)`` [N m]
-beside its motor; ``kq_i = k_i q0_i`` [N m]. ``sp = (k1, k2, kq1, kq2)``. At
+beside its motor; ``kq_i = k_i q0_i`` [N m]. ``sp = (k1, k2, kq1, kq2)`` (a chain
+of ``n`` joints: ``(k1..kn, kq1..kqn)``, its bus rows those of
+:mod:`ecd_opt.efficiency._chain_epigraph`). At
 the ``N`` nodes ``t_j`` of a fixed motion the motor torque is affine in ``sp``:
 ``tau_m,ij = a_ij + k_i q_ij - kq_i``, with ``a`` the motor torque without
 spring (:mod:`ecd_opt.actuator`). The drive power
@@ -38,15 +40,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._nlp import NlpSolver
 from ..config.core import Config
-from ..config.drive import DRIVE_INDEX, DRIVE_SIZE
+from ..config.drive import drive_layout
 from ..config.springs import rest_angles
 from ..evaluate import Evaluator
 from ..fourier import FourierTrajectory
 from ..quadrature import cycle_integral
 
 __all__ = ["InnerSpringSolver", "InnerSpringResult", "build_inner_spring_solver",
-           "spring_bounds", "best_spring", "SpringReport", "spring_report", "rest_angles",
-           "spring_summary"]
+           "spring_bounds", "feasible_spring", "best_spring", "SpringReport", "spring_report",
+           "rest_angles", "spring_summary"]
 
 
 @dataclass(frozen=True)
@@ -57,8 +59,8 @@ class InnerSpringResult:
     ----------
     success, message
         Ipopt's verdict and ``return_status`` of the convex solve.
-    spring : ndarray (4,)
-        ``(k1, k2, kq1, kq2)`` [N m/rad, N m] (zeros if the solve failed).
+    spring : ndarray (2 n,)
+        ``(k1..kn, kq1..kqn)`` [N m/rad, N m] (zeros if the solve failed).
     E_in_nodes, E_in_rigid_nodes : float
         Node input energy per cycle with and without the spring [J].
     """
@@ -74,99 +76,129 @@ class InnerSpringResult:
 class InnerSpringSolver:
     """The convex best-spring program on ``points`` nodes, built once.
 
-    Decision vector ``(sp, s)``; parameters ``(a[2N], q[2N], dq[2N],
-    drive[19], rest_lo[2], rest_hi[2])`` (node data joint-fastest).
+    Decision vector ``(sp, s)``; parameters ``(a[nN], q[nN], dq[nN],
+    drive[8 n + 3], rest_lo[n], rest_hi[n])`` (node data joint-fastest) for ``n = joints``.
     """
 
     solver: NlpSolver
     points: int
     energy: ca.Function  # (sp, a, q, dq, drive) -> node average of the drive cost [W]
+    joints: int = 2
 
     def solve(self, a: ArrayLike, q: ArrayLike, dq: ArrayLike, T: float,
               drive: ArrayLike, k_max: ArrayLike,
               rest_range: ArrayLike) -> InnerSpringResult:
-        """The best spring for node data ``a``, ``q``, ``dq`` (each ``2 x N``).
+        """The best spring for node data ``a``, ``q``, ``dq`` (each ``n x N``).
 
         ``a`` is the motor torque without spring [N m]; ``T`` the period [s];
         ``drive`` the drive vector (its spring entries are ignored);
-        ``k_max`` (2,) [N m/rad] and ``rest_range`` (2, 2) [rad] the bounds.
+        ``k_max`` (n,) [N m/rad] and ``rest_range`` (n, 2) [rad] the bounds.
         """
-        N = self.points
-        a, q, dq = (np.asarray(x, float).reshape(2, N) for x in (a, q, dq))
+        N, n = self.points, self.joints
+        idx = drive_layout(n)[0]
+        a, q, dq = (np.asarray(x, float).reshape(n, N) for x in (a, q, dq))
         d = np.asarray(drive, float).copy()
-        d[DRIVE_INDEX["spring_k"]] = 0.0
-        d[DRIVE_INDEX["spring_kq0"]] = 0.0
-        rr = np.asarray(rest_range, float).reshape(2, 2)
+        d[idx["spring_k"]] = 0.0
+        d[idx["spring_kq0"]] = 0.0
+        rr = np.asarray(rest_range, float).reshape(n, 2)
         kmax = np.asarray(k_max, float)
         flat = [x.T.ravel() for x in (a, q, dq)]
         par = np.concatenate([*flat, d, rr[:, 0], rr[:, 1]])
         kq_lo = np.minimum(rr[:, 0] * kmax, 0.0)
         kq_hi = np.maximum(rr[:, 1] * kmax, 0.0)
-        P0 = self._powers(np.zeros(4), a, q, dq, d)
-        beta = d[DRIVE_INDEX["bus"]][0]
-        rows0 = np.vstack([P0[0] + beta * P0[1], (1 - beta) * P0[1]])
-        x0 = np.concatenate([np.zeros(4), np.maximum(rows0, 0).T.ravel() + 1e-3])
-        lbx = np.concatenate([[0.0, 0.0], kq_lo, np.zeros(2 * N)])
-        ubx = np.concatenate([kmax, kq_hi, np.full(2 * N, np.inf)])
+        P0 = self._powers(np.zeros(2 * n), a, q, dq, d)
+        beta = d[idx["bus"]][0]
+        rows0 = np.vstack([P0[0] + beta * P0[1:].sum(axis=0) if n > 2 else
+                           P0[0] + beta * P0[1], *((1 - beta) * P0[1:])])
+        x0 = np.concatenate([np.zeros(2 * n), np.maximum(rows0, 0).T.ravel() + 1e-3])
+        lbx = np.concatenate([np.zeros(n), kq_lo, np.zeros(n * N)])
+        ubx = np.concatenate([kmax, kq_hi, np.full(n * N, np.inf)])
         o = self.solver.solve(x0, p=par, lbx=lbx, ubx=ubx, lbg=0.0, ubg=np.inf)
-        sp = np.asarray(o.x[:4], float)
+        sp = np.asarray(o.x[:2 * n], float)
         e = float(self.energy(sp, *flat, d)) * T
-        e0 = float(self.energy(np.zeros(4), *flat, d)) * T
+        e0 = float(self.energy(np.zeros(2 * n), *flat, d)) * T
         if not (o.success and e <= e0):  # zero stiffness is always feasible
-            sp, e = np.zeros(4), e0
+            sp, e = np.zeros(2 * n), e0
         return InnerSpringResult(success=bool(o.success), message=o.message, spring=sp,
                                  E_in_nodes=e, E_in_rigid_nodes=e0)
 
     @staticmethod
     def _powers(sp: NDArray[np.float64], a: NDArray[np.float64], q: NDArray[np.float64],
                 dq: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
-        R, k, n = d[DRIVE_INDEX["R"]], d[DRIVE_INDEX["k"]], d[DRIVE_INDEX["gear"]]
-        tau = a + sp[0:2, None] * q - sp[2:4, None]
-        return tau * dq + R[:, None] * (tau / (n * k)[:, None]) ** 2
+        n = sp.size // 2
+        idx = drive_layout(n)[0]
+        R, k, gear = d[idx["R"]], d[idx["k"]], d[idx["gear"]]
+        tau = a + sp[0:n, None] * q - sp[n:2 * n, None]
+        return tau * dq + R[:, None] * (tau / (gear * k)[:, None]) ** 2
 
 
 def _node_cost(sp: ca.SX, a: ca.SX, q: ca.SX, dq: ca.SX, d: ca.SX,
                N: int) -> tuple[ca.SX, ca.SX]:
-    """Rows ``r`` (2N, joint-fastest) and ``P`` (2N) of the drive cost at the nodes."""
-    R, k, n = d[DRIVE_INDEX["R"]], d[DRIVE_INDEX["k"]], d[DRIVE_INDEX["gear"]]
-    A, Q, DQ = (ca.reshape(x, 2, N) for x in (a, q, dq))
-    tau = A + ca.repmat(sp[0:2], 1, N) * Q - ca.repmat(sp[2:4], 1, N)
-    P = tau * DQ + ca.repmat(R / (n * k) ** 2, 1, N) * tau**2
-    beta = d[DRIVE_INDEX["bus"]][0]
-    rows = ca.vertcat(P[0, :] + beta * P[1, :], (1 - beta) * P[1, :])
-    return ca.reshape(rows, 2 * N, 1), ca.reshape(P, 2 * N, 1)
+    """Rows ``r`` (nN, joint-fastest) and ``P`` (nN) of the drive cost at the nodes."""
+    n = sp.numel() // 2
+    idx = drive_layout(n)[0]
+    R, k, gear = d[idx["R"]], d[idx["k"]], d[idx["gear"]]
+    A, Q, DQ = (ca.reshape(x, n, N) for x in (a, q, dq))
+    tau = A + ca.repmat(sp[0:n], 1, N) * Q - ca.repmat(sp[n:2 * n], 1, N)
+    P = tau * DQ + ca.repmat(R / (gear * k) ** 2, 1, N) * tau**2
+    beta = d[idx["bus"]][0]
+    rest = P[1, :]
+    for i in range(2, n):
+        rest = rest + P[i, :]
+    rows = ca.vertcat(P[0, :] + beta * rest, *((1 - beta) * P[i, :] for i in range(1, n)))
+    return ca.reshape(rows, n * N, 1), ca.reshape(P, n * N, 1)
 
 
-def build_inner_spring_solver(points: int, *,
+def build_inner_spring_solver(points: int, *, joints: int = 2,
                               ipopt_options: dict[str, Any] | None = None) -> InnerSpringSolver:
-    """Build the convex best-spring program on ``points`` nodes."""
-    N = points
-    sp = ca.SX.sym("sp", 4)
-    s = ca.SX.sym("s", 2 * N)
-    a, q, dq = (ca.SX.sym(nm, 2 * N) for nm in ("a", "q", "dq"))
-    d = ca.SX.sym("drive", DRIVE_SIZE)
-    lo, hi = ca.SX.sym("rest_lo", 2), ca.SX.sym("rest_hi", 2)
+    """Build the convex best-spring program on ``points`` nodes for ``joints`` joints."""
+    N, n = points, joints
+    idx, size = drive_layout(n)
+    sp = ca.SX.sym("sp", 2 * n)
+    s = ca.SX.sym("s", n * N)
+    a, q, dq = (ca.SX.sym(nm, n * N) for nm in ("a", "q", "dq"))
+    d = ca.SX.sym("drive", size)
+    lo, hi = ca.SX.sym("rest_lo", n), ca.SX.sym("rest_hi", n)
     rows, P = _node_cost(sp, a, q, dq, d, N)
-    rho = d[DRIVE_INDEX["regen"]][0]
+    rho = d[idx["regen"]][0]
     f = ca.sum1((1 - rho) * s + rho * P) / N
-    g = ca.vertcat(s - rows, sp[2:4] - lo * sp[0:2], hi * sp[0:2] - sp[2:4])
+    g = ca.vertcat(s - rows, sp[n:2 * n] - lo * sp[0:n], hi * sp[0:n] - sp[n:2 * n])
     opts = {"tol": 1e-10, "max_iter": 200}
     opts.update(ipopt_options or {})
     solver = NlpSolver.build(ca.vertcat(sp, s), ca.vertcat(a, q, dq, d, lo, hi), f, g,
                              ipopt_options=opts, name="inner_spring")
     energy = ca.Function("spring_energy", [sp, a, q, dq, d],
                          [ca.sum1((1 - rho) * ca.fmax(rows, 0) + rho * P) / N])
-    return InnerSpringSolver(solver=solver, points=N, energy=energy)
+    return InnerSpringSolver(solver=solver, points=N, energy=energy, joints=n)
 
 
 def spring_bounds(cfg: Config) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Box bounds of ``sp = (k1, k2, kq1, kq2)`` for co-design (implied by the rest range)."""
+    """Box bounds of ``sp = (k1..kn, kq1..kqn)`` for co-design (implied by the rest range)."""
     sp = cfg.springs
-    kmax = np.asarray(sp.stiffness_max or (0.0, 0.0), float)
-    rr = np.asarray(sp.rest_range or ((0.0, 0.0), (0.0, 0.0)), float)
-    lo = np.concatenate([[0.0, 0.0], np.minimum(rr[:, 0] * kmax, 0.0)])
+    n = cfg.n_links
+    kmax = np.asarray(sp.stiffness_max or (0.0,) * n, float)
+    rr = np.asarray(sp.rest_range or ((0.0, 0.0),) * n, float)
+    lo = np.concatenate([np.zeros(n), np.minimum(rr[:, 0] * kmax, 0.0)])
     hi = np.concatenate([kmax, np.maximum(rr[:, 1] * kmax, 0.0)])
     return lo, hi
+
+
+def feasible_spring(spring: ArrayLike, rest_range: ArrayLike | None) -> NDArray[np.float64]:
+    """``spring = (k1..kn, kq1..kqn)`` with each ``kq_i`` clipped into ``[lo_i k_i, hi_i k_i]``.
+
+    The NLP holds the rest-range rows to Ipopt's constraint tolerance, so a joint whose
+    stiffness sits on 0 may keep a ``kq`` of order ``1e-10`` N m: a torque without a
+    spring (an unbounded rest angle). Clipped, the spring is exactly one of the box
+    (``rest_range`` ``None``: as given).
+    """
+    sp = np.array(spring, dtype=float)
+    if rest_range is None:
+        return sp
+    n = sp.size // 2
+    rr = np.asarray(rest_range, float).reshape(n, 2)
+    k = sp[:n]
+    sp[n:] = np.clip(sp[n:], rr[:, 0] * k, rr[:, 1] * k)
+    return sp
 
 
 def best_spring(evaluator: Evaluator, traj: FourierTrajectory,
@@ -189,15 +221,17 @@ def best_spring(evaluator: Evaluator, traj: FourierTrajectory,
     """
     cfg = evaluator.config
     N = evaluator.averages.points
-    inner = build_inner_spring_solver(N) if inner is None else inner
-    d = evaluator.drive_vector(np.zeros(4))
+    n = cfg.n_links
+    inner = build_inner_spring_solver(N, joints=n) if inner is None else inner
+    idx = drive_layout(n)[0]
+    d = evaluator.drive_vector(np.zeros(2 * n))
     if cfg.drive.model == "mechanical":
-        d[DRIVE_INDEX["R"]] = 0.0
-        d[DRIVE_INDEX["regen"]] = 0.0
+        d[idx["R"]] = 0.0
+        d[idx["regen"]] = 0.0
     nd = dict(zip(evaluator.averages.nodes.name_out(), evaluator.averages.nodes(
         traj.c, traj.T, np.asarray(cfg.task.force), cfg.arm.to_vector(), d)))
-    kmax = cfg.springs.stiffness_max or (0.0, 0.0)
-    rr = cfg.springs.rest_range or ((0.0, 0.0), (0.0, 0.0))
+    kmax = cfg.springs.stiffness_max or (0.0,) * n
+    rr = cfg.springs.rest_range or ((0.0, 0.0),) * n
     return inner.solve(np.asarray(nd["motor_torque"]), np.asarray(nd["q"]),
                        np.asarray(nd["dq"]), traj.T, d, kmax, rr)
 
@@ -208,17 +242,17 @@ class SpringReport:
 
     Attributes
     ----------
-    stiffness : ndarray (2,)
-        ``k_i`` [N m/rad].
-    rest : ndarray (2,)
+    stiffness : ndarray (n,)
+        ``k_i`` [N m/rad] (``n`` joints).
+    rest : ndarray (n,)
         ``q0_i`` [rad] (NaN for ``k_i = 0``).
-    energy_max : ndarray (2,)
+    energy_max : ndarray (n,)
         Peak stored energy ``max_t 1/2 k_i (q_i - q0_i)^2`` [J].
-    torque_max : ndarray (2,)
+    torque_max : ndarray (n,)
         Peak ``|tau_s,i|`` [N m].
-    net_work : ndarray (2,)
+    net_work : ndarray (n,)
         ``oint tau_s,i dq_i dt`` [J], zero for any periodic motion.
-    motor_torque_rms, motor_torque_rms_rigid : ndarray (2,)
+    motor_torque_rms, motor_torque_rms_rigid : ndarray (n,)
         RMS motor torque with and without the spring [N m].
     E_in, E_in_rigid_motion : float
         Input energy per cycle [J] with the spring, and of the same motion
@@ -260,28 +294,30 @@ def spring_report(evaluator: Evaluator, traj: FourierTrajectory,
         Gives the drive, task and fine grid.
     traj : FourierTrajectory
         The motion.
-    spring : array (4,)
-        ``(k1, k2, kq1, kq2)`` [N m/rad, N m].
+    spring : array (2 n,)
+        ``(k1..kn, kq1..kqn)`` [N m/rad, N m].
 
     Returns
     -------
     SpringReport
     """
     sp = np.asarray(spring, float)
+    n = sp.size // 2
     M = evaluator.fine.points
     t = np.arange(M) * (traj.T / M)
     with_s = evaluator.motor_series(traj, t, drive_vector=evaluator.drive_vector(sp))
-    rigid = evaluator.motor_series(traj, t, drive_vector=evaluator.drive_vector(np.zeros(4)))
+    rigid = evaluator.motor_series(traj, t,
+                                   drive_vector=evaluator.drive_vector(np.zeros(2 * n)))
     q0 = rest_angles(sp)
     q = with_s["q"]
-    energy = 0.5 * sp[0:2, None] * (q - np.nan_to_num(q0)[:, None]) ** 2
+    energy = 0.5 * sp[0:n, None] * (q - np.nan_to_num(q0)[:, None]) ** 2
     tau_s = with_s["spring_torque"]
     E = evaluator.evaluate(traj, spring=sp).E_in
-    E0 = evaluator.evaluate(traj, spring=np.zeros(4)).E_in
+    E0 = evaluator.evaluate(traj, spring=np.zeros(2 * n)).E_in
     rms = np.sqrt(np.mean(with_s["motor_torque"] ** 2, axis=1))
     rms0 = np.sqrt(np.mean(rigid["motor_torque"] ** 2, axis=1))
     return SpringReport(
-        stiffness=sp[0:2].copy(), rest=q0, energy_max=energy.max(axis=1),
+        stiffness=sp[0:n].copy(), rest=q0, energy_max=energy.max(axis=1),
         torque_max=np.abs(tau_s).max(axis=1),
         net_work=cycle_integral(tau_s * with_s["dq"], traj.T),
         motor_torque_rms=rms, motor_torque_rms_rigid=rms0, E_in=float(E),

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _validate as v
-from ..batch import SCREEN_PARAMS, ScreenEvaluator, screen_outputs
+from ..batch import SCREEN_PARAMS, ScreenEvaluator, screen_outputs, screen_params
 from ..config.core import Config
 from ..errors import InputError
 from ..fourier import BoundaryMap
@@ -275,8 +275,13 @@ def screen_parameters(screener: ScreenEvaluator, cfg: Config, par: NDArray[np.fl
     """The screener's ``par``: the NLP's, and with co-design the rest range and ``k_max``."""
     if screener.n_par == SCREEN_PARAMS:
         return par
-    if screener.n_links != 2:  # a chain (no co-design): the NLP's first entries
-        return np.asarray(par[:screener.n_par], float)
+    n = screener.n_links
+    base = screen_params(n)
+    if n != 2 and screener.n_par == base:  # a chain without co-design: the NLP's first entries
+        return np.asarray(par[:base], float)
+    if n != 2:  # the chain's rest ranges follow its task points AB (chain_layout)
+        k_max = np.asarray(cfg.springs.stiffness_max, float)
+        return np.concatenate([par[:base], par[base + 4:base + 4 + 2 * n], k_max])
     k_max = np.asarray(cfg.springs.stiffness_max or (0.0, 0.0), float)
     return np.concatenate([par[:SCREEN_PARAMS + 4], k_max])
 
