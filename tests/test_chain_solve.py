@@ -91,8 +91,9 @@ def test_cli_bad_phi_min_of_a_chain_exits_2_one_line(tmp_path, capsys):
 
 
 def test_chain_features_not_yet_there_are_input_errors():
-    with pytest.raises(InputError, match="fourier.harmonics"):
-        EfficiencyProblem.build(chain_config().updated(fourier={"harmonics": 5}))
+    free = Config.from_dict({"arm": {"links": LINKS}, "fourier": {"harmonics": 5}})
+    with pytest.raises(InputError, match="fourier.harmonics.*free postures"):
+        EfficiencyProblem.build(free)
 
 
 def test_chain_nlp_rows_are_sized_by_n():

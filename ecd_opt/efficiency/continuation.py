@@ -129,7 +129,7 @@ class Level:
         gain = "" if not np.isfinite(self.gain) else f" ({100 * self.gain:+.2f}%)"
         held = ", the level below held" if self.held else ""
         return (f"harmonics {self.harmonics}: eta = {self.eta:.6g}{gain}{held}, peak torque "
-                f"{self.tau_peak[0]:.3g}, {self.tau_peak[1]:.3g} N m, "
+                f"{', '.join(f'{x:.3g}' for x in self.tau_peak)} N m, "
                 f"{100 * self.torque_high_share:.2g}% of the torque power above the base "
                 f"harmonics, N = {self.points}, {self.seconds:.1f} s")
 
@@ -190,13 +190,14 @@ class HarmonicContinuation(ResultContract):
 
     def table(self) -> list[str]:
         """The ``eta`` against ``m`` table, one line per level."""
-        lines = [f"{'m':>4s}{'N':>6s}{'eta':>11s}{'gain':>9s}{'peak torque [N m]':>20s}"
+        n = len(self.levels[0].tau_peak) if self.levels else 2
+        lines = [f"{'m':>4s}{'N':>6s}{'eta':>11s}{'gain':>9s}{'peak torque [N m]':>{10 * n}s}"
                  f"{'above base':>12s}  "]
         for lv in self.levels:
             gain = f"{100 * lv.gain:+8.3f}%" if np.isfinite(lv.gain) else f"{'':9s}"
             lines.append(f"{lv.harmonics:4d}{lv.points:6d}{lv.eta:11.6f}{gain}"
-                         f"{lv.tau_peak[0]:10.3g}{lv.tau_peak[1]:10.3g}"
-                         f"{100 * lv.torque_high_share:11.2g}%"
+                         + "".join(f"{x:10.3g}" for x in lv.tau_peak)
+                         + f"{100 * lv.torque_high_share:11.2g}%"
                          + ("  (level below held)" if lv.held else ""))
         return lines
 

@@ -468,7 +468,8 @@ class EfficiencyProblem:
         """The continuation stages from the verified lower optimum ``low`` (see
         :meth:`continue_from`)."""
         bmap = self.evaluator.averages.bmap
-        z_low = pad_harmonics(low.c, bmap, inst.par[0:2], inst.par[2:4])
+        n = bmap.joints
+        z_low = pad_harmonics(low.c, bmap, inst.par[0:n], inst.par[n:2 * n])
         st = inst.config.solve
         n_m = self.nlps.averages.points
         level = _level_of_points(int(low.stats.get("points", 0)), n_m, st.max_refinements)
@@ -622,16 +623,19 @@ def check_chain_features(config: Config) -> None:
     Raises
     ------
     InputError
-        For a chain with more than :data:`BASE_HARMONICS` harmonics (the harmonic
-        continuation): two links only.
+        For a chain with free postures and more than :data:`BASE_HARMONICS` harmonics
+        (the harmonic continuation carries the postures of the task only).
     """
     n = config.n_links
     if n == 2:
         return
-    if config.fourier.harmonics > BASE_HARMONICS:
-        raise InputError(f"fourier.harmonics: a chain of {n} links is solved with at most "
-                         f"{BASE_HARMONICS} harmonics (the continuation to more is for the "
-                         f"two-link arm only), got {config.fourier.harmonics}")
+    f = config.fourier
+    if (f.harmonics > BASE_HARMONICS or f.auto) and free_postures(config):
+        got = '"auto"' if f.auto else str(f.harmonics)
+        raise InputError(f"fourier.harmonics: a chain of {n} links with free postures is "
+                         f"solved with at most {BASE_HARMONICS} harmonics (the continuation "
+                         "to more takes the postures of the task: give task.qA, task.qB or "
+                         f"task.phi_A, task.phi_B), got {got}")
 
 
 def default_gamma(config: Config, *, model: Model | None = None, strict: bool = False) -> float:

@@ -319,12 +319,13 @@ def pad_harmonics(c: ArrayLike, bmap: BoundaryMap, qA: ArrayLike, qB: ArrayLike
     conditions, so it is a feasible start of the problem with more harmonics.
     """
     c = np.asarray(c, float)
-    m_lo = (c.size // 2 - 1) // 2
+    n = bmap.joints
+    m_lo = (c.size // n - 1) // 2
     m_hi = bmap.basis.harmonics
     if m_lo > m_hi:
         raise InputError(f"cannot pad {m_lo} harmonics to {m_hi}")
-    cj = c.reshape(2, 2 * m_lo + 1)
-    out = np.zeros((2, 2 * m_hi + 1))
+    cj = c.reshape(n, 2 * m_lo + 1)
+    out = np.zeros((n, 2 * m_hi + 1))
     out[:, : m_lo + 1] = cj[:, : m_lo + 1]
     out[:, m_hi + 1 : m_hi + 1 + m_lo] = cj[:, m_lo + 1 :]
     qab = np.concatenate([np.asarray(qA, float), np.asarray(qB, float)])
