@@ -90,12 +90,6 @@ def test_cli_bad_phi_min_of_a_chain_exits_2_one_line(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_chain_features_not_yet_there_are_input_errors():
-    free = Config.from_dict({"arm": {"links": LINKS}, "fourier": {"harmonics": 5}})
-    with pytest.raises(InputError, match="fourier.harmonics.*free postures"):
-        EfficiencyProblem.build(free)
-
-
 def test_chain_nlp_rows_are_sized_by_n():
     cfg = chain_config(tau_max=50.0)
     N = 20  # few nodes: the rows' sizes, not the solve

@@ -241,6 +241,14 @@ class SolveInstance:
         return cls(levels=levels, evaluator=ev, config=config, gamma=gamma, ecd=ecd, par=par,
                    lo=lo, hi=hi)
 
+    def with_postures(self, qA: NDArray[np.float64], qB: NDArray[np.float64]) -> SolveInstance:
+        """This solve with the postures ``qA``, ``qB`` [rad] in ``par`` and the evaluator (free
+        postures: the start of every start, e.g. those of a lower-harmonic optimum)."""
+        q = np.concatenate([np.asarray(qA, float), np.asarray(qB, float)])
+        par = np.concatenate([q, self.par[q.size:]])
+        ev = dataclasses.replace(self.evaluator, qA=q[:q.size // 2], qB=q[q.size // 2:])
+        return dataclasses.replace(self, par=par, evaluator=ev)
+
     @property
     def n_free(self) -> int:
         """Number of free coefficients."""

@@ -469,6 +469,9 @@ class EfficiencyProblem:
         :meth:`continue_from`)."""
         bmap = self.evaluator.averages.bmap
         n = bmap.joints
+        if self.nlps.free_postures:  # every start from the lower optimum's own postures
+            q, _, _ = low.trajectory.evaluate([0.0, inst.config.task.tb_fraction * low.T])
+            inst = inst.with_postures(q[:, 0], q[:, 1])
         z_low = pad_harmonics(low.c, bmap, inst.par[0:n], inst.par[n:2 * n])
         st = inst.config.solve
         n_m = self.nlps.averages.points
@@ -620,22 +623,10 @@ def _lower_config(config: Config) -> Config:
 def check_chain_features(config: Config) -> None:
     """Refuse what the efficiency NLP of a chain (3 to 6 links) does not do yet.
 
-    Raises
-    ------
-    InputError
-        For a chain with free postures and more than :data:`BASE_HARMONICS` harmonics
-        (the harmonic continuation carries the postures of the task only).
+    Every feature of the two-link efficiency solve (joint, torque and speed limits, the
+    elbow branch, fixed and co-designed springs, more harmonics and their continuation)
+    now takes chains: nothing is refused; kept for its callers.
     """
-    n = config.n_links
-    if n == 2:
-        return
-    f = config.fourier
-    if (f.harmonics > BASE_HARMONICS or f.auto) and free_postures(config):
-        got = '"auto"' if f.auto else str(f.harmonics)
-        raise InputError(f"fourier.harmonics: a chain of {n} links with free postures is "
-                         f"solved with at most {BASE_HARMONICS} harmonics (the continuation "
-                         "to more takes the postures of the task: give task.qA, task.qB or "
-                         f"task.phi_A, task.phi_B), got {got}")
 
 
 def default_gamma(config: Config, *, model: Model | None = None, strict: bool = False) -> float:

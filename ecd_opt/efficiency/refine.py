@@ -199,7 +199,8 @@ def _padded(inst: SolveInstance, low: EfficiencyResult, z0: NDArray[np.float64],
     spring = np.asarray(low.spring, float)
     slack_par = with_spring(par, spring) if nlp.springs else par
     x = np.concatenate([z0, [low.T], nlp.slack_start(z0, low.T, slack_par, margin=0.0),
-                        *([spring] if nlp.springs else [])])
+                        *([spring] if nlp.springs else []),
+                        *([par[:2 * nlp.n_links]] if nlp.free_postures else [])])
     E_in = float(nlp.averages(x, par)[0])
     lam_x, lam_g = np.zeros(nlp.nx), np.zeros(nlp.ng)
     lam_x[nlp.n_free] = low.multipliers.get("T", 0.0)
