@@ -3,8 +3,9 @@
 Notation
 --------
 ``z`` free Fourier coefficients [rad], ``T`` period [s]; the decision vector
-of the epigraph NLP is ``x = (z, T, s, sp)`` (slacks ``s`` of the joint
-powers at the nodes, with co-design the springs ``sp``). ``par`` the NLP
+of the epigraph NLP is ``x = (z, T, s, sp, qAB)`` (slacks ``s`` of the joint
+powers at the nodes, with co-design the springs ``sp``, with a chain's free
+postures ``qAB``). ``par`` the NLP
 parameter vector ``(qA, qB, F, p, drive, rest_lo, rest_hi, gamma, W_out)``
 (:func:`parameters`); ``lo``, ``hi`` the box of ``(z, T)`` (``|z_j| <=
 z_max``, ``T_min <= T <= T_max``, or a fixed value). ``W_out = -F . (B -
