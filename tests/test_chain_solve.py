@@ -90,14 +90,6 @@ def test_cli_bad_phi_min_of_a_chain_exits_2_one_line(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_chain_features_not_yet_there_are_input_errors():
-    with pytest.raises(InputError, match="springs.stiffness_max"):
-        EfficiencyProblem.build(chain_config().updated(
-            springs={"stiffness_max": [1.0, 1.0, 1.0], "rest_range": [[-2, 2]] * 3}))
-    with pytest.raises(InputError, match="solve.keep_elbow"):
-        EfficiencyProblem.build(chain_config(keep_elbow=True))
-
-
 def test_chain_nlp_rows_are_sized_by_n():
     cfg = chain_config(tau_max=50.0)
     N = 20  # few nodes: the rows' sizes, not the solve

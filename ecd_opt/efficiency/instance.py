@@ -3,8 +3,9 @@
 Notation
 --------
 ``z`` free Fourier coefficients [rad], ``T`` period [s]; the decision vector
-of the epigraph NLP is ``x = (z, T, s, sp)`` (slacks ``s`` of the joint
-powers at the nodes, with co-design the springs ``sp``). ``par`` the NLP
+of the epigraph NLP is ``x = (z, T, s, sp, qAB)`` (slacks ``s`` of the joint
+powers at the nodes, with co-design the springs ``sp``, with a chain's free
+postures ``qAB``). ``par`` the NLP
 parameter vector ``(qA, qB, F, p, drive, rest_lo, rest_hi, gamma, W_out)``
 (:func:`parameters`); ``lo``, ``hi`` the box of ``(z, T)`` (``|z_j| <=
 z_max``, ``T_min <= T <= T_max``, or a fixed value). ``W_out = -F . (B -
@@ -38,7 +39,7 @@ from ..errors import InputError
 from ..evaluate import Evaluator
 from ._epigraph import EpigraphNlp, with_spring
 from .levels import NlpLevels, limit_rows
-from .postures import endpoints, free_postures
+from .postures import elbow_bounds, endpoints, free_postures
 from .springs import spring_bounds
 from .verification import VerificationReport, verify_solution
 
@@ -75,47 +76,47 @@ def check_efficiency_task(config: Config) -> float:
             "(the force must oppose the motion from A to B)"
         )
     lo, hi = position_bounds(config)
+    for i in range(config.n_links):
+        if not lo[i] < hi[i]:
+            raise InputError(
+                f"solve.q_min / solve.q_max / solve.keep_elbow: joint {i + 1} has no room, "
+                f"its allowed range is [{lo[i]:.6g}, {hi[i]:.6g}] rad (task.elbow sets the "
+                "side of the joints 2..n kept by keep_elbow, elbow_margin its margin)")
     if free_postures(config):  # the NLP chooses them (within the limits at every node)
         return w
     qA, qB = config.task.joint_endpoints(config.arm)
     for name, q in (("A", qA), ("B", qB)):
         for i in range(config.n_links):
             if not lo[i] <= q[i] <= hi[i]:
+                side = (f" (keep_elbow keeps joint {i + 1} on its side of task.elbow)"
+                        if config.solve.keep_elbow and i > 0 else "")
                 raise InputError(
                     f"solve.q_min / solve.q_max / solve.keep_elbow: task.{name} needs "
                     f"q{i + 1} = {q[i]:.6g} rad, outside the allowed range "
-                    f"[{lo[i]:.6g}, {hi[i]:.6g}] rad; no motion can satisfy the limits")
+                    f"[{lo[i]:.6g}, {hi[i]:.6g}] rad{side}; no motion can satisfy the limits")
     return w
 
 
 def position_bounds(config: Config) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Lower and upper bounds [rad] of ``q1 .. qn`` at every node (``-inf``/``inf``: none).
 
-    ``solve.q_min``/``q_max`` intersected, for two links, with the elbow branch of
-    ``solve.keep_elbow`` (``elbow * q2 >= solve.elbow_margin``; an input error for a
-    chain).
+    ``solve.q_min``/``q_max`` intersected with the elbow branch of ``solve.keep_elbow``
+    (``s_i q_i >= solve.elbow_margin`` for each joint ``i >= 2`` with its side ``s_i`` of
+    ``task.elbow``; :func:`~ecd_opt.efficiency.postures.elbow_bounds`).
     """
     st = config.solve
     n = config.n_links
     lo = np.full(n, -np.inf) if st.q_min is None else np.array(st.q_min, float)
     hi = np.full(n, np.inf) if st.q_max is None else np.array(st.q_max, float)
-    if st.keep_elbow and n != 2:
-        raise InputError(f"solve.keep_elbow: the elbow branch is kept for the two-link arm "
-                         f"only, this arm has {n} links; bound the joints with solve.q_min / "
-                         "solve.q_max instead (allowed: keep_elbow = false)")
-    if st.keep_elbow:
-        if config.task.elbow > 0:
-            lo[1] = max(lo[1], st.elbow_margin)
-        else:
-            hi[1] = min(hi[1], -st.elbow_margin)
-    return lo, hi
+    e_lo, e_hi = elbow_bounds(config)
+    return np.maximum(lo, e_lo), np.minimum(hi, e_hi)
 
 
 def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
     """The NLP parameter vector ``(qAB, F, p, drive, rest_lo, rest_hi, gamma, W_scale)``.
 
-    A chain's has no ``rest_lo``, ``rest_hi``
-    (:func:`~ecd_opt.efficiency._chain_epigraph.chain_layout`).
+    A chain's has the task points ``AB`` after ``drive``, and ``rest_lo``, ``rest_hi`` only
+    with co-designed springs (:func:`~ecd_opt.efficiency._chain_epigraph.chain_layout`).
     """
     W_out = check_efficiency_task(config)
     qA, qB = endpoints(config)
@@ -126,8 +127,12 @@ def parameters(config: Config, gamma: float) -> NDArray[np.float64]:
             idx = drive_layout(n)[0]
             drive[idx["R"]] = 0.0  # no copper loss and no regeneration: P = tau dq
             drive[idx["regen"]] = 0.0
+        rest: list[NDArray[np.float64]] = []
+        if config.springs.mode == "codesign":
+            rr_n = np.asarray(config.springs.rest_range, float)
+            rest = [rr_n[:, 0], rr_n[:, 1]]
         return np.concatenate([qA, qB, config.task.force, config.arm.to_vector(), drive,
-                               config.task.A, config.task.B, [gamma, W_out]])
+                               config.task.A, config.task.B, *rest, [gamma, W_out]])
     drive = config.drive.to_vector(config.springs.fixed_vector())
     if config.drive.model == "mechanical":
         drive[0:2] = 0.0  # no copper loss and no regeneration: P = tau dq
@@ -237,6 +242,14 @@ class SolveInstance:
         return cls(levels=levels, evaluator=ev, config=config, gamma=gamma, ecd=ecd, par=par,
                    lo=lo, hi=hi)
 
+    def with_postures(self, qA: NDArray[np.float64], qB: NDArray[np.float64]) -> SolveInstance:
+        """This solve with the postures ``qA``, ``qB`` [rad] in ``par`` and the evaluator (free
+        postures: the start of every start, e.g. those of a lower-harmonic optimum)."""
+        q = np.concatenate([np.asarray(qA, float), np.asarray(qB, float)])
+        par = np.concatenate([q, self.par[q.size:]])
+        ev = dataclasses.replace(self.evaluator, qA=q[:q.size // 2], qB=q[q.size // 2:])
+        return dataclasses.replace(self, par=par, evaluator=ev)
+
     @property
     def n_free(self) -> int:
         """Number of free coefficients."""
@@ -254,13 +267,13 @@ class SolveInstance:
         n_s = nlp.n_links * N
         lbx = np.concatenate([self.lo, np.zeros(n_s)])
         ubx = np.concatenate([self.hi, np.full(n_s, np.inf)])
-        if nlp.free_postures:  # qAB: one turn either way
-            n_q = 2 * nlp.n_links
-            lbx = np.concatenate([lbx, np.full(n_q, -POSTURE_MAX)])
-            ubx = np.concatenate([ubx, np.full(n_q, POSTURE_MAX)])
         if nlp.springs:  # co-design: (k, k q0) within their bounds
             sp_lo, sp_hi = spring_bounds(cfg)
             lbx, ubx = np.concatenate([lbx, sp_lo]), np.concatenate([ubx, sp_hi])
+        if nlp.free_postures:  # qAB: one turn either way, within the position bounds
+            q_lo, q_hi = position_bounds(cfg)
+            lbx = np.concatenate([lbx, np.maximum(np.tile(q_lo, 2), -POSTURE_MAX)])
+            ubx = np.concatenate([ubx, np.minimum(np.tile(q_hi, 2), POSTURE_MAX)])
         lbg = np.full(nlp.ng, -np.inf)
         ubg = np.full(nlp.ng, np.inf)
         lbg[nlp.rows["epigraph"]] = 0.0
@@ -294,17 +307,19 @@ class SolveInstance:
         """Start vector; with co-design the spring is the exact best spring of ``(z0, T0)``;
         with free postures they start at ``q0`` (default: the start postures of ``par``)."""
         par = self.par
-        if nlp.free_postures:
+        tail: list[NDArray[np.float64]] = []
+        if nlp.free_postures:  # the postures come last; the motion starts with them
             n = nlp.n_links
             q = par[:2 * n] if q0 is None else np.asarray(q0, float)
-            p_q = np.concatenate([q, par[2 * n:]])
-            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, p_q), q])
+            par = np.concatenate([q, par[2 * n:]])
+            tail = [q]
         if not nlp.springs:
-            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par)])
+            return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, par), *tail])
         cfg = self.config
         if sp0 is None:
             sp0 = nlp.spring_seed(z0, T0, par, cfg.springs.stiffness_max, cfg.springs.rest_range)
-        return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, with_spring(par, sp0)), sp0])
+        return np.concatenate([z0, [T0], nlp.slack_start(z0, T0, with_spring(par, sp0)), sp0,
+                               *tail])
 
     def solve_at(self, nlp: EpigraphNlp, z0: NDArray[np.float64], T0: float,
                  sp0: NDArray[np.float64] | None = None,

@@ -468,7 +468,11 @@ class EfficiencyProblem:
         """The continuation stages from the verified lower optimum ``low`` (see
         :meth:`continue_from`)."""
         bmap = self.evaluator.averages.bmap
-        z_low = pad_harmonics(low.c, bmap, inst.par[0:2], inst.par[2:4])
+        n = bmap.joints
+        if self.nlps.free_postures:  # every start from the lower optimum's own postures
+            q, _, _ = low.trajectory.evaluate([0.0, inst.config.task.tb_fraction * low.T])
+            inst = inst.with_postures(q[:, 0], q[:, 1])
+        z_low = pad_harmonics(low.c, bmap, inst.par[0:n], inst.par[n:2 * n])
         st = inst.config.solve
         n_m = self.nlps.averages.points
         level = _level_of_points(int(low.stats.get("points", 0)), n_m, st.max_refinements)
@@ -619,23 +623,10 @@ def _lower_config(config: Config) -> Config:
 def check_chain_features(config: Config) -> None:
     """Refuse what the efficiency NLP of a chain (3 to 6 links) does not do yet.
 
-    Raises
-    ------
-    InputError
-        For a chain with co-designed springs (``[springs]`` ``stiffness_max``) or more
-        than :data:`BASE_HARMONICS` harmonics (the harmonic continuation): two links only.
+    Every feature of the two-link efficiency solve (joint, torque and speed limits, the
+    elbow branch, fixed and co-designed springs, more harmonics and their continuation)
+    now takes chains: nothing is refused; kept for its callers.
     """
-    n = config.n_links
-    if n == 2:
-        return
-    if config.springs.mode == "codesign":
-        raise InputError(f"springs.stiffness_max: spring co-design is for the two-link arm "
-                         f"only, this arm has {n} links; give fixed springs (springs.stiffness, "
-                         "springs.rest) or none")
-    if config.fourier.harmonics > BASE_HARMONICS:
-        raise InputError(f"fourier.harmonics: a chain of {n} links is solved with at most "
-                         f"{BASE_HARMONICS} harmonics (the continuation to more is for the "
-                         f"two-link arm only), got {config.fourier.harmonics}")
 
 
 def default_gamma(config: Config, *, model: Model | None = None, strict: bool = False) -> float:
