@@ -49,7 +49,6 @@ from .efficiency.period_stage import ETA_T_POINTS, along_period
 from .efficiency.problem import (
     EfficiencyProblem,
     EfficiencyResult,
-    check_chain_features,
     check_efficiency_task,
     default_gamma,
 )
@@ -368,7 +367,6 @@ def run_job(
     """
     t0 = time.perf_counter()
     config = resolve_config(config, **overrides)
-    check_chain_features(config)
     check_efficiency_task(config)
     chain = config.n_links != 2
     model = build_model(config.n_links) if model is None else model

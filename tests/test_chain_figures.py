@@ -389,7 +389,8 @@ def test_measured_samples_of_a_chain_are_its_motion(chain3, tmp_path, capsys):
 
 
 def test_chain_springs(tmp_path, capsys):
-    """A fixed spring of a chain is evaluated and listed; co-design bounds exit 2."""
+    """A fixed spring of a chain is evaluated and listed; within co-design bounds the
+    motion's best spring, which never costs more than the rigid chain."""
     from ecd_opt.cli.main import main
 
     toml = three_link_toml(tmp_path)
@@ -402,7 +403,13 @@ def test_chain_springs(tmp_path, capsys):
     assert "spring k          5, 2, 1 N m/rad; q0 0.1, 0.2, 0.3 rad" in capsys.readouterr().out
     codesign = tmp_path / "codesign.toml"
     codesign.write_text(toml.read_text() + "[springs]\nstiffness_max = [50.0, 50.0, 50.0]\n")
+    # co-design bounds: the motion's best spring within them, never above the rigid E_in
     assert main(["evaluate", "--config", str(codesign), "--trajectory",
-                 str(tmp_path / "z.json")]) == 2
-    assert "springs: the best spring of a motion within co-design bounds" in \
-        capsys.readouterr().err
+                 str(tmp_path / "z.json"), "--json"]) == 0
+    sprung = json.loads(capsys.readouterr().out)
+    assert main(["evaluate", "--config", str(toml), "--trajectory",
+                 str(tmp_path / "z.json"), "--json"]) == 0
+    rigid = json.loads(capsys.readouterr().out)
+    k = np.asarray(sprung["spring"][:3])  # (k_1..k_n, k_1 q0_1..k_n q0_n)
+    assert k.shape == (3,) and np.all((k >= 0) & (k <= 50.0 + 1e-9))
+    assert sprung["E_in"] <= rigid["E_in"] and sprung["W_out"] == rigid["W_out"]

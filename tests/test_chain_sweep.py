@@ -161,7 +161,7 @@ BAD_CHAIN_SPECS = [
      '"arm.links"', "sweep one of them"),
     ('"solve.phi_min" = [[0.0, 0.0, 0.0]]', '"solve.phi_min"', "n - 1 = 2"),
     ('"solve.tau_max" = [[1.0, 2.0]]', '"solve.tau_max"', "the arm has 3 joints"),
-    ('"fourier.harmonics" = [2, 6]', '"fourier.harmonics" = 6', "at most 4 harmonics"),
+    ('"task.elbow" = [[1, 1, 1]]', '"task.elbow"', "task.elbow"),
 ]
 
 

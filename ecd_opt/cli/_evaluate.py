@@ -153,7 +153,6 @@ def _trajectory_work(args: argparse.Namespace) -> Any:
             raise InputError("--which applies only to a result.json of ecd-opt solve")
         ev = Evaluator.from_config(config_from(args, chains=True))
         traj = parse_trajectory(data, ev.averages.bmap, ev.qA, ev.qB)
-        _two_link_codesign(ev.config)
 
     def work() -> _Outcome:
         res = ev.evaluate(traj, spring=_spring(ev, traj, data, args))
@@ -176,7 +175,6 @@ def _samples_work(args: argparse.Namespace) -> Any:
                  else v.integer("--harmonics", _number(args.harmonics), 1, 64))
     config = config_from(args, chains=True)
     samples = read_samples(args.samples, joints=config.n_links)
-    _two_link_codesign(config)
 
     def work() -> _Outcome:
         fit = fit_samples(samples.t, samples.q, T=period, harmonics=harmonics,
@@ -207,14 +205,6 @@ def _samples_work(args: argparse.Namespace) -> Any:
                         figures={"fit": res}, success=res.success)
 
     return work
-
-
-def _two_link_codesign(config: Config) -> None:
-    """Refuse co-design bounds of a chain: the best spring takes two links for now."""
-    if config.n_links != 2 and config.springs.mode == "codesign":
-        raise InputError(f"springs: the best spring of a motion within co-design bounds "
-                         f"(stiffness_max) takes two links for now, the arm has "
-                         f"{config.n_links}; give a chain a fixed spring (stiffness, rest)")
 
 
 def _document(res: CycleEvaluation, config: Config) -> dict[str, Any]:

@@ -92,7 +92,7 @@ from .verification import verify_solution
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "WarmStart", "solve_efficiency",
            "check_efficiency_task", "position_bounds", "limit_rows", "next_level",
            "pad_harmonics", "efficiency_key", "shared_problem", "BASE_HARMONICS",
-           "MANY_HARMONICS_OPTIONS", "check_chain_features", "default_gamma"]
+           "MANY_HARMONICS_OPTIONS", "default_gamma"]
 
 #: Ipopt options of the NLPs with more than :data:`BASE_HARMONICS` harmonics: every node row
 #: depends on every coefficient, and MUMPS's default pivot threshold (1e-6) then costs twice
@@ -200,7 +200,6 @@ class EfficiencyProblem:
             option.
         """
         config = Config() if config is None else config
-        check_chain_features(config)
         check_efficiency_task(config)
         st = config.solve
         if st.fine_factor < 2 ** (st.max_refinements + 1):
@@ -618,15 +617,6 @@ def _lower_config(config: Config) -> Config:
     return dataclasses.replace(
         config, fourier=dataclasses.replace(config.fourier, harmonics=BASE_HARMONICS),
         quadrature=dataclasses.replace(config.quadrature, points=points))
-
-
-def check_chain_features(config: Config) -> None:
-    """Refuse what the efficiency NLP of a chain (3 to 6 links) does not do yet.
-
-    Every feature of the two-link efficiency solve (joint, torque and speed limits, the
-    elbow branch, fixed and co-designed springs, more harmonics and their continuation)
-    now takes chains: nothing is refused; kept for its callers.
-    """
 
 
 def default_gamma(config: Config, *, model: Model | None = None, strict: bool = False) -> float:

@@ -26,9 +26,7 @@ config (``quadrature.points >= 4 m + 1``, a fine grid of at most
 accepts (``harmonics x points`` at most
 :data:`~ecd_opt.config.size.SIZE_MAX`, the fine grid finer than the refined
 nodes) and a valid efficiency problem (``W_out > 0``, A and B reachable
-within the joint limits; for a chain, at most
-:data:`~ecd_opt.config.core.BASE_HARMONICS` harmonics and no spring
-co-design). So the time taken grows with the distinct values of the keys
+within the joint limits). So the time taken grows with the distinct values of the keys
 that are checked together, not with the number of points; a sweep over
 ``arm.n_links``, which changes the per-joint lists of other tables too, is
 checked point by point.
@@ -103,10 +101,6 @@ def _lengths(arm: Any) -> tuple[str, ...]:
     return tuple(repr(link.l) for link in arm.links)
 
 
-def _links(arm: Any) -> int:
-    return 2 if isinstance(arm, ArmParams) else int(arm.n_links)
-
-
 #: the fields a check reads of a table: their names, a projection of the table object, or
 #: ``None`` (the whole table)
 _Fields = dict[str, tuple[str, ...] | Callable[[Any], Any] | None]
@@ -117,7 +111,6 @@ _FIELDS_SOLVE_SIZE: _Fields = {
 _FIELDS_EFFICIENCY: _Fields = {
     "task": None, "arm": _lengths,
     "solve": ("q_min", "q_max", "keep_elbow", "elbow_margin")}
-_FIELDS_CHAIN: _Fields = {"arm": _links, "fourier": ("harmonics",), "springs": None}
 
 
 def _check_solve_size(cfg: Config) -> None:
@@ -135,13 +128,6 @@ def _check_efficiency(cfg: Config) -> None:
     from ..efficiency.problem import check_efficiency_task
 
     check_efficiency_task(cfg)
-
-
-def _check_chain(cfg: Config) -> None:
-    # what the efficiency NLP of a chain does not do (more harmonics, spring co-design)
-    from ..efficiency.problem import check_chain_features
-
-    check_chain_features(cfg)
 
 
 def _where(keys: list[str], values: list[tuple[Any, ...]], idx: dict[int, int]) -> str:
@@ -260,7 +246,6 @@ def expand_grid(config: Config) -> list[SweepPoint]:
         return _points_by_links(base, keys, values, combos)
     tabs.check(_FIELDS_SOLVE_SIZE, _check_solve_size)
     tabs.check(_FIELDS_EFFICIENCY, _check_efficiency)
-    tabs.check(_FIELDS_CHAIN, _check_chain)
     points = []
     for i, combo in enumerate(combos):
         try:
@@ -287,7 +272,7 @@ def _points_by_links(base: Config, keys: list[str], values: list[tuple[Any, ...]
         vals = {k: values[c][j] for c, (k, j) in enumerate(zip(keys, combo))}
         try:
             cfg = Config.from_dict(point_mapping(d, vals))
-            for check in (_check_solve_size, _check_efficiency, _check_chain):
+            for check in (_check_solve_size, _check_efficiency):
                 check(cfg)
         except InputError as exc:
             raise InputError(f"sweep: {_where(keys, values, dict(enumerate(combo)))}: {exc}"
