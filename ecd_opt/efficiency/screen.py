@@ -30,7 +30,19 @@ infeasible), then hands Ipopt the best candidates that are far apart
   motions of electrical drives having little of the highest harmonic. The
   rest goes to the whole box, from a population of which half are the best
   far-apart candidates of the first stage and half uniform. Starts are the
-  best far-apart candidates of both stages. Measured on five electrical
+  best far-apart candidates of both stages. The first stage runs only when
+  the highest harmonic holds at most :data:`TOP_SHARE_MAX` of the searched
+  coordinates (4 harmonics: 4 of 11); with more (3 harmonics: 4 of 7, the
+  first stage searching 2 coefficients and ``T``) the lower harmonics are
+  too small a space to hold the best basins, whose highest-harmonic
+  coefficients are then large, and the screen is one DE over the whole box
+  that runs until it stagnates (:class:`Effort`: at
+  least half the ``budget``, at most :data:`EXTEND_FACTOR` times it,
+  stopping when the best merit improved by less than :data:`STALL_RTOL` in
+  :data:`STALL_GENERATIONS` generations). Measured on the ``lowm-*``
+  problems of ``benchmarks/bench_global_round2.py`` (3 harmonics, low ``R``,
+  a task across the workspace; 5 seeds, with and without ECD): see
+  ``docs/efficiency.md``. Measured on five electrical
   problems x 20 seeds (the ``el-*`` problems of
   ``benchmarks/bench_global.py``, the solve with ECD): a single DE plus
   uniform candidates over ``|z| <= 0.5`` reached the best basin in 77 of
@@ -55,7 +67,9 @@ from scipy.optimize import differential_evolution
 from .._repr import RoundedRepr
 from ..batch import SCREEN_OUTPUTS, ScreenEvaluator
 
-__all__ = ["ScreenBounds", "ScreenReport", "merit", "screen", "spread_best", "PENALTY"]
+__all__ = ["Effort", "Staging", "ScreenBounds", "ScreenReport", "merit", "screen", "spread_best",
+           "stages", "PENALTY", "TOP_SHARE_MAX", "STALL_GENERATIONS", "STALL_RTOL",
+           "EXTEND_FACTOR"]
 
 logger = logging.getLogger(__name__)
 
@@ -67,6 +81,16 @@ MIN_SEPARATION = 0.1
 POPSIZE = 15
 #: smallest distance between the lower-harmonic candidates that seed the whole-box DE
 SEED_SEPARATION = 0.02
+#: the lower-harmonic stage of ``de`` runs only when the highest harmonic holds at most this
+#: share of the searched coordinates [-]
+TOP_SHARE_MAX = 0.5
+#: a DE that runs until it stagnates stops when its best merit improved by less than
+#: :data:`STALL_RTOL` (relative) over this many generations
+STALL_GENERATIONS = 10
+#: relative improvement of the best merit below which a DE has stagnated [-]
+STALL_RTOL = 1e-4
+#: a DE that runs until it stagnates spends at most this many times ``budget``
+EXTEND_FACTOR = 3
 _COL = {name: i for i, name in enumerate(SCREEN_OUTPUTS)}
 
 
@@ -102,6 +126,81 @@ class ScreenBounds:
     q_lo: NDArray[np.float64]
     q_hi: NDArray[np.float64]
     outputs: tuple[str, ...] = SCREEN_OUTPUTS
+
+
+@dataclass(frozen=True)
+class Effort:
+    """How many evaluations one DE stage spends.
+
+    Attributes
+    ----------
+    least, most : int
+        Evaluations at least and at most (whole generations); with
+        ``least == most`` a fixed count.
+    stall_generations : int
+        The stage stops, once past ``least``, when its best merit improved by
+        less than ``stall_rtol`` (relative) over this many generations.
+    stall_rtol : float
+        Relative improvement of the best merit that still counts as progress [-].
+    """
+
+    least: int
+    most: int
+    stall_generations: int = STALL_GENERATIONS
+    stall_rtol: float = STALL_RTOL
+
+    @classmethod
+    def fixed(cls, budget: int) -> Effort:
+        """Exactly ``budget`` evaluations (whole generations)."""
+        return cls(budget, budget)
+
+    @classmethod
+    def until_stagnation(cls, budget: int) -> Effort:
+        """At least half ``budget``, at most :data:`EXTEND_FACTOR` times it, until stagnation."""
+        return cls(budget // 2, EXTEND_FACTOR * budget)
+
+    def stalled(self, best: list[float], pop: int) -> bool:
+        """Whether a DE whose best merit per generation is ``best`` (population ``pop``) stops."""
+        done = (len(best) + 1) * pop  # the initial population and the generations
+        if self.least >= self.most or done < self.least or len(best) <= self.stall_generations:
+            return False
+        old = best[-1 - self.stall_generations]
+        return bool(old - best[-1] <= self.stall_rtol * abs(old))
+
+
+@dataclass(frozen=True)
+class Staging:
+    """The stages of ``de``: the lower-harmonic stage's coordinates and the whole-box effort.
+
+    Attributes
+    ----------
+    low : ndarray of int
+        Indices into the searched coordinates of the first stage (empty: one stage).
+    effort : Effort
+        The effort of the whole-box stage (the first stage, if any, spends half
+        the ``budget``).
+    """
+
+    low: NDArray[np.int64]
+    effort: Effort
+
+
+def stages(order: NDArray[np.int64], budget: int) -> Staging:
+    """The stages of ``de`` over coordinates of harmonics ``order`` (``T``: 0).
+
+    The coordinates below the highest harmonic first when there are some and
+    the highest harmonic holds at most :data:`TOP_SHARE_MAX` of them, then
+    the whole box for the rest of ``budget``; when it holds more, one stage
+    over the whole box, run until it stagnates (:meth:`Effort.until_stagnation`);
+    without lower harmonics, one stage of ``budget``.
+    """
+    o = np.asarray(order, np.int64)
+    low = np.flatnonzero(o < o.max(initial=0))
+    if low.size == 0 or low.size == o.size:
+        return Staging(np.zeros(0, np.int64), Effort.fixed(budget))
+    if (o.size - low.size) > TOP_SHARE_MAX * o.size:
+        return Staging(np.zeros(0, np.int64), Effort.until_stagnation(budget))
+    return Staging(low, Effort.fixed(budget))
 
 
 @dataclass(frozen=True, repr=False)
@@ -248,11 +347,13 @@ def screen(
 
     rng = np.random.default_rng(seed)
     D = free.size
+    effort = Effort.fixed(budget)
     if method == "de":
         o = np.zeros(lo.size, np.int64) if order is None else np.asarray(order, np.int64)
-        low = np.flatnonzero(o[free] < o[free].max(initial=0))
+        plan = stages(o[free], budget)
+        low, effort = plan.low, plan.effort
         init: NDArray[np.float64] | None = None
-        if 0 < low.size < D:  # the lower harmonics first, the others at z = 0
+        if low.size:  # the lower harmonics first, the others at z = 0
             centre = np.clip(-a[free] / np.where(span[free] > 0, span[free], 1.0), 0.0, 1.0)
 
             def lifted(u: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -260,15 +361,17 @@ def screen(
                 U[:, low] = u.T
                 return objective(U)
 
-            _evolve(lifted, low.size, budget // 2, rng)
+            _evolve(lifted, low.size, Effort.fixed(budget // 2), rng)
             U0, f0 = np.vstack(seen_U), np.concatenate(seen_f)
             seeds = spread_best(U0, f0, POPSIZE * D // 2, min_separation=SEED_SEPARATION)
             init = np.vstack([U0[seeds], rng.uniform(0.0, 1.0, (POPSIZE * D - len(seeds), D))])
         used = sum(u.shape[0] for u in seen_U)
-        _evolve(lambda u: objective(np.ascontiguousarray(np.atleast_2d(u.T))), D,
-                budget - used, rng, init)
+        rest = Effort(effort.least - used, effort.most - used)
+        _evolve(lambda u: objective(np.ascontiguousarray(np.atleast_2d(u.T))), D, rest, rng,
+                init)
     used = sum(u.shape[0] for u in seen_U)
-    if budget > used:  # what DE's whole generations leave, or the random screen
+    if effort.least >= effort.most and budget > used:  # what DE's whole generations leave,
+        # or the random screen (a DE run to stagnation spent what it needed)
         objective(rng.uniform(0.0, 1.0, (budget - used, D)))
     U = np.vstack(seen_U)
     f = np.concatenate(seen_f)
@@ -282,19 +385,28 @@ def screen(
     return starts, rep
 
 
-def _evolve(objective: Any, D: int, budget: int, rng: np.random.Generator,
+def _evolve(objective: Any, D: int, effort: Effort, rng: np.random.Generator,
             init: NDArray[np.float64] | None = None) -> None:
     """Vectorised, seeded differential evolution over ``[0, 1]^D`` (whole generations).
 
     ``init`` is the first population; by default a Sobol sequence (when the
-    population is a power of two) or a Latin hypercube.
+    population is a power of two) or a Latin hypercube. It runs
+    ``effort.most`` evaluations, or fewer when it stagnates
+    (:meth:`Effort.stalled`).
     """
     pop = POPSIZE * D if init is None else init.shape[0]
     first: Any = init if init is not None else ("sobol" if _pow2(pop) else "latinhypercube")
+    best: list[float] = []
+
+    def stop(intermediate_result: Any) -> bool:
+        best.append(float(intermediate_result.fun))
+        return effort.stalled(best, pop)
+
     differential_evolution(objective, [(0.0, 1.0)] * D, popsize=POPSIZE,
-                           maxiter=max(budget // pop - 1, 1), tol=0.0, atol=0.0, polish=False,
-                           init=first, rng=rng, vectorized=True, updating="deferred",
-                           mutation=(0.5, 1.0), recombination=0.7)
+                           maxiter=max(effort.most // pop - 1, 1), tol=0.0, atol=0.0,
+                           polish=False, init=first, rng=rng, vectorized=True,
+                           updating="deferred", mutation=(0.5, 1.0), recombination=0.7,
+                           callback=None if effort.least >= effort.most else stop)
 
 
 def _pow2(n: int) -> bool:
