@@ -34,12 +34,15 @@ from typing import Any
 
 from .._side import SideLost, SideProcess
 from ..config.core import Config
+from ..config.solve import SolveSettings
 from ..config.springs import SpringSettings
 from ..errors import ConvergenceWarning
 from ..model import Model
+from .certainty import carried
 from .landscape import merge
 from .problem import EfficiencyProblem, EfficiencyResult, shared_problem
 from .statements import interface_prices, price_of_second_law
+from .tolerance import eta_tolerance
 
 __all__ = ["SolvedPair", "solve_pair", "cross_seed", "relaxed_from", "ecd_binds",
            "price_of_second_law", "interface_prices", "solve_without_ecd", "warm_problem",
@@ -238,7 +241,9 @@ def cross_seed(prob: EfficiencyProblem, gamma: float, ecd: EfficiencyResult,
         if relaxed.success:
             free = dataclasses.replace(relaxed, starts=free.starts,
                                        local_optima=merge(free.local_optima),
-                                       screen=free.screen)
+                                       screen=free.screen,
+                                       certainty=carried(free.certainty, relaxed.certainty,
+                                                         _tied(free, relaxed)))
     return ecd, free, made
 
 
@@ -266,7 +271,17 @@ def _adopt(old: EfficiencyResult, new: EfficiencyResult) -> EfficiencyResult:
     stats["cross_seeded"] = True
     return dataclasses.replace(new, stats=stats, starts=old.starts + new.starts,
                                local_optima=merge(old.local_optima, new.local_optima),
-                               screen=old.screen)
+                               screen=old.screen,
+                               certainty=carried(old.certainty, new.certainty,
+                                                 _tied(old, new)))
+
+
+def _tied(old: EfficiencyResult, new: EfficiencyResult) -> bool:
+    """Whether two answers are one within the tolerance of ``old``'s solve."""
+    if not old.success:
+        return False
+    return eta_tolerance(old.config.solve if old.config is not None else SolveSettings()
+                         ).tied(old.eta, new.eta)
 
 
 def _say(progress: Progress | None, line: str) -> None:

@@ -38,7 +38,10 @@ own module with a small frozen value between them:
    each checked on the fine grid);
 5. select and refine (:mod:`~ecd_opt.efficiency.refine`: the best verified
    optimum; unverified ones re-solved on more nodes);
-6. the result (:mod:`~ecd_opt.efficiency.result`), every figure a
+6. where the screen's candidates ended in different basins, a second
+   screen and its local solves (:mod:`~ecd_opt.efficiency.second_search`),
+   and how sure the answer is (:mod:`~ecd_opt.efficiency.certainty`);
+7. the result (:mod:`~ecd_opt.efficiency.result`), every figure a
    fine-grid one (:mod:`~ecd_opt.efficiency.verification`).
 
 With ``gamma = gamma_21 = sup E1_avg / E2_avg`` the second-law row can never
@@ -71,6 +74,7 @@ from ..gamma import solve_gamma
 from ..model import ArmModel, Model, build_model, shared_model
 from ..status import SolveStatus
 from ._epigraph import EpigraphNlp
+from .certainty import assess
 from .instance import (
     Candidate,
     SolveInstance,
@@ -86,7 +90,9 @@ from .postures import endpoints, free_postures
 from .refine import hold_padded, next_level, select
 from .result import EfficiencyResult, StartOutcome, WarmStart, make_result
 from .screen import ScreenReport
+from .second_search import Searched, search_more
 from .starts import StartPlan, continuation_starts, gather_starts, pad_harmonics
+from .tolerance import eta_tolerance
 from .verification import verify_solution
 
 __all__ = ["EfficiencyProblem", "EfficiencyResult", "StartOutcome", "WarmStart", "solve_efficiency",
@@ -119,6 +125,8 @@ class Stages:
         The global phase's report.
     workers : int
         Processes of the local stage.
+    more_screens : int
+        Screens of the searches after the first (:mod:`~ecd_opt.efficiency.second_search`).
     """
 
     local: LocalSolves
@@ -127,6 +135,7 @@ class Stages:
     refine_seconds: float
     screen: ScreenReport | None
     workers: int
+    more_screens: int = 0
 
 
 @dataclass(frozen=True)
@@ -400,9 +409,13 @@ class EfficiencyProblem:
         entries = survey(inst, local)
         sel = select(inst, local, entries)
         entries = with_refined(entries, sel.refined)
-        return self._finish(inst, Stages(local=local, entries=entries, chosen=sel.chosen,
-                                         refine_seconds=sel.seconds, screen=starts_.screen,
-                                         workers=plan.workers), strict)
+        more = search_more(inst, plan, self.screener, Searched(local, entries, sel),
+                           starts_.reserve)
+        return self._finish(inst, Stages(local=more.local, entries=more.entries,
+                                         chosen=more.selection.chosen,
+                                         refine_seconds=more.selection.seconds,
+                                         screen=starts_.screen, workers=plan.workers,
+                                         more_screens=len(more.screen_seeds)), strict)
 
     def continue_from(self, low: EfficiencyResult, gamma: float, *, config: Config | None = None,
                       initial: Sequence[tuple[ArrayLike, float]] = (), seed: int | None = None,
@@ -505,6 +518,9 @@ class EfficiencyProblem:
                  "ipopt": dict(best.stats)}
         optima = tuple(sorted((e.optimum for e in stages.entries), key=sort_key))
         result = make_result(inst, chosen, stats, local.records, optima, stages.screen)
+        result = dataclasses.replace(
+            result, certainty=assess(optima, local.records, eta_tolerance(inst.config.solve),
+                                     stages.more_screens))
         if not result.success:
             msg = (f"efficiency NLP ({'with' if inst.ecd else 'without'} ECD) not verified: "
                    f"{result.status.value} ({result.message}); failed checks: "

@@ -30,6 +30,7 @@ from ..fourier import FourierTrajectory
 from ..result import ResultContract, StartRecord
 from ..series import TrajectorySeries, no_axes, trajectory_series
 from ..status import SolveStatus
+from .certainty import Certainty
 from .instance import Candidate, SolveInstance
 from .landscape import LocalOptimum
 from .screen import ScreenReport
@@ -134,6 +135,10 @@ class EfficiencyResult(ResultContract):
         best first (:mod:`ecd_opt.efficiency.landscape`).
     screen : ScreenReport or None
         What the global phase did.
+    certainty : Certainty or None
+        How sure the answer is (:mod:`ecd_opt.efficiency.certainty`): the
+        starts that reached the best basin, the runner-up, a second screen;
+        its statement ends the summary's landscape line.
     warm_start : WarmStart or None
         Ipopt's last point and multipliers (not written by :meth:`to_dict`),
         to follow the optimum into a related problem (e.g. other periods,
@@ -266,6 +271,7 @@ class EfficiencyResult(ResultContract):
 
     local_optima: tuple[LocalOptimum, ...] = ()
     screen: ScreenReport | None = None
+    certainty: Certainty | None = None
     warm_start: WarmStart | None = field(default=None, compare=False)
     E_avg: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     phi_avg: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
@@ -315,7 +321,12 @@ class EfficiencyResult(ResultContract):
                 f"torque power above harmonic {BASE_HARMONICS} ({self.harmonics} harmonics)")
 
     def landscape_line(self) -> str:
-        """How many distinct optima the starts reached and how far the second best is."""
+        """How many distinct optima the starts reached, how far the second best is, and how
+        sure the answer is (:attr:`certainty`)."""
+        line = self._optima_line()
+        return line if self.certainty is None else f"{line}; {self.certainty.statement()}"
+
+    def _optima_line(self) -> str:
         opts = [o for o in self.local_optima if o.verified]
         n = len(self.local_optima)
         if not opts:
@@ -381,6 +392,8 @@ def make_result(inst: SolveInstance, chosen: Candidate, stats: dict[str, Any],
         "z_max": bool(np.any((lo[:nf] < hi[:nf]) & (np.abs(z) >= st.z_max - ACTIVE_TOL))),
     }
     spring = nlp.spring_of(o.x)
+    chain: dict[str, Any] = {} if n == 2 else {
+        "E_avg": np.asarray(e.E_avg, float), "phi_avg": np.asarray(e.phi_avg, float)}
     return EfficiencyResult(
         success=bool(o.success and rep.passed), status=status, message=o.message,
         stats=stats, ecd=ecd, gamma=gamma, phi_min=st.phi_min,
@@ -395,6 +408,5 @@ def make_result(inst: SolveInstance, chosen: Candidate, stats: dict[str, Any],
         warm_start=WarmStart(level=inst.levels.level_of(nlp), x=np.asarray(o.x, float),
                              lam_x=np.asarray(o.lam_x, float),
                              lam_g=np.asarray(o.lam_g, float)),
-        **({} if n == 2 else {"E_avg": np.asarray(e.E_avg, float),
-                              "phi_avg": np.asarray(e.phi_avg, float)}),
+        **chain,
     )

@@ -17,6 +17,7 @@ clipped into the box.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,14 +32,18 @@ from .instance import SolveInstance, class_bounds, position_bounds
 from .screen import ScreenBounds, ScreenReport, merit, screen
 
 __all__ = ["StartPlan", "StartSet", "gather_starts", "continuation_starts", "pad_harmonics",
-           "screen_parameters", "Z_START_SCALE", "SPRING_SHORTLIST", "NEW_Z_FACTOR", "NEW_Z_MIN",
-           "NEW_BUDGET_SHARE"]
+           "screen_parameters", "screened_candidates", "Z_START_SCALE", "SPRING_SHORTLIST",
+           "NEW_Z_FACTOR", "NEW_Z_MIN", "NEW_BUDGET_SHARE",
+           "RESERVE_FACTOR"]
 
 #: rad, spread of the random ``z`` of the local starts
 Z_START_SCALE = 0.1
 #: with co-designed springs the screen short-lists this many times ``polish`` candidates,
 #: which are re-ranked with their exact best springs
 SPRING_SHORTLIST = 3
+#: the screen lists this many times ``polish`` far-apart candidates; those after the first
+#: ``polish`` are the reserve of a second search
+RESERVE_FACTOR = 2
 
 Point = tuple[NDArray[np.float64], float]
 #: multipliers ``(lam_x, lam_g)`` of a start
@@ -84,12 +89,18 @@ class StartSet:
         The global phase's report (``None`` without one).
     multipliers : tuple of (lam_x, lam_g) or None
         Warm multipliers of each start (empty: none).
+    reserve : tuple of (z, T)
+        The screen's next best far-apart candidates after the ``polish`` it
+        hands Ipopt (up to :data:`RESERVE_FACTOR` times ``polish`` in all),
+        not solved: the first starts of a second search
+        (:mod:`ecd_opt.efficiency.second_search`).
     """
 
     points: tuple[Point, ...]
     origins: tuple[str, ...]
     screen: ScreenReport | None
     multipliers: tuple[Multipliers | None, ...] = ()
+    reserve: tuple[Point, ...] = ()
 
 
 def gather_starts(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator,
@@ -122,10 +133,14 @@ def gather_starts(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluato
     if lower is not None:
         add(lower[0], lower[1], "lower_harmonics")
     scr = None
-    if plan.method != "none" and inst.config.solve.polish > 0:
-        cands, scr = _screened(inst, plan, screener)
-        for z, T in cands:
+    reserve: list[Point] = []
+    polish = inst.config.solve.polish
+    if plan.method != "none" and polish > 0:
+        cands, scr = screened_candidates(inst, plan, screener, RESERVE_FACTOR * polish)
+        scr = dataclasses.replace(scr, candidates=min(scr.candidates, polish))
+        for z, T in cands[:polish]:
             add(z, T, "screen")
+        reserve = cands[polish:]
     rng = np.random.default_rng(plan.seed)
     n_starts = plan.starts
     u = (np.arange(n_starts) + 0.5) / max(n_starts, 1)
@@ -133,7 +148,8 @@ def gather_starts(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluato
     for k in range(n_starts):
         z0 = np.zeros(nf) if k == 0 else rng.uniform(-Z_START_SCALE, Z_START_SCALE, nf)
         add(z0, T0s[k], "local")
-    return StartSet(points=tuple(out), origins=tuple(origins), screen=scr)
+    return StartSet(points=tuple(out), origins=tuple(origins), screen=scr,
+                    reserve=tuple(reserve))
 
 
 def continuation_starts(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator,
@@ -247,9 +263,16 @@ def _bounds(inst: SolveInstance) -> ScreenBounds:
         q_lo=q_lo, q_hi=q_hi, outputs=screen_outputs(n))
 
 
-def _screened(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator
-              ) -> tuple[list[Point], ScreenReport]:
-    """The screen's candidates (re-ranked with their best springs under co-design)."""
+def screened_candidates(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator,
+                        count: int | None = None) -> tuple[list[Point], ScreenReport]:
+    """The screen's best far-apart candidates of ``inst`` and its report.
+
+    Up to ``count`` (default ``solve.polish``) candidates, seeded by
+    ``plan.seed``, best first (the first ``k`` are the same for any
+    ``count >= k``); under co-design the screen short-lists
+    :data:`SPRING_SHORTLIST` times ``solve.polish`` (at least ``count``),
+    re-ranked with their best springs.
+    """
     st = inst.config.solve
     lo, hi = inst.lo, inst.hi
     nf = inst.n_free
@@ -260,13 +283,14 @@ def _screened(inst: SolveInstance, plan: StartPlan, screener: ScreenEvaluator
     s_lo[:nf] = np.where(lo[:nf] < hi[:nf], np.maximum(lo[:nf], -w), lo[:nf])
     s_hi[:nf] = np.where(lo[:nf] < hi[:nf], np.minimum(hi[:nf], w), hi[:nf])
     codesign = inst.levels.codesign
-    count = st.polish * (SPRING_SHORTLIST if codesign else 1)
+    want = st.polish if count is None else count
+    listed = max(want, st.polish * SPRING_SHORTLIST) if codesign else want
     spar = screen_parameters(screener, inst.config, inst.par)
     cands, scr = screen(screener, spar, s_lo, s_hi, bounds, method=plan.method,
-                        budget=st.screen_budget, count=count, seed=plan.seed,
+                        budget=st.screen_budget, count=listed, seed=plan.seed,
                         order=np.r_[inst.evaluator.averages.bmap.free_harmonics(), 0])
     if codesign:
-        cands = _rank_with_springs(inst, cands, screener, bounds)[:st.polish]
+        cands = _rank_with_springs(inst, cands, screener, bounds)[:want]
     return cands, scr
 
 
