@@ -149,8 +149,11 @@ class StartRecord(ResultContract):
     origin : str
         Where an efficiency start came from: ``initial`` (given by the
         caller), ``lower_harmonics`` (the lower-harmonic optimum, padded with
-        zeros), ``screen`` (the global phase) or ``local`` (near the straight
-        line between ``A`` and ``B``); ``local`` for gamma starts.
+        zeros), ``screen`` (the global phase), ``local`` (near the straight
+        line between ``A`` and ``B``), ``screen_reserve`` or
+        ``second_screen`` (a further search where the first one's starts
+        disagreed, :mod:`ecd_opt.efficiency.second_search`); ``local`` for
+        gamma starts.
     """
 
     index: int

@@ -36,25 +36,26 @@ infeasible), then hands Ipopt the best candidates that are far apart
   first stage searching 2 coefficients and ``T``) the lower harmonics are
   too small a space to hold the best basins, whose highest-harmonic
   coefficients are then large, and the screen is one DE over the whole box
-  that runs until it stagnates (:class:`Effort`: at
-  least half the ``budget``, at most :data:`EXTEND_FACTOR` times it,
-  stopping when the best merit improved by less than :data:`STALL_RTOL` in
-  :data:`STALL_GENERATIONS` generations). Measured on the ``lowm-*``
-  problems of ``benchmarks/bench_global_round2.py`` (3 harmonics, low ``R``,
-  a task across the workspace; 5 seeds, with and without ECD): see
-  ``docs/efficiency.md``. Measured on five electrical
-  problems x 20 seeds (the ``el-*`` problems of
-  ``benchmarks/bench_global.py``, the solve with ECD): a single DE plus
-  uniform candidates over ``|z| <= 0.5`` reached the best basin in 77 of
-  100 runs (``el-gearing``: 8 of 20), the two stages over the whole box
-  ``|z| <= z_max`` in 100 of 100. Uniform candidates over the whole
-  box are useless there (best node ``eta`` 0.05 against DE's 0.3);
+  run until it stagnates (:class:`Effort`: its best merit improved by less
+  than :data:`STALL_RTOL` in :data:`STALL_GENERATIONS` generations), then
+  a new population while the ``budget`` is not spent, at most
+  :data:`EXTEND_FACTOR` times the ``budget`` in all. Measured on the
+  ``lowm-*`` problems of ``benchmarks/bench_global_round2.py`` (3
+  harmonics, ``R`` 0.1 and 0.3, a task across the workspace), the solve
+  with ECD alone, seeds 0 to 7 (``R = 0.1`` and ``0.3``): the two stages
+  reached the best basin in 1 and 2 of 8 runs; with the further search of
+  :mod:`ecd_opt.efficiency.second_search`, one DE of the fixed ``budget``
+  in 5 of 8 (``R = 0.1``), one DE to stagnation with new populations in 7
+  and 8 of 8. The DE then often converges (its population collapses) in a
+  worse basin before the ``budget`` is spent: a new population is a second
+  chance, more generations of the first none;
 - ``random``: ``budget`` uniform candidates (seeded);
 - ``none``: no candidates.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from dataclasses import dataclass
@@ -156,8 +157,9 @@ class Effort:
 
     @classmethod
     def until_stagnation(cls, budget: int) -> Effort:
-        """At least half ``budget``, at most :data:`EXTEND_FACTOR` times it, until stagnation."""
-        return cls(budget // 2, EXTEND_FACTOR * budget)
+        """Runs to stagnation, restarted while below ``budget``, at most
+        :data:`EXTEND_FACTOR` times it."""
+        return cls(budget, EXTEND_FACTOR * budget)
 
     def stalled(self, best: list[float], pop: int) -> bool:
         """Whether a DE whose best merit per generation is ``best`` (population ``pop``) stops."""
@@ -366,9 +368,14 @@ def screen(
             seeds = spread_best(U0, f0, POPSIZE * D // 2, min_separation=SEED_SEPARATION)
             init = np.vstack([U0[seeds], rng.uniform(0.0, 1.0, (POPSIZE * D - len(seeds), D))])
         used = sum(u.shape[0] for u in seen_U)
-        rest = Effort(effort.least - used, effort.most - used)
-        _evolve(lambda u: objective(np.ascontiguousarray(np.atleast_2d(u.T))), D, rest, rng,
-                init)
+        if effort.least >= effort.most:  # a fixed count
+            _evolve(lambda u: objective(np.ascontiguousarray(np.atleast_2d(u.T))), D,
+                    Effort.fixed(effort.most - used), rng, init)
+        while effort.least < effort.most and used < effort.least:  # to stagnation, then a
+            # new population while below the floor
+            _evolve(lambda u: objective(np.ascontiguousarray(np.atleast_2d(u.T))), D,
+                    dataclasses.replace(effort, least=0, most=effort.most - used), rng)
+            used = sum(u.shape[0] for u in seen_U)
     used = sum(u.shape[0] for u in seen_U)
     if effort.least >= effort.most and budget > used:  # what DE's whole generations leave,
         # or the random screen (a DE run to stagnation spent what it needed)
