@@ -1,24 +1,34 @@
-"""A second search where the screen's candidates disagree.
+"""Further searches where the starts of a solve disagree.
 
 Notation
 --------
 A *basin* is a distinct local optimum of the landscape
 (:mod:`ecd_opt.efficiency.landscape`), ``eta`` [-] its fine-grid
-efficiency. The screen's candidates (origin ``"screen"``) *disagree* when
+efficiency. The starts of the first search (the screen's candidates,
+origin ``"screen"``, and the local starts, ``"local"``) *disagree* when
 Ipopt takes them into basins whose ``eta`` differ by more than the
 tolerance of :mod:`ecd_opt.efficiency.tolerance` (tied basins are one
-answer; the default problem's two tied optima are): the screen did not single out
-one basin, and another of its seeds may single out another (on the
-``far-gearing`` and ``el-elbow-tb0.4`` problems of
-``benchmarks/bench_global_round2.py`` seeds ended in optima within 3% of
-each other). :func:`search_more` then solves the first screen's next
-candidates (its reserve, origin ``"screen_reserve"``) and those of a
-second screen with another seed (``solve.seed +``
-:data:`SECOND_SEED_OFFSET`, :data:`SECOND_POLISH_FACTOR` times ``polish``
-of them, origin ``"second_screen"``); its answer replaces the first
-only when it verifies better by more than ``solve.eta_rtol`` (within it,
-the same answer). Where the candidates agree nothing more is spent.
-How sure the answer then is: :mod:`ecd_opt.efficiency.certainty`.
+answer, as the default problem's two tied optima are): the landscape has
+competing basins, and another seed of the screen may single out another
+one (on the ``far-gearing`` and ``el-elbow-tb0.4`` problems of
+``benchmarks/bench_global_round2.py`` seeds ended in optima 3% and 26%
+apart, and a seed whose screen candidates all reached one
+basin had local starts in another).
+
+:func:`search_more` then solves the first screen's next far-apart
+candidates (its reserve, :attr:`~ecd_opt.efficiency.starts.StartSet.reserve`,
+origin ``"screen_reserve"``) and :data:`SECOND_POLISH_FACTOR` times
+``solve.polish`` candidates of a screen with another seed (``solve.seed +``
+:data:`SECOND_SEED_OFFSET`, origin ``"second_screen"``); a further screen
+(seed ``solve.seed + r`` :data:`SECOND_SEED_OFFSET` in search ``r``, at
+most :data:`MORE_SEARCHES` after the first) only while the last one found
+a better answer: the search stops when it stagnates. A further search's
+answer replaces the earlier one only when it verifies better by more than
+``solve.eta_rtol`` (within it, the same answer). Where the starts agree
+nothing more is spent. Measured on that suite (5 seeds, the pair): hits
+3/5 -> 5/5 on ``far-gearing``, 1/5 -> 2/5 on ``el-elbow-tb0.4``
+(``docs/efficiency.md``). How sure the answer then is:
+:mod:`ecd_opt.efficiency.certainty`.
 """
 
 from __future__ import annotations
@@ -59,7 +69,7 @@ class Searched:
     Attributes
     ----------
     local : LocalSolves
-        Every start's outcome (the second screen's after the first's).
+        Every start's outcome (the further searches' after the first's).
     entries : tuple of Entry
         The landscape, refined figures in place; a basin that both searches
         reached is one entry with the starts of both.

@@ -12,7 +12,10 @@ continuation, of the screen of the new coefficients) or ``"local"``
 :data:`Z_START_SCALE`, at periods spread geometrically over ``[T_min, T_max]``).
 :func:`gather_starts` returns them in that order as a :class:`StartSet`
 (:func:`continuation_starts` those of a continuation); every start is
-clipped into the box.
+clipped into the box. The screen lists :data:`RESERVE_FACTOR` times
+``polish`` far-apart candidates; those after the first ``polish`` are the
+set's reserve, solved only by a further search
+(:mod:`ecd_opt.efficiency.second_search`).
 """
 
 from __future__ import annotations
