@@ -222,7 +222,13 @@ def test_serial_and_parallel_starts_give_the_same_result(el_problem):
     np.testing.assert_array_equal(a.z, b.z)
     assert a.T == b.T and a.eta == b.eta
     assert [s.eta_nodes for s in a.starts] == [s.eta_nodes for s in b.starts]
-    assert [s.origin for s in a.starts] == ["screen", "screen", "local", "local"]
+    origins = [s.origin for s in a.starts]
+    assert origins == [s.origin for s in b.starts]
+    # the first search's starts in order; then, where they disagreed, the further
+    # searches' (efficiency.second_search: the screen's reserve, other screens)
+    assert origins[:4] == ["screen", "screen", "local", "local"]
+    assert set(origins[4:]) <= {"screen_reserve", "second_screen"}
+    assert (len(origins) > 4) == (a.certainty.screens > 1)
 
 
 # -- limits --------------------------------------------------------------------------------------
