@@ -26,7 +26,6 @@ Run: ``python benchmarks/bench_chain_global.py [--seeds 5] [--problems a,b] [--r
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 import warnings
@@ -34,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from bench_global import HIT_RTOL, best_eta  # the two-link suite's hit and best
+from bench_global import best_eta, print_table, score, suite_arguments
 
 from ecd_opt.config.core import Config, load_config
 from ecd_opt.efficiency.pair import solve_pair
@@ -88,11 +87,7 @@ def long_search(prob: EfficiencyProblem, tables: dict[str, Any], gamma: float,
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--problems", default=",".join(SUITE))
-    ap.add_argument("--recompute", action="store_true", help="redo the long search")
-    args = ap.parse_args()
+    args = suite_arguments(__doc__, SUITE).parse_args()
     warnings.simplefilter("ignore", ConvergenceWarning)
     cache = json.loads(CACHE.read_text()) if CACHE.exists() else {}
     rows = []
@@ -118,24 +113,16 @@ def main() -> None:
             secs.append(time.perf_counter() - t)
             for key, r in (("ecd", pair.with_ecd), ("free", pair.without_ecd)):
                 found[key].append(r.eta if r.success else float("nan"))
-        for key in ("ecd", "free"):  # the reference is the best anything found
-            ref[key] = float(np.nanmax([ref[key], *found[key]]))
-        ref["free"] = max(ref["free"], ref["ecd"])  # an ECD motion is also a relaxed one
-        hits = {key: sum(e >= ref[key] * (1 - HIT_RTOL) for e in found[key])
-                for key in ("ecd", "free")}
+        hits = score(ref, found)
         rows.append((name, ref["ecd"], hits["ecd"], np.nanmin(found["ecd"]), ref["free"],
-                     hits["free"], np.nanmin(found["free"]), float(np.median(secs))))
+                     hits["free"], np.nanmin(found["free"]), float(np.median(secs)),
+                     f"{gamma:.4g}"))
         print(f"{name:16s} gamma {gamma:.4g} ref eta {ref['ecd']:.6g} / {ref['free']:.6g}  "
               f"hits {hits['ecd']}/{args.seeds} {hits['free']}/{args.seeds}  worst "
               f"{rows[-1][3]:.6g} / {rows[-1][6]:.6g}  median {rows[-1][7]:.1f} s",
               flush=True)
         CACHE.write_text(json.dumps(cache, indent=1, sort_keys=True) + "\n")
-    print()
-    print("| problem | ref eta (ECD) | hits | worst | ref eta (free) | hits | worst | median s |")
-    print("|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        print(f"| {r[0]} | {r[1]:.6g} | {r[2]}/{args.seeds} | {r[3]:.6g} | {r[4]:.6g} | "
-              f"{r[5]}/{args.seeds} | {r[6]:.6g} | {r[7]:.1f} |")
+    print_table(rows, args.seeds, "gamma_21")
 
 
 if __name__ == "__main__":

@@ -104,11 +104,41 @@ def long_search(prob: EfficiencyProblem, tables: dict[str, Any]) -> dict[str, fl
     return out
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def suite_arguments(doc: str, suite: dict[str, Any]) -> argparse.ArgumentParser:
+    """The options every suite script takes: ``--seeds``, ``--problems``, ``--recompute``."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--problems", default=",".join(SUITE))
+    ap.add_argument("--problems", default=",".join(suite))
     ap.add_argument("--recompute", action="store_true", help="redo the long search")
+    return ap
+
+
+def score(ref: dict[str, float], found: dict[str, list[float]]) -> dict[str, int]:
+    """Raise the reference ``ref`` to the best ``found`` and count the runs within
+    :data:`HIT_RTOL` of it (``ecd``: with ECD; ``free``: without, which an ECD motion
+    also is)."""
+    for key in ("ecd", "free"):  # the reference is the best anything found
+        ref[key] = float(np.nanmax([ref[key], *found[key]]))
+    ref["free"] = max(ref["free"], ref["ecd"])
+    return {key: sum(e >= ref[key] * (1 - HIT_RTOL) for e in found[key])
+            for key in ("ecd", "free")}
+
+
+def print_table(rows: list[tuple[Any, ...]], seeds: int, last: str) -> None:
+    """The markdown table of ``rows`` ``(name, ref, hits, worst, ref, hits, worst, median
+    s, last)`` with ECD and without; ``last`` names the last column."""
+    print()
+    print(f"| problem | ref eta (ECD) | hits | worst | ref eta (free) | hits | worst | "
+          f"median s | {last} |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        tail = f"{r[8]:.1f}" if isinstance(r[8], float) else str(r[8])
+        print(f"| {r[0]} | {r[1]:.6g} | {r[2]}/{seeds} | {r[3]:.6g} | {r[4]:.6g} | "
+              f"{r[5]}/{seeds} | {r[6]:.6g} | {r[7]:.1f} | {tail} |")
+
+
+def main() -> None:
+    ap = suite_arguments(__doc__, SUITE)
     ap.add_argument("--ecd-only", action="store_true",
                     help="only the solve with ECD (its hits are reported in both columns)")
     args = ap.parse_args()
@@ -149,13 +179,7 @@ def main() -> None:
               f"{min(found['ecd']):.6g} / {min(found['free']):.6g}  median "
               f"{np.median(secs):.1f} s wall {np.median(cpu):.1f} s CPU", flush=True)
         CACHE.write_text(json.dumps(cache, indent=1, sort_keys=True) + "\n")
-    print()
-    print("| problem | ref eta (ECD) | hits | worst | ref eta (free) | hits | worst | "
-          "median s | CPU s |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        print(f"| {r[0]} | {r[1]:.6g} | {r[2]}/{args.seeds} | {r[3]:.6g} | {r[4]:.6g} | "
-              f"{r[5]}/{args.seeds} | {r[6]:.6g} | {r[7]:.1f} | {r[8]:.1f} |")
+    print_table(rows, args.seeds, "CPU s")
 
 
 if __name__ == "__main__":

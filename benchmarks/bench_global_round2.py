@@ -29,7 +29,6 @@ Run: ``python benchmarks/bench_global_round2.py [--seeds 5] [--problems a,b]
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 import warnings
@@ -37,7 +36,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from bench_global import HIT_RTOL, config_of, default_run, long_search
+from bench_global import (
+    config_of,
+    default_run,
+    long_search,
+    print_table,
+    score,
+    suite_arguments,
+)
 
 from ecd_opt.efficiency.problem import EfficiencyProblem
 from ecd_opt.errors import ConvergenceWarning
@@ -59,11 +65,7 @@ SUITE: dict[str, dict[str, Any]] = {
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--problems", default=",".join(SUITE))
-    ap.add_argument("--recompute", action="store_true", help="redo the long search")
-    args = ap.parse_args()
+    args = suite_arguments(__doc__, SUITE).parse_args()
     warnings.simplefilter("ignore", ConvergenceWarning)
     cache = json.loads(CACHE.read_text()) if CACHE.exists() else {}
     rows = []
@@ -86,11 +88,7 @@ def main() -> None:
                 found[key].append(r.eta if r.success else float("nan"))
             cert = getattr(ecd, "certainty", None)
             sure.append("-" if cert is None else cert.level)
-        for key in ("ecd", "free"):  # the reference is the best anything found
-            ref[key] = float(np.nanmax([ref[key], *found[key]]))
-        ref["free"] = max(ref["free"], ref["ecd"])  # an ECD motion is also a relaxed one
-        hits = {key: sum(e >= ref[key] * (1 - HIT_RTOL) for e in found[key])
-                for key in ("ecd", "free")}
+        hits = score(ref, found)
         rows.append((name, ref["ecd"], hits["ecd"], min(found["ecd"]), ref["free"],
                      hits["free"], min(found["free"]), float(np.median(secs)), ",".join(sure)))
         print(f"{name:15s} ref eta {ref['ecd']:.6g} / {ref['free']:.6g}  hits "
@@ -98,13 +96,7 @@ def main() -> None:
               f"{[round(e, 6) for e in found['ecd']]} / {[round(e, 6) for e in found['free']]}"
               f"  median {np.median(secs):.1f} s  certainty {','.join(sure)}", flush=True)
         CACHE.write_text(json.dumps(cache, indent=1, sort_keys=True) + "\n")
-    print()
-    print("| problem | ref eta (ECD) | hits | worst | ref eta (free) | hits | worst | "
-          "median s | certainty (ECD) |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        print(f"| {r[0]} | {r[1]:.6g} | {r[2]}/{args.seeds} | {r[3]:.6g} | {r[4]:.6g} | "
-              f"{r[5]}/{args.seeds} | {r[6]:.6g} | {r[7]:.1f} | {r[8]} |")
+    print_table(rows, args.seeds, "certainty (ECD)")
 
 
 if __name__ == "__main__":
