@@ -422,9 +422,8 @@ def run_job(
         solved = problem.config
     stats["harmonics_seconds"] = time.perf_counter() - t
     t = time.perf_counter()
-    if not config.fourier.auto and next_level and not chain:
-        harmonics = probe_next_level(res_ecd, gamma, config,
-                                     model=model if isinstance(model, ArmModel) else None)
+    if not config.fourier.auto and next_level:
+        harmonics = probe_next_level(res_ecd, gamma, config, model=model)
         if harmonics is not None:
             _say(progress, f"more harmonics: {harmonics.message}")
     stats["harmonics_seconds"] += time.perf_counter() - t

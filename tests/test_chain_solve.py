@@ -262,6 +262,11 @@ def test_cli_solve_of_a_chain_writes_its_result(tmp_path, capsys):
     assert {"ecd_class_12", "ecd_class_23"} <= set(w["multipliers"])
     rows = doc["price_of_second_law"]["interfaces"]
     assert [r["interface"] for r in rows] == ["12", "23"] and rows[1]["phi_min"] is None
+    # the next-level probe runs on a chain too and leaves the answer where it was
+    h = doc["harmonics"]
+    assert h["probe"] and [lv["harmonics"] for lv in h["levels"]] == [4, 6]
+    assert h["levels"][0]["eta"] == w["eta"]
+    assert h["levels"][1]["eta"] >= w["eta"] * (1 - 1e-9) or not h["levels"][1]["success"]
     assert main(["evaluate", "--trajectory", str(out / "result.json")]) == 0
     text = capsys.readouterr().out
     assert "phi23_avg" in text

@@ -54,7 +54,7 @@ import numpy as np
 
 from ..config.core import Config
 from ..errors import ConvergenceWarning
-from ..model import ArmModel
+from ..model import Model
 from ..result import ResultContract
 from ..status import SolveStatus
 from .ladder import harmonic_ladder, next_rung, rung_config
@@ -293,7 +293,7 @@ def continue_pair(pair: SolvedPair, gamma: float, config: Config, *,
 
 
 def probe_next_level(result: EfficiencyResult, gamma: float, config: Config, *,
-                     model: ArmModel | None = None) -> HarmonicContinuation | None:
+                     model: Model | None = None) -> HarmonicContinuation | None:
     """Solve the level above ``result``'s harmonics once, from it: what more harmonics give.
 
     Parameters
@@ -304,8 +304,8 @@ def probe_next_level(result: EfficiencyResult, gamma: float, config: Config, *,
         Second-law weight [-].
     config : Config
         Its run (``max_harmonics`` bounds the level).
-    model : ArmModel, optional
-        Reuse a built arm model.
+    model : ArmModel or ChainModel, optional
+        Reuse a built model of the arm (two links or a chain).
 
     Returns
     -------
