@@ -440,7 +440,7 @@ def run_job(
     if booked:
         notes.insert(0, booked)
     limited = config.solve.tau_max is not None or config.solve.speed_max is not None
-    if limited and not res_ecd.success and problem is not None and not chain:
+    if limited and not res_ecd.success and problem is not None:
         notes.append(diagnose_limits(problem, solved, gamma).message())
         _say(progress, notes[-1])
     parts = [(gres.success if gres is not None else True,

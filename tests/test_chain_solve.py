@@ -270,3 +270,31 @@ def test_cli_solve_of_a_chain_writes_its_result(tmp_path, capsys):
     assert main(["evaluate", "--trajectory", str(out / "result.json")]) == 0
     text = capsys.readouterr().out
     assert "phi23_avg" in text
+
+
+# --- a torque limit no motion meets: the diagnosis names every joint -------------------------
+
+def test_limit_diagnosis_of_a_chain_names_every_joint_with_the_evaluator_s_peaks():
+    import dataclasses
+
+    from ecd_opt.efficiency.limits import diagnose_limits, friction_floor
+
+    cfg = chain_config(tau_max=[3.0, 3.0, 3.0])
+    prob = EfficiencyProblem.build(cfg)
+    d = diagnose_limits(prob, cfg, 3.0)
+    assert d.success and d.peak_tau.shape == (3,) and d.peak_speed.shape == (3,)
+    # the peaks are those of the optimum without limits on the evaluator's fine grid
+    free = dataclasses.replace(cfg, solve=dataclasses.replace(cfg.solve, tau_max=None))
+    r = prob.solve(3.0, config=free, starts=1)
+    s = Evaluator.from_config(cfg, fine_factor=cfg.solve.fine_factor).evaluate(
+        r.trajectory).series()
+    np.testing.assert_allclose(d.peak_tau, np.max(np.abs(s.motor_torque), axis=1), rtol=1e-9)
+    np.testing.assert_allclose(d.peak_speed, np.max(np.abs(s.dq), axis=1), rtol=1e-9)
+    low = ", ".join(f"joint {i + 1}" for i in range(3) if d.peak_tau[i] > 3.0)
+    assert d.message().startswith("solve.tau_max = [3, 3, 3] N m is below the peak torque (")
+    assert d.message().endswith(f"of the optimum without limits ({low})")
+    # free postures: the joints' travel is unknown before the solve, no friction floor
+    loose = Config.from_dict({**cfg.to_dict(), "task": {k: TASK[k] for k in ("A", "B", "force")},
+                              "drive": {"coulomb": [5.0, 5.0, 5.0]}})
+    assert free_postures(loose) and friction_floor(loose) == (0.0, 0.0, 0.0)
+    assert all(f > 0 for f in friction_floor(cfg.updated(drive={"coulomb": [5.0, 5.0, 5.0]})))

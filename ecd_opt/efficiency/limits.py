@@ -15,6 +15,9 @@ qA_i|``, so its fastest instant has ``|dq_i| >= 2 |qB_i - qA_i| / T_max``
 and the friction there is at least ``friction_floor_i = c_i tanh(2 |qB_i -
 qA_i| / (T_max v_s))``; above the limit (say ``c = 1e6`` N m against a
 limit of tens of N m) the limit, not the arm, makes every motion infeasible.
+A chain of ``n`` links has ``n`` joints; with free postures (no ``qA``,
+``qB`` in the task) the joints' travel is not known before the solve, and no
+friction floor is stated.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from numpy.typing import NDArray
 
 from ..config.core import Config
 from ..errors import ConvergenceWarning
+from .postures import free_postures
 from .problem import EfficiencyProblem, EfficiencyResult
 
 __all__ = ["LimitDiagnosis", "diagnose_limits", "friction_floor"]
@@ -42,9 +46,9 @@ class LimitDiagnosis:
     ----------
     success : bool
         The optimum without limits was verified.
-    peak_tau : ndarray (2,)
+    peak_tau : ndarray (n,)
         ``max |tau_i|`` of that optimum [N m].
-    peak_speed : ndarray (2,)
+    peak_speed : ndarray (n,)
         ``max |dq_i|`` of that optimum [rad/s].
     tau_max, speed_max : tuple of float or None
         The configured limits.
@@ -67,7 +71,7 @@ class LimitDiagnosis:
         """Joints (0-based) whose Coulomb friction alone needs more than the torque limit."""
         if self.tau_max is None:
             return []
-        return [i for i in range(2) if self.friction_floor[i] > self.tau_max[i]]
+        return [i for i, f in enumerate(self.friction_floor) if f > self.tau_max[i]]
 
     def message(self) -> str:
         """One line naming each limit below the unconstrained peak.
@@ -83,7 +87,7 @@ class LimitDiagnosis:
             limit, fl = self.tau_max, self.friction_floor
             joints = ", ".join(f"joint {i + 1} needs at least {fl[i]:.3g} N m" for i in friction)
             return (f"the Coulomb friction (drive.coulomb) alone exceeds solve.tau_max = "
-                    f"[{limit[0]:g}, {limit[1]:g}] N m at the fastest instant of any cycle from A "
+                    f"{_listed(limit)} N m at the fastest instant of any cycle from A "
                     f"to B and back ({joints}): no motion meets the torque limit")
         if not self.success:
             return ("the limits may be infeasible: the optimum without limits was not "
@@ -94,17 +98,16 @@ class LimitDiagnosis:
                 ("speed_max", self.speed_max, self.peak_speed, "rad/s", "speed")):
             if lim is None:
                 continue
-            low = [i for i in range(2) if lim[i] < peak[i]]
+            low = [i for i in range(len(lim)) if lim[i] < peak[i]]
             if low:
                 joints = ", ".join(f"joint {i + 1}" for i in low)
-                parts.append(f"solve.{name} = [{lim[0]:g}, {lim[1]:g}] {unit} is below the peak "
-                             f"{what} ({peak[0]:.3g}, {peak[1]:.3g}) {unit} of the optimum "
+                parts.append(f"solve.{name} = {_listed(lim)} {unit} is below the peak "
+                             f"{what} {_peaks(peak)} {unit} of the optimum "
                              f"without limits ({joints})")
         if not parts:
             return ("the limits are above the peaks of the optimum without limits (torque "
-                    f"({self.peak_tau[0]:.3g}, {self.peak_tau[1]:.3g}) N m, speed "
-                    f"({self.peak_speed[0]:.3g}, {self.peak_speed[1]:.3g}) rad/s): the "
-                    "failure is not the limits'")
+                    f"{_peaks(self.peak_tau)} N m, speed {_peaks(self.peak_speed)} rad/s): "
+                    "the failure is not the limits'")
         return "; ".join(parts)
 
     def to_dict(self) -> dict[str, Any]:
@@ -162,7 +165,17 @@ def diagnose_limits(problem: EfficiencyProblem, config: Config, gamma: float, *,
         eta=float(res.eta), friction_floor=friction_floor(config))
 
 
-def friction_floor(config: Config) -> tuple[float, float]:
+def _listed(values: Any) -> str:
+    """``[3, 3]``: a configured limit per joint."""
+    return "[" + ", ".join(f"{float(x):g}" for x in values) + "]"
+
+
+def _peaks(values: Any) -> str:
+    """``(54, 33.3)``: a measured peak per joint, three digits."""
+    return "(" + ", ".join(f"{float(x):.3g}" for x in values) + ")"
+
+
+def friction_floor(config: Config) -> tuple[float, ...]:
     """The least Coulomb friction torque [N m] per joint at the fastest instant of any cycle.
 
     ``c_i tanh(2 |qB_i - qA_i| / (T_max v_s))``: see the module docstring.
@@ -175,11 +188,13 @@ def friction_floor(config: Config) -> tuple[float, float]:
     Returns
     -------
     tuple of float
-        Per joint, >= 0.
+        Per joint, >= 0 (all 0 with free postures: their travel is not known).
     """
+    if free_postures(config):
+        return (0.0,) * config.n_links
     qA, qB = config.task.joint_endpoints(config.arm)
     d = config.drive
     speed = 2.0 * np.abs(np.asarray(qB, dtype=float) - np.asarray(qA, dtype=float)) \
         / config.solve.T_max
     floor = np.asarray(d.coulomb, dtype=float) * np.tanh(speed / d.v_s)
-    return float(floor[0]), float(floor[1])
+    return tuple(float(x) for x in floor)
