@@ -103,7 +103,6 @@ def test_chain_nlp_rows_are_sized_by_n():
 
 # --- n = 2 through the chain path ----------------------------------------------------------
 
-@pytest.mark.slow
 def test_two_links_through_the_chain_nlp_give_the_default_optimum(default_job):
     r = default_job.with_ecd
     assert r.success
@@ -176,7 +175,6 @@ def test_a_free_interface_is_not_checked_and_never_loses(three_link):
 
 # --- free postures ---------------------------------------------------------------------------
 
-@pytest.mark.slow
 def test_free_postures_never_lose_against_a_fixed_feasible_pair_and_verify():
     free = Config.from_dict({"arm": {"links": LINKS},
                              "task": {"A": TASK["A"], "B": TASK["B"], "force": TASK["force"]},
